@@ -1,0 +1,210 @@
+"""The paper's guidance law: fix → target heading → shortest turn → rudder duty byte.
+
+One controller, fed one GPS fix after another (the positioning MCU of the paper):
+
+1. Reaching area (eq. 4, Algorithm 2): inside radius R of the active target (circle, or the
+   paper's box) — or past the line through it perpendicular to the leg — the target is
+   reached and the next one becomes active ("for all targets").
+2. Target heading (SPEC §1.5): bearing from the fix to the active target, by the chosen
+   method (great-circle by default; the paper's flat formula on request).
+3. Shortest turn (SPEC §1.6): error = wrap180(target − true course), positive = turn right;
+   near ±180° the turn direction already chosen is kept until the error is clearly on the
+   other side, so GPS noise cannot flip the turn from fix to fix.
+4. Proportional rudder with deflection limits (eq. 5, SPEC §1.7–1.8): duty = 127 − K · error,
+   clamped to 127 ± limit; inside a small dead band the rudder stays neutral.
+
+Pure: numbers in, numbers out; time is only carried into the reach records.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+from gpsnav.guidance.geodesy import (
+    BEARING_METHODS,
+    BearingMethod,
+    bearing_deg,
+    distance_m,
+    heading_error_deg,
+)
+from gpsnav.guidance.mission import Waypoint
+from gpsnav.guidance.reach import in_reach_box, passed_waypoint
+from gpsnav.pwm.duty import DEFAULT_GAIN, DEFAULT_LIMIT, NEUTRAL_BYTE, duty_byte
+
+ReachArea = Literal["circle", "box"]
+ReachHow = Literal["area", "passed"]
+StepStatus = Literal["steer", "dead-band", "slow", "no-course", "done"]
+
+
+@dataclass(frozen=True)
+class GuidanceParams:
+    """Every knob of the law, with its unit and default."""
+
+    gain: float = DEFAULT_GAIN
+    """K (byte steps per degree of heading error), eq. 5; see gpsnav.pwm.duty.DEFAULT_GAIN."""
+    reach_radius_m: float = 3.0
+    """R (m): the paper's GPS error; inside it the target is reached (eq. 4)."""
+    reach_area: ReachArea = "circle"
+    """"circle" of radius R, or the paper's "box" |dLat| < X and |dLon| < X."""
+    reach_by_passing: bool = True
+    """Also reach a target once past the line through it perpendicular to the leg."""
+    bearing: BearingMethod = "great-circle"
+    """Target-heading method: "great-circle", "equirect" or "paper" (SPEC §1.5, §2)."""
+    dead_band_deg: float = 2.0
+    """|error| below this (deg) keeps the rudder neutral: GPS course noise is ~1–2° at speed."""
+    limit: int = DEFAULT_LIMIT
+    """Deflection limit (byte steps either side of 127): 107 … 147 by default."""
+    min_speed_mps: float = 1.0
+    """Below this ground speed (m/s) the GPS course is noise: hold the rudder neutral."""
+    indecision_deg: float = 160.0
+    """Above this |error| (deg) a change of turn sign is refused (as ArduPilot's L1)."""
+
+    def __post_init__(self) -> None:
+        if self.bearing not in BEARING_METHODS:
+            raise ValueError(f"bearing must be one of {BEARING_METHODS}, got {self.bearing!r}")
+        if self.reach_area not in ("circle", "box"):
+            raise ValueError(f"reach_area must be 'circle' or 'box', got {self.reach_area!r}")
+        if self.reach_radius_m <= 0:
+            raise ValueError(f"reach radius must be > 0 m, got {self.reach_radius_m}")
+        if self.gain <= 0:
+            raise ValueError(f"gain must be > 0, got {self.gain}")
+        if not 0 <= self.dead_band_deg < 180:
+            raise ValueError(f"dead band must be in 0..180 deg, got {self.dead_band_deg}")
+        if not 0 < self.indecision_deg <= 180:
+            raise ValueError(f"indecision threshold must be in (0, 180], got {self.indecision_deg}")
+        if not 0 <= self.limit <= NEUTRAL_BYTE:
+            raise ValueError(f"deflection limit must be in 0..{NEUTRAL_BYTE}, got {self.limit}")
+
+
+@dataclass(frozen=True)
+class Reached:
+    """A target reached: its index, how ("area" or "passed"), when (s) and where (deg)."""
+
+    index: int
+    how: ReachHow
+    time_s: float
+    lat_deg: float
+    lon_deg: float
+
+
+@dataclass(frozen=True)
+class Step:
+    """What the law decided for one fix."""
+
+    status: StepStatus
+    wp_index: int | None
+    """Active target after this fix; None once the mission is complete."""
+    target_deg: float | None
+    """Target heading (deg, (−180, 180]); None when done."""
+    dist_m: float | None
+    """Distance to the active target (m); None when done."""
+    error_deg: float | None
+    """Shortest-turn heading error (deg, (−180, 180], + = right); None without a course."""
+    turn_deg: float
+    """Error the byte was computed from (deg): after the ±180° guard, 0 when held neutral."""
+    duty: int
+    """Rudder duty byte (eq. 5 with limits): 127 neutral, below = turn right."""
+    reached: tuple[Reached, ...] = ()
+
+
+class GuidanceLaw:
+    """The paper's law over a list of targets; ``update`` once per fix."""
+
+    def __init__(
+        self,
+        waypoints: Sequence[Waypoint],
+        params: GuidanceParams | None = None,
+        start: Waypoint | None = None,
+    ) -> None:
+        if not waypoints:
+            raise ValueError("no waypoints to steer to")
+        self.params = params or GuidanceParams()
+        self.waypoints: tuple[Waypoint, ...] = tuple(waypoints)
+        self.index = 0
+        self.reached: list[Reached] = []
+        self._leg_start: tuple[float, float] | None = (
+            (start.lat_deg, start.lon_deg) if start is not None else None
+        )
+        self._turn_sign = 0.0
+
+    @property
+    def done(self) -> bool:
+        """True once every target has been reached."""
+        return self.index >= len(self.waypoints)
+
+    def update(
+        self,
+        lat_deg: float,
+        lon_deg: float,
+        course_deg: float | None,
+        speed_mps: float,
+        time_s: float,
+    ) -> Step:
+        """One fix (deg, deg, deg or None, m/s, s) → the step: target, error, duty byte."""
+        p = self.params
+        if self._leg_start is None:
+            self._leg_start = (lat_deg, lon_deg)  # the first leg starts where the vehicle is
+        reached, dist = self._advance(lat_deg, lon_deg, time_s)
+        if self.done:
+            return Step("done", None, None, None, None, 0.0, NEUTRAL_BYTE, reached)
+
+        wp = self.waypoints[self.index]
+        target = bearing_deg(lat_deg, lon_deg, wp.lat_deg, wp.lon_deg, p.bearing)
+        if course_deg is None:
+            return Step("no-course", self.index, target, dist, None, 0.0, NEUTRAL_BYTE, reached)
+        error = heading_error_deg(target, course_deg)
+        if speed_mps < p.min_speed_mps:
+            return Step("slow", self.index, target, dist, error, 0.0, NEUTRAL_BYTE, reached)
+
+        turn = error
+        # ±180° indecision (SPEC §1.6): target almost behind and the sign flipped → keep turning
+        # the way already chosen; the turn then reads > 180° the same way round.
+        if abs(error) > p.indecision_deg and error * self._turn_sign < 0.0:
+            turn = error + 360.0 if error < 0.0 else error - 360.0
+        if abs(turn) < p.dead_band_deg:
+            return Step("dead-band", self.index, target, dist, error, 0.0, NEUTRAL_BYTE, reached)
+        self._turn_sign = 1.0 if turn > 0.0 else -1.0
+        duty = duty_byte(turn, p.gain, p.limit)
+        return Step("steer", self.index, target, dist, error, turn, duty, reached)
+
+    def _advance(self, lat: float, lon: float, time_s: float) -> tuple[tuple[Reached, ...], float]:
+        """Mark every target this fix reaches (area first, then passed).
+
+        Returns them and the distance (m) to the target left active (0 when done).
+        """
+        p = self.params
+        out: list[Reached] = []
+        dist = 0.0
+        while not self.done:
+            wp = self.waypoints[self.index]
+            dist = distance_m(lat, lon, wp.lat_deg, wp.lon_deg)
+            if p.reach_area == "circle":
+                inside = dist < p.reach_radius_m
+            else:
+                inside = in_reach_box(lat, lon, wp.lat_deg, wp.lon_deg, p.reach_radius_m)
+            how: ReachHow
+            if inside:
+                how = "area"
+            elif (
+                p.reach_by_passing
+                and self._leg_start is not None
+                and passed_waypoint(
+                    self._leg_start[0], self._leg_start[1], wp.lat_deg, wp.lon_deg, lat, lon
+                )
+            ):
+                how = "passed"
+            else:
+                break
+            out.append(Reached(self.index, how, time_s, lat, lon))
+            self._leg_start = (wp.lat_deg, wp.lon_deg)
+            self.index += 1
+        if out:
+            self.reached.extend(out)
+        return tuple(out), dist
+
+    @property
+    def leg_start(self) -> tuple[float, float] | None:
+        """Start of the active leg (lat_deg, lon_deg): previous target, or the first fix."""
+        return self._leg_start

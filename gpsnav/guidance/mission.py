@@ -1,0 +1,49 @@
+"""A mission: the ordered targets the law steers to ("for all targets", Algorithm 2)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from itertools import pairwise
+
+from gpsnav.guidance.geodesy import distance_m
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """One target: latitude and longitude (deg, WGS-84), altitude (m, as the file gives it)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.lat_deg) and -90.0 <= self.lat_deg <= 90.0):
+            raise ValueError(f"latitude {self.lat_deg!r} outside -90..90")
+        if not (math.isfinite(self.lon_deg) and -180.0 <= self.lon_deg <= 180.0):
+            raise ValueError(f"longitude {self.lon_deg!r} outside -180..180")
+        if not math.isfinite(self.alt_m):
+            raise ValueError(f"altitude {self.alt_m!r} is not finite")
+
+
+@dataclass(frozen=True)
+class Mission:
+    """Waypoints in the order to reach them, and the home (start) position when known."""
+
+    waypoints: tuple[Waypoint, ...]
+    home: Waypoint | None = None
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.waypoints:
+            raise ValueError(f"mission {self.name or '(unnamed)'} has no waypoints")
+
+    def ideal_length_m(self, start: Waypoint | None = None) -> float:
+        """Sum of great-circle legs (m) from ``start`` (default: home) through every waypoint."""
+        points = list(self.waypoints)
+        origin = start or self.home
+        if origin is not None:
+            points.insert(0, origin)
+        return sum(
+            distance_m(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg) for a, b in pairwise(points)
+        )

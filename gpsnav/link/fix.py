@@ -1,0 +1,27 @@
+"""One GPS position report, whatever the source (NMEA RMC now, MAVLink GPS_RAW_INT later)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from datetime import datetime
+
+KNOT_MPS = 1852.0 / 3600.0
+"""One knot in m/s: one nautical mile (1852 m, exact) per hour."""
+
+
+@dataclass(frozen=True, slots=True)
+class Fix:
+    """A GPS fix: position (deg), true course (deg) or None, ground speed (m/s), UTC time.
+
+    ``valid`` is the source's own verdict that the position is a real measurement; a fix
+    with ``valid`` False is still reported so that "receiver alive, no fix" can be told
+    apart from silence. ``course_deg`` is already in degrees in [0, 360): the paper's eq. 2
+    does not apply to it (SPEC §1.2).
+    """
+
+    lat_deg: float
+    lon_deg: float
+    course_deg: float | None
+    speed_mps: float
+    time: datetime | None
+    valid: bool
