@@ -33,6 +33,8 @@ class Mission:
     waypoints: tuple[Waypoint, ...]
     home: Waypoint | None = None
     name: str = ""
+    skipped: tuple[str, ...] = ()
+    """What the file held that is not a target (DO_* commands, …), one log line each."""
 
     def __post_init__(self) -> None:
         if not self.waypoints:
