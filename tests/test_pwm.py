@@ -133,3 +133,23 @@ def test_byte_to_us_monotonic(ch: ServoChannel, b: int) -> None:
         assert ch.byte_to_us(b) <= ch.byte_to_us(b + 1)
     else:
         assert ch.byte_to_us(b) >= ch.byte_to_us(b + 1)
+
+
+def test_override_values_follow_spec_section_3() -> None:
+    from gpsnav.pwm import UNCHANGED_US, override_values, release_value
+
+    v = override_values({1: 1563})
+    assert len(v) == 18
+    assert v[0] == 1563
+    assert all(x == UNCHANGED_US for x in v[1:])  # never 0 for a channel we do not drive
+    r = override_values(release=(1, 3, 12))
+    assert r[0] == 0 and r[2] == 0  # channels 1–8 release with 0
+    assert r[11] == 65534  # channels 9–18 release with 65534
+    assert r[1] == UNCHANGED_US
+    both = override_values({3: 1650}, release=(1,))
+    assert (both[0], both[2]) == (0, 1650)
+    assert release_value(8) == 0 and release_value(9) == 65534
+    with pytest.raises(ValueError):
+        override_values({19: 1500})
+    with pytest.raises(ValueError):
+        override_values({1: 0})  # 0 would be a release, not a pulse
