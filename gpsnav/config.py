@@ -1,0 +1,180 @@
+"""Every tunable of gpsnav, with its unit and default, in one place.
+
+A TOML file (``--config``) overrides these defaults; command-line flags override the file.
+The file has top-level keys for the service and two tables, ``[guidance]`` (the law's
+knobs, gpsnav.guidance.GuidanceParams) and ``[servo]`` (the steering channel's µs limits)::
+
+    connect = "udpin:0.0.0.0:14550"
+    channel = 1
+    rate_hz = 10.0
+
+    [guidance]
+    gain = 0.5
+    reach_radius_m = 3.0
+    bearing = "great-circle"
+
+    [servo]
+    min_us = 1100
+    trim_us = 1500
+    max_us = 1900
+    reversed = false
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from gpsnav.guidance.law import GuidanceParams
+from gpsnav.pwm.override import MANUAL_THRESHOLD_US, OVERRIDE_CHANNELS
+from gpsnav.pwm.servo import ServoChannel
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+
+class ConfigError(ValueError):
+    """A config file or value that cannot be used; the message names the file and key."""
+
+
+@dataclass(frozen=True)
+class Config:
+    """The navigator's settings (units in the names)."""
+
+    # --- link -----------------------------------------------------------------------
+    connect: str = "udpin:0.0.0.0:14550"
+    """pymavlink connection string of the autopilot (udpin:, udpout:, tcp:, tcpin:, serial)."""
+    baud: int = 57600
+    """Serial baud rate when ``connect`` is a serial device."""
+    nmea: str | None = None
+    """Raw NMEA GPS source instead of GPS_RAW_INT: serial device, udpin:, tcp: or a file."""
+    nmea_baud: int = 9600
+    """Serial baud rate of the NMEA receiver."""
+    source_system: int = 255
+    """Our MAVLink system id: ArduPilot accepts overrides only from SYSID_MYGCS (255)."""
+    source_component: int = 190
+    """Our MAVLink component id (MAV_COMP_ID_MISSIONPLANNER, as a GCS)."""
+    signing_key: str | None = None
+    """MAVLink 2 signing key: 64 hex digits, @FILE, or a passphrase (SHA-256 as MAVProxy)."""
+    require_signed: bool = False
+    """Ignore unsigned input (needs ``signing_key``)."""
+    heartbeat_timeout_s: float = 30.0
+    """How long to wait for the autopilot's first heartbeat at start (s)."""
+
+    # --- what to drive --------------------------------------------------------------
+    channel: int = 1
+    """RC channel of the rudder / steering servo (1..18)."""
+    servo: ServoChannel = field(default_factory=ServoChannel)
+    """The steering channel's min / trim / max (µs) and reversal."""
+    throttle_channel: int | None = None
+    """RC channel of the throttle to hold while steering; None = leave throttle to the pilot."""
+    throttle_pwm_us: int | None = None
+    """Cruise throttle (µs) sent on ``throttle_channel`` while navigating."""
+
+    # --- the law ----------------------------------------------------------------------
+    guidance: GuidanceParams = field(default_factory=GuidanceParams)
+
+    # --- service timing and failsafes (seconds of the service's clock) ----------------
+    rate_hz: float = 10.0
+    """Override refresh rate (Hz); ArduPilot drops an override after RC_OVERRIDE_TIME (3 s)."""
+    gps_timeout_s: float = 1.0
+    """No fix for this long (s) = fix lost: rudder to neutral."""
+    release_after_s: float = 1.0
+    """After a fix loss, hold neutral this long (s) more, then release the channel."""
+    link_timeout_s: float = 3.0
+    """No heartbeat for this long (s) = link lost: stop sending until it returns."""
+    switch_channel: int = 8
+    """Pilot's takeover switch channel in RC_CHANNELS (1..18)."""
+    switch_threshold_us: int = MANUAL_THRESHOLD_US
+    """Switch pulse above this (µs) = the pilot has taken over (the paper's 1.5 ms)."""
+    resume: bool = True
+    """Resume navigating when the switch returns; False = stop for good at a takeover."""
+    release_repeats: int = 5
+    """The release value is sent this many times, so a lost packet cannot keep the servo."""
+    release_spacing_s: float = 0.02
+    """Wall-clock gap (s) between the repeated release messages at exit."""
+
+    # --- records ----------------------------------------------------------------------
+    telemetry_csv: str | None = None
+    """Write one CSV row per fix here (time, position, course, target, error, byte, PWM…)."""
+    tlog: str | None = None
+    """Write the MAVLink traffic, both directions, as a .tlog here."""
+
+    def __post_init__(self) -> None:
+        for name in ("channel", "switch_channel"):
+            value = getattr(self, name)
+            if not 1 <= value <= OVERRIDE_CHANNELS:
+                raise ConfigError(f"{name} = {value}: RC channels are 1..{OVERRIDE_CHANNELS}")
+        if self.throttle_channel is not None:
+            if not 1 <= self.throttle_channel <= OVERRIDE_CHANNELS:
+                raise ConfigError(f"throttle_channel = {self.throttle_channel}: not 1..18")
+            if self.throttle_channel == self.channel:
+                raise ConfigError("throttle_channel must differ from the steering channel")
+            if self.throttle_pwm_us is None:
+                raise ConfigError("throttle_channel needs throttle_pwm_us")
+        if self.throttle_pwm_us is not None and not 800 <= self.throttle_pwm_us <= 2200:
+            raise ConfigError(f"throttle_pwm_us = {self.throttle_pwm_us}: not 800..2200 µs")
+        for name in ("rate_hz", "gps_timeout_s", "link_timeout_s", "heartbeat_timeout_s"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.release_after_s < 0 or self.release_repeats < 1:
+            raise ConfigError("release_after_s must be >= 0 and release_repeats >= 1")
+        if self.require_signed and not self.signing_key:
+            raise ConfigError("require_signed needs a signing_key")
+        if not (0 < self.source_system < 256 and 0 <= self.source_component < 256):
+            raise ConfigError("source_system must be 1..255 and source_component 0..255")
+
+    @property
+    def refresh_period_s(self) -> float:
+        """Seconds between override refreshes."""
+        return 1.0 / self.rate_hz
+
+
+_NESTED: dict[str, type] = {"guidance": GuidanceParams, "servo": ServoChannel}
+
+
+def _build(cls: type, table: dict[str, Any], where: str) -> Any:
+    """Instantiate a config dataclass from a TOML table, refusing unknown keys."""
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)}")
+    try:
+        return cls(**table)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def load_config(path: str | Path, base: Config | None = None) -> Config:
+    """Read a TOML file over ``base`` (default: the defaults); errors name file and key."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    base = base or Config()
+    changes: dict[str, Any] = {}
+    for key, value in data.items():
+        if key in _NESTED:
+            if not isinstance(value, dict):
+                raise ConfigError(f"{path}: [{key}] must be a table")
+            current = dataclasses.asdict(getattr(base, key))
+            current.update(value)
+            changes[key] = _build(_NESTED[key], current, f"{path} [{key}]")
+        else:
+            changes[key] = value
+    known = {f.name for f in fields(Config)}
+    unknown = sorted(set(changes) - known)
+    if unknown:
+        raise ConfigError(f"{path}: unknown key(s) {', '.join(unknown)}")
+    try:
+        return replace(base, **changes)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{path}: {exc}") from None
