@@ -26,20 +26,12 @@ from pymavlink import mavutil, mavwp
 from gpsnav.guidance.mission import Mission, Waypoint
 
 MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
-MAV_CMD_NAV_TAKEOFF = 22
-POSITION_COMMANDS = {
-    16: "NAV_WAYPOINT",
-    17: "NAV_LOITER_UNLIM",
-    18: "NAV_LOITER_TURNS",
-    19: "NAV_LOITER_TIME",
-    21: "NAV_LAND",
-    22: "NAV_TAKEOFF",
-    82: "NAV_SPLINE_WAYPOINT",
-}
-"""MAV_CMDs that become targets; every other command is skipped and listed in ``skipped``."""
-HERE_AT_ZERO = {21, 22}
+POSITION_COMMANDS = frozenset({16, 17, 18, 19, 21, 22, 82})
+"""MAV_CMDs that become targets: NAV_WAYPOINT, NAV_LOITER_UNLIM, _TURNS, _TIME, NAV_LAND,
+NAV_TAKEOFF, NAV_SPLINE_WAYPOINT. Every other command is skipped and listed in ``skipped``."""
+HERE_AT_ZERO = frozenset({21, 22})
 """Commands for which lat = lon = 0 means "where the vehicle is" (ArduPilot): skipped."""
-GLOBAL_FRAMES = {0, 3, 5, 6, 10, 11}
+GLOBAL_FRAMES = frozenset({0, 3, 5, 6, 10, 11})
 """MAV_FRAMEs whose x, y are latitude, longitude (GLOBAL, RELATIVE_ALT, TERRAIN_ALT, _INT)."""
 
 
@@ -116,10 +108,10 @@ def _command_name(command: int) -> str:
     return entry.name.removeprefix("MAV_CMD_") if entry is not None else "unknown command"
 
 
-def _build(path: str, home: Waypoint | None, items: list[_Item], notes: list[str]) -> Mission:
+def _build(path: str, home: Waypoint | None, items: list[_Item]) -> Mission:
     """Items → Mission: position NAV commands are targets, RTL appends home, the rest skipped."""
     targets: list[Waypoint] = []
-    skipped = list(notes)
+    skipped: list[str] = []
     for it in items:
         name = f"{_command_name(it.command)} ({it.command})"
         if it.command == MAV_CMD_NAV_RETURN_TO_LAUNCH:
@@ -222,7 +214,7 @@ def _load_waypoints(path: str, text: str) -> Mission:
     if items and int(rows[0][1][0]) == 0:  # INDEX 0 is home (Mission Planner, QGC, MAVProxy)
         first = items.pop(0)
         home = _home(path, first.line, fields, first.lat, first.lon, first.alt)
-    return _build(path, home, items, [])
+    return _build(path, home, items)
 
 
 def save_waypoints(mission: Mission, path: str | os.PathLike[str]) -> None:
@@ -355,7 +347,7 @@ def _load_plan(path: str, text: str) -> Mission:
         )
         label = f"line {item.line} ({where})"
         items.append(_Item(item.line, label, command, frame, lat, lon, alt, fields))
-    return _build(path, home, items, [])
+    return _build(path, home, items)
 
 
 # --- GPX ----------------------------------------------------------------------------------
