@@ -101,6 +101,22 @@ def test_csv_header_names_the_column_order(tmp_path: Path) -> None:
     assert latlon(load_mission(f)) == [(15.5, 32.5)]
 
 
+def test_csv_row_errors(tmp_path: Path) -> None:
+    f = tmp_path / "m.csv"
+    f.write_text("15.5;32.5\n")  # a semicolon spreadsheet export
+    with pytest.raises(MissionError, match=r"m.csv:1: 1 comma-separated fields, expected 2 or 3"):
+        load_mission(f)
+    f.write_text("lat,lon\n15.5,32.5,3\n")
+    with pytest.raises(MissionError, match=r"m.csv:2: 3 comma-separated fields, expected 2"):
+        load_mission(f)
+    f.write_text("lat,lon\n")
+    with pytest.raises(MissionError, match="no waypoints"):
+        load_mission(f)
+    f.write_text('{"mission": []}')  # sniffed as .plan JSON whatever the extension
+    with pytest.raises(MissionError, match="m.csv:1: mission: missing or not an object"):
+        load_mission(f)
+
+
 @pytest.mark.parametrize(
     ("name", "line", "field", "words"),
     [

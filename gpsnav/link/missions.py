@@ -268,14 +268,6 @@ def _plan_number(path: str, line: int, field: _Field, value: Any) -> float:
     return float(value)
 
 
-def _plan_object(path: str, parent: Any, key: str, where: str) -> _LinedDict:
-    value = parent.get(key) if isinstance(parent, dict) else None
-    if not isinstance(value, _LinedDict):
-        line = parent.line if isinstance(parent, _LinedDict) else 1
-        raise MissionError(path, f"{where}: missing or not an object", line, where)
-    return value
-
-
 def _plan_int(path: str, item: _LinedDict, where: str, key: str) -> int:
     value = item.get(key)
     if isinstance(value, bool) or not isinstance(value, int):
@@ -294,7 +286,10 @@ def _load_plan(path: str, text: str) -> Mission:
         raise MissionError(
             path, f"fileType {top['fileType']!r} is not 'Plan'", top.line, "fileType"
         )
-    mission = _plan_object(path, top, "mission", "mission")
+    mission = top.get("mission") if isinstance(top, _LinedDict) else None
+    if not isinstance(mission, _LinedDict):
+        line = top.line if isinstance(top, _LinedDict) else 1
+        raise MissionError(path, "mission: missing or not an object", line, "mission")
     raw_items = mission.get("items")
     if not isinstance(raw_items, list):
         raise MissionError(
@@ -441,7 +436,8 @@ def _load_csv(path: str, text: str) -> Mission:
         if not raw.strip() or raw.lstrip().startswith("#"):
             continue
         values = [v.strip() for v in next(csv.reader([raw]))]
-        if columns is None and not targets and not any(_is_number(v) for v in values):
+        words = not any(_is_number(v) for v in values) and any(c.isalpha() for c in raw)
+        if columns is None and not targets and words:
             names = [_CSV_NAMES.get(v.lower()) for v in values]
             bad = [v for v, n in zip(values, names, strict=True) if n is None]
             if bad or len(set(names)) != len(names) or not {"lat", "lon"} <= set(names):
@@ -460,7 +456,9 @@ def _load_csv(path: str, text: str) -> Mission:
         if expected is None or len(values) != len(expected):
             want = len(columns) if columns else "2 or 3"
             raise MissionError(
-                path, f"{len(values)} fields, expected {want} (lat,lon[,alt])", number
+                path,
+                f"{len(values)} comma-separated fields, expected {want} (lat,lon[,alt])",
+                number,
             )
         row = {}
         for name, value in zip(expected, values, strict=True):
