@@ -1,0 +1,348 @@
+"""NMEA 0183 input: RMC sentences → ``Fix``, and a byte-stream reader for serial, UDP, TCP, files.
+
+``parse_rmc`` parses one sentence with pynmea2 and guards its pitfalls (SPEC §4): it reads
+the raw fields itself instead of pynmea2's ``latitude`` (0.0 for an empty hemisphere) and
+``is_valid`` (false for a good fix whose NMEA 4.1 navigational status is V). Every failure
+is an ``NmeaError`` subclass whose ``reason`` is the counter key of ``NmeaStreamReader``:
+
+========================== ======================== =============================================
+class                      reason                   raised when
+========================== ======================== =============================================
+MalformedSentenceError     ``malformed``            not ``$``-framed, pynmea2 cannot split it,
+                                                    or fewer than the 11 fields of NMEA 2.0 RMC
+ChecksumError              ``checksum``             ``*HH`` is not the XOR between ``$`` and ``*``
+MissingChecksumError       ``no-checksum``          no ``*HH`` at all (a ChecksumError)
+NotRmcError                ``not-rmc``              any other sentence type (``$P…`` proprietary)
+MalformedFieldError        ``bad-field``            a field that is not what RMC says it is;
+                                                    ``.field`` names it
+ImpossibleCoordinateError  ``impossible-coordinate`` minutes ≥ 60, latitude > 90 or longitude
+                                                    > 180 (a MalformedFieldError)
+EmptyPositionError         ``empty-position``       a latitude, longitude or hemisphere is empty
+========================== ======================== =============================================
+"""
+
+from __future__ import annotations
+
+import collections
+import functools
+import re
+from collections.abc import Iterable, Iterator
+from datetime import datetime, timezone
+from typing import ClassVar
+
+import pynmea2
+
+from gpsnav.guidance.geodesy import ddmm_to_degrees, wrap360
+from gpsnav.link.fix import KNOT_MPS, Fix
+
+NMEA_MAX_SENTENCE_BYTES = 82
+"""Longest NMEA 0183 sentence (bytes), counting the ``$`` and the CR LF."""
+
+VALID_MODES = frozenset("ADFPR")
+"""RMC mode indicators (NMEA 2.3 field 12) of a measured position: A autonomous, D differential,
+F float RTK, P precise, R RTK fixed. E (dead reckoning), M (manual input) and S (simulator)
+are not measurements of where the vehicle is now, and N is no fix: those fixes are not valid."""
+
+RMC_MODES = VALID_MODES | frozenset("EMNS")
+"""Every RMC mode indicator NMEA 0183 defines; any other letter is a bad field."""
+
+_NUMBER = re.compile(r"(?:\d+(?:\.\d*)?|\.\d+)\Z", re.ASCII)
+_TIME = re.compile(r"(\d\d)(\d\d)(\d\d)(\.\d+)?\Z", re.ASCII)
+_DATE = re.compile(r"(\d\d)(\d\d)(\d\d)\Z", re.ASCII)
+_TEXT = bytes(range(32, 127))
+"""Printable ASCII, the only bytes a sentence may hold between ``$`` and CR LF."""
+
+
+class NmeaError(ValueError):
+    """A sentence that yields no Fix; ``reason`` is its key in ``NmeaStreamReader.counts``."""
+
+    reason: ClassVar[str] = "nmea"
+
+
+class MalformedSentenceError(NmeaError):
+    """Not a ``$``-framed sentence that pynmea2 can split, or too few RMC fields."""
+
+    reason = "malformed"
+
+
+class ChecksumError(NmeaError):
+    """The ``*HH`` checksum does not match the XOR of the characters between ``$`` and ``*``."""
+
+    reason = "checksum"
+
+
+class MissingChecksumError(ChecksumError):
+    """The sentence has no ``*HH`` checksum (pynmea2 accepts that unless ``check=True``)."""
+
+    reason = "no-checksum"
+
+
+class NotRmcError(NmeaError):
+    """A well-framed sentence of another type than RMC."""
+
+    reason = "not-rmc"
+
+
+class MalformedFieldError(NmeaError):
+    """An RMC field that does not hold what NMEA 0183 says; ``field`` names it."""
+
+    reason = "bad-field"
+
+    def __init__(self, field: str, value: str, why: str) -> None:
+        super().__init__(f"RMC {field} {value!r}: {why}")
+        self.field = field
+        self.value = value
+
+
+class ImpossibleCoordinateError(MalformedFieldError):
+    """A latitude or longitude off the earth: minutes ≥ 60, beyond 90° or 180°."""
+
+    reason = "impossible-coordinate"
+
+
+class EmptyPositionError(NmeaError):
+    """A position field is empty; pynmea2 would turn that into 0.0 ("Null Island")."""
+
+    reason = "empty-position"
+
+
+def parse_rmc(sentence: str) -> Fix:
+    """One RMC sentence of any talker (``$GPRMC``, ``$GNRMC``, ``$BDRMC``…) → Fix.
+
+    The checksum is required; leading and trailing white space (CR LF) is ignored.
+    Raises an ``NmeaError`` subclass naming the reason for anything else.
+    """
+    text = sentence.strip()
+    if not text.startswith("$"):
+        raise MalformedSentenceError(f"does not start with '$': {sentence[:20]!r}")
+    if text[3:6] != "RMC" or text[1:2] == "P":
+        raise NotRmcError(f"not an RMC sentence: {text[:6]!r}")
+    return _rmc_fix(text)
+
+
+def _rmc_fix(text: str) -> Fix:
+    """``$ttRMC,…*HH`` (already framed and typed) → Fix, or an NmeaError."""
+    if "*" not in text:
+        raise MissingChecksumError("no '*HH' checksum")
+    try:
+        msg = pynmea2.parse(text, check=True)
+    except pynmea2.ChecksumError as exc:
+        raise ChecksumError(str(exc.args[0][0])) from None
+    except ValueError as exc:  # pynmea2.ParseError and its subclasses
+        raise MalformedSentenceError(f"pynmea2: {exc.args[0][0]}") from None
+    if not isinstance(msg, pynmea2.RMC):
+        raise NotRmcError(f"not an RMC sentence: {type(msg).__name__}")
+    # Raw fields, not pynmea2's attributes: those swallow conversion errors and return the
+    # string, and its latitude/longitude are 0.0 when a hemisphere is empty (SPEC §4).
+    f = msg.data
+    if len(f) < 11:
+        raise MalformedSentenceError(f"RMC has {len(f)} fields, NMEA 0183 2.0 has 11")
+    status = f[1]
+    if status != "A" and status != "V":
+        raise MalformedFieldError("status", status, "expected A (valid) or V (void)")
+    if not (f[2] and f[3] and f[4] and f[5]):
+        raise EmptyPositionError(f"empty position fields: {','.join(f[2:6])!r}")
+    lat_deg = _coordinate("latitude", f[2], f[3], ("N", "S"))
+    lon_deg = _coordinate("longitude", f[4], f[5], ("E", "W"))
+    speed_mps = _number("speed", f[6]) * KNOT_MPS if f[6] else 0.0
+    course_deg = None
+    if f[7]:
+        course_deg = _number("course", f[7])
+        if course_deg > 360.0:
+            raise MalformedFieldError("course", f[7], "beyond 360 degrees")
+        course_deg = wrap360(course_deg)
+    mode = f[11] if len(f) > 11 else ""
+    if mode and mode not in RMC_MODES:
+        raise MalformedFieldError("mode", mode, "not an NMEA 0183 mode indicator")
+    # Zeros are what many receivers send instead of empty fields when they have no fix.
+    valid = (
+        status == "A"
+        and (not mode or mode in VALID_MODES)
+        and not (lat_deg == 0.0 and lon_deg == 0.0)
+    )
+    return Fix(lat_deg, lon_deg, course_deg, speed_mps, _utc(f[0], f[8]), valid)
+
+
+def _number(field: str, value: str) -> float:
+    """An unsigned decimal RMC field → float; MalformedFieldError for anything else."""
+    if _NUMBER.match(value) is None:
+        raise MalformedFieldError(field, value, "not an unsigned decimal number")
+    return float(value)
+
+
+def _coordinate(field: str, value: str, hemisphere: str, hemispheres: tuple[str, str]) -> float:
+    """NMEA ``(D)DDMM.MMMM`` and its hemisphere → signed degrees (eq. 2); S and W negative."""
+    if hemisphere not in hemispheres:
+        raise MalformedFieldError(f"{field} hemisphere", hemisphere, f"expected {hemispheres}")
+    if _NUMBER.match(value) is None:
+        raise MalformedFieldError(field, value, "not a (D)DDMM.MMMM number")
+    try:
+        return ddmm_to_degrees(value, hemisphere)
+    except ValueError as exc:  # the number is well-formed: only its range can be wrong
+        raise ImpossibleCoordinateError(field, value, str(exc)) from None
+
+
+def _utc(time_s: str, date_s: str) -> datetime | None:
+    """RMC ``hhmmss[.ss]`` and ``ddmmyy`` → aware UTC datetime; None when either is empty."""
+    t = _TIME.match(time_s)
+    if time_s and t is None:
+        raise MalformedFieldError("time", time_s, "not hhmmss[.ss]")
+    ymd = _date(date_s) if date_s else None
+    if t is None or ymd is None:
+        return None
+    hour, minute, second, fraction = t.groups()
+    micro = min(round(float(fraction) * 1e6), 999_999) if fraction else 0
+    try:
+        return datetime(*ymd, int(hour), int(minute), int(second), micro, timezone.utc)
+    except ValueError as exc:
+        raise MalformedFieldError("time", time_s, str(exc)) from None
+
+
+@functools.lru_cache(maxsize=16)
+def _date(date_s: str) -> tuple[int, int, int]:
+    """RMC ``ddmmyy`` → (year, month, day); cached, since the date changes once a day.
+
+    Two-digit years 80–99 are 1980–1999 and 00–79 are 2000–2079: GPS time starts in 1980.
+    """
+    d = _DATE.match(date_s)
+    if d is None:
+        raise MalformedFieldError("date", date_s, "not ddmmyy")
+    year = int(d[3])
+    year += 1900 if year >= 80 else 2000
+    ymd = (year, int(d[2]), int(d[1]))
+    try:
+        datetime(*ymd)
+    except ValueError as exc:
+        raise MalformedFieldError("date", date_s, str(exc)) from None
+    return ymd
+
+
+class NmeaStreamReader:
+    """Bytes from a serial port, UDP, TCP or a file → Fixes, counting every line by outcome.
+
+    ``feed`` is incremental: a line split over two calls is joined, and at most one
+    sentence's worth of an unterminated line is kept. Lines end at CR, LF or CR LF; a line
+    is parsed from its last ``$`` (no sentence holds one inside, so junk before it, such as
+    binary UBX or a doubled ``$$``, is dropped and counted in ``resyncs``). Every non-empty
+    line adds one to ``lines`` and to exactly one key of ``counts``: ``fix`` (a valid Fix)
+    or ``void`` (a Fix with valid False; both are returned), ``no-start`` (text without
+    ``$``), ``binary`` (non-text bytes with no ``$``, or in an RMC line), ``too-long``
+    (over ``max_sentence_bytes`` with CR LF), ``not-rmc`` (decided from the sentence type in
+    the bytes, before any checksum), or an ``NmeaError.reason``. It never raises on input.
+    """
+
+    def __init__(self, max_sentence_bytes: int = NMEA_MAX_SENTENCE_BYTES) -> None:
+        self.max_line_bytes = max_sentence_bytes - 2  # the line without its CR LF
+        self.counts: collections.Counter[str] = collections.Counter()
+        self.lines = 0
+        self.resyncs = 0
+        self._pending = b""
+        self._dropped = False  # bytes of the pending line were already dropped...
+        self._dropped_binary = False  # ...and some of them were not text
+
+    def feed(self, data: bytes) -> list[Fix]:
+        """Append received bytes; return the Fixes of the lines they complete, in order."""
+        buf = self._pending + data
+        if not buf:
+            return []
+        lines = buf.splitlines()
+        if buf[-1] in b"\r\n":
+            self._pending = b""
+        else:
+            self._pending = lines.pop()
+        fixes: list[Fix] = []
+        if lines:
+            first = 0
+            if self._dropped:
+                first = 1
+                self._line(lines[0], fixes)
+                self._dropped = self._dropped_binary = False
+            counts = self.counts
+            max_len = self.max_line_bytes
+            for i in range(first, len(lines)):
+                line = lines[i]
+                if not line:
+                    continue
+                if line.rfind(b"$"):  # not exactly one "$", at the start
+                    self._line(line, fixes)
+                    continue
+                self.lines += 1
+                if len(line) > max_len:
+                    counts["too-long"] += 1
+                elif line[3:6] != b"RMC" or line[1] == 80:  # 80 is "P", proprietary
+                    counts["not-rmc"] += 1
+                else:
+                    self._parse(line, fixes)
+        if len(self._pending) > self.max_line_bytes:
+            self._trim()
+        return fixes
+
+    @property
+    def buffered_bytes(self) -> int:
+        """Bytes of the unterminated line kept for the next ``feed``; at most one sentence."""
+        return len(self._pending)
+
+    def flush(self) -> list[Fix]:
+        """End of stream: take an unterminated last line as complete."""
+        if self._pending or self._dropped:
+            return self.feed(b"\n")
+        return []
+
+    def _line(self, line: bytes, fixes: list[Fix]) -> None:
+        """The slow path: a line that does not start with its only ``$``, or after a trim."""
+        self.lines += 1
+        k = line.rfind(b"$")
+        if k < 0:
+            binary = self._dropped_binary or line.translate(None, _TEXT)
+            self.counts["binary" if binary else "no-start"] += 1
+            return
+        if k > 0 or self._dropped:
+            self.resyncs += 1
+            line = line[k:]
+        if len(line) > self.max_line_bytes:
+            self.counts["too-long"] += 1
+        elif line[3:6] != b"RMC" or line[1:2] == b"P":
+            self.counts["not-rmc"] += 1
+        else:
+            self._parse(line, fixes)
+
+    def _parse(self, line: bytes, fixes: list[Fix]) -> None:
+        """An RMC line → a Fix appended to ``fixes``, or its reject counted."""
+        if line.translate(None, _TEXT):
+            self.counts["binary"] += 1
+            return
+        try:
+            fix = _rmc_fix(line.decode("ascii"))
+        except NmeaError as exc:
+            self.counts[exc.reason] += 1
+            return
+        self.counts["fix" if fix.valid else "void"] += 1
+        fixes.append(fix)
+
+    def _trim(self) -> None:
+        """Bound the unterminated line to one sentence, keeping what decides its outcome.
+
+        Only the part from the last ``$`` can become a sentence, and past the length limit
+        it is too long whatever follows; flags remember what was dropped so the line is
+        counted as if it had arrived whole.
+        """
+        pending = self._pending
+        k = pending.rfind(b"$")
+        if k < 0:
+            self._dropped = True
+            self._dropped_binary = self._dropped_binary or bool(pending.translate(None, _TEXT))
+            self._pending = b""
+        else:
+            self._dropped = self._dropped or k > 0
+            self._pending = pending[k : k + self.max_line_bytes + 1]
+
+
+def iter_fixes(chunks: Iterable[bytes], reader: NmeaStreamReader | None = None) -> Iterator[Fix]:
+    """Fixes from an iterable of byte chunks (a file, socket reads), the last line included.
+
+    Pass a ``reader`` to read its ``counts`` afterwards.
+    """
+    reader = NmeaStreamReader() if reader is None else reader
+    for chunk in chunks:
+        yield from reader.feed(chunk)
+    yield from reader.flush()
