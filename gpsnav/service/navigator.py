@@ -1,0 +1,199 @@
+"""The navigator's state over time: which waypoint, who has the servo, what to send.
+
+A small state machine with the clock as a parameter (every input carries ``now_s``), so the
+same code runs on the monotonic clock (``gpsnav run``) and on the simulation's clock
+(``gpsnav sim``). It does no I/O: each input returns the 18 RC_CHANNELS_OVERRIDE values to
+send now, or None. The state is derived from a few facts, in this order of precedence:
+
+    done        the mission is complete (or the pilot took over with resume off)
+    link-lost   no heartbeat for link_timeout_s: send nothing
+    waiting     no valid fix yet: send nothing (the pilot keeps the servo)
+    released    the pilot's switch is up, or the fix has been lost for release_after_s
+    holding     the fix is lost (or too slow / no course): rudder neutral
+    steering    the paper's law drives the rudder
+
+Every change of state is logged with its reason.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from gpsnav.config import Config
+from gpsnav.guidance.law import GuidanceLaw, Reached, Step
+from gpsnav.guidance.mission import Mission, Waypoint
+from gpsnav.link.fix import Fix
+from gpsnav.pwm.duty import NEUTRAL_BYTE
+from gpsnav.pwm.override import manual_override, override_values
+
+log = logging.getLogger("gpsnav.service")
+
+Values = tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Transition:
+    """One change of state: when (s, service clock), from, to, and why."""
+
+    time_s: float
+    old: str
+    new: str
+    reason: str
+
+
+class Navigator:
+    """Fixes, heartbeats and pilot channels in; override values out (see module doc)."""
+
+    def __init__(
+        self,
+        config: Config,
+        mission: Mission,
+        start: Waypoint | None = None,
+        on_transition: Callable[[Transition], None] | None = None,
+    ) -> None:
+        self.config = config
+        self.mission = mission
+        self.law = GuidanceLaw(mission.waypoints, config.guidance, start=start)
+        self.state = "link-lost"
+        self.reason = "no heartbeat yet"
+        self.transitions: list[Transition] = []
+        self.last_step: Step | None = None
+        self.steer_us = config.servo.trim_us
+        self._on_transition = on_transition
+        self._channels = (config.channel,) + (
+            (config.throttle_channel,) if config.throttle_channel is not None else ()
+        )
+        self._release = override_values(release=self._channels)
+        self._last_heartbeat_s: float | None = None
+        self._last_fix_s: float | None = None
+        self._fix_lost_s: float | None = None  # when the fix was lost; None while it is good
+        self._fix_lost_why = ""
+        self._manual = False
+        self._stopped_by_pilot = False
+        self._last_sent_s = float("-inf")
+        self._drive = self._drive_values(config.servo.trim_us)
+
+    # --- inputs ------------------------------------------------------------------------
+
+    def on_heartbeat(self, now_s: float) -> Values | None:
+        """The autopilot's heartbeat arrived."""
+        self._last_heartbeat_s = now_s
+        return self._update(now_s)
+
+    def on_fix(self, fix: Fix, now_s: float) -> Values | None:
+        """A GPS report arrived (valid or not). Returns the answer to send at once."""
+        if not fix.valid:
+            if self._fix_lost_s is None and self._last_fix_s is not None:
+                self._fix_lost_s, self._fix_lost_why = now_s, "fix lost (receiver reports no fix)"
+            return self._update(now_s, answer=True)
+        self._last_fix_s = now_s
+        self._fix_lost_s = None
+        if self._may_steer():
+            step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, now_s)
+            self.last_step = step
+            for r in step.reached:
+                self._log_reached(r)
+            duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
+            self.steer_us = self.config.servo.byte_to_us(duty)
+            self._drive = self._drive_values(self.steer_us)
+        return self._update(now_s, answer=True)
+
+    def on_rc_channels(self, switch_us: int, now_s: float) -> Values | None:
+        """The pilot's receiver channels arrived; ``switch_us`` is the takeover switch (µs)."""
+        manual = manual_override(switch_us, self.config.switch_threshold_us)
+        if manual and not self.config.resume:
+            self._stopped_by_pilot = True
+        self._manual = manual
+        return self._update(now_s)
+
+    def tick(self, now_s: float) -> Values | None:
+        """Timers: GPS and link timeouts, neutral → release, the steady refresh."""
+        return self._update(now_s)
+
+    def release_values(self) -> Values:
+        """The override values that give every channel we drive back to the pilot."""
+        return self._release
+
+    # --- state ---------------------------------------------------------------------------
+
+    @property
+    def done(self) -> bool:
+        """True when the navigator has nothing more to do (mission complete or stopped)."""
+        return self.state == "done"
+
+    def _may_steer(self) -> bool:
+        return not (self._manual or self.law.done or self._stopped_by_pilot)
+
+    def _derive(self, now_s: float) -> tuple[str, str]:
+        c = self.config
+        if self.law.done:
+            return "done", "mission complete"
+        if self._stopped_by_pilot:
+            return "done", "pilot took over (resume is off)"
+        hb = self._last_heartbeat_s
+        if hb is None or now_s - hb > c.link_timeout_s:
+            return "link-lost", "no heartbeat yet" if hb is None else (
+                f"no heartbeat for {c.link_timeout_s:g} s"
+            )
+        if self._last_fix_s is None:
+            return "waiting", "waiting for the first valid fix"
+        if self._fix_lost_s is None and now_s - self._last_fix_s > c.gps_timeout_s:
+            self._fix_lost_s = self._last_fix_s + c.gps_timeout_s
+            self._fix_lost_why = f"fix lost (no fix for {c.gps_timeout_s:g} s)"
+        if self._manual:
+            return "released", "pilot took over (switch channel high)"
+        if self._fix_lost_s is not None:
+            if now_s - self._fix_lost_s >= c.release_after_s:
+                return "released", self._fix_lost_why
+            return "holding", self._fix_lost_why
+        step = self.last_step
+        if step is not None and step.status == "slow":
+            return "holding", f"too slow for a course (< {c.guidance.min_speed_mps:g} m/s)"
+        if step is not None and step.status == "no-course":
+            return "holding", "course unknown"
+        return "steering", "navigating"
+
+    def _update(self, now_s: float, answer: bool = False) -> Values | None:
+        state, reason = self._derive(now_s)
+        if (state, reason) != (self.state, self.reason):
+            t = Transition(now_s, self.state, state, reason)
+            self.transitions.append(t)
+            log.info("%.2f s: %s → %s: %s", now_s, self.state, state, reason)
+            if self._on_transition is not None:
+                self._on_transition(t)
+            entering = state != self.state
+            self.state, self.reason = state, reason
+            if state in ("released", "done") and entering:
+                return self._sent(now_s, self._release)
+        if state in ("steering", "holding"):
+            if state == "holding" and self.steer_us != self.config.servo.trim_us:
+                self.steer_us = self.config.servo.trim_us
+                self._drive = self._drive_values(self.steer_us)
+            if answer or now_s - self._last_sent_s >= self.config.refresh_period_s:
+                return self._sent(now_s, self._drive)
+        elif state == "released" and answer:
+            return self._sent(now_s, self._release)
+        return None
+
+    def _sent(self, now_s: float, values: Values) -> Values:
+        self._last_sent_s = now_s
+        return values
+
+    def _drive_values(self, steer_us: int) -> Values:
+        c = self.config
+        pwm = {c.channel: steer_us}
+        if c.throttle_channel is not None and c.throttle_pwm_us is not None:
+            pwm[c.throttle_channel] = c.throttle_pwm_us
+        return override_values(pwm)
+
+    def _log_reached(self, r: Reached) -> None:
+        log.info(
+            "%.2f s: waypoint %d reached (%s) at %.7f, %.7f",
+            r.time_s,
+            r.index,
+            r.how,
+            r.lat_deg,
+            r.lon_deg,
+        )
