@@ -67,8 +67,9 @@ REANCHOR_M = 200.0
 THROTTLE_DEAD_ZONE_US = 30
 """Throttle dead zone either side of trim (µs), ArduPilot's RC3_DZ default (eq. 2)."""
 
-GRAVITY_MPS2 = 9.80665
-"""Standard gravity (m/s²), for the coordinated-turn bank angle φ = atan(v ω / g)."""
+PWM_RANGE_US = (500, 2500)
+"""Pulses (µs) a servo can be given; outside it (0 = released, 65535 = unchanged, both
+MAVLink override sentinels the endpoint must resolve) ``step`` refuses the input."""
 
 _DEFAULT_SERVO = ServoChannel()  # 1100/1500/1900 µs, ArduPilot's defaults
 _NORMALS_BLOCK = 256  # standard normals drawn from the Generator at a time (speed only)
@@ -388,6 +389,9 @@ class VehicleModel:
         """Advance the physics by dt_s (s) with these servo outputs (µs)."""
         if not (math.isfinite(dt_s) and dt_s >= 0.0):
             raise ValueError(f"dt_s must be finite and >= 0, got {dt_s!r}")
+        for pwm_us in (steer_pwm_us, throttle_pwm_us):
+            if not PWM_RANGE_US[0] <= pwm_us <= PWM_RANGE_US[1]:
+                raise ValueError(f"servo pulse {pwm_us!r} µs outside {PWM_RANGE_US} µs")
         if dt_s == 0.0:
             return self.state
         p = self.profile

@@ -101,8 +101,12 @@ def test_steady_turn_radius_matches_closed_form(name: str, steer_us: int) -> Non
     d = (steer_us - 1500) / 400.0  # default channel: 400 µs either side of trim
     omega = model.state.yaw_rate_dps
     points = run(model, 360.0 / abs(omega) * 1.25, steer_us, 1900)
-    _, _, radius = fit_circle(points)
+    cx, cy, radius = fit_circle(points)
     assert radius == pytest.approx(v / math.radians(abs(omega)), rel=0.02)
+    # position and heading agree: the heading is the circle's tangent (right turn: radial + 90°)
+    radial_deg = math.degrees(math.atan2(points[-1, 0] - cx, points[-1, 1] - cy))
+    tangent_deg = radial_deg + math.copysign(90.0, d)
+    assert wrap180(model.state.heading_deg - tangent_deg) == pytest.approx(0.0, abs=0.01)
     if p.bicycle:
         assert p.wheelbase_m is not None and p.max_steer_deg is not None
         closed = p.wheelbase_m / math.tan(math.radians(abs(d) * p.max_steer_deg))
@@ -418,6 +422,12 @@ def test_model_time_is_exact_and_bad_input_is_refused() -> None:
         rover.step(-0.01, TRIM_US, TRIM_US)
     with pytest.raises(ValueError):
         rover.step(math.nan, TRIM_US, TRIM_US)
+    for sentinel_us in (0, 65535):  # MAVLink override values, not pulses
+        with pytest.raises(ValueError, match="servo pulse"):
+            rover.step(0.02, sentinel_us, TRIM_US)
+        with pytest.raises(ValueError, match="servo pulse"):
+            rover.step(0.02, TRIM_US, sentinel_us)
+    assert rover.state.time_s == 100.0  # refused steps did not advance
     with pytest.raises(ValueError):
         dataclasses.replace(PROFILES["rover"], max_yaw_rate_dps=30.0)  # two turn models
     with pytest.raises(ValueError):
