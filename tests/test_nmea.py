@@ -232,7 +232,7 @@ def test_rejects(line: str, error: type[NmeaError]) -> None:
 
 
 def test_reasons_are_distinct_and_fields_are_named() -> None:
-    classes = [
+    classes: list[type[NmeaError]] = [
         MalformedSentenceError, ChecksumError, MissingChecksumError, NotRmcError,
         MalformedFieldError, ImpossibleCoordinateError, EmptyPositionError,
     ]  # fmt: skip

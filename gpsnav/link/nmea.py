@@ -3,22 +3,17 @@
 ``parse_rmc`` parses one sentence with pynmea2 and guards its pitfalls (SPEC §4): it reads
 the raw fields itself instead of pynmea2's ``latitude`` (0.0 for an empty hemisphere) and
 ``is_valid`` (false for a good fix whose NMEA 4.1 navigational status is V). Every failure
-is an ``NmeaError`` subclass whose ``reason`` is the counter key of ``NmeaStreamReader``:
+is an ``NmeaError`` subclass whose ``reason`` is its counter key in ``NmeaStreamReader``:
 
-========================== ======================== =============================================
-class                      reason                   raised when
-========================== ======================== =============================================
-MalformedSentenceError     ``malformed``            not ``$``-framed, pynmea2 cannot split it,
-                                                    or fewer than the 11 fields of NMEA 2.0 RMC
-ChecksumError              ``checksum``             ``*HH`` is not the XOR between ``$`` and ``*``
-MissingChecksumError       ``no-checksum``          no ``*HH`` at all (a ChecksumError)
-NotRmcError                ``not-rmc``              any other sentence type (``$P…`` proprietary)
-MalformedFieldError        ``bad-field``            a field that is not what RMC says it is;
-                                                    ``.field`` names it
-ImpossibleCoordinateError  ``impossible-coordinate`` minutes ≥ 60, latitude > 90 or longitude
-                                                    > 180 (a MalformedFieldError)
-EmptyPositionError         ``empty-position``       a latitude, longitude or hemisphere is empty
-========================== ======================== =============================================
+- ``MalformedSentenceError`` "malformed": not ``$``-framed, pynmea2 cannot split it, or
+  fewer than the 11 fields of NMEA 2.0 RMC.
+- ``ChecksumError`` "checksum": ``*HH`` is not the XOR of the characters between ``$``
+  and ``*``; its subclass ``MissingChecksumError`` "no-checksum": there is no ``*HH``.
+- ``NotRmcError`` "not-rmc": another sentence type (``$P…`` proprietary included).
+- ``MalformedFieldError`` "bad-field": a field that is not what RMC says (``.field``
+  names it); its subclass ``ImpossibleCoordinateError`` "impossible-coordinate": minutes
+  ≥ 60, latitude > 90° or longitude > 180°.
+- ``EmptyPositionError`` "empty-position": a latitude, longitude or hemisphere is empty.
 """
 
 from __future__ import annotations
@@ -110,6 +105,9 @@ def parse_rmc(sentence: str) -> Fix:
     """One RMC sentence of any talker (``$GPRMC``, ``$GNRMC``, ``$BDRMC``…) → Fix.
 
     The checksum is required; leading and trailing white space (CR LF) is ignored.
+    ``valid`` is status A and a mode indicator, when sent, in ``VALID_MODES`` and a position
+    other than exactly 0,0 (the zeros some receivers send without a fix); the NMEA 4.1
+    navigational status is ignored. An empty speed is 0 m/s, an empty course None.
     Raises an ``NmeaError`` subclass naming the reason for anything else.
     """
     text = sentence.strip()
