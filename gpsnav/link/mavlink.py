@@ -1,0 +1,780 @@
+"""MAVLink 2 link over any pymavlink connection string, driven by the asyncio event loop.
+
+pymavlink opens the connection (``udpin:``, ``udpout:``, ``udp:``, ``tcp:``, ``tcpin:``, a
+serial device or pty path) and does the framing, CRC and signing. The link owns the file
+descriptor: the loop calls it when bytes are readable, it reads them in one system call, parses
+every packet and calls ``on_message(msg, arrival_s)`` for each good one, synchronously, so a
+service can answer a fix before the callback returns. Sends go straight to the socket or port.
+
+pymavlink's own reconnect (``autoreconnect``) sleeps and connects in the caller's thread and
+its ``tcpin`` never notices a client that closed, so the link does that itself: on a read or
+send error or end of stream it closes, backs off and reopens, reporting ``on_state(up, reason)``.
+UDP has no connection to lose: silence there is found by the service from missing heartbeats.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import hashlib
+import logging
+import math
+import os
+import re
+import socket
+import struct
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Any, Literal, TypeAlias
+
+# MAVLink 2 framing (signing, RC channels 9-18): must be set before mavutil is imported.
+os.environ["MAVLINK20"] = "1"
+
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
+
+from gpsnav.link.tlog import TlogWriter  # noqa: E402
+
+DIALECT = "ardupilotmega"
+mavutil.set_dialect(DIALECT)  # mavutil's default here is "all"; ArduPilot speaks this one
+
+log = logging.getLogger(__name__)
+
+Message: TypeAlias = Any
+"""A pymavlink ``MAVLink_message`` (pymavlink ships no type information)."""
+OnMessage = Callable[[Message, float], None]
+OnState = Callable[[bool, str], None]
+
+DEFAULT_SOURCE_SYSTEM = 255
+"""Our system id: ArduPilot takes overrides only from SYSID_MYGCS, 255 by default (SPEC §3)."""
+DEFAULT_SOURCE_COMPONENT = 190
+"""Our component id: MAV_COMP_ID_MISSIONPLANNER, what a ground station uses."""
+DEFAULT_BAUD = 57600
+"""Serial rate (bit/s) when none is given: MAVProxy's and ArduPilot's telemetry default."""
+RECONNECT_MIN_S = 0.5
+"""First wait (s) before reopening a dropped link; doubled after each failed attempt."""
+RECONNECT_MAX_S = 5.0
+"""Longest wait (s) between reopen attempts."""
+HEARTBEAT_RATE_HZ = 1.0
+"""Our own HEARTBEAT rate (Hz): lets a udpout peer learn our address; 0 disables it."""
+HEARTBEAT_TIMEOUT_S = 10.0
+"""Default wait (s) for the vehicle's first heartbeat."""
+COMMAND_ACK_TIMEOUT_S = 1.0
+"""Wait (s) for one COMMAND_ACK before the command is resent."""
+PARAM_TIMEOUT_S = 3.0
+"""Total wait (s) for a PARAM_VALUE, over all attempts."""
+OUT_BUFFER_MAX_BYTES = 16 * 1024
+"""Bytes a stream link may queue while the peer is not reading; more are dropped (counted)."""
+READ_CHUNK_BYTES = 65536
+"""Most bytes taken from a stream in one read: far more than a wakeup's worth of MAVLink."""
+DATAGRAMS_PER_WAKEUP = 64
+"""Most UDP datagrams read in one wakeup before the loop gets to run other callbacks."""
+OVERRIDE_CHANNELS = 18
+"""RC_CHANNELS_OVERRIDE carries 18 channels in MAVLink 2."""
+
+NON_VEHICLE_TYPES = frozenset(
+    {
+        mavlink2.MAV_TYPE_GCS,
+        mavlink2.MAV_TYPE_ONBOARD_CONTROLLER,
+        mavlink2.MAV_TYPE_GIMBAL,
+        mavlink2.MAV_TYPE_ADSB,
+    }
+)
+"""Heartbeat types that are not the vehicle (ground stations, companions, gimbals, ADS-B)."""
+
+STREAM_OF_MESSAGE = {
+    mavlink2.MAVLINK_MSG_ID_SYS_STATUS: mavlink2.MAV_DATA_STREAM_EXTENDED_STATUS,
+    mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT: mavlink2.MAV_DATA_STREAM_EXTENDED_STATUS,
+    mavlink2.MAVLINK_MSG_ID_RC_CHANNELS: mavlink2.MAV_DATA_STREAM_RC_CHANNELS,
+    mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_RAW: mavlink2.MAV_DATA_STREAM_RC_CHANNELS,
+    mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: mavlink2.MAV_DATA_STREAM_RC_CHANNELS,
+    mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: mavlink2.MAV_DATA_STREAM_POSITION,
+    mavlink2.MAVLINK_MSG_ID_ATTITUDE: mavlink2.MAV_DATA_STREAM_EXTRA1,
+    mavlink2.MAVLINK_MSG_ID_VFR_HUD: mavlink2.MAV_DATA_STREAM_EXTRA2,
+}
+"""REQUEST_DATA_STREAM group that carries a message in ArduPilot (others: MAV_DATA_STREAM_ALL)."""
+
+_OVERRIDE_FIELDS = tuple(f"chan{i}_raw" for i in range(1, OVERRIDE_CHANNELS + 1))
+_SIGNING_EPOCH_S = 1420070400  # signing timestamps count 10 µs units from 2015-01-01 UTC
+_HEX_KEY = re.compile(r"[0-9a-fA-F]{64}")
+
+
+class LinkError(Exception):
+    """The link cannot be opened, or a request on it failed."""
+
+
+class LinkTimeout(LinkError):
+    """Nothing answered within the given time."""
+
+
+@dataclass(frozen=True, slots=True)
+class Heartbeat:
+    """Who the vehicle is, from its HEARTBEAT: ids, MAV_TYPE, MAV_AUTOPILOT and mode fields."""
+
+    system: int
+    component: int
+    mav_type: int
+    autopilot: int
+    base_mode: int
+    custom_mode: int
+
+
+def signing_key_from_arg(text: str) -> bytes:
+    """32-byte signing key from 64 hex digits, ``@FILE`` (hex text or 32 raw bytes) or a passphrase.
+
+    A passphrase is hashed with SHA-256, as MAVProxy's ``signing setup PASSPHRASE`` does, so the
+    same words give the same key in both.
+    """
+    if text.startswith("@"):
+        path = Path(text[1:])
+        try:
+            data = path.read_bytes()
+        except OSError as e:
+            raise ValueError(f"cannot read signing key file {path}: {e.strerror}") from e
+        stripped = data.strip()
+        if _HEX_KEY.fullmatch(stripped.decode("ascii", errors="replace")):
+            return bytes.fromhex(stripped.decode("ascii"))
+        if len(data) == 32:
+            return data
+        raise ValueError(
+            f"signing key file {path}: expected 64 hex digits or 32 raw bytes,"
+            f" got {len(data)} bytes"
+        )
+    if _HEX_KEY.fullmatch(text):
+        return bytes.fromhex(text)
+    if not text:
+        raise ValueError("empty signing key")
+    return hashlib.sha256(text.encode("utf-8")).digest()
+
+
+def _allow_unsigned(mav: Any, msg_id: int) -> bool:
+    """pymavlink hook when signing is on but unsigned input is allowed: accept everything."""
+    return True
+
+
+class MavlinkLink:
+    """One MAVLink connection read and written from the asyncio event loop.
+
+    ``on_message(msg, arrival_s)`` is called for every good message, ``arrival_s`` being
+    ``clock()`` when its bytes were read. ``on_state(up, reason)`` is called on every change
+    of ``up``. ``counts`` tallies received/sent messages and every kind of rejected input.
+    """
+
+    def __init__(
+        self,
+        url: str,
+        *,
+        on_message: OnMessage | None = None,
+        on_state: OnState | None = None,
+        baud: int = DEFAULT_BAUD,
+        source_system: int = DEFAULT_SOURCE_SYSTEM,
+        source_component: int = DEFAULT_SOURCE_COMPONENT,
+        signing_key: bytes | None = None,
+        require_signed: bool = False,
+        signing_link_id: int = 0,
+        tlog_path: str | os.PathLike[str] | None = None,
+        heartbeat_rate_hz: float = HEARTBEAT_RATE_HZ,
+        clock: Callable[[], float] = time.monotonic,
+        reconnect_min_s: float = RECONNECT_MIN_S,
+        reconnect_max_s: float = RECONNECT_MAX_S,
+    ) -> None:
+        """Configure the link; nothing is opened until ``start()``."""
+        if signing_key is not None and len(signing_key) != 32:
+            raise ValueError(f"a MAVLink 2 signing key is 32 bytes, got {len(signing_key)}")
+        if require_signed and signing_key is None:
+            raise ValueError("require_signed needs a signing key")
+        for name, value in (
+            ("source_system", source_system),
+            ("source_component", source_component),
+        ):
+            if not 1 <= value <= 255:
+                raise ValueError(f"{name} must be 1..255, got {value}")
+        self.url = url
+        self.source_system = source_system
+        self.source_component = source_component
+        self.on_message = on_message
+        self.on_state = on_state
+        self.counts: Counter[str] = Counter()
+        self.up = False
+        self.state_reason = "not started"
+        self.vehicle: Heartbeat | None = None
+        self._baud = baud
+        self._signing_key = signing_key
+        self._require_signed = require_signed
+        self._signing_link_id = signing_link_id
+        self._sign_timestamp = 0
+        self._tlog_path = tlog_path
+        self._tlog: TlogWriter | None = None
+        self._heartbeat_period_s = 1.0 / heartbeat_rate_hz if heartbeat_rate_hz > 0 else 0.0
+        self._clock = clock
+        self._reconnect_min_s = reconnect_min_s
+        self._reconnect_max_s = reconnect_max_s
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._conn: Any = None  # a pymavlink mavfile: mavudp, mavtcp, mavtcpin or mavserial
+        self._mav: Any = None  # the pymavlink MAVLink parser/packer of the connection
+        self._fd: int | None = None  # fd being read; None while down or waiting for a client
+        self._listen_fd: int | None = None  # tcpin's listening socket
+        self._datagram = False
+        self._out = bytearray()  # bytes a stream could not take yet, in order
+        self._waiters: dict[str, list[tuple[Callable[[Message], bool] | None, asyncio.Future]]] = {}
+        self._reconnect_task: asyncio.Task[None] | None = None
+        self._heartbeat_handle: asyncio.Handle | None = None
+        self._closing = False
+        self._override = mavlink2.MAVLink_rc_channels_override_message(
+            0, 0, *([0] * OVERRIDE_CHANNELS)
+        )
+        self._heartbeat_msg = mavlink2.MAVLink_heartbeat_message(
+            mavlink2.MAV_TYPE_GCS,
+            mavlink2.MAV_AUTOPILOT_INVALID,
+            0,
+            0,
+            mavlink2.MAV_STATE_ACTIVE,
+            3,
+        )
+
+    # ---- life cycle -------------------------------------------------------------------------
+
+    async def start(self) -> None:
+        """Open the link; raises LinkError if this first open fails. Later drops reconnect."""
+        self._loop = asyncio.get_running_loop()
+        self._closing = False
+        if self._tlog_path is not None and self._tlog is None:
+            self._tlog = TlogWriter(self._tlog_path)
+        await self._open()
+        if self._heartbeat_period_s > 0:
+            self._heartbeat_handle = self._loop.call_soon(self._send_heartbeat)
+
+    def close(self) -> None:
+        """Stop reading, cancel pending requests, close the connection and flush the tlog."""
+        self._closing = True
+        if self._heartbeat_handle is not None:
+            self._heartbeat_handle.cancel()
+            self._heartbeat_handle = None
+        if self._reconnect_task is not None:
+            self._reconnect_task.cancel()
+            self._reconnect_task = None
+        for entries in self._waiters.values():
+            for _, fut in entries:
+                if not fut.done():
+                    fut.set_exception(LinkError(f"link {self.url} closed"))
+        if self._out and self._fd is not None:
+            with contextlib.suppress(OSError):
+                os.write(self._fd, self._out)
+        self._detach()
+        self._set_state(False, "closed")
+        if self._tlog is not None:
+            self._tlog.close()
+            self._tlog = None
+
+    async def __aenter__(self) -> MavlinkLink:
+        await self.start()
+        return self
+
+    async def __aexit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    @property
+    def local_address(self) -> tuple[str, int] | None:
+        """(host, port) our socket is bound to (tcpin: the listening one); None if not a socket."""
+        conn = self._conn
+        sock = getattr(conn, "listen", None) or getattr(conn, "port", None)
+        if isinstance(sock, socket.socket):
+            host, port = sock.getsockname()[:2]
+            return host, port
+        return None
+
+    def _connect_blocking(self) -> Any:
+        """Open the pymavlink connection (runs in a worker thread: connect/open may block)."""
+        try:
+            conn = mavutil.mavlink_connection(
+                self.url,
+                baud=self._baud,
+                source_system=self.source_system,
+                source_component=self.source_component,
+                autoreconnect=False,
+                retries=0,
+            )
+        except Exception as e:  # pymavlink raises OSError, SerialException, ValueError...
+            raise LinkError(f"cannot open MAVLink connection {self.url!r}: {e}") from e
+        live = (
+            mavutil.mavudp,
+            mavutil.mavmcast,
+            mavutil.mavtcp,
+            mavutil.mavtcpin,
+            mavutil.mavserial,
+        )
+        if not isinstance(conn, live):
+            with contextlib.suppress(Exception):
+                conn.close()
+            raise LinkError(
+                f"{self.url!r} is not a live link (pymavlink opened it as {type(conn).__name__}):"
+                " give udpin:/udpout:/tcp:/tcpin:HOST:PORT or a serial device"
+            )
+        return conn
+
+    async def _open(self) -> None:
+        assert self._loop is not None
+        fut = self._loop.run_in_executor(None, self._connect_blocking)
+        try:
+            conn = await asyncio.shield(fut)
+        except asyncio.CancelledError:
+            # closed while opening: close what the worker thread opens once it is done
+            fut.add_done_callback(lambda f: f.exception() or f.result().close())
+            raise
+        if self._closing:
+            conn.close()
+            return
+        self._attach(conn)
+
+    def _attach(self, conn: Any) -> None:
+        assert self._loop is not None
+        self._conn = conn
+        self._setup_parser(conn)
+        if isinstance(conn, mavutil.mavtcpin):
+            self._datagram = False
+            self._listen_fd = conn.listen.fileno()
+            self._loop.add_reader(self._listen_fd, self._on_accept)
+            self.state_reason = f"listening on {self.url}"
+            return
+        self._datagram = isinstance(conn, mavutil.mavudp | mavutil.mavmcast)
+        self._fd = conn.port.fileno()
+        os.set_blocking(self._fd, False)
+        reader = self._on_readable_datagram if self._datagram else self._on_readable_stream
+        self._loop.add_reader(self._fd, reader)
+        self._set_state(True, f"opened {self.url}")
+
+    def _setup_parser(self, conn: Any) -> None:
+        """Fresh parser on ``conn`` with our ids and signing; keeps signing time monotonic."""
+        mav = mavlink2.MAVLink(
+            conn, srcSystem=self.source_system, srcComponent=self.source_component
+        )
+        mav.robust_parsing = True  # junk and bad CRCs come back as BAD_DATA, never raise
+        conn.mav = mav
+        if self._signing_key is not None:
+            now = int((time.time() - _SIGNING_EPOCH_S) * 100_000)
+            conn.setup_signing(
+                self._signing_key,
+                sign_outgoing=True,
+                allow_unsigned_callback=None if self._require_signed else _allow_unsigned,
+                initial_timestamp=max(now, self._sign_timestamp + 1),
+                link_id=self._signing_link_id,
+            )
+        self._mav = mav
+
+    def _detach(self) -> None:
+        """Forget the connection: stop watching its fds and close it."""
+        loop, conn = self._loop, self._conn
+        if loop is not None:
+            for fd in (self._fd, self._listen_fd):
+                if fd is not None:
+                    loop.remove_reader(fd)
+                    loop.remove_writer(fd)
+        if self._mav is not None:
+            self._sign_timestamp = max(self._sign_timestamp, self._mav.signing.timestamp)
+        if conn is not None:
+            with contextlib.suppress(Exception):
+                conn.close()
+        self._conn = self._mav = None
+        self._fd = self._listen_fd = None
+        self._out.clear()
+
+    def _lost(self, reason: str) -> None:
+        """The connection failed: tcpin goes back to listening, others close and reopen."""
+        if isinstance(self._conn, mavutil.mavtcpin) and not self._closing:
+            self._drop_client(reason)
+            return
+        self._detach()
+        self._set_state(False, reason)
+        task = self._reconnect_task
+        if not self._closing and self._loop is not None and (task is None or task.done()):
+            self._reconnect_task = self._loop.create_task(self._reconnect())
+
+    async def _reconnect(self) -> None:
+        delay_s = self._reconnect_min_s
+        while not self._closing:
+            await asyncio.sleep(delay_s)
+            try:
+                await self._open()
+            except LinkError as e:
+                log.debug("%s; next attempt in %.1f s", e, delay_s)
+                self.state_reason = str(e)
+                delay_s = min(2.0 * delay_s, self._reconnect_max_s)
+            else:
+                self.counts["reconnects"] += 1
+                return
+
+    def _set_state(self, up: bool, reason: str) -> None:
+        self.state_reason = reason
+        if up != self.up:
+            self.up = up
+            if self.on_state is not None:
+                self.on_state(up, reason)
+
+    # ---- tcpin clients ------------------------------------------------------------------------
+
+    def _on_accept(self) -> None:
+        assert self._loop is not None and self._listen_fd is not None
+        conn = self._conn
+        try:
+            sock, addr = conn.listen.accept()
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError:
+            self.counts["accept_errors"] += 1
+            return
+        sock.setblocking(False)
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        mavutil.set_close_on_exec(sock.fileno())
+        self._loop.remove_reader(self._listen_fd)
+        conn.port, conn.fd = sock, sock.fileno()
+        self._setup_parser(conn)  # no half packet left over from a previous client
+        self._fd = sock.fileno()
+        self._loop.add_reader(self._fd, self._on_readable_stream)
+        self._set_state(True, f"client {addr[0]}:{addr[1]} connected to {self.url}")
+        if self._heartbeat_period_s > 0:
+            self.send(self._heartbeat_msg)  # introduce ourselves now, not at the next beat
+
+    def _drop_client(self, reason: str) -> None:
+        assert self._loop is not None and self._listen_fd is not None
+        conn = self._conn
+        if self._fd is not None:
+            self._loop.remove_reader(self._fd)
+            self._loop.remove_writer(self._fd)
+        with contextlib.suppress(OSError):
+            conn.port.close()
+        conn.port, conn.fd = None, self._listen_fd
+        self._fd = None
+        self._out.clear()
+        self._loop.add_reader(self._listen_fd, self._on_accept)
+        self._set_state(False, reason)
+
+    # ---- receive path -------------------------------------------------------------------------
+
+    def _on_readable_stream(self) -> None:
+        arrival_s = self._clock()
+        try:
+            data = os.read(self._fd, READ_CHUNK_BYTES)  # type: ignore[arg-type]
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError as e:
+            self._lost(f"read failed on {self.url}: {e.strerror or e}")
+            return
+        if not data:
+            self._lost(f"{self.url} closed by the other end")
+            return
+        self._parse(data, arrival_s)
+
+    def _on_readable_datagram(self) -> None:
+        arrival_s = self._clock()
+        recv = self._conn.recv  # mavudp.recv: one datagram, "" when none; remembers the sender
+        for _ in range(DATAGRAMS_PER_WAKEUP):
+            try:
+                data = recv()
+            except OSError:
+                self.counts["recv_errors"] += 1
+                return
+            if not data:
+                return
+            self._parse(data, arrival_s)
+            if self._conn is None:
+                return
+
+    def _parse(self, data: bytes, arrival_s: float) -> None:
+        mav = self._mav
+        assert mav is not None
+        msg = mav.parse_char(data)
+        while msg is not None:
+            self._dispatch(msg, arrival_s)
+            if self._mav is not mav:  # the callback closed the link
+                return
+            msg = mav.parse_char(b"")
+
+    def _dispatch(self, msg: Message, arrival_s: float) -> None:
+        if msg.get_msgId() < 0:
+            self._count_rejected(msg)
+            return
+        self.counts["received"] += 1
+        if self._tlog is not None:
+            self._tlog.write(msg.get_msgbuf())
+        if self.on_message is not None:
+            try:
+                self.on_message(msg, arrival_s)
+            except Exception:
+                self.counts["callback_errors"] += 1
+                log.exception("on_message failed on %s", msg.get_type())
+        if self._waiters:
+            entries = self._waiters.get(msg.get_type())
+            if entries:
+                for predicate, fut in entries:
+                    if not fut.done() and (predicate is None or predicate(msg)):
+                        fut.set_result(msg)
+
+    def _count_rejected(self, msg: Message) -> None:
+        """Tally a BAD_DATA or unknown message by why it was refused."""
+        if msg.get_msgId() == mavlink2.MAVLINK_MSG_ID_UNKNOWN:
+            self.counts["unknown_msg"] += 1
+            return
+        reason = getattr(msg, "reason", "")
+        data = msg.get_msgbuf()
+        if reason == "Bad prefix":
+            self.counts["junk_bytes"] += len(data)
+        elif "CRC" in reason:
+            self.counts["bad_crc"] += 1
+        elif "signature" in reason:
+            signed = len(data) > 2 and data[0] == 253 and data[2] & mavlink2.MAVLINK_IFLAG_SIGNED
+            self.counts["bad_signature" if signed else "unsigned"] += 1
+        else:
+            self.counts["bad_data"] += 1
+
+    # ---- send path ----------------------------------------------------------------------------
+
+    def send(self, msg: Message) -> bool:
+        """Pack (sign) and send ``msg`` now; False (counted, never raised) if it could not go."""
+        mav = self._mav
+        if mav is None:
+            self.counts["send_dropped"] += 1
+            return False
+        try:
+            buf = msg.pack(mav)
+        except struct.error as e:
+            raise ValueError(f"cannot pack {msg.get_type()}: {e}") from e
+        mav.seq = (mav.seq + 1) & 0xFF
+        return self._write(buf)
+
+    def send_override(
+        self, target_system: int, target_component: int, values: Sequence[int]
+    ) -> bool:
+        """Send RC_CHANNELS_OVERRIDE with 18 values in its own semantics (µs, 0, 65534, 65535)."""
+        if len(values) != OVERRIDE_CHANNELS:
+            raise ValueError(
+                f"RC_CHANNELS_OVERRIDE needs {OVERRIDE_CHANNELS} values, got {len(values)}"
+            )
+        fields = self._override.__dict__  # one reused message: no allocation per override
+        fields["target_system"] = target_system
+        fields["target_component"] = target_component
+        fields.update(zip(_OVERRIDE_FIELDS, values, strict=True))
+        return self.send(self._override)
+
+    def _write(self, buf: bytes) -> bool:
+        if self._datagram:
+            self._conn.write(buf)  # mavudp: to the udpout address or every udpin client seen
+        elif self._fd is None:  # down, or tcpin with no client
+            self.counts["send_dropped"] += 1
+            return False
+        elif self._out:  # keep order behind what is already waiting
+            if len(self._out) + len(buf) > OUT_BUFFER_MAX_BYTES:
+                self.counts["send_dropped"] += 1
+                return False
+            self._out += buf
+        else:
+            try:
+                n = os.write(self._fd, buf)
+            except (BlockingIOError, InterruptedError):
+                n = 0
+            except OSError as e:
+                self.counts["send_errors"] += 1
+                self._lost(f"send failed on {self.url}: {e.strerror or e}")
+                return False
+            if n < len(buf):
+                self._out += buf[n:]
+                assert self._loop is not None
+                self._loop.add_writer(self._fd, self._on_writable)
+        self.counts["sent"] += 1
+        if self._tlog is not None:
+            self._tlog.write(buf)
+        return True
+
+    def _on_writable(self) -> None:
+        assert self._loop is not None and self._fd is not None
+        try:
+            n = os.write(self._fd, self._out)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError as e:
+            self.counts["send_errors"] += 1
+            self._lost(f"send failed on {self.url}: {e.strerror or e}")
+            return
+        del self._out[:n]
+        if not self._out:
+            self._loop.remove_writer(self._fd)
+
+    def _send_heartbeat(self) -> None:
+        if self._closing or self._loop is None:
+            return
+        if self._mav is not None:
+            self.send(self._heartbeat_msg)
+        self._heartbeat_handle = self._loop.call_later(
+            self._heartbeat_period_s, self._send_heartbeat
+        )
+
+    # ---- requests that wait for an answer -----------------------------------------------------
+
+    async def wait_message(
+        self,
+        msg_type: str,
+        predicate: Callable[[Message], bool] | None = None,
+        timeout_s: float = 1.0,
+        send: Message | None = None,
+    ) -> Message | None:
+        """Next ``msg_type`` message passing ``predicate`` within ``timeout_s`` (None if none).
+
+        ``send`` is sent after the waiter is in place, so a fast answer cannot be missed. The
+        ``on_message`` callback keeps receiving everything meanwhile.
+        """
+        loop = asyncio.get_running_loop()
+        fut: asyncio.Future[Message] = loop.create_future()
+        entry = (predicate, fut)
+        self._waiters.setdefault(msg_type, []).append(entry)
+        try:
+            if send is not None:
+                self.send(send)
+            return await asyncio.wait_for(fut, timeout_s)
+        except asyncio.TimeoutError:
+            return None
+        finally:
+            entries = self._waiters[msg_type]
+            entries.remove(entry)
+            if not entries:
+                del self._waiters[msg_type]
+
+    async def wait_heartbeat(
+        self, timeout_s: float = HEARTBEAT_TIMEOUT_S, system: int | None = None
+    ) -> Heartbeat:
+        """The vehicle's next heartbeat (not a GCS, companion, gimbal, ADS-B or our own).
+
+        Sets ``self.vehicle``, the default target of later requests. Raises LinkTimeout.
+        """
+        ignored = Counter[str]()
+
+        def is_vehicle(msg: Message) -> bool:
+            src = (msg.get_srcSystem(), msg.get_srcComponent())
+            if src == (self.source_system, self.source_component):
+                ignored["our own"] += 1
+            elif msg.type in NON_VEHICLE_TYPES or msg.autopilot == mavlink2.MAV_AUTOPILOT_INVALID:
+                ignored[f"{src[0]}/{src[1]} (type {msg.type})"] += 1
+            elif system is not None and src[0] != system:
+                ignored[f"{src[0]}/{src[1]} (not system {system})"] += 1
+            else:
+                return True
+            return False
+
+        msg = await self.wait_message("HEARTBEAT", is_vehicle, timeout_s)
+        if msg is None:
+            seen = ", ".join(f"{k} x{n}" for k, n in ignored.items()) or "none"
+            raise LinkTimeout(
+                f"no vehicle heartbeat on {self.url} within {timeout_s:g} s"
+                f" (link {'up' if self.up else 'down'}: {self.state_reason};"
+                f" {self.counts['received']} messages received,"
+                f" {self._rejected_total()} rejected; heartbeats ignored: {seen})."
+                " Check the connection string and that the autopilot sends to this address."
+            )
+        self.vehicle = Heartbeat(
+            system=msg.get_srcSystem(),
+            component=msg.get_srcComponent(),
+            mav_type=msg.type,
+            autopilot=msg.autopilot,
+            base_mode=msg.base_mode,
+            custom_mode=msg.custom_mode,
+        )
+        return self.vehicle
+
+    def _rejected_total(self) -> int:
+        keys = ("bad_crc", "bad_data", "unsigned", "bad_signature", "unknown_msg")
+        return sum(self.counts[k] for k in keys)
+
+    def _target(self, target_system: int | None, target_component: int | None) -> tuple[int, int]:
+        if target_system is None:
+            if self.vehicle is None:
+                raise LinkError("no target: call wait_heartbeat() first or pass target_system")
+            target_system = self.vehicle.system
+        if target_component is None:
+            vehicle = self.vehicle
+            on_vehicle = vehicle is not None and vehicle.system == target_system
+            target_component = vehicle.component if on_vehicle else mavlink2.MAV_COMP_ID_AUTOPILOT1  # type: ignore[union-attr]
+        return target_system, target_component
+
+    async def request_message_interval(
+        self,
+        msg_id: int,
+        rate_hz: float,
+        *,
+        target_system: int | None = None,
+        target_component: int | None = None,
+        ack_timeout_s: float = COMMAND_ACK_TIMEOUT_S,
+        attempts: int = 2,
+    ) -> Literal["interval", "data_stream"]:
+        """Ask for ``msg_id`` at ``rate_hz`` (0 stops it) with SET_MESSAGE_INTERVAL.
+
+        Returns "interval" when the vehicle acknowledged it; when the ack says no or never
+        comes, falls back to REQUEST_DATA_STREAM for the group that carries the message
+        (which has no ack) and returns "data_stream".
+        """
+        ts, tc = self._target(target_system, target_component)
+        mav = mavlink2
+        # interval in µs: 1e6 / rate; -1 disables the message (MAV_CMD_SET_MESSAGE_INTERVAL)
+        interval_us = 1e6 / rate_hz if rate_hz > 0 else -1.0
+
+        def is_ack(msg: Message) -> bool:
+            return msg.command == mav.MAV_CMD_SET_MESSAGE_INTERVAL and msg.get_srcSystem() == ts
+
+        for attempt in range(attempts):
+            cmd = mav.MAVLink_command_long_message(
+                ts,
+                tc,
+                mav.MAV_CMD_SET_MESSAGE_INTERVAL,
+                attempt,
+                msg_id,
+                interval_us,
+                0,
+                0,
+                0,
+                0,
+                0,
+            )
+            ack = await self.wait_message("COMMAND_ACK", is_ack, ack_timeout_s, send=cmd)
+            if ack is None:
+                continue
+            if ack.result == mav.MAV_RESULT_ACCEPTED:
+                return "interval"
+            log.info("SET_MESSAGE_INTERVAL for message %d refused (result %d)", msg_id, ack.result)
+            break
+        stream_id = STREAM_OF_MESSAGE.get(msg_id, mav.MAV_DATA_STREAM_ALL)
+        rate = max(1, math.ceil(rate_hz)) if rate_hz > 0 else 0
+        self.send(
+            mav.MAVLink_request_data_stream_message(ts, tc, stream_id, rate, 1 if rate else 0)
+        )
+        return "data_stream"
+
+    async def read_param(
+        self,
+        name: str,
+        timeout_s: float = PARAM_TIMEOUT_S,
+        *,
+        target_system: int | None = None,
+        target_component: int | None = None,
+        attempts: int = 3,
+    ) -> float | None:
+        """Value of parameter ``name`` via PARAM_REQUEST_READ, asked up to ``attempts`` times
+        within ``timeout_s`` in all; None when the vehicle never answers."""
+        ts, tc = self._target(target_system, target_component)
+        request = mavlink2.MAVLink_param_request_read_message(ts, tc, name.encode("ascii"), -1)
+
+        def is_param(msg: Message) -> bool:
+            return msg.param_id == name and msg.get_srcSystem() == ts
+
+        for _ in range(attempts):
+            msg = await self.wait_message(
+                "PARAM_VALUE", is_param, timeout_s / attempts, send=request
+            )
+            if msg is not None:
+                return float(msg.param_value)
+        return None
