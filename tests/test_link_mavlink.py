@@ -586,3 +586,30 @@ def test_signing_key_from_arg(tmp_path: Path) -> None:
         signing_key_from_arg(f"@{tmp_path / 'missing'}")
     with pytest.raises(ValueError, match="empty"):
         signing_key_from_arg("")
+
+
+def test_concurrent_interval_requests_get_their_own_answers() -> None:
+    async def main() -> None:
+        link, peer = await open_pair("udpin")
+        rc_channels = mavlink2.MAVLINK_MSG_ID_RC_CHANNELS
+
+        def autopilot(msg: Any) -> None:  # accepts RC_CHANNELS, refuses everything else
+            if msg.get_type() == "COMMAND_LONG":
+                ok = msg.param1 == rc_channels
+                result = mavlink2.MAV_RESULT_ACCEPTED if ok else mavlink2.MAV_RESULT_DENIED
+                peer.conn.mav.command_ack_send(msg.command, result, 0, 0, 255, 190)
+
+        peer.handlers.append(autopilot)
+        try:
+            peer.beat()
+            await link.wait_heartbeat(timeout_s=3.0)
+            how = await asyncio.gather(
+                link.request_message_interval(rc_channels, 10.0, ack_timeout_s=0.5),
+                link.request_message_interval(mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT, 5.0),
+            )
+            assert how == ["interval", "data_stream"]
+        finally:
+            link.close()
+            peer.close()
+
+    run(main())

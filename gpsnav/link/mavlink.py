@@ -178,7 +178,7 @@ class MavlinkLink:
         signing_link_id: int = 0,
         tlog_path: str | os.PathLike[str] | None = None,
         heartbeat_rate_hz: float = HEARTBEAT_RATE_HZ,
-        clock: Callable[[], float] = time.monotonic,
+        clock: Callable[[], float] = time.perf_counter,
         reconnect_min_s: float = RECONNECT_MIN_S,
         reconnect_max_s: float = RECONNECT_MAX_S,
     ) -> None:
@@ -224,6 +224,9 @@ class MavlinkLink:
         self._reconnect_task: asyncio.Task[None] | None = None
         self._heartbeat_handle: asyncio.Handle | None = None
         self._closing = False
+        # COMMAND_ACK names only the command, not its parameters: one SET_MESSAGE_INTERVAL
+        # at a time, so an ack cannot answer the wrong request
+        self._interval_lock = asyncio.Lock()
         self._override = mavlink2.MAVLink_rc_channels_override_message(
             0, 0, *([0] * OVERRIDE_CHANNELS)
         )
@@ -726,27 +729,18 @@ class MavlinkLink:
         def is_ack(msg: Message) -> bool:
             return msg.command == mav.MAV_CMD_SET_MESSAGE_INTERVAL and msg.get_srcSystem() == ts
 
-        for attempt in range(attempts):
-            cmd = mav.MAVLink_command_long_message(
-                ts,
-                tc,
-                mav.MAV_CMD_SET_MESSAGE_INTERVAL,
-                attempt,
-                msg_id,
-                interval_us,
-                0,
-                0,
-                0,
-                0,
-                0,
-            )
-            ack = await self.wait_message("COMMAND_ACK", is_ack, ack_timeout_s, send=cmd)
-            if ack is None:
-                continue
-            if ack.result == mav.MAV_RESULT_ACCEPTED:
-                return "interval"
-            log.info("SET_MESSAGE_INTERVAL for message %d refused (result %d)", msg_id, ack.result)
-            break
+        command = mav.MAV_CMD_SET_MESSAGE_INTERVAL
+        async with self._interval_lock:
+            for attempt in range(attempts):
+                params = (msg_id, interval_us, 0, 0, 0, 0, 0)
+                cmd = mav.MAVLink_command_long_message(ts, tc, command, attempt, *params)
+                ack = await self.wait_message("COMMAND_ACK", is_ack, ack_timeout_s, send=cmd)
+                if ack is None:
+                    continue
+                if ack.result == mav.MAV_RESULT_ACCEPTED:
+                    return "interval"
+                log.info("SET_MESSAGE_INTERVAL %d refused (MAV_RESULT %d)", msg_id, ack.result)
+                break
         stream_id = STREAM_OF_MESSAGE.get(msg_id, mav.MAV_DATA_STREAM_ALL)
         rate = max(1, math.ceil(rate_hz)) if rate_hz > 0 else 0
         self.send(
