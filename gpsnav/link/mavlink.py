@@ -247,7 +247,11 @@ class MavlinkLink:
         self._closing = False
         if self._tlog_path is not None and self._tlog is None:
             self._tlog = TlogWriter(self._tlog_path)
-        await self._open()
+        try:
+            await self._open()
+        except BaseException:
+            self.close()
+            raise
         if self._heartbeat_period_s > 0:
             self._heartbeat_handle = self._loop.call_soon(self._send_heartbeat)
 
