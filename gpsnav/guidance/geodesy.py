@@ -51,6 +51,8 @@ def wrap180(deg: float) -> float:
     ``fmod`` is exact, and both corrections are exact by Sterbenz's lemma, so the
     result is idempotent: ``wrap180(wrap180(x)) == wrap180(x)``.
     """
+    if -180.0 < deg <= 180.0:
+        return deg  # already wrapped (fmod would return it unchanged): most calls, fast
     r = math.fmod(deg, 360.0)
     if r <= -180.0:
         r += 360.0

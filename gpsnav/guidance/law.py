@@ -30,7 +30,7 @@ from gpsnav.guidance.geodesy import (
     heading_error_deg,
 )
 from gpsnav.guidance.mission import Waypoint
-from gpsnav.guidance.reach import in_reach_box, passed_waypoint
+from gpsnav.guidance.reach import along_leg_m, in_reach_box, leg_vector_m
 from gpsnav.pwm.duty import DEFAULT_GAIN, DEFAULT_LIMIT, NEUTRAL_BYTE, duty_byte
 
 ReachArea = Literal["circle", "box"]
@@ -128,6 +128,7 @@ class GuidanceLaw:
             (start.lat_deg, start.lon_deg) if start is not None else None
         )
         self._turn_sign = 0.0
+        self._leg: tuple[float, float, float] | None = None  # leg_vector_m of the active leg
 
     @property
     def done(self) -> bool:
@@ -147,7 +148,7 @@ class GuidanceLaw:
         if self._leg_start is None:
             self._leg_start = (lat_deg, lon_deg)  # the first leg starts where the vehicle is
         reached, dist = self._advance(lat_deg, lon_deg, time_s)
-        if self.done:
+        if self.index >= len(self.waypoints):  # done (inlined: this runs once per fix)
             return Step("done", None, None, None, None, 0.0, NEUTRAL_BYTE, reached)
 
         wp = self.waypoints[self.index]
@@ -175,10 +176,11 @@ class GuidanceLaw:
         Returns them and the distance (m) to the target left active (0 when done).
         """
         p = self.params
-        out: list[Reached] = []
+        waypoints = self.waypoints
+        out: tuple[Reached, ...] = ()
         dist = 0.0
-        while not self.done:
-            wp = self.waypoints[self.index]
+        while self.index < len(waypoints):
+            wp = waypoints[self.index]
             dist = distance_m(lat, lon, wp.lat_deg, wp.lon_deg)
             if p.reach_area == "circle":
                 inside = dist < p.reach_radius_m
@@ -187,22 +189,23 @@ class GuidanceLaw:
             how: ReachHow
             if inside:
                 how = "area"
-            elif (
-                p.reach_by_passing
-                and self._leg_start is not None
-                and passed_waypoint(
-                    self._leg_start[0], self._leg_start[1], wp.lat_deg, wp.lon_deg, lat, lon
-                )
-            ):
+            elif p.reach_by_passing and self._leg_start is not None:
+                # the leg's vector is the same for every fix of the leg: computed once
+                if self._leg is None:
+                    start_lat, start_lon = self._leg_start
+                    self._leg = leg_vector_m(start_lat, start_lon, wp.lat_deg, wp.lon_deg)
+                if not along_leg_m(self._leg, wp.lat_deg, wp.lon_deg, lat, lon) > 0.0:
+                    break  # not past the target (written so that NaN is not past either)
                 how = "passed"
             else:
                 break
-            out.append(Reached(self.index, how, time_s, lat, lon))
+            reached = Reached(self.index, how, time_s, lat, lon)
+            out += (reached,)
+            self.reached.append(reached)
             self._leg_start = (wp.lat_deg, wp.lon_deg)
+            self._leg = None
             self.index += 1
-        if out:
-            self.reached.extend(out)
-        return tuple(out), dist
+        return out, dist
 
     @property
     def leg_start(self) -> tuple[float, float] | None:

@@ -31,6 +31,29 @@ def in_reach_circle(
     return distance_m(lat, lon, target_lat, target_lon) < radius_m
 
 
+def leg_vector_m(
+    from_lat: float, from_lon: float, target_lat: float, target_lon: float
+) -> tuple[float, float, float]:
+    """(east_m, north_m, length_m) of the leg's start seen from its target (enu_offset_m).
+
+    Constant along a leg, so the law computes it once per leg instead of once per fix.
+    """
+    leg_e, leg_n = enu_offset_m(target_lat, target_lon, from_lat, from_lon)
+    return leg_e, leg_n, (leg_e * leg_e + leg_n * leg_n) ** 0.5
+
+
+def along_leg_m(
+    leg: tuple[float, float, float], target_lat: float, target_lon: float, lat: float, lon: float
+) -> float:
+    """along_track_m for a leg given by its ``leg_vector_m`` (m past the target, + = past)."""
+    leg_e, leg_n, leg_len = leg
+    if leg_len == 0.0:
+        return 0.0
+    pos_e, pos_n = enu_offset_m(target_lat, target_lon, lat, lon)
+    # leg_e/leg_n point from the target back to the leg's start: past the target is negative
+    return -(pos_e * leg_e + pos_n * leg_n) / leg_len
+
+
 def along_track_m(
     from_lat: float, from_lon: float, target_lat: float, target_lon: float, lat: float, lon: float
 ) -> float:
@@ -39,21 +62,15 @@ def along_track_m(
     Negative before the line through the target perpendicular to the leg, positive after.
     Local flat earth around the target (enu_offset_m); 0 for a leg of zero length.
     """
-    leg_e, leg_n = enu_offset_m(target_lat, target_lon, from_lat, from_lon)
-    leg_len = (leg_e * leg_e + leg_n * leg_n) ** 0.5
-    if leg_len == 0.0:
-        return 0.0
-    pos_e, pos_n = enu_offset_m(target_lat, target_lon, lat, lon)
-    # leg_e/leg_n point from the target back to the leg's start: past the target is negative
-    return -(pos_e * leg_e + pos_n * leg_n) / leg_len
+    leg = leg_vector_m(from_lat, from_lon, target_lat, target_lon)
+    return along_leg_m(leg, target_lat, target_lon, lat, lon)
 
 
 def cross_track_m(
     from_lat: float, from_lon: float, target_lat: float, target_lon: float, lat: float, lon: float
 ) -> float:
     """Signed distance (m) of a point from the leg's line; positive right of the leg."""
-    leg_e, leg_n = enu_offset_m(target_lat, target_lon, from_lat, from_lon)
-    leg_len = (leg_e * leg_e + leg_n * leg_n) ** 0.5
+    leg_e, leg_n, leg_len = leg_vector_m(from_lat, from_lon, target_lat, target_lon)
     pos_e, pos_n = enu_offset_m(target_lat, target_lon, lat, lon)
     if leg_len == 0.0:
         return (pos_e * pos_e + pos_n * pos_n) ** 0.5
