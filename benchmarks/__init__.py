@@ -1,0 +1,1 @@
+"""gpsnav speed benchmarks: each module prints one JSON object; `python -m benchmarks` runs all."""
