@@ -21,6 +21,8 @@ class Clock(Protocol):
 
     def observe(self, msg: Any) -> None: ...
 
+    def idle(self) -> bool: ...
+
 
 class MonotonicClock:
     """Wall time (s) from ``time.monotonic``; ignores messages."""
@@ -31,11 +33,15 @@ class MonotonicClock:
     def observe(self, msg: Any) -> None:
         return None
 
+    def idle(self) -> bool:
+        """Always: timers must run off the wall clock between messages."""
+        return True
+
 
 class VehicleClock:
     """Vehicle time since boot (s), made monotonic across reboots, extrapolated in silence."""
 
-    def __init__(self, idle_speedup: float = 1.0, idle_after_s: float = 0.25) -> None:
+    def __init__(self, idle_speedup: float = 1.0, idle_after_s: float = 2.0) -> None:
         self.idle_speedup = idle_speedup
         """Simulated seconds per wall second while the vehicle sends nothing."""
         self.idle_after_s = idle_after_s
@@ -61,6 +67,11 @@ class VehicleClock:
         self._vehicle_s = raw_s + self._offset_s
         self._wall_at_last = time.monotonic()
         self._now_s = max(self._now_s, self._vehicle_s)
+
+    def idle(self) -> bool:
+        """True when the vehicle has been silent long enough for the clock to extrapolate;
+        until then every message advances it and wall-clock timers have nothing to add."""
+        return time.monotonic() - self._wall_at_last > self.idle_after_s
 
     def now(self) -> float:
         """Simulated seconds: the vehicle's last time, or beyond it after a silence."""

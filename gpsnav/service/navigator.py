@@ -52,6 +52,7 @@ class Navigator:
         mission: Mission,
         start: Waypoint | None = None,
         on_transition: Callable[[Transition], None] | None = None,
+        refresh_between_fixes: bool = True,
     ) -> None:
         self.config = config
         self.mission = mission
@@ -62,6 +63,9 @@ class Navigator:
         self.last_step: Step | None = None
         self.steer_us = config.servo.trim_us
         self._on_transition = on_transition
+        # Lock-step simulation: the answer to each fix is the refresh; a refresh of the old
+        # command sent between fixes could be taken by the vehicle as the next fix's answer.
+        self._refresh_between_fixes = refresh_between_fixes
         self._channels = (config.channel,) + (
             (config.throttle_channel,) if config.throttle_channel is not None else ()
         )
@@ -171,7 +175,13 @@ class Navigator:
             if state == "holding" and self.steer_us != self.config.servo.trim_us:
                 self.steer_us = self.config.servo.trim_us
                 self._drive = self._drive_values(self.steer_us)
-            if answer or now_s - self._last_sent_s >= self.config.refresh_period_s:
+            due = now_s - self._last_sent_s >= self.config.refresh_period_s
+            if due and not self._refresh_between_fixes:
+                # only while fixes have stopped coming (they are the refresh otherwise)
+                due = (
+                    self._last_fix_s is None or now_s - self._last_fix_s > self.config.gps_timeout_s
+                )
+            if answer or due:
                 return self._sent(now_s, self._drive)
         elif state == "released" and answer:
             return self._sent(now_s, self._release)

@@ -59,6 +59,8 @@ class RunRecord:
     """True positions (time_s, lat_deg, lon_deg), e.g. GLOBAL_POSITION_INT."""
     xtrack_m: list[float] = field(default_factory=list)
     latencies_s: list[float] = field(default_factory=list)
+    commands: list[tuple[float, int]] = field(default_factory=list)
+    """Rudder commands (time_s, duty byte) while steering."""
     fixes: int = 0
     overrides_sent: int = 0
     steering_reversals: int = 0
@@ -72,8 +74,9 @@ class RunRecord:
         if leg is not None:
             self.xtrack_m.append(cross_track_m(leg[0], leg[1], leg[2], leg[3], lat, lon))
 
-    def command(self, duty: int) -> None:
-        """A rudder command: counts sign changes of the deflection (reversals)."""
+    def command(self, time_s: float, duty: int) -> None:
+        """A rudder command: kept, and sign changes of the deflection counted (reversals)."""
+        self.commands.append((time_s, duty))
         side = (duty > NEUTRAL_BYTE) - (duty < NEUTRAL_BYTE)
         if side != 0:
             if self._last_side != 0 and side != self._last_side:

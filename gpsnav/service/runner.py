@@ -1,0 +1,303 @@
+"""The asyncio service: connect, wait for the vehicle, stream GPS, steer, release.
+
+Reads as the task it does (as MAVSDK's examples): open the link, wait for the autopilot's
+heartbeat, ask for GPS_RAW_INT and RC_CHANNELS, check that the autopilot will accept our
+overrides, then answer every fix with an override and refresh it at a steady rate until the
+mission is complete or we are told to stop — and always hand the servo back on the way out.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import signal
+import time
+from collections.abc import Awaitable, Callable
+from pathlib import Path
+from typing import IO, Any
+
+from gpsnav.config import Config
+from gpsnav.guidance.mission import Mission, Waypoint
+from gpsnav.link.fix import Fix
+from gpsnav.link.gps import fix_from_gps_raw_int
+from gpsnav.link.mavlink import MavlinkLink, signing_key_from_arg
+from gpsnav.service.clock import Clock, MonotonicClock
+from gpsnav.service.navigator import Navigator, Transition, Values
+from gpsnav.service.records import RunRecord, TelemetryCsv
+
+log = logging.getLogger("gpsnav.service")
+
+GPS_RAW_INT_ID = 24
+RC_CHANNELS_ID = 65
+GPS_REQUEST_RATE_HZ = 5.0
+"""GPS_RAW_INT rate asked of the autopilot (Hz): a typical receiver's update rate."""
+
+Progress = Callable[["Service", float], None]
+
+
+class Service:
+    """One navigation run against one autopilot link (and optionally an NMEA receiver)."""
+
+    def __init__(
+        self,
+        config: Config,
+        mission: Mission,
+        *,
+        clock: Clock | None = None,
+        start: Waypoint | None = None,
+        progress: Progress | None = None,
+        tick_period_s: float | None = None,
+        lockstep: bool = False,
+    ) -> None:
+        self.config = config
+        self.mission = mission
+        self.clock: Clock = clock or MonotonicClock()
+        self.start = start or mission.home
+        self.nav = Navigator(
+            config,
+            mission,
+            start=self.start,
+            on_transition=self._on_transition,
+            refresh_between_fixes=not lockstep,
+        )
+        self.record = RunRecord()
+        self.progress = progress
+        self.link: MavlinkLink | None = None
+        self.target: tuple[int, int] | None = None
+        self.events: list[dict[str, Any]] = []
+        self.nmea_counts: dict[str, int] = {}
+        self._tick_period_s = tick_period_s or min(0.05, config.refresh_period_s / 2)
+        self._telemetry: TelemetryCsv | None = None
+        self._telemetry_file: IO[str] | None = None
+        self._stop = asyncio.Event()
+        self._stop_reason = ""
+        self._ever_sent = False
+
+    # --- the task --------------------------------------------------------------------------
+
+    async def run(
+        self, on_listening: Callable[[], Awaitable[None]] | None = None
+    ) -> dict[str, Any]:
+        """Navigate until the mission is complete or a stop is asked; returns the summary.
+
+        ``on_listening`` is awaited once the link is open, before waiting for the vehicle
+        (``gpsnav sim`` starts the vehicle there, so the vehicle's first fix is heard).
+        """
+        c = self.config
+        key = signing_key_from_arg(c.signing_key) if c.signing_key else None
+        self.link = MavlinkLink(
+            c.connect, on_message=self._on_message, on_state=self._on_link_state, baud=c.baud,
+            source_system=c.source_system, source_component=c.source_component,
+            signing_key=key, require_signed=c.require_signed, tlog_path=c.tlog,
+            clock=time.perf_counter,
+        )  # fmt: skip
+        if c.telemetry_csv:
+            # open for the whole run; closed in _release_and_close
+            self._telemetry_file = Path(c.telemetry_csv).open("w", newline="", encoding="utf-8")  # noqa: SIM115
+            self._telemetry = TelemetryCsv(self._telemetry_file)
+        self._install_signal_handlers()
+        nmea = None
+        try:
+            await self.link.start()
+            if on_listening is not None:
+                await on_listening()
+            log.info("waiting for a vehicle heartbeat on %s", c.connect)
+            hb = await self.link.wait_heartbeat(c.heartbeat_timeout_s)
+            self.target = self.target or (hb.system, hb.component)
+            log.info(
+                "vehicle %d/%d: MAV_TYPE %d, autopilot %d",
+                hb.system,
+                hb.component,
+                hb.mav_type,
+                hb.autopilot,
+            )
+            if c.nmea:
+                from gpsnav.link.sources import open_nmea_source
+
+                nmea = await open_nmea_source(c.nmea, self._on_nmea_fix, baud=c.nmea_baud)
+            await self._configure_vehicle()
+            ticker = asyncio.create_task(self._ticker())
+            try:
+                await self._stop.wait()
+            finally:
+                ticker.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await ticker
+        finally:
+            await self._release_and_close(nmea)
+        return self.summary()
+
+    def stop(self, reason: str) -> None:
+        """Ask the run to end (releases the servo on the way out)."""
+        if not self._stop.is_set():
+            self._stop_reason = reason
+            log.info("stopping: %s", reason)
+            self._stop.set()
+
+    async def _configure_vehicle(self) -> None:
+        """Ask for the streams we need and check the autopilot will accept our overrides."""
+        assert self.link is not None
+        c = self.config
+        requests = [self.link.request_message_interval(RC_CHANNELS_ID, c.rate_hz)]
+        if not c.nmea:
+            requests.append(self.link.request_message_interval(GPS_RAW_INT_ID, GPS_REQUEST_RATE_HZ))
+        how = await asyncio.gather(*requests)
+        log.info("streams requested (%s)", ", ".join(how))
+        gcs = await asyncio.gather(
+            self.link.read_param("SYSID_MYGCS", 2.0), self.link.read_param("MAV_GCS_SYSID", 2.0)
+        )
+        for name, value in zip(("SYSID_MYGCS", "MAV_GCS_SYSID"), gcs, strict=True):
+            if value is not None and int(value) != c.source_system:
+                log.warning(
+                    "the vehicle's %s is %d but gpsnav sends as system %d: ArduPilot "
+                    "will ignore the overrides (set %s=%d or --sysid %d)",
+                    name,
+                    int(value),
+                    c.source_system,
+                    name,
+                    c.source_system,
+                    int(value),
+                )
+
+    async def _ticker(self) -> None:
+        """Run the navigator's timers between messages: refresh, timeouts."""
+        while True:
+            await asyncio.sleep(self._tick_period_s)
+            if not self.clock.idle():
+                continue  # the vehicle's messages drive the clock and the timers
+            self._send(self.nav.tick(self.clock.now()))
+            if self.nav.done:
+                self.stop(self.nav.reason)
+
+    async def _release_and_close(self, nmea: Any) -> None:
+        """Hand every driven channel back (several times), then close everything."""
+        link = self.link
+        if link is not None and self.target is not None and self._ever_sent:
+            values = self.nav.release_values()
+            for i in range(self.config.release_repeats):
+                if i:
+                    await asyncio.sleep(self.config.release_spacing_s)
+                self._send(values)
+            log.info("override released (%d times)", self.config.release_repeats)
+        if nmea is not None:
+            self.nmea_counts = dict(nmea.counts)
+            nmea.close()
+        if link is not None:
+            link.close()
+        if self._telemetry_file is not None:
+            self._telemetry_file.close()
+        self._remove_signal_handlers()
+
+    # --- inputs ----------------------------------------------------------------------------
+
+    def _on_message(self, msg: Any, arrival_s: float) -> None:
+        if self.target is None:
+            if not _is_vehicle_heartbeat(msg):
+                return
+            # adopt the vehicle at its first heartbeat, so its first fix is answered too
+            self.target = (msg.get_srcSystem(), msg.get_srcComponent())
+        if msg.get_srcSystem() != self.target[0]:
+            return
+        self.clock.observe(msg)
+        now = self.clock.now()
+        kind = msg.get_type()
+        out: Values | None
+        if kind == "GPS_RAW_INT" and not self.config.nmea:
+            self._on_fix(fix_from_gps_raw_int(msg), now, arrival_s)
+            return
+        if kind == "HEARTBEAT":
+            out = self.nav.on_heartbeat(now) if msg.get_srcComponent() == self.target[1] else None
+        elif kind == "RC_CHANNELS":
+            out = self.nav.on_rc_channels(
+                getattr(msg, f"chan{self.config.switch_channel}_raw"), now
+            )
+        else:
+            if kind == "GLOBAL_POSITION_INT":
+                self.record.position(now, msg.lat * 1e-7, msg.lon * 1e-7, self._leg())
+            out = self.nav.tick(now)
+        self._send(out)
+
+    def _on_nmea_fix(self, fix: Fix, arrival_s: float) -> None:
+        self._on_fix(fix, self.clock.now(), arrival_s)
+
+    def _on_fix(self, fix: Fix, now: float, arrival_s: float) -> None:
+        nav = self.nav
+        out = nav.on_fix(fix, now)
+        if out is not None:
+            self._send(out)
+            self.record.latencies_s.append(time.perf_counter() - arrival_s)
+        rec = self.record
+        rec.fixes += 1
+        step = nav.last_step if fix.valid else None
+        if step is not None and nav.state == "steering":
+            rec.command(now, step.duty)
+        if self._telemetry is not None:
+            self._telemetry.row(now, fix, step, nav.steer_us, nav.state)
+        if self.progress is not None:
+            self.progress(self, now)
+        if nav.done:
+            self.stop(nav.reason)
+
+    def _on_transition(self, t: Transition) -> None:
+        self.events.append(
+            {"time_s": round(t.time_s, 3), "from": t.old, "to": t.new, "reason": t.reason}
+        )
+
+    def _on_link_state(self, up: bool, reason: str) -> None:
+        log.warning("link %s: %s", "up" if up else "down", reason)
+
+    # --- outputs ---------------------------------------------------------------------------
+
+    def _send(self, values: Values | None) -> None:
+        if values is None or self.link is None or self.target is None:
+            return
+        if self.link.send_override(self.target[0], self.target[1], values):
+            self.record.overrides_sent += 1
+            self._ever_sent = True
+
+    def _leg(self) -> tuple[float, float, float, float] | None:
+        law = self.nav.law
+        if law.done or law.leg_start is None:
+            return None
+        wp = law.waypoints[law.index]
+        return (law.leg_start[0], law.leg_start[1], wp.lat_deg, wp.lon_deg)
+
+    # --- signals and summary ---------------------------------------------------------------
+
+    def _install_signal_handlers(self) -> None:
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+                loop.add_signal_handler(sig, self.stop, f"signal {signal.Signals(sig).name}")
+
+    def _remove_signal_handlers(self) -> None:
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+                loop.remove_signal_handler(sig)
+
+    def summary(self) -> dict[str, Any]:
+        """The run's summary (the ``--json`` fields that do not depend on the simulator)."""
+        law = self.nav.law
+        start = self.start
+        out: dict[str, Any] = {"mission": self.mission.name}
+        out.update(
+            self.record.summary(law.reached, len(law.waypoints), self.mission.ideal_length_m(start))
+        )
+        out["stopped_because"] = self._stop_reason or self.nav.reason
+        out["events"] = self.events
+        if self.nmea_counts:
+            out["nmea_counts"] = self.nmea_counts
+        return out
+
+
+def _is_vehicle_heartbeat(msg: Any) -> bool:
+    """A HEARTBEAT from an autopilot (not a GCS, companion computer or other peripheral)."""
+    from gpsnav.link.mavlink import NON_VEHICLE_TYPES, mavlink2
+
+    return (
+        msg.get_type() == "HEARTBEAT"
+        and msg.type not in NON_VEHICLE_TYPES
+        and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
+    )

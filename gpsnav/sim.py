@@ -1,0 +1,251 @@
+"""``gpsnav sim``: fly a mission against the bundled fake vehicle, in its own process.
+
+The vehicle is started as ``python -m fake_vehicle`` and talks to the navigator over real
+UDP on 127.0.0.1, exactly as ``gpsnav run`` talks to an autopilot; the service runs on the
+vehicle's clock, lock-step by default, so a run is deterministic and as fast as the link
+allows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import importlib.resources
+import logging
+import re
+import socket
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from gpsnav.config import Config
+from gpsnav.guidance.mission import Mission, Waypoint
+from gpsnav.link.missions import load_mission
+from gpsnav.service.clock import VehicleClock
+from gpsnav.service.runner import Service
+
+log = logging.getLogger("gpsnav.sim")
+
+LOCKSTEP_IDLE_SPEEDUP = 50.0
+"""Simulated seconds per wall second the lock-step vehicle runs at while nothing is answered."""
+VEHICLE_READY_TIMEOUT_S = 20.0
+"""How long to wait for the vehicle process to say it is ready (wall s)."""
+PROGRESS_EVERY_S = 30.0
+"""Simulated seconds between progress lines."""
+
+
+def bundled_mission_path() -> Path:
+    """The example mission shipped in the package (a loop around Khartoum)."""
+    return Path(str(importlib.resources.files("gpsnav") / "data" / "khartoum.waypoints"))
+
+
+def parse_home(text: str) -> tuple[float, float, float, float]:
+    """``LAT,LON[,ALT[,HDG]]`` (deg, deg, m, deg) → a tuple; ValueError names the problem."""
+    parts = [p.strip() for p in text.split(",")]
+    if not 2 <= len(parts) <= 4:
+        raise ValueError(f"--home {text!r}: expected LAT,LON[,ALT[,HDG]]")
+    try:
+        values = [float(p) for p in parts] + [0.0] * (4 - len(parts))
+    except ValueError:
+        raise ValueError(f"--home {text!r}: not numbers") from None
+    lat, lon, alt, hdg = values
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise ValueError(f"--home {text!r}: latitude or longitude out of range")
+    return lat, lon, alt, hdg
+
+
+def _free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class _Progress:
+    """A progress line every PROGRESS_EVERY_S simulated seconds and at each waypoint."""
+
+    def __init__(self, quiet: bool) -> None:
+        self.quiet = quiet
+        self._next_s = 0.0
+        self._reached = 0
+
+    def __call__(self, service: Service, now_s: float) -> None:
+        law = service.nav.law
+        if self.quiet or (now_s < self._next_s and len(law.reached) == self._reached):
+            return
+        self._next_s = now_s + PROGRESS_EVERY_S
+        self._reached = len(law.reached)
+        step = service.nav.last_step
+        dist = f"{step.dist_m:6.1f} m" if step is not None and step.dist_m is not None else "   -"
+        print(
+            f"  t={now_s:7.1f} s  waypoint {min(law.index + 1, len(law.waypoints))}/"
+            f"{len(law.waypoints)}  {dist} to go  {service.nav.state}",
+            file=sys.stderr,
+        )
+
+
+async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
+    """Start the vehicle, run the service against it, stop the vehicle; the summary."""
+    mission_path = Path(args.mission) if args.mission else bundled_mission_path()
+    mission = load_mission(mission_path)
+    if args.home:
+        lat, lon, alt, hdg = parse_home(args.home)
+    elif mission.home is not None:
+        lat, lon, alt, hdg = mission.home.lat_deg, mission.home.lon_deg, mission.home.alt_m, 0.0
+    else:
+        raise ValueError(f"{mission_path}: the mission has no home: give --home LAT,LON")
+    start = Waypoint(lat, lon, alt)
+    port = _free_udp_port()
+    cmd = [sys.executable, "-m", "fake_vehicle", "--out", f"udpout:127.0.0.1:{port}",
+           "--home", f"{lat},{lon},{alt},{hdg}", "--profile", args.profile,
+           "--seed", str(args.seed)]  # fmt: skip
+    if not args.realtime:
+        cmd += ["--lockstep", "--speedup", str(LOCKSTEP_IDLE_SPEEDUP)]
+    if args.wind:
+        cmd += ["--wind", args.wind]
+    if args.gps == "nmea":
+        cmd += ["--nmea-out", "pty"]
+    cmd += args.vehicle_arg
+    if config.signing_key:
+        from gpsnav.link.mavlink import signing_key_from_arg
+
+        cmd += ["--signing-key", signing_key_from_arg(config.signing_key).hex()]
+    config = replace(config, connect=f"udpin:127.0.0.1:{port}")
+    clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
+    procs: list[asyncio.subprocess.Process] = []
+    started: dict[str, str | None] = {}
+
+    async def start_vehicle() -> None:
+        # the service's socket is bound by now, so the vehicle's first fix is heard
+        log.info("starting the fake vehicle: %s", " ".join(cmd))
+        proc = await asyncio.create_subprocess_exec(
+            *cmd, stdout=asyncio.subprocess.PIPE, stdin=asyncio.subprocess.DEVNULL
+        )
+        procs.append(proc)
+        started["nmea"] = await _wait_ready(proc, want_nmea=args.gps == "nmea")
+
+    if args.gps == "nmea":
+        # the pty exists only once the vehicle runs: start it first, then the service
+        # (the vehicle's MAVLink side retries its fix until answered or timed out)
+        await start_vehicle()
+        config = replace(config, nmea=started["nmea"])
+        on_listening = None
+    else:
+        on_listening = start_vehicle
+    service = Service(
+        config,
+        mission,
+        clock=clock,
+        start=start,
+        progress=_Progress(getattr(args, "quiet", False)),
+        lockstep=not args.realtime,
+    )
+    limit = asyncio.get_running_loop().create_task(_time_limit(service, clock, args.time_limit))
+    wall0 = time.perf_counter()
+    try:
+        summary = await service.run(on_listening)
+        wall_s = time.perf_counter() - wall0
+    finally:
+        limit.cancel()
+        for proc in procs:
+            await _stop_vehicle(proc)
+    sim_s = clock.now()
+    summary.update({
+        "mission": str(mission_path.name),
+        "sim_time_s": round(sim_s, 3),
+        "wall_time_s": round(wall_s, 3),
+        "speedup": round(sim_s / wall_s, 1) if wall_s > 0 else None,
+        "profile": args.profile,
+        "seed": args.seed,
+        "gps": args.gps,
+    })  # fmt: skip
+    _print_summary(summary)
+    if args.plot:
+        from gpsnav.plot import plot_run
+
+        plot_run(args.plot, mission, start, service.record)
+    if args.gpx:
+        _write_gpx(args.gpx, service.record.track, mission)
+    return summary
+
+
+async def _wait_ready(proc: asyncio.subprocess.Process, want_nmea: bool) -> str | None:
+    """Read the vehicle's stdout until it says its outputs are ready; the NMEA pty path."""
+    assert proc.stdout is not None
+    nmea_path: str | None = None
+    mavlink_ready = False
+    deadline = time.monotonic() + VEHICLE_READY_TIMEOUT_S
+    while not (mavlink_ready and (nmea_path or not want_nmea)):
+        remaining = deadline - time.monotonic()
+        try:
+            line = await asyncio.wait_for(proc.stdout.readline(), max(0.01, remaining))
+        except asyncio.TimeoutError:
+            raise RuntimeError("the fake vehicle did not become ready in time") from None
+        if not line:
+            raise RuntimeError(f"the fake vehicle exited (status {await proc.wait()})")
+        text = line.decode(errors="replace").strip()
+        log.debug("vehicle: %s", text)
+        if "nmea" in text:
+            m = re.search(r"(/dev/\S+)", text)
+            if m:
+                nmea_path = m.group(1)
+        elif "ready" in text:
+            mavlink_ready = True
+    asyncio.get_running_loop().create_task(_drain(proc))
+    return nmea_path
+
+
+async def _drain(proc: asyncio.subprocess.Process) -> None:
+    """Keep reading the vehicle's stdout so it never blocks on a full pipe."""
+    assert proc.stdout is not None
+    while await proc.stdout.readline():
+        pass
+
+
+async def _time_limit(service: Service, clock: VehicleClock, limit_s: float) -> None:
+    while clock.now() < limit_s:
+        await asyncio.sleep(0.05)
+    service.stop(f"time limit of {limit_s:g} simulated seconds")
+
+
+async def _stop_vehicle(proc: asyncio.subprocess.Process) -> None:
+    if proc.returncode is None:
+        with contextlib.suppress(ProcessLookupError):
+            proc.terminate()
+        try:
+            await asyncio.wait_for(proc.wait(), 5.0)
+        except asyncio.TimeoutError:
+            proc.kill()
+            await proc.wait()
+
+
+def _print_summary(s: dict[str, Any]) -> None:
+    reached = ", ".join(f"{r['index']}:{r['how']}@{r['time_s']:.0f}s" for r in s["reached"])
+    lat = s["latency_ms"]
+    print(
+        f"gpsnav sim: {s['mission']}: {len(s['reached'])}/{s['waypoints']} waypoints "
+        f"({reached}) in {s['sim_time_s']:.1f} s simulated, {s['wall_time_s']:.2f} s wall "
+        f"({s['speedup']}x)\n"
+        f"  path {s['path_length_m']:.0f} m vs {s['ideal_length_m']:.0f} m ideal "
+        f"(ratio {s['path_ratio']}), cross-track rms {s['xtrack_rms_m']} m max "
+        f"{s['xtrack_max_m']} m, {s['steering_reversals']} rudder reversals\n"
+        f"  {s['fixes']} fixes, {s['overrides_sent']} overrides, latency p50 {lat['p50']} ms "
+        f"p99 {lat['p99']} ms; stopped: {s['stopped_because']}",
+        file=sys.stderr,
+    )
+
+
+def _write_gpx(path: str, track: list[tuple[float, float, float]], mission: Mission) -> None:
+    import gpxpy.gpx
+
+    gpx = gpxpy.gpx.GPX()
+    trk = gpxpy.gpx.GPXTrack(name="gpsnav sim")
+    seg = gpxpy.gpx.GPXTrackSegment()
+    seg.points.extend(gpxpy.gpx.GPXTrackPoint(lat, lon) for _, lat, lon in track)
+    trk.segments.append(seg)
+    gpx.tracks.append(trk)
+    for i, wp in enumerate(mission.waypoints):
+        gpx.waypoints.append(gpxpy.gpx.GPXWaypoint(wp.lat_deg, wp.lon_deg, name=f"WP{i}"))
+    Path(path).write_text(gpx.to_xml(), encoding="utf-8")
