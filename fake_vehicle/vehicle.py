@@ -77,7 +77,15 @@ from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
 
 from fake_vehicle.links import Endpoint, Peer, open_endpoint  # noqa: E402
-from fake_vehicle.model import PROFILES, GpsConfig, GpsFix, State, VehicleModel, Wind  # noqa: E402
+from fake_vehicle.model import (  # noqa: E402
+    PROFILES,
+    PWM_RANGE_US,
+    GpsConfig,
+    GpsFix,
+    State,
+    VehicleModel,
+    Wind,
+)
 from fake_vehicle.nmea_out import gga_sentence, rmc_sentence  # noqa: E402
 from gpsnav.guidance.geodesy import destination  # noqa: E402
 from gpsnav.pwm.servo import ServoChannel  # noqa: E402
@@ -91,8 +99,8 @@ LOCKSTEP_DEFAULT_SPEEDUP = 50.0
 DEFAULT_RATES_HZ: dict[str, float] = {
     "HEARTBEAT": 1.0,
     "GLOBAL_POSITION_INT": 10.0,
-    "ATTITUDE": 4.0,
-    "VFR_HUD": 2.0,
+    "ATTITUDE": 2.0,
+    "VFR_HUD": 1.0,
     "SYS_STATUS": 1.0,
     "SYSTEM_TIME": 1.0,
     "RC_CHANNELS": 5.0,
@@ -158,6 +166,8 @@ _SENSORS = (
 _MAX_LAG_S = 0.25
 """Paced mode: a vehicle this far (wall s) behind its schedule re-anchors instead of bursting."""
 _SIGNING_EPOCH_UNIX_S = 1_420_070_400  # 2015-01-01, MAVLink 2 signing timestamps' epoch
+_DATAGRAM_BYTES = 1200
+"""Messages of one step go out together, in writes (UDP datagrams) of at most this size."""
 _UINT16_MAX = 65535
 _RELEASE_HIGH = 65534  # channels 9–18: release
 
@@ -391,11 +401,14 @@ class FakeVehicle:
         self._armed = cfg.armed
         self._mode = 0
         self._streams: list[_Stream] = []
+        self._next_stream_s = 0.0
+        self._outputs_cache: list[int] | None = None
         self._gps_raw_enabled = True
         self._fix_interval_s = 1.0 / cfg.gps.rate_hz
         self._next_fix_s = 0.0
-        # MAVLink: one encoder for everything sent
+        # MAVLink: one encoder for everything sent, packets of a step gathered in _out
         self._mav = mav2.MAVLink(None, cfg.sysid, cfg.compid)
+        self._out = bytearray()
         if cfg.signing_key is not None:
             self._mav.signing.secret_key = cfg.signing_key
             self._mav.signing.link_id = 0
@@ -497,6 +510,7 @@ class FakeVehicle:
             raise ValueError(f"RC channel {channel} outside 1..{NUM_RC}")
         with self._lock:
             self._pilot_us[channel - 1] = int(pwm_us)
+            self._outputs_cache = None
 
     def set_switch(self, pwm_us: int) -> None:
         """Flip the takeover switch channel: > 1500 µs = the pilot takes over."""
@@ -506,6 +520,7 @@ class FakeVehicle:
         """Arm (True) or disarm (False); disarmed outputs sit at trim and the vehicle stops."""
         with self._lock:
             self._armed = bool(armed)
+            self._outputs_cache = None
 
     def set_mode(self, mode: str | int) -> None:
         """Set the ArduPilot mode by name (``"MANUAL"``) or custom_mode number."""
@@ -514,6 +529,7 @@ class FakeVehicle:
             if number not in self._modes:
                 raise ValueError(f"unknown mode {mode!r} for {self.config.profile}")
             self._mode = number
+            self._outputs_cache = None
 
     def inject_fault(self, kind: str, duration_s: float = math.inf, magnitude: float = 0.0) -> None:
         """Start a fault now (see the module docstring); reboot: ``duration_s`` down, default 0."""
@@ -532,7 +548,9 @@ class FakeVehicle:
     def set_param(self, name: str, value: float) -> bool:
         """Set a parameter as PARAM_SET would; False when unknown, read-only or out of range."""
         with self._lock:
-            return self._set_param(name, value)
+            ok = self._set_param(name, value)
+            self._flush()
+            return ok
 
     def snapshot(self) -> Snapshot:
         """A consistent copy of the vehicle's state for tests and tools."""
@@ -618,6 +636,7 @@ class FakeVehicle:
 
         self._rc_cal = [channel("RC", n) for n in range(1, NUM_RC + 1)]
         self._servo_cal = [channel("SERVO", n) for n in range(1, NUM_SERVO + 1)]
+        self._outputs_cache = None
 
     def _set_param(self, name: str, value: float) -> bool:
         if name not in self._params or name in self._param_readonly or not math.isfinite(value):
@@ -634,6 +653,10 @@ class FakeVehicle:
             return False
         if name.endswith("_REVERSED") and value not in (0.0, 1.0):
             return False
+        if name.endswith(("_MIN", "_TRIM", "_MAX")) and not (
+            PWM_RANGE_US[0] <= value <= PWM_RANGE_US[1]
+        ):
+            return False  # not a pulse a servo can be given
         gcs_names = ("SYSID_MYGCS", "MAV_GCS_SYSID")  # one value under both names
         names = gcs_names if name in gcs_names else (name,)
         old = {n: self._params[n] for n in names}
@@ -664,12 +687,14 @@ class FakeVehicle:
     def _live_overrides(self) -> dict[int, tuple[int, int, float]]:
         """Overrides still in force, after RC_OVERRIDE_TIME of vehicle time (lapsed ones go)."""
         timeout = self._override_timeout_s
-        if timeout == 0.0:
+        if timeout == 0.0 and self._overrides:
             self._overrides.clear()
+            self._outputs_cache = None
         elif timeout > 0.0 and self._overrides:
             now = self._t
             for ch in [ch for ch, (_, _, t) in self._overrides.items() if now - t >= timeout]:
                 del self._overrides[ch]
+                self._outputs_cache = None
         return self._overrides
 
     def _input_us(self, ch: int) -> int:
@@ -677,6 +702,12 @@ class FakeVehicle:
         return ov[0] if ov is not None else self._pilot_us[ch - 1]
 
     def _output_us(self, ch: int) -> int:
+        """Servo output (µs) of channel ``ch`` (1..16), cached until an input changes."""
+        if self._outputs_cache is None:
+            self._outputs_cache = [self._compute_output_us(c) for c in range(1, NUM_SERVO + 1)]
+        return self._outputs_cache[ch - 1]
+
+    def _compute_output_us(self, ch: int) -> int:
         """Servo output (µs) of channel ``ch``: RC in (override or pilot) through RCn → SERVOn."""
         servo = self._servo_cal[ch - 1]
         if not self._outputs_live():
@@ -718,7 +749,10 @@ class FakeVehicle:
                     self._free_run = True
                     self.counters["lockstep_timeouts"] += 1
             if self._free_run:
-                self._poll(0.0)
+                # read what came in while running free just before the fix tick, so that only
+                # what arrives after the fix is sent answers it (and at a fixed simulation time)
+                if (self._tick + 1) * dt + 1e-9 >= self._next_fix_s:
+                    self._poll(0.0)
             else:
                 due = self._anchor_wall + (self._tick + 1 - self._anchor_tick) * dt / self._speedup
                 if now < due:
@@ -749,6 +783,7 @@ class FakeVehicle:
             with self._lock:
                 for data, peer in received:
                     self._receive(data, peer)
+                self._flush()
 
     def _step(self) -> None:
         """One physics step of dt, then the faults, streams and GPS fix due at the new time."""
@@ -756,29 +791,41 @@ class FakeVehicle:
         self._t = t = self._tick * self._dt
         while self._scheduled and (self._scheduled[0].start_s or 0.0) <= t + 1e-9:
             self._start_fault(self._scheduled.pop(0))
-        for kind, (end_s, _) in list(self._faults.items()):
-            if end_s <= t + 1e-9:
-                self._end_fault(kind)
-        self._live_overrides()
+        if self._faults:
+            for kind, (end_s, _) in list(self._faults.items()):
+                if end_s <= t + 1e-9:
+                    self._end_fault(kind)
+        if self._overrides:
+            self._live_overrides()
         live = self._outputs_live()
         if live != self._model_armed:
             self._model.armed = self._model_armed = live
         self._state = self._model.step(
             self._dt, self._output_us(self._steer_ch), self._output_us(self._throttle_ch)
         )
-        for stream in self._streams:
-            if t + 1e-9 >= stream.next_s:
-                stream.next_s = max(stream.next_s + stream.interval_s, t + 0.5 * self._dt)
-                stream.send()
+        if t + 1e-9 >= self._next_stream_s:
+            for stream in self._streams:
+                if t + 1e-9 >= stream.next_s:
+                    stream.next_s = self._next_on_grid(stream.interval_s)
+                    stream.send()
+            self._next_stream_s = min(s.next_s for s in self._streams)
         if t + 1e-9 >= self._next_fix_s:
-            self._next_fix_s = max(self._next_fix_s + self._fix_interval_s, t + 0.5 * self._dt)
+            self._next_fix_s = self._next_on_grid(self._fix_interval_s)
             answerable = self._gps_fix()
+            self._flush()
             if self.config.lockstep:
                 if answerable:
                     self._awaiting_since = time.monotonic()
                 elif self._free_run:
                     self._free_run = False
                     self._anchor_wall, self._anchor_tick = time.monotonic(), self._tick
+        if not self._free_run:  # running free, the steps up to the fix go out with it
+            self._flush()
+
+    def _next_on_grid(self, interval_s: float) -> float:
+        """The next time (s) after now on the boot-time grid k · interval_s (inf stays inf)."""
+        k = math.floor((self._t - self._boot_t) / interval_s + 1e-9) + 1
+        return self._boot_t + k * interval_s
 
     # -- faults --------------------------------------------------------------------------------
 
@@ -786,11 +833,14 @@ class FakeVehicle:
         if spec.duration_s == 0.0 and spec.kind != "reboot":
             self._faults.pop(spec.kind, None)
             return
-        self._faults[spec.kind] = (self._t + spec.duration_s, spec.magnitude)
+        self._outputs_cache = None
+        start_s = self._t if spec.start_s is None else spec.start_s
+        self._faults[spec.kind] = (start_s + spec.duration_s, spec.magnitude)
         if spec.kind == "reboot" and spec.duration_s == 0.0:
             self._end_fault("reboot")
 
     def _end_fault(self, kind: str) -> None:
+        self._outputs_cache = None
         if self._faults.pop(kind, None) is not None and kind == "reboot":
             self._boot()
 
@@ -804,7 +854,9 @@ class FakeVehicle:
         rates = {**DEFAULT_RATES_HZ, **dict(cfg.rates_hz)}
         self._streams = [_Stream(name, rates[name], self._senders[name]) for name in rates]
         for s in self._streams:
-            s.next_s = self._t + self._dt
+            s.next_s = self._t + self._dt  # everything at the first step, then on the grid
+        self._next_stream_s = self._t + self._dt
+        self._outputs_cache = None
         self._gps_raw_enabled = True
         self._fix_interval_s = 1.0 / cfg.gps.rate_hz
         self._next_fix_s = self._t + self._fix_interval_s
@@ -835,11 +887,20 @@ class FakeVehicle:
         corrupt = self._faults.get("corrupt")
         if corrupt is not None:
             buf, intact = self._corrupt(buf, corrupt[1] / 100.0)
-        for ep in self._mav_eps:
-            ep.broadcast(buf)
+        if len(self._out) + len(buf) > _DATAGRAM_BYTES:
+            self._flush()
+        self._out += buf
         self.counters["messages_sent"] += 1
         self.counters["bytes_sent"] += len(buf)
         return intact
+
+    def _flush(self) -> None:
+        """Write what this step packed to every MAVLink output: one datagram / write each."""
+        if self._out:
+            data = bytes(self._out)
+            self._out.clear()
+            for ep in self._mav_eps:
+                ep.broadcast(data)
 
     def _corrupt(self, buf: bytes, p_byte: float) -> tuple[bytes, bool]:
         """Flip one random bit in each byte with probability p_byte (seeded)."""
@@ -1041,6 +1102,7 @@ class FakeVehicle:
                                self._on_set_mode):  # fmt: skip
                     continue  # with a key, only signed messages may change the vehicle
             handler(msg, peer)
+            self._outputs_cache = None  # overrides, params, arming or mode may have changed
 
     def _for_me(self, msg: Any) -> bool:
         return msg.target_system in (self._mav.srcSystem, 0) and msg.target_component in (
@@ -1131,7 +1193,8 @@ class FakeVehicle:
 
     def _set_interval(self, stream: _Stream, interval_s: float) -> None:
         stream.interval_s = interval_s
-        stream.next_s = self._t + min(interval_s, 1e9)
+        stream.next_s = self._next_on_grid(interval_s)
+        self._next_stream_s = min(s.next_s for s in self._streams)
 
     def _on_mission_request_list(self, msg: Any, peer: Peer) -> None:
         if msg.target_system == self._mav.srcSystem:

@@ -1,0 +1,236 @@
+"""Independent clients of the fake vehicle: MAVSDK, a pyserial NMEA reader, the CLI, lock-step."""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import selectors
+import signal
+import subprocess
+import sys
+import time
+from datetime import datetime, timezone
+from typing import Any
+
+import pynmea2
+import pytest
+import serial
+from conftest import free_port, recv, udp_client, wait_until
+
+from fake_vehicle.nmea_out import gga_sentence, nmea_checksum, rmc_sentence
+from fake_vehicle.vehicle import FakeVehicle, VehicleConfig, parse_fault
+
+pytestmark = pytest.mark.timeout(30)
+
+UTC0 = datetime(2015, 6, 13, 22, 5, 16, tzinfo=timezone.utc)
+
+
+# -- NMEA sentences (pure) --------------------------------------------------------------------
+
+
+def test_sentences_parse_with_checksums_and_round_trip_the_position() -> None:
+    rmc = rmc_sentence(UTC0, -33.8688, 151.2093, speed_mps=8.0, course_deg=231.8)
+    gga = gga_sentence(UTC0, -33.8688, 151.2093, alt_m=58.0, satellites=12, hdop=0.8)
+    for text in (rmc, gga):
+        assert text.endswith("\r\n") and len(text) <= 82
+    r = pynmea2.parse(rmc.strip(), check=True)
+    assert r.status == "A" and r.mode_indicator == "A"
+    assert abs(r.latitude + 33.8688) < 1e-6 and abs(r.longitude - 151.2093) < 1e-6
+    assert abs(r.spd_over_grnd - 8.0 / 0.514444) < 0.06 and r.true_course == 231.8
+    assert r.datestamp.isoformat() == "2015-06-13" and r.timestamp.hour == 22
+    g = pynmea2.parse(gga.strip(), check=True)
+    assert g.gps_qual == 1 and g.num_sats == "12" and g.altitude == 58.0
+    assert nmea_checksum("GPRMC,220516,A,5133.82,N,00042.24,W,173.8,231.8,130694,004.2,W") == "70"
+
+
+def test_void_rmc_has_empty_fields_and_minutes_carry() -> None:
+    void = pynmea2.parse(rmc_sentence(UTC0, None, None).strip(), check=True)
+    assert void.status == "V" and void.lat == "" and void.lon == "" and void.mode_indicator == "N"
+    assert pynmea2.parse(gga_sentence(UTC0, None, None).strip(), check=True).gps_qual == 0
+    # 59.9999999' rounds to the next degree, never to "60.00000"
+    r = pynmea2.parse(rmc_sentence(UTC0, 10.99999999, -0.5).strip(), check=True)
+    assert r.lat == "1100.00000" and r.lon_dir == "W" and r.true_course is None
+
+
+# -- NMEA from a pseudo-terminal with pyserial ------------------------------------------------
+
+
+def test_nmea_on_a_pty_read_with_pyserial() -> None:
+    cfg = VehicleConfig(
+        outs=("udpin:127.0.0.1:0",),
+        nmea_outs=("pty",),
+        speedup=20.0,
+        utc_start=UTC0,
+        faults=(parse_fault("fix-loss@3:1"),),
+    )
+    with FakeVehicle(cfg) as v:
+        path = v.nmea_addresses[0].removeprefix("pty:")
+        assert os.path.exists(path)
+        with serial.Serial(path, 9600, timeout=0.5) as port:
+            port.reset_input_buffer()
+            seen: dict[str, list[Any]] = {"A": [], "V": []}
+            deadline = time.monotonic() + 5.0
+            while not (seen["A"] and seen["V"]) and time.monotonic() < deadline:
+                line = port.readline().decode("ascii", errors="replace").strip()
+                if line.startswith("$GPRMC"):
+                    rmc = pynmea2.parse(line, check=True)
+                    seen[rmc.status].append(rmc)
+        good = seen["A"][0]
+        assert abs(good.latitude - 15.5530) < 0.01 and abs(good.longitude - 32.5330) < 1e-3
+        assert good.datestamp.isoformat() == "2015-06-13"
+        assert seen["V"], "fix loss gives a void RMC"
+
+
+# -- MAVSDK --------------------------------------------------------------------------------
+
+
+@pytest.mark.timeout(40)
+def test_mavsdk_discovers_the_vehicle_and_reads_position_and_raw_gps() -> None:
+    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+    from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+    port = free_port()
+
+    async def first(gen: Any, timeout_s: float) -> Any:
+        return await asyncio.wait_for(gen.__anext__(), timeout_s)
+
+    async def fly() -> tuple[Any, Any, bool]:
+        config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+        config.system_id = 255
+        async with Mavsdk(config) as mavsdk:
+            await mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}")
+            cfg = VehicleConfig(outs=(f"udpout:127.0.0.1:{port}",), speedup=5.0)
+            with FakeVehicle(cfg):
+                system = await mavsdk.first_autopilot(timeout_s=10.0)
+                assert system is not None
+                telemetry = TelemetryAsync(system)
+                position = await first(telemetry.subscribe_position(), 10.0)
+                raw = await first(telemetry.subscribe_raw_gps(), 10.0)
+                armed = await first(telemetry.subscribe_armed(), 10.0)
+                return position, raw, armed
+
+    position, raw, armed = asyncio.run(fly())
+    assert abs(position.latitude_deg - 15.5530) < 0.01
+    assert abs(position.longitude_deg - 32.5330) < 1e-3
+    assert abs(raw.latitude_deg - 15.5530) < 0.01 and raw.hdop == pytest.approx(0.8)
+    assert armed is True
+
+
+# -- the command line --------------------------------------------------------------------------
+
+
+def _read_lines_until(proc: subprocess.Popen[bytes], marker: str, timeout_s: float) -> list[str]:
+    """Lines of the child's stdout up to the one containing marker (raw reads, no buffering)."""
+    assert proc.stdout is not None
+    fd = proc.stdout.fileno()
+    sel = selectors.DefaultSelector()
+    sel.register(fd, selectors.EVENT_READ)
+    data = b""
+    deadline = time.monotonic() + timeout_s
+    while marker.encode() not in data:
+        left = deadline - time.monotonic()
+        assert left > 0 and proc.poll() is None, f"no {marker!r} in {data!r}"
+        if sel.select(left):
+            data += os.read(fd, 4096)
+    return data.decode().splitlines()
+
+
+def test_cli_prints_ready_lines_serves_and_exits_0_on_sigterm() -> None:
+    client, port = udp_client()
+    args = [sys.executable, "-m", "fake_vehicle", "--out", f"udpout:127.0.0.1:{port}",
+            "--out", "tcpin:127.0.0.1:0", "--nmea-out", "pty", "--speedup", "10",
+            "--home", "51.5,-0.7,50,90", "--pilot-throttle", "1500",
+            "--fault", "glitch@100:1=5"]  # fmt: skip
+    with subprocess.Popen(args, stdout=subprocess.PIPE) as proc:
+        try:
+            lines = _read_lines_until(proc, "fake-vehicle: running", 10.0)
+            assert lines[0] == f"fake-vehicle: mavlink udpout:127.0.0.1:{port} ready"
+            assert lines[1].startswith("fake-vehicle: mavlink tcpin:127.0.0.1:")
+            assert lines[2].startswith("fake-vehicle: nmea pty:/dev/")
+            fix = recv(client, "GPS_RAW_INT", timeout_s=5.0)
+            assert abs(fix.lat / 1e7 - 51.5) < 1e-3 and fix.cog == 65535  # parked
+            assert recv(client, "GLOBAL_POSITION_INT").hdg == 9000
+            proc.send_signal(signal.SIGTERM)
+            assert proc.wait(5.0) == 0
+        finally:
+            proc.kill()
+            client.close()
+
+
+def test_cli_refuses_bad_input_with_status_2() -> None:
+    from fake_vehicle.__main__ import main
+
+    assert main(["--out", "carrier-pigeon:1", "--duration", "0"]) == 2
+    with pytest.raises(SystemExit):
+        main(["--fault", "glitch@1:2"])  # a glitch needs =METRES
+
+
+def test_cli_duration_runs_and_exits_0() -> None:
+    from fake_vehicle.__main__ import main
+
+    assert main(["--out", "udpin:127.0.0.1:0", "--speedup", "100", "--duration", "0.5"]) == 0
+
+
+# -- lock-step -------------------------------------------------------------------------------
+
+
+def fly_lockstep(seed: int, sim_s: float) -> tuple[list[tuple[int, int, int, int]], float]:
+    """A client that answers each fix with a steering command computed from it: the track."""
+    client, port = udp_client()
+    cfg = VehicleConfig(outs=(f"udpout:127.0.0.1:{port}",), lockstep=True, seed=seed)
+    track: list[tuple[int, int, int, int]] = []
+    with FakeVehicle(cfg) as v:
+        t0 = time.monotonic()
+        while True:
+            fix = recv(client, "GPS_RAW_INT", timeout_s=5.0)
+            track.append((fix.time_usec, fix.lat, fix.lon, fix.cog))
+            if fix.time_usec >= sim_s * 1e6:
+                break
+            # weave: steer toward a course that depends on the noisy fix itself
+            steer = 1500 + (300 if (fix.lat // 10) % 2 else -300)
+            client.mav.rc_channels_override_send(1, 1, steer, *[65535] * 7)
+        wall_s = time.monotonic() - t0
+        snap = v.snapshot()
+    client.close()
+    assert snap.counters["lockstep_timeouts"] == 0
+    assert snap.counters["fixes_answered"] == len(track) - 1
+    return track, sim_s / wall_s
+
+
+def test_lockstep_same_seed_same_track_fix_by_fix() -> None:
+    a, speed = fly_lockstep(seed=7, sim_s=30.0)
+    b, _ = fly_lockstep(seed=7, sim_s=30.0)
+    c, _ = fly_lockstep(seed=8, sim_s=30.0)
+    assert len(a) == 150 and [t for t, *_ in a] == [200_000 * (i + 1) for i in range(150)]
+    assert a == b
+    assert a != c
+    assert speed > 20.0  # sim s per wall s, with the client in this process
+
+
+def test_lockstep_without_answers_waits_the_timeout_then_goes_on() -> None:
+    cfg = VehicleConfig(outs=("udpin:127.0.0.1:0",), lockstep=True, lockstep_timeout_s=0.05)
+    with FakeVehicle(cfg) as v:  # udpin and nobody there: each fix waits out the timeout
+        wait_until(lambda: v.snapshot().counters["lockstep_timeouts"] >= 4, 3.0, "timeouts")
+        snap = v.snapshot()
+    n = snap.counters["lockstep_timeouts"]
+    assert n * 0.2 - 1e-9 <= snap.time_s <= (n + 1) * 0.2 + 1e-9  # one fix per timeout
+
+
+def test_lockstep_dropout_runs_paced() -> None:
+    client, port = udp_client()
+    cfg = VehicleConfig(
+        outs=(f"udpout:127.0.0.1:{port}",),
+        lockstep=True,
+        speedup=100.0,
+        lockstep_timeout_s=5.0,
+        faults=(parse_fault("gps-dropout@0:3"),),
+    )
+    with FakeVehicle(cfg) as v:
+        t0 = time.monotonic()
+        fix = recv(client, "GPS_RAW_INT", timeout_s=5.0)  # first fix after the dropout
+        wall_s = time.monotonic() - t0
+        assert fix.time_usec == 3_000_000 and 0.02 < wall_s < 1.0  # 3 s at 100× ≈ 0.03 s
+        client.mav.rc_channels_override_send(1, 1, *[65535] * 8)  # answer: "unchanged" counts
+        assert recv(client, "GPS_RAW_INT", timeout_s=2.0).time_usec == 3_200_000
+        assert v.snapshot().counters["fixes_answered"] == 1
+    client.close()
