@@ -1,0 +1,751 @@
+"""Navigation quality: fly ``gpsnav sim`` over a designed matrix and compare with Dubins.
+
+``python -m benchmarks.quality [--quick] [--workers N]`` flies each run in lock-step (its
+own ``gpsnav sim`` and fake vehicle), computes per-run and per-leg metrics from the run's
+``--json`` summary, ``--telemetry`` CSV (one row per GPS fix) and ``--gpx`` (the true
+track), writes every number to ``docs/quality.json``, regenerates the tables between the
+markers in ``docs/quality.md`` and plots the best and worst runs into ``docs/img/``.
+
+The design (a full cross product is ~2000 runs, too slow on 2 cores): a baseline (every
+mission × both profiles, calm, great-circle bearing, default gain and dead band), then one
+factor varied at a time, plus the interactions that matter: bearing × latitude (the
+bearing methods on the missions at 70° N, across the antimeridian, in the south and at
+15° N), wind × profile (crosswind for the plane, which drifts, and the rover, which must
+not), and gain × dead band (the defaults to choose) on the missions with turns.
+
+Missions are generated in units of the vehicle's turn radius r at the deflection limit
+(rover ≈ 27 m, plane ≈ 61 m), so the two profiles fly the same shapes, relatively.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass
+from itertools import pairwise
+from pathlib import Path
+from typing import Any
+
+from fake_vehicle.model import PROFILES
+from gpsnav.guidance.dubins import dubins_mission_legs_m, dubins_mission_optimum_m
+from gpsnav.guidance.geodesy import EARTH_RADIUS_M, destination, distance_m
+from gpsnav.guidance.reach import along_track_m, cross_track_m
+from gpsnav.pwm.duty import DEFAULT_GAIN, DEFAULT_LIMIT, NEUTRAL_BYTE
+from gpsnav.pwm.servo import ServoChannel
+
+REPO = Path(__file__).resolve().parents[1]
+DOCS = REPO / "docs"
+SEEDS = (1, 2, 3)
+QUICK_SEEDS = (1,)
+WORKERS = 2
+DEFAULT_DEAD_BAND_DEG = 2.0
+"""GuidanceParams.dead_band_deg's default, the baseline's."""
+GAINS = (0.25, 0.5, 1.0, 2.0)
+"""Byte steps per degree around DEFAULT_GAIN = 0.5."""
+DEAD_BANDS_DEG = (0.0, 2.0, 5.0)
+WIND_FRACTION = 0.3
+"""Crosswind speed as a fraction of the vehicle's cruise speed."""
+WIND_FROM_DEG = 270.0
+"""From the west: across the missions' first (northbound) legs."""
+GPS_RATE_HZ = 5.0
+"""The fake vehicle's default fix rate: one telemetry row per fix."""
+SETTLE_BAND_M = 3.0
+"""A leg is settled once the track stays within this cross-track (m): the reach radius."""
+HEADING_SETTLED_DEG = 5.0
+"""A leg's steering is settled once |heading error| stays at or below this (deg)."""
+APPROACH_M = 20.0
+"""Closer than this (m) to its waypoint a fix's heading error is noise, not steering."""
+SIDE_THRESHOLD_M = 0.5
+"""Cross-track (m) beyond which the track is counted on one side of the leg line."""
+TIME_LIMIT_FACTOR = 4.0
+"""A run is stopped after this many times the straight-line flying time (+ 60 s)."""
+PLANE_RUDDER_CHANNEL = 4
+"""The fake plane steers with its rudder on RCMAP_YAW (ArduPlane default 4); gpsnav's
+default channel 1 is the rover's steering (RCMAP_ROLL), the plane's ailerons."""
+HOME_LAT_DEG, HOME_LON_DEG = 15.5, 32.53
+"""Where the ordinary missions start (the bundled Khartoum loop's home)."""
+
+
+# -- turn radius ------------------------------------------------------------------------
+
+
+def turn_radius_m(profile_name: str, limit: int = DEFAULT_LIMIT) -> float:
+    """Tightest turn radius (m) at the deflection limit, the tighter (right) side.
+
+    Byte 127 − limit → pulse (µs) → deflection d; bicycle: r = L / tan(d · δ_max) (radius
+    independent of speed); coordinated turn: r = v / (d · ω_max) at cruise speed. The
+    tighter side makes the Dubins path a lower bound for turns either way.
+    """
+    servo = ServoChannel()
+    d = servo.us_to_deflection(servo.byte_to_us(NEUTRAL_BYTE - limit))
+    p = PROFILES[profile_name]
+    if p.wheelbase_m is not None and p.max_steer_deg is not None:
+        return p.wheelbase_m / math.tan(math.radians(d * p.max_steer_deg))
+    assert p.max_yaw_rate_dps is not None
+    return p.cruise_speed_mps / math.radians(d * p.max_yaw_rate_dps)
+
+
+# -- missions ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MissionSpec:
+    """A mission shape: a start and legs (course_deg, length in turn radii) chained."""
+
+    name: str
+    what: str
+    lat_deg: float
+    lon_deg: float
+    start_course_deg: float
+    legs: tuple[tuple[float, float], ...]
+    """(course_deg, length in units of the turn radius r) from the previous point."""
+    lon_offset_r: float = 0.0
+    """Start this many r west of lon_deg (the antimeridian mission starts west of 180°)."""
+
+    def build(
+        self, radius_m: float
+    ) -> tuple[tuple[float, float, float], list[tuple[float, float]]]:
+        """((lat, lon, course) start, [(lat, lon)] waypoints) for a turn radius (m)."""
+        lon = self.lon_deg - math.degrees(
+            self.lon_offset_r * radius_m / (EARTH_RADIUS_M * math.cos(math.radians(self.lat_deg)))
+        )
+        point = (self.lat_deg, lon)
+        waypoints = []
+        for course_deg, length_r in self.legs:
+            point = destination(*point, course_deg, length_r * radius_m)
+            waypoints.append(point)
+        return (self.lat_deg, lon, self.start_course_deg), waypoints
+
+
+_ZIGZAG = tuple((15.0 if k % 2 == 0 else 165.0, 6.0) for k in range(6))
+_SQUARE = ((0.0, 10.0), (90.0, 10.0), (180.0, 10.0), (270.0, 10.0))
+_DIAMOND = ((45.0, 10.0), (135.0, 10.0), (225.0, 10.0), (315.0, 10.0))
+MISSIONS: dict[str, MissionSpec] = {
+    m.name: m
+    for m in (
+        MissionSpec("straight", "one 15 r leg ahead", HOME_LAT_DEG, HOME_LON_DEG, 0.0,
+                    ((0.0, 15.0),)),
+        MissionSpec("square", "10 r square, right turns", HOME_LAT_DEG, HOME_LON_DEG, 0.0,
+                    _SQUARE),
+        MissionSpec("uturn", "waypoint 8 r behind the start, then 8 r on", HOME_LAT_DEG,
+                    HOME_LON_DEG, 0.0, ((180.0, 8.0), (180.0, 8.0))),
+        MissionSpec("zigzag", "six 6 r legs with 150° turns", HOME_LAT_DEG, HOME_LON_DEG, 15.0,
+                    _ZIGZAG),
+        MissionSpec("inside", "4 r lead-in, then a 0.8 r square inside the turn circle",
+                    HOME_LAT_DEG, HOME_LON_DEG, 0.0,
+                    ((0.0, 4.0), (90.0, 0.8), (180.0, 0.8), (270.0, 0.8))),
+        MissionSpec("north70", "10 r diamond (diagonal legs) at 70° N", 70.0, 20.0, 45.0,
+                    _DIAMOND),
+        MissionSpec("antimeridian", "15 r east across 180°, then 10 r north-east", 0.5, 180.0,
+                    90.0, ((90.0, 15.0), (45.0, 10.0)), lon_offset_r=5.0),
+        MissionSpec("south", "10 r diamond at 34° S", -33.9, 18.4, 45.0, _DIAMOND),
+    )
+}  # fmt: skip
+
+
+def write_waypoints(
+    path: Path, start: tuple[float, float, float], wps: Sequence[tuple[float, float]]
+) -> None:
+    """A QGC WPL 110 file: home (row 0) at the start, then NAV_WAYPOINT rows."""
+    rows = ["QGC WPL 110", f"0\t1\t0\t16\t0\t0\t0\t0\t{start[0]:.9f}\t{start[1]:.9f}\t0\t1"]
+    rows += [f"{i}\t0\t3\t16\t0\t0\t0\t0\t{lat:.9f}\t{lon:.9f}\t0\t1"
+             for i, (lat, lon) in enumerate(wps, 1)]  # fmt: skip
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+
+
+# -- the design -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One ``gpsnav sim`` run."""
+
+    mission: str
+    profile: str
+    wind: bool = False
+    bearing: str = "great-circle"
+    gain: float = DEFAULT_GAIN
+    dead_band_deg: float = DEFAULT_DEAD_BAND_DEG
+    seed: int = 1
+
+    @property
+    def config(self) -> tuple[Any, ...]:
+        """Everything but the seed: the group the seeds are aggregated over."""
+        return (self.mission, self.profile, self.wind, self.bearing, self.gain, self.dead_band_deg)
+
+    @property
+    def label(self) -> str:
+        wind = " wind" if self.wind else ""
+        return (f"{self.mission}/{self.profile}{wind} {self.bearing} K={self.gain:g} "
+                f"db={self.dead_band_deg:g} seed {self.seed}")  # fmt: skip
+
+
+def design(quick: bool) -> dict[str, list[RunSpec]]:
+    """The blocks of the matrix: name → runs (a run may appear in several blocks)."""
+    seeds = QUICK_SEEDS if quick else SEEDS
+    profiles = ("rover", "plane")
+    blocks: dict[str, list[RunSpec]] = defaultdict(list)
+    for m in MISSIONS:
+        for p in profiles:
+            blocks["baseline"] += [RunSpec(m, p, seed=s) for s in seeds]
+    bearing_missions = ("north70", "antimeridian", "south", "square")
+    for m in bearing_missions:
+        for p in profiles:
+            for b in ("great-circle", "equirect", "paper"):
+                blocks["bearing"] += [RunSpec(m, p, bearing=b, seed=s) for s in seeds]
+    wind_missions = ("straight", "square", "zigzag", "uturn") if not quick else ("square",)
+    for m in wind_missions:
+        for p in profiles:
+            for w in (False, True):
+                blocks["wind"] += [RunSpec(m, p, wind=w, seed=s) for s in seeds]
+    gains = GAINS if not quick else (0.25, 0.5, 2.0)
+    bands = DEAD_BANDS_DEG if not quick else (DEFAULT_DEAD_BAND_DEG,)
+    for m in ("square", "zigzag"):
+        for p in profiles:
+            for k in gains:
+                for db in bands:
+                    blocks["gain"] += [
+                        RunSpec(m, p, gain=k, dead_band_deg=db, seed=s) for s in seeds
+                    ]
+    return dict(blocks)
+
+
+# -- one run ----------------------------------------------------------------------------
+
+
+def gpsnav_cmd() -> list[str]:
+    """argv prefix of ``gpsnav``: the script beside this interpreter, else ``-m gpsnav.cli``."""
+    script = Path(sys.executable).with_name("gpsnav")
+    return [str(script)] if script.exists() else [sys.executable, "-m", "gpsnav.cli"]
+
+
+def fly(spec: RunSpec, workdir: Path, plot: Path | None = None) -> dict[str, Any]:
+    """Fly one run and return its metrics (or its error)."""
+    radius_m = turn_radius_m(spec.profile)
+    start, wps = MISSIONS[spec.mission].build(radius_m)
+    run_dir = Path(tempfile.mkdtemp(prefix="run-", dir=workdir))
+    mission_path = run_dir / f"{spec.mission}.waypoints"
+    write_waypoints(mission_path, start, wps)
+    prof = PROFILES[spec.profile]
+    gc_m = sum(distance_m(*a, *b) for a, b in pairwise([start[:2], *wps]))
+    time_limit_s = TIME_LIMIT_FACTOR * gc_m / prof.cruise_speed_mps + 60.0
+    cmd = gpsnav_cmd() + [
+        "sim", "--mission", str(mission_path), f"--home={start[0]},{start[1]},0,{start[2]}",
+        "--profile", spec.profile, "--bearing", spec.bearing, "--gain", str(spec.gain),
+        "--dead-band", str(spec.dead_band_deg), "--seed", str(spec.seed),
+        "--time-limit", f"{time_limit_s:.0f}", "--json", str(run_dir / "summary.json"),
+        "--telemetry", str(run_dir / "telemetry.csv"), "--gpx", str(run_dir / "track.gpx"), "-q",
+    ]  # fmt: skip
+    if spec.profile == "plane":
+        cmd += ["--channel", str(PLANE_RUDDER_CHANNEL)]
+    if spec.wind:
+        cmd += ["--wind", f"{WIND_FRACTION * prof.cruise_speed_mps:g}@{WIND_FROM_DEG:g}"]
+    if plot is not None:
+        cmd += ["--plot", str(plot)]
+    wall0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=REPO)
+    wall_s = time.perf_counter() - wall0
+    out: dict[str, Any] = {"spec": asdict(spec), "wall_s": round(wall_s, 2)}
+    if proc.returncode not in (0, 1) or not (run_dir / "summary.json").exists():
+        out["error"] = f"exit {proc.returncode}: {proc.stderr.strip()[-400:]}"
+        return out
+    summary = json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+    rows = read_telemetry(run_dir / "telemetry.csv")
+    track = read_gpx_track(run_dir / "track.gpx")
+    out.update(metrics(spec, radius_m, start, wps, summary, rows, track))
+    return out
+
+
+def read_telemetry(path: Path) -> list[dict[str, str]]:
+    """The telemetry CSV rows (one per fix) as dicts."""
+    with path.open(encoding="utf-8", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+_TRKPT = re.compile(r'<trkpt lat="([-0-9.]+)" lon="([-0-9.]+)"')
+
+
+def read_gpx_track(path: Path) -> list[tuple[float, float]]:
+    """The true track (lat_deg, lon_deg) from the run's GPX, in order."""
+    text = path.read_text(encoding="utf-8")
+    return [(float(a), float(b)) for a, b in _TRKPT.findall(text)]
+
+
+# -- metrics ----------------------------------------------------------------------------
+
+
+def _fix_leg(row: dict[str, str], n_wps: int) -> int:
+    """Active waypoint index of a telemetry row; n_wps once the mission is done."""
+    return int(row["waypoint"]) if row["waypoint"] != "" else n_wps
+
+
+def split_track(
+    rows: list[dict[str, str]], track: list[tuple[float, float]], n_wps: int
+) -> list[list[tuple[float, float]]]:
+    """The true track cut into legs at the true points nearest the fixes where a waypoint
+    was reached (searched near the same fraction of the run, the track being in order)."""
+    cuts = [0]
+    legs_of_rows = [_fix_leg(r, n_wps) for r in rows]
+    for k in range(n_wps):
+        i = next((j for j, w in enumerate(legs_of_rows) if w > k), None)
+        if i is None or not track:
+            break
+        lat, lon = float(rows[i]["lat_deg"]), float(rows[i]["lon_deg"])
+        est = round(i / max(1, len(rows)) * len(track))
+        lo, hi = max(cuts[-1], est - 100), min(len(track), est + 100)
+        if lo >= hi:
+            lo, hi = cuts[-1], len(track)
+        cut = min(range(lo, hi), key=lambda j: distance_m(lat, lon, *track[j]))
+        cuts.append(max(cut, cuts[-1]))
+    cuts.append(len(track))
+    return [track[a : b + 1] for a, b in pairwise(cuts)]
+
+
+def leg_metrics(
+    leg_from: tuple[float, float], leg_to: tuple[float, float], seg: list[tuple[float, float]]
+) -> dict[str, Any]:
+    """Geometry of one leg's true track: length, cross-track, swing-out, overshoot, settling.
+
+    The track leaves the leg line first on one side (after a turn: the outside of the turn);
+    ``swing_out_m`` is the largest excursion on that side, ``overshoot_m`` the largest on the
+    other side after it has crossed the line (the control overshoot), ``settling_m`` the
+    distance along the leg after which |cross-track| stays below SETTLE_BAND_M (None: never).
+    """
+    length = sum(distance_m(*a, *b) for a, b in pairwise(seg))
+    xt = [cross_track_m(*leg_from, *leg_to, lat, lon) for lat, lon in seg]
+    first_side = next((math.copysign(1.0, x) for x in xt if abs(x) > SIDE_THRESHOLD_M), 0.0)
+    swing = over = 0.0
+    crossed = False
+    for x in xt:
+        if first_side * x > 0:
+            if not crossed:
+                swing = max(swing, first_side * x)
+        elif -first_side * x > SIDE_THRESHOLD_M:
+            crossed = True
+            over = max(over, -first_side * x)
+    leg_len = distance_m(*leg_from, *leg_to)
+    last_out = max((i for i, x in enumerate(xt) if abs(x) > SETTLE_BAND_M), default=None)
+    if last_out is None:
+        settling: float | None = 0.0
+    elif last_out >= len(xt) - 1:
+        settling = None
+    else:
+        lat, lon = seg[last_out]
+        settling = leg_len + along_track_m(*leg_from, *leg_to, lat, lon)
+    return {
+        "length_m": round(length, 2),
+        "gc_m": round(leg_len, 2),
+        "xtrack_rms_m": round(math.sqrt(sum(x * x for x in xt) / len(xt)), 2) if xt else None,
+        "xtrack_max_m": round(max(abs(x) for x in xt), 2) if xt else None,
+        "swing_out_m": round(swing, 2),
+        "overshoot_m": round(over, 2),
+        "settling_m": None if settling is None else round(max(0.0, settling), 1),
+    }
+
+
+def heading_settling_m(
+    leg_from: tuple[float, float], leg_to: tuple[float, float], rows: list[dict[str, str]]
+) -> float | None:
+    """Distance (m) along the leg after which |heading error| stays ≤ HEADING_SETTLED_DEG.
+
+    The paper's law steers for the waypoint, not for the leg line, so after a turn it
+    settles on a course to the waypoint while the cross-track decays only as it closes in;
+    this measures that (fix positions, from the telemetry). The last APPROACH_M before the
+    waypoint are left out: there GPS noise swings the bearing to it. None: never settled.
+    """
+    rows = [r for r in rows if r["dist_m"] and float(r["dist_m"]) > APPROACH_M]
+    errs = [abs(float(r["error_deg"])) if r["error_deg"] else 0.0 for r in rows]
+    last_out = max((i for i, e in enumerate(errs) if e > HEADING_SETTLED_DEG), default=None)
+    if last_out is None:
+        return 0.0
+    if last_out >= len(rows) - 1:
+        return None
+    lat, lon = float(rows[last_out]["lat_deg"]), float(rows[last_out]["lon_deg"])
+    along = distance_m(*leg_from, *leg_to) + along_track_m(*leg_from, *leg_to, lat, lon)
+    return round(max(0.0, along), 1)
+
+
+def _reversals(duties: Iterable[int]) -> int:
+    """Sign changes of the rudder (byte − 127), neutral bytes skipped."""
+    count, last = 0, 0
+    for d in duties:
+        side = (d > NEUTRAL_BYTE) - (d < NEUTRAL_BYTE)
+        if side:
+            count += last != 0 and side != last
+            last = side
+    return count
+
+
+def metrics(
+    spec: RunSpec,
+    radius_m: float,
+    start: tuple[float, float, float],
+    wps: list[tuple[float, float]],
+    summary: dict[str, Any],
+    rows: list[dict[str, str]],
+    track: list[tuple[float, float]],
+) -> dict[str, Any]:
+    """Per-run and per-leg numbers of one flown run."""
+    n = len(wps)
+    dubins_legs = dubins_mission_legs_m(start, wps, radius_m)
+    dubins_m = sum(dubins_legs)
+    optimum_m = dubins_mission_optimum_m(start, wps, radius_m)
+    at_limit = {NEUTRAL_BYTE - DEFAULT_LIMIT, NEUTRAL_BYTE + DEFAULT_LIMIT}
+    steering = [r for r in rows if r["state"] == "steering"]
+    legs = []
+    segments = split_track(rows, track, n)
+    points = [start[:2], *wps]
+    for k in range(n):
+        seg = segments[k] if k < len(segments) else []
+        leg_rows = [r for r in steering if _fix_leg(r, n) == k]
+        m = leg_metrics(points[k], points[k + 1], seg) if len(seg) > 1 else {}
+        if seg:  # closest approach of the true track to the waypoint (a "passed" can miss it)
+            m["miss_m"] = round(min(distance_m(*points[k + 1], *p) for p in seg), 2)
+        m["heading_settling_m"] = heading_settling_m(points[k], points[k + 1], leg_rows)
+        duties = [int(r["duty"]) for r in leg_rows]
+        reached = next((r for r in summary["reached"] if r["index"] == k), None)
+        m.update({
+            "leg": k,
+            "reached": reached["how"] if reached else None,
+            "dubins_m": round(dubins_legs[k], 2),
+            "dubins_ratio": round(m["length_m"] / dubins_legs[k], 4)
+            if m.get("length_m") and reached else None,
+            "time_s": round(len(leg_rows) / GPS_RATE_HZ, 1),
+            "reversals": _reversals(duties),
+            "limit_s": round(sum(d in at_limit for d in duties) / GPS_RATE_HZ, 1),
+        })  # fmt: skip
+        legs.append(m)
+    duties = [int(r["duty"]) for r in steering]
+    path_m = summary["path_length_m"]
+    complete = bool(summary["all_reached"])
+    return {
+        "radius_m": round(radius_m, 2),
+        "complete": complete,
+        "reached": f"{len(summary['reached'])}/{n}",
+        "how": [r["how"] for r in summary["reached"]],
+        "sim_time_s": summary["sim_time_s"],
+        "steer_time_s": round(len(steering) / GPS_RATE_HZ, 1),
+        "path_m": path_m,
+        "gc_m": summary["ideal_length_m"],
+        "dubins_m": round(dubins_m, 2),
+        "dubins_opt_m": round(optimum_m, 2),
+        "gc_ratio": summary["path_ratio"] if complete else None,
+        "dubins_ratio": round(path_m / dubins_m, 4) if complete else None,
+        "dubins_opt_ratio": round(path_m / optimum_m, 4) if complete else None,
+        "xtrack_rms_m": summary["xtrack_rms_m"],
+        "xtrack_max_m": summary["xtrack_max_m"],
+        "reversals": summary["steering_reversals"],
+        "reversals_per_km": round(summary["steering_reversals"] / (path_m / 1000.0), 2)
+        if path_m
+        else None,
+        "limit_s": round(sum(d in at_limit for d in duties) / GPS_RATE_HZ, 1),
+        "limit_frac": round(sum(d in at_limit for d in duties) / len(duties), 3) if duties else 0,
+        "overshoot_max_m": max((leg.get("overshoot_m", 0.0) for leg in legs), default=0.0),
+        "swing_out_max_m": max((leg.get("swing_out_m", 0.0) for leg in legs), default=0.0),
+        "miss_max_m": max((leg.get("miss_m", 0.0) for leg in legs), default=0.0),
+        "legs": legs,
+    }
+
+
+# -- aggregation and the report ---------------------------------------------------------
+
+
+def _mean(values: Iterable[float | None]) -> float | None:
+    vals = [v for v in values if v is not None]
+    return statistics.fmean(vals) if vals else None
+
+
+def _spread(values: Iterable[float | None]) -> float | None:
+    vals = [v for v in values if v is not None]
+    return max(vals) - min(vals) if len(vals) > 1 else None
+
+
+AGG_FIELDS = ("gc_ratio", "dubins_ratio", "dubins_opt_ratio", "sim_time_s", "xtrack_rms_m",
+              "xtrack_max_m", "swing_out_max_m", "overshoot_max_m", "miss_max_m",
+              "reversals_per_km",
+              "limit_frac")  # fmt: skip
+
+
+def aggregate(runs: list[dict[str, Any]]) -> dict[tuple[Any, ...], dict[str, Any]]:
+    """Seeds of one configuration → mean (and spread) of each metric, completions counted."""
+    groups: dict[tuple[Any, ...], list[dict[str, Any]]] = defaultdict(list)
+    for r in runs:
+        groups[RunSpec(**r["spec"]).config].append(r)
+    out = {}
+    for cfg, rs in groups.items():
+        ok = [r for r in rs if "error" not in r]
+        agg: dict[str, Any] = {
+            "runs": len(rs),
+            "complete": sum(r.get("complete", False) for r in ok),
+        }
+        agg["errors"] = len(rs) - len(ok)
+        for f in AGG_FIELDS:
+            agg[f] = _mean(r.get(f) for r in ok)
+            agg[f + "_spread"] = _spread(r.get(f) for r in ok)
+        agg["how"] = sorted({h for r in ok for h in r.get("how", [])})
+        out[cfg] = agg
+    return out
+
+
+def _fmt(x: float | None, digits: int = 3) -> str:
+    return "–" if x is None else f"{x:.{digits}f}"
+
+
+def _row(cfg: tuple[Any, ...], a: dict[str, Any], keys: Sequence[str]) -> str:
+    mission, profile, wind, bearing, gain, db = cfg
+    cells = {"mission": mission, "profile": profile, "wind": "30 %" if wind else "calm",
+             "bearing": bearing, "gain": f"{gain:g}", "db": f"{db:g}"}  # fmt: skip
+    head = [cells[k] for k in keys]
+    body = [
+        f"{a['complete']}/{a['runs']}",
+        _fmt(a["gc_ratio"]),
+        _fmt(a["dubins_ratio"]),
+        _fmt(a["dubins_opt_ratio"]),
+        _fmt(a["sim_time_s"], 0),
+        _fmt(a["xtrack_rms_m"], 1),
+        _fmt(a["xtrack_max_m"], 1),
+        _fmt(a["swing_out_max_m"], 1),
+        _fmt(a["overshoot_max_m"], 1),
+        _fmt(a["miss_max_m"], 1),
+        _fmt(a["reversals_per_km"], 1),
+        _fmt(None if a["limit_frac"] is None else 100 * a["limit_frac"], 0),
+    ]
+    return "| " + " | ".join(head + body) + " |"
+
+
+_COLS = ("done", "path/GC", "path/Dubins", "path/Dubins opt", "time s", "xt rms m",
+         "xt max m", "swing m", "oversh. m", "miss m", "rev/km", "limit %")  # fmt: skip
+
+
+def table(
+    agg: dict[tuple[Any, ...], dict[str, Any]], cfgs: Iterable[tuple[Any, ...]], keys: Sequence[str]
+) -> str:
+    """A markdown table of aggregated configurations, with the factor columns ``keys``."""
+    names = {"mission": "mission", "profile": "profile", "wind": "wind", "bearing": "bearing",
+             "gain": "K", "db": "dead band °"}  # fmt: skip
+    header = [names[k] for k in keys] + list(_COLS)
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    seen = set()
+    for cfg in cfgs:
+        if cfg in agg and cfg not in seen:
+            seen.add(cfg)
+            lines.append(_row(cfg, agg[cfg], keys))
+    return "\n".join(lines)
+
+
+def choose_defaults(agg: dict[tuple[Any, ...], dict[str, Any]]) -> dict[str, Any]:
+    """Gain and dead band: shortest mean Dubins ratio over the gain block's missions and
+    profiles, among the settings that complete every run and reverse the rudder no more
+    often than the current default (no oscillation)."""
+    by_setting: dict[tuple[float, float], list[dict[str, Any]]] = defaultdict(list)
+    for (mission, _profile, wind, bearing, gain, db), a in agg.items():
+        if mission in ("square", "zigzag") and not wind and bearing == "great-circle":
+            by_setting[(gain, db)].append(a)
+    scores = {}
+    for setting, group in by_setting.items():
+        scores[setting] = {
+            "dubins_ratio": _mean(a["dubins_ratio"] for a in group),
+            "reversals_per_km": _mean(a["reversals_per_km"] for a in group),
+            "overshoot_max_m": _mean(a["overshoot_max_m"] for a in group),
+            "all_complete": all(a["complete"] == a["runs"] for a in group),
+            "configs": len(group),
+        }
+    current = scores.get((DEFAULT_GAIN, DEFAULT_DEAD_BAND_DEG))
+    limit = current["reversals_per_km"] if current and current["reversals_per_km"] else math.inf
+    ok = {
+        s: v
+        for s, v in scores.items()
+        if v["all_complete"]
+        and v["dubins_ratio"] is not None
+        and (v["reversals_per_km"] or 0.0) <= limit * 1.0001
+    }
+    best = min(ok, key=lambda s: ok[s]["dubins_ratio"] or math.inf) if ok else None
+    return {
+        "rule": "min mean path/Dubins over square+zigzag × rover+plane, all runs complete, "
+        "rudder reversals per km ≤ the current default's",
+        "scores": {f"K={g:g} db={d:g}": v for (g, d), v in sorted(scores.items())},
+        "current": {"gain": DEFAULT_GAIN, "dead_band_deg": DEFAULT_DEAD_BAND_DEG},
+        "best": None if best is None else {"gain": best[0], "dead_band_deg": best[1]},
+    }
+
+
+BEGIN, END = "<!-- generated by benchmarks/quality.py: begin -->", "<!-- generated: end -->"
+
+
+def report_tables(blocks: dict[str, list[RunSpec]], agg: dict[tuple[Any, ...], dict[str, Any]],
+                  meta: dict[str, Any], defaults: dict[str, Any]) -> str:  # fmt: skip
+    """The generated part of docs/quality.md: one table per block of the design."""
+
+    def cfgs(name: str) -> list[tuple[Any, ...]]:
+        return [s.config for s in blocks.get(name, [])]
+
+    quick = " --quick" if meta["quick"] else ""
+    best = defaults["best"]
+    parts = [
+        f"Generated {meta['date']} by `python -m benchmarks.quality{quick}`"
+        f": {meta['runs']} runs ({meta['errors']} errors), seeds {meta['seeds']}, "
+        f"{meta['workers']} workers, {meta['wall_s']:.0f} s wall. Turn radius at the "
+        f"deflection limit: rover {meta['radius_m']['rover']:.1f} m, plane "
+        f"{meta['radius_m']['plane']:.1f} m. Means over seeds; `done` = runs that reached "
+        "every waypoint; ratios only over completed runs; `swing` = largest excursion to the "
+        "outside of a turn, `oversh.` = largest excursion past the leg line after it; "
+        "`limit %` = share of steering fixes at the deflection limit (duty 107 or 147).",
+        "### Baseline (calm, great-circle, K = 0.5, dead band 2°)",
+        table(agg, cfgs("baseline"), ("mission", "profile")),
+        "### Bearing method × latitude",
+        table(agg, sorted(set(cfgs("bearing"))), ("mission", "profile", "bearing")),
+        f"### Wind: {WIND_FRACTION:.0%} of cruise speed from {WIND_FROM_DEG:g}° × profile",
+        table(agg, sorted(set(cfgs("wind"))), ("mission", "profile", "wind")),
+        "### Gain × dead band (square and zigzag, calm, great-circle)",
+        table(agg, sorted(set(cfgs("gain"))), ("mission", "profile", "gain", "db")),
+        "### Gain and dead band, pooled over square + zigzag × rover + plane",
+        "| setting | path/Dubins | rev/km | overshoot m | all done |\n|---|---|---|---|---|\n"
+        + "\n".join(
+            f"| {k} | {_fmt(v['dubins_ratio'])} | {_fmt(v['reversals_per_km'], 1)} | "
+            f"{_fmt(v['overshoot_max_m'], 1)} | {'yes' if v['all_complete'] else 'no'} |"
+            for k, v in defaults["scores"].items()
+        ),
+        f"Rule: {defaults['rule']}. Current: K = {DEFAULT_GAIN:g}, dead band "
+        f"{DEFAULT_DEAD_BAND_DEG:g}°. Best by the rule: "
+        + (
+            "none"
+            if defaults["best"] is None
+            else f"K = {best['gain']:g}, dead band {best['dead_band_deg']:g}°"
+        )
+        + ".",
+    ]
+    return "\n\n".join(parts)
+
+
+def write_report(text: str, path: Path) -> None:
+    """Replace the generated part of docs/quality.md (the prose around it is kept)."""
+    old = (
+        path.read_text(encoding="utf-8")
+        if path.exists()
+        else f"# Navigation quality\n\n{BEGIN}\n{END}\n"
+    )
+    if BEGIN not in old or END not in old:
+        old = old.rstrip() + f"\n\n{BEGIN}\n{END}\n"
+    head, rest = old.split(BEGIN, 1)
+    tail = rest.split(END, 1)[1]
+    path.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}", encoding="utf-8")
+
+
+# -- main -------------------------------------------------------------------------------
+
+
+def fly_matrix(
+    specs: list[RunSpec], workers: int, img: Path
+) -> tuple[list[dict[str, Any]], dict[str, Any], float, dict[tuple[Any, ...], Any], dict[str, Any]]:
+    """Fly every run on ``workers`` threads (each a ``gpsnav sim`` process pair) and plot the
+    best and worst: (runs, plots, wall_s, aggregate, defaults)."""
+    print(f"quality: {len(specs)} runs on {workers} workers", file=sys.stderr)
+    wall0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="gpsnav-quality-") as tmp:
+        work = Path(tmp)
+        done = 0
+
+        def one(spec: RunSpec) -> dict[str, Any]:
+            nonlocal done
+            r = fly(spec, work)
+            done += 1
+            status = r.get("error") or f"{r['reached']} path/Dubins {r['dubins_ratio']}"
+            print(f"  [{done}/{len(specs)}] {spec.label}: {status}", file=sys.stderr)
+            return r
+
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            runs = list(pool.map(one, specs))
+        wall_s = time.perf_counter() - wall0
+        agg = aggregate(runs)
+        defaults = choose_defaults(agg)
+        # plots: best and worst completed runs by path / Dubins (rerun with --plot)
+        # (only runs that entered every reach area: a "passed" waypoint was not flown through,
+        # so the Dubins path through it is not a bound of that run)
+        ranked = sorted(
+            (r for r in runs if r.get("dubins_ratio") and set(r["how"]) == {"area"}),
+            key=lambda r: r["dubins_ratio"],
+        )
+        img.mkdir(parents=True, exist_ok=True)
+        plots = {}
+        for name, r in (("best", ranked[0]), ("worst", ranked[-1])) if ranked else ():
+            png = img / f"quality_{name}.png"
+            fly(RunSpec(**r["spec"]), work, plot=png)
+            shown = png.relative_to(REPO) if png.is_relative_to(REPO) else png
+            plots[name] = {"png": str(shown),
+                           "spec": r["spec"], "dubins_ratio": r["dubins_ratio"]}  # fmt: skip
+    return runs, plots, wall_s, agg, defaults
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the matrix, write docs/quality.json, the tables in docs/quality.md and two plots."""
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.quality", description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="one seed, a smaller design")
+    ap.add_argument("--workers", type=int, default=WORKERS)
+    ap.add_argument("--json", default=str(DOCS / "quality.json"), metavar="OUT")
+    ap.add_argument("--report", default=str(DOCS / "quality.md"), metavar="MD")
+    ap.add_argument("--img", default=str(DOCS / "img"), metavar="DIR")
+    ap.add_argument("--from-json", metavar="JSON", help="no flying: redo the report from it")
+    args = ap.parse_args(argv)
+    blocks = design(args.quick)
+    specs = list(dict.fromkeys(s for b in blocks.values() for s in b))  # unique, in order
+    if args.from_json:  # rebuild the report from a previous run's numbers
+        old = json.loads(Path(args.from_json).read_text(encoding="utf-8"))
+        runs, plots, wall_s = old["runs"], old["plots"], old["meta"]["wall_s"]
+        agg = aggregate(runs)
+        defaults = choose_defaults(agg)
+    else:
+        runs, plots, wall_s, agg, defaults = fly_matrix(specs, args.workers, Path(args.img))
+    meta = {
+        "date": time.strftime("%Y-%m-%d"),
+        "quick": args.quick,
+        "runs": len(runs),
+        "errors": sum("error" in r for r in runs),
+        "seeds": list(QUICK_SEEDS if args.quick else SEEDS),
+        "workers": args.workers,
+        "wall_s": round(wall_s, 1),
+        "cpus": os.cpu_count(),
+        "radius_m": {p: round(turn_radius_m(p), 2) for p in ("rover", "plane")},
+        "missions": {k: asdict(v) for k, v in MISSIONS.items()},
+        "wind": {"fraction_of_cruise": WIND_FRACTION, "from_deg": WIND_FROM_DEG},
+    }
+    result = {
+        "meta": meta,
+        "blocks": {k: [s.label for s in v] for k, v in blocks.items()},
+        "aggregate": [
+            {
+                "config": dict(
+                    zip(
+                        ("mission", "profile", "wind", "bearing", "gain", "dead_band_deg"),
+                        cfg,
+                        strict=True,
+                    )
+                ),
+                **a,
+            }
+            for cfg, a in agg.items()
+        ],  # fmt: skip
+        "defaults": defaults,
+        "plots": plots,
+        "runs": runs,
+    }
+    Path(args.json).write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
+    write_report(report_tables(blocks, agg, meta, defaults), Path(args.report))
+    print(json.dumps({"runs": len(runs), "errors": meta["errors"], "wall_s": meta["wall_s"],
+                      "defaults": defaults["best"], "plots": plots}))  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
