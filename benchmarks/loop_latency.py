@@ -1,0 +1,121 @@
+"""Fix → override latency of ``gpsnav run`` over UDP at 50 Hz vs a bare pymavlink echo.
+
+This process plays the autopilot (plain pymavlink on a UDP socket, ``_autopilot``): it sends
+HEARTBEAT and a GPS_RAW_INT every 20 ms to ``gpsnav run`` in another process and times each
+fix from just before its ``sendto`` to the arrival of the RC_CHANNELS_OVERRIDE that answers
+it. The reference is a bare echo process (decode GPS_RAW_INT, encode RC_CHANNELS_OVERRIDE,
+send) on the same path, fed in the same run: its fix goes out 10 ms after gpsnav's, so
+the two never overlap. Timing starts once each has answered a first fix; the mission's
+waypoint is 111 km away, so gpsnav steers all along. A fix not answered within 10 ms
+counts as 10 ms (and is counted). The FIXES are cut in REPEATS blocks for the spread.
+Target: p99 ≤ 1 ms and ≤ 3× the echo's p99.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from benchmarks._autopilot import FakeAutopilot, far_mission, start_echo, start_gpsnav, stop
+from benchmarks._stats import REPEATS, emit, result
+
+RATE_HZ = 50.0
+FIXES = 5000
+ANSWER_TIMEOUT_S = 0.5 / RATE_HZ
+"""A fix not answered by the time the other process's fix is due counts as this (s)."""
+TARGET_P99_MS = 1.0
+TARGET_RATIO = 3.0
+
+
+def percentile(values: list[float], q: float) -> float:
+    """The q-th percentile (0..100) by nearest rank of a list of numbers."""
+    s = sorted(values)
+    return s[min(len(s) - 1, max(0, round(q / 100.0 * len(s) + 0.5) - 1))]
+
+
+def summary_ms(latencies_s: list[float]) -> dict[str, float]:
+    """p50, p99 and max (ms) of latencies (s)."""
+    return {
+        "p50": round(1e3 * percentile(latencies_s, 50), 4),
+        "p99": round(1e3 * percentile(latencies_s, 99), 4),
+        "max": round(1e3 * max(latencies_s), 4),
+    }
+
+
+def measure(sides: list[FakeAutopilot], fixes: int) -> tuple[list[list[float]], list[int]]:
+    """Send ``fixes`` fixes at RATE_HZ to each side in turn; latencies (s) and misses per side."""
+    period = 1.0 / RATE_HZ
+    latencies: list[list[float]] = [[] for _ in sides]
+    missed = [0] * len(sides)
+    t0 = time.perf_counter()
+    for k in range(fixes):
+        for i, ap in enumerate(sides):
+            slot = t0 + k * period + i * period / len(sides)
+            while ap.wait_override(slot) is not None:  # an unasked override: not an answer
+                pass
+            ap.heartbeat_if_due(slot)
+            sent = time.perf_counter()
+            ap.send_gps(slot - t0 + 100.0)
+            arrival = ap.wait_override(sent + ANSWER_TIMEOUT_S)
+            if arrival is None:
+                missed[i] += 1
+                latencies[i].append(ANSWER_TIMEOUT_S)
+            else:
+                latencies[i].append(arrival - sent)
+        if (k + 1) % 1000 == 0:
+            p99s = ", ".join(f"{1e3 * percentile(lat[-1000:], 99):.3f}" for lat in latencies)
+            print(
+                f"  {k + 1}/{fixes} fixes, last 1000 p99 ms (gpsnav, echo): {p99s}", file=sys.stderr
+            )
+    return latencies, missed
+
+
+def run(fixes: int = FIXES, repeats: int = REPEATS) -> dict[str, object]:
+    """Measure and return the JSON object."""
+    nav, ref = FakeAutopilot(), FakeAutopilot()
+    with tempfile.TemporaryDirectory() as tmp:
+        gpsnav = start_gpsnav(nav.port, far_mission(Path(tmp)))
+        echo = start_echo(ref.port)
+        try:
+            nav.connect()
+            ref.connect()
+            print(f"loop_latency: {fixes} fixes at {RATE_HZ:g} Hz to each", file=sys.stderr)
+            (lat_nav, lat_ref), (miss_nav, miss_ref) = measure([nav, ref], fixes)
+            steer = nav.last_override
+        finally:
+            code = stop(gpsnav)
+            stop(echo)
+            nav.close()
+            ref.close()
+    block = fixes // repeats
+    blocks = [slice(b * block, (b + 1) * block) for b in range(repeats)]
+    p99_nav = [1e3 * percentile(lat_nav[s], 99) for s in blocks]
+    p99_ref = [1e3 * percentile(lat_ref[s], 99) for s in blocks]
+    pooled_nav, pooled_ref = summary_ms(lat_nav), summary_ms(lat_ref)
+    ratio = pooled_nav["p99"] / pooled_ref["p99"]
+    return result(
+        "loop_latency",
+        what=f"GPS_RAW_INT → RC_CHANNELS_OVERRIDE through gpsnav run, UDP, {RATE_HZ:g} Hz, "
+        f"p99 of {block} fixes per repeat",
+        unit="ms p99",
+        value=p99_nav,
+        reference={"what": "bare pymavlink echo process, same path, same run", "value": p99_ref},
+        ratio=[a / b for a, b in zip(p99_nav, p99_ref, strict=True)],
+        target=f"p99 ≤ {TARGET_P99_MS:g} ms and ≤ {TARGET_RATIO:g}× the echo",
+        met=pooled_nav["p99"] <= TARGET_P99_MS and ratio <= TARGET_RATIO,
+        pooled={
+            "fixes": fixes,
+            "gpsnav_ms": pooled_nav,
+            "echo_ms": pooled_ref,
+            "p99_ratio": round(ratio, 3),
+            "unanswered": {"gpsnav": miss_nav, "echo": miss_ref},
+        },
+        gpsnav_exit_code=code,
+        last_steer_us=getattr(steer, "chan1_raw", None),
+    )
+
+
+if __name__ == "__main__":
+    emit(run())

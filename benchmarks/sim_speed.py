@@ -1,0 +1,74 @@
+"""Simulated seconds per wall second of ``gpsnav sim`` on the bundled mission (lock-step).
+
+Runs ``gpsnav sim --json OUT`` (rover, seed 1, MAVLink GPS) and reads ``sim_time_s /
+wall_time_s`` from its summary: the service's run from connect to release, the vehicle
+stepping its physics and answering every fix. The whole command's wall time (interpreter
+and vehicle start-up included) is reported beside it. No reference: the figure is the
+simulator's own. Target: ≥ 500× real time.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from benchmarks._stats import REPEATS, emit, env, gpsnav_cmd, result, stats
+
+TARGET_SPEEDUP = 500.0
+RUN_TIMEOUT_S = 120.0
+
+
+def sim_once(out: Path) -> tuple[dict[str, Any], float]:
+    """One ``gpsnav sim`` run: its JSON summary and the command's wall time (s)."""
+    argv = [*gpsnav_cmd(), "sim", "--json", str(out), "-q"]
+    t0 = time.perf_counter()
+    proc = subprocess.run(argv, env=env(), capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    wall_s = time.perf_counter() - t0
+    if proc.returncode != 0 or not out.exists():
+        raise RuntimeError(f"gpsnav sim failed ({proc.returncode}): {proc.stderr[-2000:]}")
+    summary: dict[str, Any] = json.loads(out.read_text(encoding="utf-8"))
+    return summary, wall_s
+
+
+def run(repeats: int = REPEATS) -> dict[str, object]:
+    """Measure and return the JSON object."""
+    speedups: list[float] = []
+    command_speedups: list[float] = []
+    last: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeats):
+            last, wall_s = sim_once(Path(tmp) / f"sim{i}.json")
+            speedups.append(last["sim_time_s"] / last["wall_time_s"])
+            command_speedups.append(last["sim_time_s"] / wall_s)
+            print(
+                f"  repeat {i + 1}/{repeats}: {last['sim_time_s']:.1f} sim s in "
+                f"{last['wall_time_s']:.3f} wall s = {speedups[-1]:.0f}x "
+                f"(whole command {wall_s:.2f} s)",
+                file=sys.stderr,
+            )
+    return result(
+        "sim_speed",
+        what="gpsnav sim on the bundled mission (rover, lock-step): sim_time_s / wall_time_s",
+        unit="× real time",
+        value=speedups,
+        target=f"≥ {TARGET_SPEEDUP:g}× real time",
+        met=statistics.median(speedups) >= TARGET_SPEEDUP,
+        whole_command={
+            "what": "sim_time_s / wall time of the whole gpsnav sim command (start-ups included)",
+            "value": stats(command_speedups),
+        },
+        sim_time_s=last.get("sim_time_s"),
+        fixes=last.get("fixes"),
+        overrides_sent=last.get("overrides_sent"),
+        all_reached=last.get("all_reached"),
+    )
+
+
+if __name__ == "__main__":
+    emit(run())
