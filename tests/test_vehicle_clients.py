@@ -234,3 +234,20 @@ def test_lockstep_dropout_runs_paced() -> None:
         assert recv(client, "GPS_RAW_INT", timeout_s=2.0).time_usec == 3_200_000
         assert v.snapshot().counters["fixes_answered"] == 1
     client.close()
+
+
+def test_nmea_over_udp_one_rmc_and_gga_per_fix() -> None:
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        sock.settimeout(2.0)
+        port = sock.getsockname()[1]
+        cfg = VehicleConfig(
+            outs=("udpin:127.0.0.1:0",), nmea_outs=(f"udpout:127.0.0.1:{port}",), speedup=20.0
+        )
+        with FakeVehicle(cfg) as v:
+            lines = sock.recv(2048).decode("ascii").splitlines()
+            assert v.nmea_addresses == [f"udpout:127.0.0.1:{port}"]
+        kinds = [pynmea2.parse(line, check=True).sentence_type for line in lines]
+        assert kinds == ["RMC", "GGA"]
