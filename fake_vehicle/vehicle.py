@@ -22,8 +22,10 @@ Lock-step rule (``lockstep=True``, CLI ``--lockstep``):
    signed when signing is on; an all-release message counts too) that it read after the
    fix was sent, or until ``lockstep_timeout_s`` (1.0 s) of wall-clock time has passed.
 3. Then it simulates as fast as it can up to the next GPS tick: physics at the fixed dt,
-   the other streams on their simulation-time schedule, overrides applied as soon as they
-   are read; at that tick it sends the next fix and waits again (rule 2).
+   the other streams on their simulation-time schedule (their packets leave together with
+   the fix). Input that arrives meanwhile is read on the step before the GPS tick and
+   applied from there; it does not answer the coming fix. At the tick it sends the next
+   fix and waits again (rule 2). While waiting, every message is handled as it arrives.
 4. When a GPS tick produces no fix due to be answered (dropout, fix loss, link silence,
    a lost or corrupted fix) simulation time runs paced at ``speedup`` × wall clock
    (default 50 in lock-step) until a tick produces one, so a client's clock sees time pass.
