@@ -33,6 +33,9 @@ _CONFIG_FLAGS: dict[str, tuple[str, str | None]] = {
     "channel": ("channel", None),
     "throttle_channel": ("throttle_channel", None),
     "throttle_pwm": ("throttle_pwm_us", None),
+    "turn_throttle_pwm": ("turn_throttle_pwm_us", None),
+    "turn_error": ("turn_error_deg", None),
+    "mode": ("set_mode", None),
     "rate": ("rate_hz", None),
     "gps_timeout": ("gps_timeout_s", None),
     "link_timeout": ("link_timeout_s", None),
@@ -62,9 +65,21 @@ def _navigator_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--limit", type=int, metavar="N", help="deflection limit, byte steps")
     g.add_argument("--min-speed", type=float, metavar="MPS", help="hold neutral below this")
     o = p.add_argument_group("output")
-    o.add_argument("--channel", type=int, metavar="N", help="steering/rudder RC channel")
-    o.add_argument("--throttle-channel", type=int, metavar="N", help="throttle RC channel")
+    o.add_argument(
+        "--channel", type=int, metavar="N", help="steering/rudder RC channel (default: RCMAP)"
+    )
+    o.add_argument(
+        "--throttle-channel", type=int, metavar="N", help="throttle RC channel (RCMAP_THROTTLE)"
+    )
     o.add_argument("--throttle-pwm", type=int, metavar="US", help="cruise throttle (µs)")
+    o.add_argument(
+        "--turn-throttle-pwm", type=int, metavar="US", help="throttle (µs) in sharp turns"
+    )
+    o.add_argument(
+        "--turn-error", type=float, metavar="DEG", help="sharp turn: |heading error| ≥ this"
+    )
+    o.add_argument("--mode", metavar="NAME", help="set this ArduPilot mode at start (MANUAL)")
+    o.add_argument("--arm", action="store_true", help="arm the vehicle at start")
     o.add_argument("--rate", type=float, metavar="HZ", help="override refresh rate")
     o.add_argument("--sysid", type=int, help="our MAVLink system id (default 255)")
     o.add_argument("--compid", type=int, help="our MAVLink component id (default 190)")
@@ -122,6 +137,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="GPS_RAW_INT, or NMEA through the vehicle's pseudo-terminal",
     )
     sim.add_argument("--seed", type=int, default=1, help="the vehicle's random seed")
+    sim.add_argument(
+        "--pilot-throttle",
+        type=int,
+        metavar="US",
+        help="the pilot's throttle stick (µs); default: cruise; 1500 = a parked rover",
+    )
     sim.add_argument("--realtime", action="store_true", help="real time instead of lock-step")
     sim.add_argument(
         "--time-limit",
@@ -160,6 +181,8 @@ def config_from_args(args: argparse.Namespace) -> Config:
         top["resume"] = False
     if getattr(args, "require_signed", False):
         top["require_signed"] = True
+    if getattr(args, "arm", False):
+        top["arm"] = True
     try:
         for table, values in nested.items():
             top[table] = replace(getattr(config, table), **values)

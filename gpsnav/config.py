@@ -18,6 +18,9 @@ knobs, gpsnav.guidance.GuidanceParams) and ``[servo]`` (the steering channel's �
     trim_us = 1500
     max_us = 1900
     reversed = false
+
+Leave ``channel`` and ``[servo]`` out to take them from the vehicle (RCMAP_* and RCn_*
+parameters, else its MAV_TYPE): gpsnav.service.vehicle_setup.
 """
 
 from __future__ import annotations
@@ -36,6 +39,10 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
+
+
+DEFAULT_CHANNEL = 1
+"""Steering channel when neither the flags nor the vehicle say (ArduPilot's RCMAP_ROLL)."""
 
 
 class ConfigError(ValueError):
@@ -67,14 +74,22 @@ class Config:
     """How long to wait for the autopilot's first heartbeat at start (s)."""
 
     # --- what to drive --------------------------------------------------------------
-    channel: int = 1
-    """RC channel of the rudder / steering servo (1..18)."""
-    servo: ServoChannel = field(default_factory=ServoChannel)
-    """The steering channel's min / trim / max (µs) and reversal."""
+    channel: int | None = None
+    """RC channel of the rudder / steering servo (1..18); None = from the vehicle."""
+    servo: ServoChannel | None = None
+    """The steering channel's min / trim / max (µs) and reversal; None = the vehicle's RCn_*."""
     throttle_channel: int | None = None
-    """RC channel of the throttle to hold while steering; None = leave throttle to the pilot."""
+    """RC channel of the throttle; None = RCMAP_THROTTLE when ``throttle_pwm_us`` is set."""
     throttle_pwm_us: int | None = None
-    """Cruise throttle (µs) sent on ``throttle_channel`` while navigating."""
+    """Cruise throttle (µs) held while navigating; None = leave throttle to the pilot."""
+    turn_throttle_pwm_us: int | None = None
+    """Throttle (µs) instead of the cruise one while the heading error is large; None = off."""
+    turn_error_deg: float = 45.0
+    """|Heading error| (deg) at or above which ``turn_throttle_pwm_us`` is sent."""
+    set_mode: str | None = None
+    """ArduPilot mode (e.g. MANUAL) to set at start; None = leave the vehicle's mode alone."""
+    arm: bool = False
+    """Arm the vehicle at start (opt-in: bench tests and dry runs)."""
 
     # --- the law ----------------------------------------------------------------------
     guidance: GuidanceParams = field(default_factory=GuidanceParams)
@@ -108,7 +123,7 @@ class Config:
     def __post_init__(self) -> None:
         for name in ("channel", "switch_channel"):
             value = getattr(self, name)
-            if not 1 <= value <= OVERRIDE_CHANNELS:
+            if value is not None and not 1 <= value <= OVERRIDE_CHANNELS:
                 raise ConfigError(f"{name} = {value}: RC channels are 1..{OVERRIDE_CHANNELS}")
         if self.throttle_channel is not None:
             if not 1 <= self.throttle_channel <= OVERRIDE_CHANNELS:
@@ -117,8 +132,14 @@ class Config:
                 raise ConfigError("throttle_channel must differ from the steering channel")
             if self.throttle_pwm_us is None:
                 raise ConfigError("throttle_channel needs throttle_pwm_us")
-        if self.throttle_pwm_us is not None and not 800 <= self.throttle_pwm_us <= 2200:
-            raise ConfigError(f"throttle_pwm_us = {self.throttle_pwm_us}: not 800..2200 µs")
+        for name in ("throttle_pwm_us", "turn_throttle_pwm_us"):
+            value = getattr(self, name)
+            if value is not None and not 800 <= value <= 2200:
+                raise ConfigError(f"{name} = {value}: not 800..2200 µs")
+        if self.turn_throttle_pwm_us is not None and self.throttle_pwm_us is None:
+            raise ConfigError("turn_throttle_pwm_us needs throttle_pwm_us")
+        if not 0 < self.turn_error_deg <= 180:
+            raise ConfigError(f"turn_error_deg = {self.turn_error_deg}: not in (0, 180]")
         for name in ("rate_hz", "gps_timeout_s", "link_timeout_s", "heartbeat_timeout_s"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
@@ -133,6 +154,14 @@ class Config:
     def refresh_period_s(self) -> float:
         """Seconds between override refreshes."""
         return 1.0 / self.rate_hz
+
+    def with_output_defaults(self) -> Config:
+        """This config with an unset steering channel and servo filled by the defaults."""
+        if self.channel is not None and self.servo is not None:
+            return self
+        return replace(
+            self, channel=self.channel or DEFAULT_CHANNEL, servo=self.servo or ServoChannel()
+        )
 
 
 _NESTED: dict[str, type] = {"guidance": GuidanceParams, "servo": ServoChannel}
@@ -165,7 +194,8 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
         if key in _NESTED:
             if not isinstance(value, dict):
                 raise ConfigError(f"{path}: [{key}] must be a table")
-            current = dataclasses.asdict(getattr(base, key))
+            nested = getattr(base, key)
+            current = dataclasses.asdict(nested) if nested is not None else {}
             current.update(value)
             changes[key] = _build(_NESTED[key], current, f"{path} [{key}]")
         else:

@@ -105,6 +105,8 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         cmd += ["--lockstep", "--speedup", str(LOCKSTEP_IDLE_SPEEDUP)]
     if args.wind:
         cmd += ["--wind", args.wind]
+    if getattr(args, "pilot_throttle", None) is not None:
+        cmd += ["--pilot-throttle", str(args.pilot_throttle)]
     if args.gps == "nmea":
         cmd += ["--nmea-out", "pty"]
     cmd += args.vehicle_arg

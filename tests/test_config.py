@@ -11,9 +11,11 @@ from gpsnav.config import Config, ConfigError, load_config
 
 def test_defaults() -> None:
     c = Config()
-    assert (c.source_system, c.source_component, c.channel, c.rate_hz) == (255, 190, 1, 10.0)
+    assert (c.source_system, c.source_component, c.rate_hz) == (255, 190, 10.0)
+    assert c.channel is None and c.servo is None  # taken from the vehicle at start
     assert c.guidance.reach_radius_m == 3.0
-    assert c.servo.trim_us == 1500
+    d = c.with_output_defaults()
+    assert (d.channel, d.servo.trim_us if d.servo else None) == (1, 1500)
 
 
 def test_toml_overrides_defaults(tmp_path: Path) -> None:

@@ -7,6 +7,8 @@ send now, or None. The state is derived from a few facts, in this order of prece
 
     done        the mission is complete (or the pilot took over with resume off)
     link-lost   no heartbeat for link_timeout_s: send nothing
+    standby     the vehicle cannot be steered yet (being configured, disarmed, a mode in
+                which RC does not steer): send nothing (a release once, if we drove it)
     waiting     no valid fix yet: send nothing (the pilot keeps the servo)
     released    the pilot's switch is up, or the fix has been lost for release_after_s
     holding     the fix is lost (or too slow / no course): rudder neutral
@@ -53,23 +55,23 @@ class Navigator:
         start: Waypoint | None = None,
         on_transition: Callable[[Transition], None] | None = None,
         refresh_between_fixes: bool = True,
+        standby: str | None = None,
     ) -> None:
-        self.config = config
         self.mission = mission
         self.law = GuidanceLaw(mission.waypoints, config.guidance, start=start)
         self.state = "link-lost"
         self.reason = "no heartbeat yet"
         self.transitions: list[Transition] = []
         self.last_step: Step | None = None
-        self.steer_us = config.servo.trim_us
+        self.refresh_period_s = config.refresh_period_s
+        """Seconds (service clock) between refreshes; the service scales it for fast SITL."""
         self._on_transition = on_transition
         # Lock-step simulation: the answer to each fix is the refresh; a refresh of the old
         # command sent between fixes could be taken by the vehicle as the next fix's answer.
         self._refresh_between_fixes = refresh_between_fixes
-        self._channels = (config.channel,) + (
-            (config.throttle_channel,) if config.throttle_channel is not None else ()
-        )
-        self._release = override_values(release=self._channels)
+        self._standby = standby  # why the vehicle cannot be steered now; None = it can
+        self._pending_fix: tuple[Fix, float] | None = None  # last fix seen in standby
+        self.set_outputs(config)
         self._last_heartbeat_s: float | None = None
         self._last_fix_s: float | None = None
         self._fix_lost_s: float | None = None  # when the fix was lost; None while it is good
@@ -77,7 +79,22 @@ class Navigator:
         self._manual = False
         self._stopped_by_pilot = False
         self._last_sent_s = float("-inf")
-        self._drive = self._drive_values(config.servo.trim_us)
+
+    def set_outputs(self, config: Config) -> None:
+        """Drive the channels, limits and throttle of ``config`` (unset ones: the defaults).
+
+        The service calls it with what it read from the vehicle, in standby, before any
+        override has gone out on the channels of the first config."""
+        self.config = config = config.with_output_defaults()
+        assert config.channel is not None and config.servo is not None
+        self.servo = config.servo
+        self._channels = (config.channel,) + (
+            (config.throttle_channel,) if config.throttle_channel is not None else ()
+        )
+        self._release = override_values(release=self._channels)
+        self.steer_us = config.servo.trim_us
+        self.throttle_us = config.throttle_pwm_us
+        self._drive = self._drive_values(self.steer_us)
 
     # --- inputs ------------------------------------------------------------------------
 
@@ -94,13 +111,16 @@ class Navigator:
             return self._update(now_s, answer=True)
         self._last_fix_s = now_s
         self._fix_lost_s = None
-        if self._may_steer():
+        if self._standby is not None:
+            self._pending_fix = (fix, now_s)
+        elif self._may_steer():
             step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, now_s)
             self.last_step = step
             for r in step.reached:
                 self._log_reached(r)
             duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
-            self.steer_us = self.config.servo.byte_to_us(duty)
+            self.steer_us = self.servo.byte_to_us(duty)
+            self.throttle_us = self._throttle_for(step)
             self._drive = self._drive_values(self.steer_us)
         return self._update(now_s, answer=True)
 
@@ -110,6 +130,17 @@ class Navigator:
         if manual and not self.config.resume:
             self._stopped_by_pilot = True
         self._manual = manual
+        return self._update(now_s)
+
+    def standby(self, reason: str | None, now_s: float) -> Values | None:
+        """The vehicle cannot be steered for ``reason`` (None: now it can). Leaving standby
+        answers the last fix seen in it, if still fresh, so a lock-step vehicle goes on."""
+        self._standby = reason
+        pending, self._pending_fix = self._pending_fix, None
+        if reason is None and pending is not None:
+            fix, seen_s = pending
+            if now_s - seen_s <= self.config.gps_timeout_s:
+                return self.on_fix(fix, now_s)
         return self._update(now_s)
 
     def tick(self, now_s: float) -> Values | None:
@@ -128,7 +159,9 @@ class Navigator:
         return self.state == "done"
 
     def _may_steer(self) -> bool:
-        return not (self._manual or self.law.done or self._stopped_by_pilot)
+        return not (
+            self._manual or self.law.done or self._stopped_by_pilot or self._standby is not None
+        )
 
     def _derive(self, now_s: float) -> tuple[str, str]:
         c = self.config
@@ -141,6 +174,8 @@ class Navigator:
             return "link-lost", "no heartbeat yet" if hb is None else (
                 f"no heartbeat for {c.link_timeout_s:g} s"
             )
+        if self._standby is not None:
+            return "standby", self._standby
         if self._last_fix_s is None:
             return "waiting", "waiting for the first valid fix"
         if self._fix_lost_s is None and now_s - self._last_fix_s > c.gps_timeout_s:
@@ -169,13 +204,14 @@ class Navigator:
                 self._on_transition(t)
             entering = state != self.state
             self.state, self.reason = state, reason
-            if state in ("released", "done") and entering:
+            drove = self._last_sent_s > float("-inf")
+            if entering and (state in ("released", "done") or (state == "standby" and drove)):
                 return self._sent(now_s, self._release)
         if state in ("steering", "holding"):
-            if state == "holding" and self.steer_us != self.config.servo.trim_us:
-                self.steer_us = self.config.servo.trim_us
+            if state == "holding" and self.steer_us != self.servo.trim_us:
+                self.steer_us = self.servo.trim_us
                 self._drive = self._drive_values(self.steer_us)
-            due = now_s - self._last_sent_s >= self.config.refresh_period_s
+            due = now_s - self._last_sent_s >= self.refresh_period_s
             if due and not self._refresh_between_fixes:
                 # only while fixes have stopped coming (they are the refresh otherwise)
                 due = (
@@ -193,10 +229,19 @@ class Navigator:
 
     def _drive_values(self, steer_us: int) -> Values:
         c = self.config
+        assert c.channel is not None
         pwm = {c.channel: steer_us}
-        if c.throttle_channel is not None and c.throttle_pwm_us is not None:
-            pwm[c.throttle_channel] = c.throttle_pwm_us
+        if c.throttle_channel is not None and self.throttle_us is not None:
+            pwm[c.throttle_channel] = self.throttle_us
         return override_values(pwm)
+
+    def _throttle_for(self, step: Step) -> int | None:
+        """Cruise throttle (µs), or the turn throttle while |heading error| ≥ turn_error_deg."""
+        c = self.config
+        turning = step.error_deg is not None and abs(step.error_deg) >= c.turn_error_deg
+        if turning and c.turn_throttle_pwm_us is not None:
+            return c.turn_throttle_pwm_us
+        return c.throttle_pwm_us
 
     def _log_reached(self, r: Reached) -> None:
         log.info(

@@ -14,6 +14,7 @@ import logging
 import signal
 import time
 from collections.abc import Awaitable, Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import IO, Any
 
@@ -25,6 +26,13 @@ from gpsnav.link.mavlink import MavlinkLink, signing_key_from_arg
 from gpsnav.service.clock import Clock, MonotonicClock
 from gpsnav.service.navigator import Navigator, Transition, Values
 from gpsnav.service.records import RunRecord, TelemetryCsv
+from gpsnav.service.vehicle_setup import (
+    ClockRatio,
+    mode_and_arm,
+    read_outputs,
+    refresh_period_for,
+    steer_block,
+)
 
 log = logging.getLogger("gpsnav.service")
 
@@ -60,6 +68,7 @@ class Service:
             start=self.start,
             on_transition=self._on_transition,
             refresh_between_fixes=not lockstep,
+            standby="configuring: reading the vehicle's channels and mode",
         )
         self.record = RunRecord()
         self.progress = progress
@@ -67,7 +76,12 @@ class Service:
         self.target: tuple[int, int] | None = None
         self.events: list[dict[str, Any]] = []
         self.nmea_counts: dict[str, int] = {}
+        self._tick_period_given_s = tick_period_s
         self._tick_period_s = tick_period_s or min(0.05, config.refresh_period_s / 2)
+        # on the wall clock, the refresh follows the vehicle's clock rate (SITL --speedup)
+        self.clock_ratio = ClockRatio() if isinstance(self.clock, MonotonicClock) else None
+        self._vehicle_modes = (0, 0)  # (base_mode, custom_mode) of the last heartbeat
+        self._configured = False
         self._telemetry: TelemetryCsv | None = None
         self._telemetry_file: IO[str] | None = None
         self._stop = asyncio.Event()
@@ -144,21 +158,39 @@ class Service:
             requests.append(self.link.request_message_interval(GPS_RAW_INT_ID, GPS_REQUEST_RATE_HZ))
         how = await asyncio.gather(*requests)
         log.info("streams requested (%s)", ", ".join(how))
-        gcs = await asyncio.gather(
-            self.link.read_param("SYSID_MYGCS", 2.0), self.link.read_param("MAV_GCS_SYSID", 2.0)
+        vehicle = self.link.vehicle
+        assert vehicle is not None and self.target is not None
+        out = await read_outputs(self.link, c, vehicle.mav_type)
+        self.config = c = replace(
+            c, channel=out.channel, servo=out.servo, throttle_channel=out.throttle_channel
         )
-        for name, value in zip(("SYSID_MYGCS", "MAV_GCS_SYSID"), gcs, strict=True):
-            if value is not None and int(value) != c.source_system:
-                log.warning(
-                    "the vehicle's %s is %d but gpsnav sends as system %d: ArduPilot "
-                    "will ignore the overrides (set %s=%d or --sysid %d)",
-                    name,
-                    int(value),
-                    c.source_system,
-                    name,
-                    c.source_system,
-                    int(value),
-                )
+        self.nav.set_outputs(c)
+        kind = (vehicle.mav_type, vehicle.autopilot)
+        self._vehicle_modes = await mode_and_arm(
+            self.link, c, self.target, kind, self._vehicle_modes
+        )
+        self._configured = True
+        self._send(self.nav.standby(self._steer_block(), self.clock.now()))
+
+    def _steer_block(self) -> str | None:
+        """Why the vehicle's arming or mode keeps us from steering (None: it does not)."""
+        vehicle = self.link.vehicle if self.link is not None else None
+        if vehicle is None:
+            return "no vehicle"
+        return steer_block(vehicle.mav_type, vehicle.autopilot, *self._vehicle_modes)
+
+    def _on_clock_ratio(self, ratio: float) -> None:
+        """The vehicle's clock runs ``ratio`` × wall time: refresh often enough in its time."""
+        period_s = refresh_period_for(self.config.rate_hz, ratio)
+        self.nav.refresh_period_s = period_s
+        self._tick_period_s = self._tick_period_given_s or min(0.05, period_s / 2)
+        log.info(
+            "vehicle clock runs %.2f× wall time (time_boot_ms): override refresh %.0f Hz "
+            "wall = %.1f Hz of vehicle time",
+            ratio,
+            1.0 / period_s,
+            1.0 / (period_s * ratio),
+        )
 
     async def _ticker(self) -> None:
         """Run the navigator's timers between messages: refresh, timeouts."""
@@ -199,6 +231,11 @@ class Service:
             self.target = (msg.get_srcSystem(), msg.get_srcComponent())
         if msg.get_srcSystem() != self.target[0]:
             return
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if self.clock_ratio is not None and boot_ms is not None:
+            ratio = self.clock_ratio.observe(boot_ms * 1e-3, arrival_s)
+            if ratio is not None:
+                self._on_clock_ratio(ratio)
         self.clock.observe(msg)
         now = self.clock.now()
         kind = msg.get_type()
@@ -207,7 +244,13 @@ class Service:
             self._on_fix(fix_from_gps_raw_int(msg), now, arrival_s)
             return
         if kind == "HEARTBEAT":
-            out = self.nav.on_heartbeat(now) if msg.get_srcComponent() == self.target[1] else None
+            if msg.get_srcComponent() != self.target[1]:
+                return
+            self._vehicle_modes = (msg.base_mode, msg.custom_mode)
+            out = self.nav.on_heartbeat(now)
+            if self._configured:
+                self._send(out)
+                out = self.nav.standby(self._steer_block(), now)
         elif kind == "RC_CHANNELS":
             out = self.nav.on_rc_channels(
                 getattr(msg, f"chan{self.config.switch_channel}_raw"), now
@@ -289,6 +332,8 @@ class Service:
         out["events"] = self.events
         if self.nmea_counts:
             out["nmea_counts"] = self.nmea_counts
+        if self.clock_ratio is not None and self.clock_ratio.ratio is not None:
+            out["vehicle_clock_ratio"] = round(self.clock_ratio.ratio, 3)
         return out
 
 

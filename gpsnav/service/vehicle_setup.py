@@ -1,0 +1,362 @@
+"""What the navigator learns from (and asks of) the autopilot before it steers.
+
+Pure decisions: which RC channels to drive and their µs limits (from ArduPilot's
+``RCMAP_*`` and ``RCn_*`` parameters, else from the HEARTBEAT's MAV_TYPE), whether the
+vehicle's mode and arming let RC steer it (HEARTBEAT ``base_mode`` / ``custom_mode``), what
+the ground-station id parameters say, and how fast the vehicle's clock runs against the
+wall (SITL ``--speedup``). Two small coroutines send the opt-in ``--mode`` / ``--arm``
+commands over a MavlinkLink.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from gpsnav.config import DEFAULT_CHANNEL, Config, ConfigError
+from gpsnav.link.mavlink import MavlinkLink, mavlink2, mavutil
+from gpsnav.pwm.override import OVERRIDE_CHANNELS
+from gpsnav.pwm.servo import ServoChannel
+
+log = logging.getLogger("gpsnav.service")
+
+Params = Mapping[str, float | None]
+"""Parameter name → value read from the vehicle, None when it did not answer."""
+
+GROUND_TYPES = frozenset({mavlink2.MAV_TYPE_GROUND_ROVER, mavlink2.MAV_TYPE_SURFACE_BOAT})
+"""MAV_TYPEs that run ArduPilot Rover: they steer on the roll channel and need throttle."""
+FIXED_WING_TYPES = frozenset({mavlink2.MAV_TYPE_FIXED_WING})
+"""MAV_TYPEs whose rudder is the yaw channel (ArduPilot Plane)."""
+
+RCMAP_DEFAULTS = {"RCMAP_ROLL": 1, "RCMAP_PITCH": 2, "RCMAP_THROTTLE": 3, "RCMAP_YAW": 4}
+"""ArduPilot's default RC input map, used when the vehicle does not answer."""
+RCMAP_PARAMS = ("RCMAP_ROLL", "RCMAP_YAW", "RCMAP_THROTTLE")
+GCS_ID_PARAMS = ("SYSID_MYGCS", "MAV_GCS_SYSID")
+"""The ground-station id under both names: ArduPilot ≤ 4.6, and 4.7 and later."""
+THROTTLE_DEAD_ZONE_US = 30
+"""ArduPilot's default throttle dead zone either side of trim (RC3_DZ, µs)."""
+
+RC_STEERED_MODES = {
+    "rover": frozenset({"MANUAL", "ACRO", "STEERING"}),
+    "plane": frozenset(
+        {"MANUAL", "STABILIZE", "TRAINING", "ACRO", "FBWA", "FBWB", "CRUISE", "AUTOTUNE"}
+    ),
+}
+"""ArduPilot modes in which the RC input (so the override) steers the vehicle."""
+
+RATIO_WINDOW_S = 2.0
+"""Wall seconds of (vehicle time, wall time) samples the clock ratio is measured over."""
+RATIO_MIN_SPAN_S = 0.3
+"""Wall seconds of samples needed before a ratio is reported."""
+RATIO_REPORT_CHANGE = 0.1
+"""A new ratio is reported when it differs from the last one by more than this fraction."""
+SPEEDUP_MIN_RATIO = 1.1
+"""Below this vehicle/wall ratio the vehicle counts as real time (no refresh scaling)."""
+SPEEDUP_REFRESH_MARGIN = 1.25
+"""A fast vehicle's refresh is this much above rate_hz × ratio, so tick jitter stays ≥ rate."""
+PARAM_READ_TIMEOUT_S = 2.0
+"""Wait (s) for each parameter at start, over all its attempts (the reads run together)."""
+COMMAND_TIMEOUT_S = 2.0
+"""Wait (s) for the COMMAND_ACK of --mode / --arm, per attempt."""
+
+
+# --- channels ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """The channels to drive, their limits, and one line per choice saying why."""
+
+    channel: int
+    servo: ServoChannel
+    throttle_channel: int | None
+    notes: tuple[str, ...]
+    warnings: tuple[str, ...] = ()
+
+
+def vehicle_family(mav_type: int) -> str | None:
+    """ "rover" (ground rover, surface boat), "plane" (fixed wing) or None (anything else)."""
+    if mav_type in GROUND_TYPES:
+        return "rover"
+    if mav_type in FIXED_WING_TYPES:
+        return "plane"
+    return None
+
+
+def _rc_channel(params: Params, name: str) -> tuple[int, str]:
+    """The channel of RCMAP ``name`` and where it came from."""
+    value = params.get(name)
+    if value is not None and 1 <= int(value) <= OVERRIDE_CHANNELS:
+        return int(value), f"{name} = {int(value)}"
+    return RCMAP_DEFAULTS[name], f"{name} not read, ArduPilot's default {RCMAP_DEFAULTS[name]}"
+
+
+def rc_limit_params(channel: int) -> tuple[str, ...]:
+    """The RCn_MIN / TRIM / MAX / REVERSED parameter names of ``channel``."""
+    return tuple(f"RC{channel}_{k}" for k in ("MIN", "TRIM", "MAX", "REVERSED"))
+
+
+def steering_channel(config: Config, mav_type: int, params: Params) -> tuple[int, str]:
+    """The steering / rudder channel: the flag, else RCMAP by vehicle type; and why."""
+    if config.channel is not None:
+        return config.channel, f"channel {config.channel}: given (--channel / config)"
+    family = vehicle_family(mav_type)
+    if family == "rover":
+        ch, src = _rc_channel(params, "RCMAP_ROLL")
+        return ch, f"steering channel {ch}: MAV_TYPE {mav_type} steers on the roll input ({src})"
+    if family == "plane":
+        ch, src = _rc_channel(params, "RCMAP_YAW")
+        return ch, f"rudder channel {ch}: MAV_TYPE {mav_type} is a fixed wing ({src})"
+    return DEFAULT_CHANNEL, (
+        f"channel {DEFAULT_CHANNEL}: MAV_TYPE {mav_type} is not a rover, boat or plane, "
+        "so the default (give --channel)"
+    )
+
+
+def channel_limits(channel: int, params: Params) -> tuple[ServoChannel | None, str]:
+    """RCn_MIN / TRIM / MAX / REVERSED as a ServoChannel (None if not all read); and why."""
+    lo, trim, hi, rev = (params.get(n) for n in rc_limit_params(channel))
+    if lo is None or trim is None or hi is None:
+        return None, f"RC{channel}_MIN/TRIM/MAX not read"
+    try:
+        servo = ServoChannel(int(lo), int(trim), int(hi), bool(rev))
+    except ValueError as exc:
+        return None, f"RC{channel}_MIN/TRIM/MAX unusable ({exc})"
+    return servo, (
+        f"RC{channel} {servo.min_us}/{servo.trim_us}/{servo.max_us} µs"
+        f"{', reversed' if servo.reversed else ''}"
+    )
+
+
+def choose_outputs(config: Config, mav_type: int, params: Params) -> Outputs:
+    """Channels and limits to drive: flags win, then the vehicle's parameters, then MAV_TYPE."""
+    notes: list[str] = []
+    warnings: list[str] = []
+    channel, why = steering_channel(config, mav_type, params)
+    notes.append(why)
+    if config.servo is not None:
+        servo = config.servo
+        notes.append("steering limits given ([servo] in the config)")
+    else:
+        read, why = channel_limits(channel, params)
+        servo = read or ServoChannel()
+        notes.append(f"steering limits: {why}" + ("" if read else ", default 1100/1500/1900 µs"))
+    throttle: int | None = config.throttle_channel
+    if throttle is not None:
+        notes.append(f"throttle channel {throttle} at {config.throttle_pwm_us} µs: given")
+    elif config.throttle_pwm_us is not None:
+        throttle, src = _rc_channel(params, "RCMAP_THROTTLE")
+        notes.append(f"throttle channel {throttle} at {config.throttle_pwm_us} µs ({src})")
+    elif vehicle_family(mav_type) == "rover":
+        ch, _ = _rc_channel(params, "RCMAP_THROTTLE")
+        notes.append(
+            "no throttle configured: in MANUAL a rover or boat takes its throttle from RC "
+            f"too; if it does not move, add --throttle-pwm 1650 (channel {ch}, RCMAP_THROTTLE)"
+        )
+    if throttle is not None:
+        if throttle == channel:
+            raise ConfigError(f"the throttle channel {throttle} is also the steering channel")
+        trim = params.get(f"RC{throttle}_TRIM")
+        trim_us = int(trim) if trim is not None else 1500
+        pwm = config.throttle_pwm_us
+        assert pwm is not None  # Config refuses a throttle channel without a throttle
+        for what, us in (("throttle", pwm), ("turn throttle", config.turn_throttle_pwm_us)):
+            if us is not None and abs(us - trim_us) <= THROTTLE_DEAD_ZONE_US:
+                warnings.append(
+                    f"{what} {us} µs is within ±{THROTTLE_DEAD_ZONE_US} µs of RC{throttle} "
+                    f"trim {trim_us}: ArduPilot's dead zone, the vehicle will not move"
+                )
+    return Outputs(channel, servo, throttle, tuple(notes), tuple(warnings))
+
+
+async def read_params(link: MavlinkLink, names: list[str]) -> dict[str, float | None]:
+    """Read ``names`` together (PARAM_REQUEST_READ); None for each one not answered."""
+    values = await asyncio.gather(*(link.read_param(n, PARAM_READ_TIMEOUT_S) for n in names))
+    return dict(zip(names, values, strict=True))
+
+
+async def read_outputs(link: MavlinkLink, config: Config, mav_type: int) -> Outputs:
+    """Read the GCS id, RC map and channel limits from the vehicle; choose and log outputs."""
+    params = await read_params(link, [*GCS_ID_PARAMS, *RCMAP_PARAMS])
+    for warning in gcs_id_warnings(params, config.source_system):
+        log.warning(warning)
+    if any(v is not None for v in params.values()):  # it answers: read the chosen channels'
+        channel, _ = steering_channel(config, mav_type, params)
+        names = list(rc_limit_params(channel)) if config.servo is None else []
+        if config.throttle_pwm_us is not None:
+            throttle = config.throttle_channel or _rc_channel(params, "RCMAP_THROTTLE")[0]
+            names.append(f"RC{throttle}_TRIM")
+        params.update(await read_params(link, names))
+    outputs = choose_outputs(config, mav_type, params)
+    for note in outputs.notes:
+        log.info(note)
+    for warning in outputs.warnings:
+        log.warning(warning)
+    return outputs
+
+
+def gcs_id_warnings(values: Params, source_system: int) -> list[str]:
+    """Warnings when the vehicle's ground-station id (either name) is not ours."""
+    out = []
+    for name in GCS_ID_PARAMS:
+        value = values.get(name)
+        if value is not None and int(value) != source_system:
+            out.append(
+                f"the vehicle's {name} is {int(value)} but gpsnav sends as system "
+                f"{source_system}: ArduPilot will ignore the overrides (set {name}="
+                f"{source_system} or --sysid {int(value)})"
+            )
+    if all(values.get(n) is None for n in GCS_ID_PARAMS):
+        out.append(
+            f"could not read SYSID_MYGCS or MAV_GCS_SYSID: the autopilot must accept "
+            f"overrides from system {source_system}"
+        )
+    return out
+
+
+# --- mode and arming -----------------------------------------------------------------------
+
+
+def mode_name(mav_type: int, custom_mode: int) -> str:
+    """ArduPilot mode name of ``custom_mode`` for this MAV_TYPE, or ``mode N``."""
+    names = mavutil.mode_mapping_bynumber(mav_type) or {}
+    return str(names.get(custom_mode, f"mode {custom_mode}"))
+
+
+def mode_number(mav_type: int, name: str) -> int:
+    """custom_mode of ArduPilot mode ``name`` for this MAV_TYPE; ValueError lists the modes."""
+    names = mavutil.mode_mapping_bynumber(mav_type) or {}
+    for number, known in names.items():
+        if known == name.upper():
+            return int(number)
+    raise ValueError(
+        f"--mode {name}: not a mode of MAV_TYPE {mav_type}"
+        + (f" ({', '.join(names.values())})" if names else "")
+    )
+
+
+def steer_block(mav_type: int, autopilot: int, base_mode: int, custom_mode: int) -> str | None:
+    """Why the vehicle cannot be steered by RC now (None = it can): disarmed, or a mode in
+    which ArduPilot ignores RC steering. Other autopilots and types: arming only."""
+    if not base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED:
+        return "vehicle disarmed (arm it, or give --arm)"
+    family = vehicle_family(mav_type)
+    if autopilot != mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA or family is None:
+        return None
+    name = mode_name(mav_type, custom_mode)
+    steered = RC_STEERED_MODES[family]
+    if name not in steered:
+        return f"mode {name}: RC does not steer (needs {', '.join(sorted(steered))}; or --mode)"
+    return None
+
+
+async def mode_and_arm(
+    link: MavlinkLink,
+    config: Config,
+    target: tuple[int, int],
+    vehicle: tuple[int, int],
+    modes: tuple[int, int],
+) -> tuple[int, int]:
+    """Apply the opt-in ``set_mode`` and ``arm``; returns (base_mode, custom_mode) after them.
+
+    ``vehicle`` is (MAV_TYPE, MAV_AUTOPILOT), ``modes`` the last heartbeat's (base_mode,
+    custom_mode). A refusal is logged, not raised: the navigator then waits in standby."""
+    mav_type, autopilot = vehicle
+    base_mode, custom_mode = modes
+    if config.set_mode is not None:
+        if autopilot != mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA:
+            raise ValueError(
+                f"--mode {config.set_mode}: ArduPilot modes only (autopilot {autopilot})"
+            )
+        number = mode_number(mav_type, config.set_mode)
+        if number == custom_mode:
+            log.info("the vehicle is already in %s", config.set_mode.upper())
+        elif await set_mode(link, target, number):
+            log.info("mode set to %s (--mode)", config.set_mode.upper())
+            custom_mode = number
+        else:
+            log.warning("the vehicle refused mode %s", config.set_mode.upper())
+    if config.arm:
+        if base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED:
+            log.info("the vehicle is already armed")
+        else:
+            result = await arm(link, target)
+            if result == mavlink2.MAV_RESULT_ACCEPTED:
+                log.info("vehicle armed (--arm)")
+                base_mode |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
+            else:
+                log.warning(
+                    "arming refused (%s): see the autopilot's pre-arm messages",
+                    "no answer" if result is None else f"MAV_RESULT {result}",
+                )
+    return base_mode, custom_mode
+
+
+async def command(
+    link: MavlinkLink, target: tuple[int, int], cmd: int, params: tuple[float, ...]
+) -> int | None:
+    """Send COMMAND_LONG ``cmd`` (twice at most) and return its MAV_RESULT (None: no ack)."""
+    p = params + (0.0,) * (7 - len(params))
+
+    def is_ack(msg: object) -> bool:
+        return getattr(msg, "command", None) == cmd
+
+    for attempt in range(2):
+        msg = mavlink2.MAVLink_command_long_message(target[0], target[1], cmd, attempt, *p)
+        ack = await link.wait_message("COMMAND_ACK", is_ack, COMMAND_TIMEOUT_S, send=msg)
+        if ack is not None:
+            return int(ack.result)
+    return None
+
+
+async def set_mode(link: MavlinkLink, target: tuple[int, int], custom_mode: int) -> bool:
+    """MAV_CMD_DO_SET_MODE with a custom mode; True when the vehicle accepted it."""
+    flag = float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+    result = await command(link, target, mavlink2.MAV_CMD_DO_SET_MODE, (flag, custom_mode))
+    return result == mavlink2.MAV_RESULT_ACCEPTED
+
+
+async def arm(link: MavlinkLink, target: tuple[int, int]) -> int | None:
+    """MAV_CMD_COMPONENT_ARM_DISARM (arm); the MAV_RESULT, None without an answer."""
+    return await command(link, target, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,))
+
+
+# --- the vehicle's clock against the wall ---------------------------------------------------
+
+
+class ClockRatio:
+    """Vehicle seconds per wall second, from (time_boot_ms, arrival) pairs over a window."""
+
+    def __init__(self) -> None:
+        self._samples: deque[tuple[float, float]] = deque()  # (wall_s, vehicle_s)
+        self.ratio: float | None = None
+        """The last reported ratio (None until enough samples)."""
+
+    def observe(self, vehicle_s: float, wall_s: float) -> float | None:
+        """Add a sample; returns the new ratio when it is first known or has changed."""
+        s = self._samples
+        if s and (vehicle_s < s[-1][1] or wall_s < s[-1][0]):
+            s.clear()  # the vehicle rebooted: its boot time started again
+        s.append((wall_s, vehicle_s))
+        while wall_s - s[0][0] > RATIO_WINDOW_S:
+            s.popleft()
+        span_s = wall_s - s[0][0]
+        if span_s < RATIO_MIN_SPAN_S:
+            return None
+        # ratio = Δ vehicle time / Δ wall time over the window (s/s)
+        ratio = (vehicle_s - s[0][1]) / span_s
+        if self.ratio is None or abs(ratio - self.ratio) > RATIO_REPORT_CHANGE * self.ratio:
+            self.ratio = ratio
+            return ratio
+        return None
+
+
+def refresh_period_for(rate_hz: float, ratio: float) -> float:
+    """Wall seconds between refreshes so the vehicle sees ≥ ``rate_hz`` in its own time."""
+    if ratio < SPEEDUP_MIN_RATIO:
+        return 1.0 / rate_hz
+    # vehicle rate = wall rate / ratio ≥ rate_hz → wall period = 1 / (rate_hz · ratio · margin)
+    return 1.0 / (rate_hz * ratio * SPEEDUP_REFRESH_MARGIN)
