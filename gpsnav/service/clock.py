@@ -51,6 +51,7 @@ class VehicleClock:
         self._last_raw_s = 0.0
         self._wall_at_last = time.monotonic()
         self._now_s = 0.0
+        self._seen = False  # nothing to extrapolate from until the vehicle has reported
 
     def observe(self, msg: Any) -> None:
         """Take the vehicle's time from a message that carries it."""
@@ -65,18 +66,19 @@ class VehicleClock:
             self._offset_s = self._now_s - raw_s
         self._last_raw_s = raw_s
         self._vehicle_s = raw_s + self._offset_s
+        self._seen = True
         self._wall_at_last = time.monotonic()
         self._now_s = max(self._now_s, self._vehicle_s)
 
     def idle(self) -> bool:
         """True when the vehicle has been silent long enough for the clock to extrapolate;
         until then every message advances it and wall-clock timers have nothing to add."""
-        return time.monotonic() - self._wall_at_last > self.idle_after_s
+        return self._seen and time.monotonic() - self._wall_at_last > self.idle_after_s
 
     def now(self) -> float:
         """Simulated seconds: the vehicle's last time, or beyond it after a silence."""
         idle = time.monotonic() - self._wall_at_last
-        if idle > self.idle_after_s:
+        if self._seen and idle > self.idle_after_s:
             self._now_s = max(
                 self._now_s, self._vehicle_s + (idle - self.idle_after_s) * self.idle_speedup
             )
