@@ -224,6 +224,8 @@ class Service:
     # --- inputs ----------------------------------------------------------------------------
 
     def _on_message(self, msg: Any, arrival_s: float) -> None:
+        if self._stop.is_set():
+            return  # stopping: nothing more is steered, the release is the last word
         if self.target is None:
             if not _is_vehicle_heartbeat(msg):
                 return
@@ -236,8 +238,15 @@ class Service:
             ratio = self.clock_ratio.observe(boot_ms * 1e-3, arrival_s)
             if ratio is not None:
                 self._on_clock_ratio(ratio)
+        before_s = self.clock.now()
         self.clock.observe(msg)
         now = self.clock.now()
+        # the vehicle's clock jumped over a silence (lock-step: it ran on while we idled):
+        # run the timers through it as the ticker would have in real time
+        t_s = before_s + self._tick_period_s
+        while t_s < now:
+            self._send(self.nav.tick(t_s))
+            t_s += self._tick_period_s
         kind = msg.get_type()
         out: Values | None
         if kind == "GPS_RAW_INT" and not self.config.nmea:
@@ -262,6 +271,8 @@ class Service:
         self._send(out)
 
     def _on_nmea_fix(self, fix: Fix, arrival_s: float) -> None:
+        if self._stop.is_set():
+            return
         self._on_fix(fix, self.clock.now(), arrival_s)
 
     def _on_fix(self, fix: Fix, now: float, arrival_s: float) -> None:
