@@ -128,14 +128,11 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         procs.append(proc)
         started["nmea"] = await _wait_ready(proc, want_nmea=args.gps == "nmea")
 
-    if args.gps == "nmea":
-        # the pty exists only once the vehicle runs: start it first, then the service
-        # (the vehicle's MAVLink side retries its fix until answered or timed out)
+    async def start_vehicle_and_nmea() -> None:
+        # the NMEA pty exists once the vehicle runs: hand its path to the service
         await start_vehicle()
-        config = replace(config, nmea=started["nmea"])
-        on_listening = None
-    else:
-        on_listening = start_vehicle
+        service.config = replace(service.config, nmea=started["nmea"])
+
     service = Service(
         config,
         mission,
@@ -147,7 +144,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     limit = asyncio.get_running_loop().create_task(_time_limit(service, clock, args.time_limit))
     wall0 = time.perf_counter()
     try:
-        summary = await service.run(on_listening)
+        summary = await service.run(start_vehicle_and_nmea if args.gps == "nmea" else start_vehicle)
         wall_s = time.perf_counter() - wall0
     finally:
         limit.cancel()

@@ -116,6 +116,7 @@ class Service:
             await self.link.start()
             if on_listening is not None:
                 await on_listening()
+                c = self.config  # the callback may have named the NMEA source
             log.info("waiting for a vehicle heartbeat on %s", c.connect)
             hb = await self.link.wait_heartbeat(c.heartbeat_timeout_s)
             self.target = self.target or (hb.system, hb.component)
