@@ -286,30 +286,43 @@ def read_gpx_track(path: Path) -> list[tuple[float, float]]:
 # -- metrics ----------------------------------------------------------------------------
 
 
-def _fix_leg(row: dict[str, str], n_wps: int) -> int:
-    """Active waypoint index of a telemetry row; n_wps once the mission is done."""
-    return int(row["waypoint"]) if row["waypoint"] != "" else n_wps
+def _fix_leg(row: dict[str, str], n_wps: int) -> int | None:
+    """Active waypoint index of a telemetry row; n_wps once done; None before the start."""
+    if row["waypoint"] != "":
+        return int(row["waypoint"])
+    return n_wps if row["state"] == "done" else None
+
+
+CUT_SEARCH_M = 10.0
+"""A leg ends at the first local minimum of the true track's distance to the fix where its
+waypoint was reached, once within this distance (m): fix error + latency are a few metres."""
 
 
 def split_track(
     rows: list[dict[str, str]], track: list[tuple[float, float]], n_wps: int
 ) -> list[list[tuple[float, float]]]:
-    """The true track cut into legs at the true points nearest the fixes where a waypoint
-    was reached (searched near the same fraction of the run, the track being in order)."""
+    """The true track cut into legs where each waypoint was reached.
+
+    The reach is where the telemetry's active waypoint first moves past k; the cut is the
+    true point nearest that fix, searched forward from the previous cut: the first local
+    minimum of the distance once within CUT_SEARCH_M, else the nearest point overall.
+    """
     cuts = [0]
     legs_of_rows = [_fix_leg(r, n_wps) for r in rows]
     for k in range(n_wps):
-        i = next((j for j, w in enumerate(legs_of_rows) if w > k), None)
+        i = next((j for j, w in enumerate(legs_of_rows) if w is not None and w > k), None)
         if i is None or not track:
             break
         lat, lon = float(rows[i]["lat_deg"]), float(rows[i]["lon_deg"])
-        est = round(i / max(1, len(rows)) * len(track))
-        lo, hi = max(cuts[-1], est - 100), min(len(track), est + 100)
-        if lo >= hi:
-            lo, hi = cuts[-1], len(track)
-        cut = min(range(lo, hi), key=lambda j: distance_m(lat, lon, *track[j]))
-        cuts.append(max(cut, cuts[-1]))
-    cuts.append(len(track))
+        dists = [distance_m(lat, lon, *p) for p in track[cuts[-1] :]]
+        j = next((j for j, d in enumerate(dists) if d < CUT_SEARCH_M), None)
+        if j is None:
+            j = min(range(len(dists)), key=dists.__getitem__)
+        else:
+            while j + 1 < len(dists) and dists[j + 1] <= dists[j]:
+                j += 1
+        cuts.append(cuts[-1] + j)
+    cuts.append(len(track) - 1)
     return [track[a : b + 1] for a, b in pairwise(cuts)]
 
 
