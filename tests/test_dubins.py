@@ -119,7 +119,8 @@ def test_never_shorter_than_the_straight_line(e: float, n: float, c0: float, c1:
     assert free >= math.hypot(e, n) - 1e-6
     assert free <= fixed + 1e-6  # a free final course can only help
     # the free path's arrival course, imposed, gives the same path back
-    assert dubins_length_m(0, 0, c0, e, n, arrival, r) == pytest.approx(free, abs=1e-6)
+    # (two formula chains for one path: a 3 m path on a 52 m circle agrees to ~1 ppm)
+    assert dubins_length_m(0, 0, c0, e, n, arrival, r) == pytest.approx(free, rel=1e-5, abs=1e-6)
 
 
 @seed(20260514)

@@ -51,9 +51,18 @@ def _centre(p: Vec, course_deg: float, turn: int, radius_m: float) -> Vec:
     return p[0] + radius_m * ue, p[1] + radius_m * un
 
 
+_FULL_TURN_SLACK_DEG = 1e-7
+"""A sweep this close below 360° (deg) is rounding of "no turn", not a full circle."""
+
+
 def _sweep_rad(turn: int, from_deg: float, to_deg: float) -> float:
-    """Angle (rad, in [0, 2π)) swept turning ``turn`` from one course to another."""
-    return math.radians(wrap360(turn * (to_deg - from_deg)))
+    """Angle (rad, in [0, 2π)) swept turning ``turn`` from one course to another.
+
+    Courses computed through atan2 can land a hair past the start course the wrong way
+    (a goal dead ahead): that reads as 0, not as one full circle.
+    """
+    sweep_deg = wrap360(turn * (to_deg - from_deg))
+    return 0.0 if sweep_deg > 360.0 - _FULL_TURN_SLACK_DEG else math.radians(sweep_deg)
 
 
 def _csc(
