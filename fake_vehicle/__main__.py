@@ -113,6 +113,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="lock-step: longest wall-clock wait for an answer (s, default %(default)s)",
     )
     a(
+        "--lockstep-start-wait",
+        type=float,
+        default=d.lockstep_start_wait_s,
+        metavar="S",
+        help="lock-step: hold time at 0 until a client speaks, at most S wall s (default 0)",
+    )
+    a(
         "--duration",
         type=float,
         default=None,
@@ -184,6 +191,7 @@ def config_from_args(args: argparse.Namespace) -> VehicleConfig:
         speedup=args.speedup,
         lockstep=args.lockstep,
         lockstep_timeout_s=args.lockstep_timeout,
+        lockstep_start_wait_s=args.lockstep_start_wait,
         duration_s=args.duration,
         wind=args.wind,
         gps=gps,

@@ -30,6 +30,10 @@ Lock-step rule (``lockstep=True``, CLI ``--lockstep``):
    a lost or corrupted fix) simulation time runs paced at ``speedup`` × wall clock
    (default 50 in lock-step) until a tick produces one, so a client's clock sees time pass.
 
+With ``lockstep_start_wait_s`` (CLI ``--lockstep-start-wait S``) simulation time starts only
+once a client has sent a first message (or that many wall seconds passed); until then the
+vehicle sends a heartbeat every wall second so the client can find it.
+
 Same seed, same client answering every fix with the same commands → the same track, fix
 by fix. (A client that also sends overrides on its own wall-clock timer feeds them in at
 wall-clock-dependent simulation times; such extra refreshes must repeat the last command.)
@@ -233,6 +237,10 @@ class VehicleConfig:
     lockstep: bool = False
     lockstep_timeout_s: float = 1.0
     """Lock-step: longest wall-clock wait (s) for the answer to a fix."""
+    lockstep_start_wait_s: float = 0.0
+    """Lock-step: before simulation time starts, wait up to this long (wall s) for the first
+    message from a client, sending a heartbeat every second so it can find the vehicle; a
+    client that opens its GPS input only once it has heard the vehicle then misses no fix."""
     physics_dt_s: float = 0.02
     """Fixed physics step (s of simulation time); streams are scheduled on this grid."""
     wind: Wind = Wind()
@@ -736,6 +744,8 @@ class FakeVehicle:
         duration_ticks = (
             round(self.config.duration_s / dt) if self.config.duration_s is not None else None
         )
+        if self.config.lockstep and self.config.lockstep_start_wait_s > 0.0:
+            self._wait_for_client(self.config.lockstep_start_wait_s)
         self._anchor_wall, self._anchor_tick = time.monotonic(), self._tick
         while not self._stop.is_set():
             if duration_ticks is not None and self._tick >= duration_ticks:
@@ -764,6 +774,21 @@ class FakeVehicle:
                     self._anchor_wall, self._anchor_tick = now, self._tick
             with self._lock:
                 self._step()
+
+    def _wait_for_client(self, wait_s: float) -> None:
+        """Hold simulation time at 0 until a client speaks (or ``wait_s`` wall s passed)."""
+        deadline = time.monotonic() + wait_s
+        next_heartbeat = 0.0
+        while not self._stop.is_set() and self.counters["messages_received"] == 0:
+            now = time.monotonic()
+            if now >= deadline:
+                return
+            if now >= next_heartbeat:
+                with self._lock:
+                    self._send_heartbeat()
+                    self._flush()
+                next_heartbeat = now + 1.0
+            self._poll(min(deadline, next_heartbeat) - now)
 
     def _poll(self, timeout_s: float) -> None:
         """Wait up to timeout_s for input and handle it (the lock is not held while waiting)."""

@@ -31,6 +31,11 @@ log = logging.getLogger("gpsnav.sim")
 
 LOCKSTEP_IDLE_SPEEDUP = 50.0
 """Simulated seconds per wall second the lock-step vehicle runs at while nothing is answered."""
+LOCKSTEP_TIMEOUT_S = 10.0
+"""Wall seconds the lock-step vehicle waits for an answer. The navigator answers every fix
+once it runs, but not while it configures itself at start: the vehicle must wait for it then,
+on a loaded machine too, for a run to be repeatable. (A vehicle left disarmed or in a mode RC
+does not steer gets no answer: it advances one fix per timeout.)"""
 VEHICLE_READY_TIMEOUT_S = 20.0
 """How long to wait for the vehicle process to say it is ready (wall s)."""
 PROGRESS_EVERY_S = 30.0
@@ -99,10 +104,13 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     start = Waypoint(lat, lon, alt)
     port = _free_udp_port()
     cmd = [sys.executable, "-m", "fake_vehicle", "--out", f"udpout:127.0.0.1:{port}",
-           "--home", f"{lat},{lon},{alt},{hdg}", "--profile", args.profile,
+           f"--home={lat},{lon},{alt},{hdg}",  # "=": a negative latitude is not an option
+           "--profile", args.profile,
            "--seed", str(args.seed)]  # fmt: skip
     if not args.realtime:
-        cmd += ["--lockstep", "--speedup", str(LOCKSTEP_IDLE_SPEEDUP)]
+        cmd += ["--lockstep", "--speedup", str(LOCKSTEP_IDLE_SPEEDUP),
+                "--lockstep-timeout", str(LOCKSTEP_TIMEOUT_S),
+                "--lockstep-start-wait", str(LOCKSTEP_TIMEOUT_S)]  # fmt: skip
     if args.wind:
         cmd += ["--wind", args.wind]
     if getattr(args, "pilot_throttle", None) is not None:

@@ -23,6 +23,8 @@ class Clock(Protocol):
 
     def idle(self) -> bool: ...
 
+    def owe_answer(self, owed: bool) -> None: ...
+
 
 class MonotonicClock:
     """Wall time (s) from ``time.monotonic``; ignores messages."""
@@ -36,6 +38,9 @@ class MonotonicClock:
     def idle(self) -> bool:
         """Always: timers must run off the wall clock between messages."""
         return True
+
+    def owe_answer(self, owed: bool) -> None:
+        return None
 
 
 class VehicleClock:
@@ -52,6 +57,7 @@ class VehicleClock:
         self._wall_at_last = time.monotonic()
         self._now_s = 0.0
         self._seen = False  # nothing to extrapolate from until the vehicle has reported
+        self._owed = False  # a fix is unanswered: a lock-step vehicle is waiting for us
 
     def observe(self, msg: Any) -> None:
         """Take the vehicle's time from a message that carries it."""
@@ -70,15 +76,23 @@ class VehicleClock:
         self._wall_at_last = time.monotonic()
         self._now_s = max(self._now_s, self._vehicle_s)
 
+    def owe_answer(self, owed: bool) -> None:
+        """The service left the last fix unanswered (True) or answered it (False). A
+        lock-step vehicle stands still while a fix is owed, so its clock must too."""
+        self._owed = owed
+
     def idle(self) -> bool:
         """True when the vehicle has been silent long enough for the clock to extrapolate;
         until then every message advances it and wall-clock timers have nothing to add."""
-        return self._seen and time.monotonic() - self._wall_at_last > self.idle_after_s
+        return (
+            self._seen and not self._owed
+            and time.monotonic() - self._wall_at_last > self.idle_after_s
+        )  # fmt: skip
 
     def now(self) -> float:
         """Simulated seconds: the vehicle's last time, or beyond it after a silence."""
         idle = time.monotonic() - self._wall_at_last
-        if self._seen and idle > self.idle_after_s:
+        if self._seen and not self._owed and idle > self.idle_after_s:
             self._now_s = max(
                 self._now_s, self._vehicle_s + (idle - self.idle_after_s) * self.idle_speedup
             )

@@ -132,6 +132,10 @@ class Navigator:
         self._manual = manual
         return self._update(now_s)
 
+    def heard(self, now_s: float) -> None:
+        """Any message from the vehicle arrived: the link is alive (as MAVProxy judges it)."""
+        self._last_heartbeat_s = now_s
+
     def standby(self, reason: str | None, now_s: float) -> Values | None:
         """The vehicle cannot be steered for ``reason`` (None: now it can). Leaving standby
         answers the last fix seen in it, if still fresh, so a lock-step vehicle goes on."""

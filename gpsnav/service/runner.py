@@ -68,7 +68,6 @@ class Service:
             start=self.start,
             on_transition=self._on_transition,
             refresh_between_fixes=not lockstep,
-            standby="configuring: reading the vehicle's channels and mode",
         )
         self.record = RunRecord()
         self.progress = progress
@@ -82,6 +81,11 @@ class Service:
         self.clock_ratio = ClockRatio() if isinstance(self.clock, MonotonicClock) else None
         self._vehicle_modes = (0, 0)  # (base_mode, custom_mode) of the last heartbeat
         self._configured = False
+        # The navigator starts at the first fix after the vehicle is configured; until then
+        # fixes go unanswered (a lock-step vehicle waits), so a run does not depend on how
+        # long the configuration took.
+        self._navigating = False
+        self._first_fix: tuple[Fix, float, float] | None = None
         self._telemetry: TelemetryCsv | None = None
         self._telemetry_file: IO[str] | None = None
         self._stop = asyncio.Event()
@@ -117,6 +121,11 @@ class Service:
             if on_listening is not None:
                 await on_listening()
                 c = self.config  # the callback may have named the NMEA source
+            # every input open before the vehicle is waited for: no first fix is missed
+            if c.nmea:
+                from gpsnav.link.sources import open_nmea_source
+
+                nmea = await open_nmea_source(c.nmea, self._on_nmea_fix, baud=c.nmea_baud)
             log.info("waiting for a vehicle heartbeat on %s", c.connect)
             hb = await self.link.wait_heartbeat(c.heartbeat_timeout_s)
             self.target = self.target or (hb.system, hb.component)
@@ -127,10 +136,6 @@ class Service:
                 hb.mav_type,
                 hb.autopilot,
             )
-            if c.nmea:
-                from gpsnav.link.sources import open_nmea_source
-
-                nmea = await open_nmea_source(c.nmea, self._on_nmea_fix, baud=c.nmea_baud)
             await self._configure_vehicle()
             ticker = asyncio.create_task(self._ticker())
             try:
@@ -171,7 +176,17 @@ class Service:
             self.link, c, self.target, kind, self._vehicle_modes
         )
         self._configured = True
-        self._send(self.nav.standby(self._steer_block(), self.clock.now()))
+        if self._first_fix is not None:
+            self._start_navigating(*self._first_fix)
+
+    def _start_navigating(self, fix: Fix, now: float, arrival_s: float) -> None:
+        """Hand the navigator its first fix, with the vehicle's state as of then."""
+        self._navigating = True
+        self._first_fix = None
+        self.nav.heard(now)
+        self._send(self.nav.on_heartbeat(now))
+        self._send(self.nav.standby(self._steer_block(), now))
+        self._on_fix(fix, now, arrival_s)
 
     def _steer_block(self) -> str | None:
         """Why the vehicle's arming or mode keeps us from steering (None: it does not)."""
@@ -248,6 +263,8 @@ class Service:
         while t_s < now:
             self._send(self.nav.tick(t_s))
             t_s += self._tick_period_s
+        if self._navigating:
+            self.nav.heard(now)  # any message proves the link, as MAVProxy judges it
         kind = msg.get_type()
         out: Values | None
         if kind == "GPS_RAW_INT" and not self.config.nmea:
@@ -257,10 +274,12 @@ class Service:
             if msg.get_srcComponent() != self.target[1]:
                 return
             self._vehicle_modes = (msg.base_mode, msg.custom_mode)
-            out = self.nav.on_heartbeat(now)
-            if self._configured:
-                self._send(out)
-                out = self.nav.standby(self._steer_block(), now)
+            if not self._navigating:
+                return
+            self._send(self.nav.on_heartbeat(now))
+            out = self.nav.standby(self._steer_block(), now)
+        elif not self._navigating:
+            return
         elif kind == "RC_CHANNELS":
             out = self.nav.on_rc_channels(
                 getattr(msg, f"chan{self.config.switch_channel}_raw"), now
@@ -277,8 +296,16 @@ class Service:
         self._on_fix(fix, self.clock.now(), arrival_s)
 
     def _on_fix(self, fix: Fix, now: float, arrival_s: float) -> None:
+        if not self._navigating:
+            if self._configured:
+                self._start_navigating(fix, now, arrival_s)
+            else:
+                self._first_fix = (fix, now, arrival_s)
+                self.clock.owe_answer(fix.valid)
+            return
         nav = self.nav
         out = nav.on_fix(fix, now)
+        self.clock.owe_answer(out is None and fix.valid)
         if out is not None:
             self._send(out)
             self.record.latencies_s.append(time.perf_counter() - arrival_s)
