@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from gpsnav.guidance.geodesy import (
     BEARING_METHODS,
@@ -89,9 +89,9 @@ class Reached:
     lon_deg: float
 
 
-@dataclass(frozen=True)
-class Step:
-    """What the law decided for one fix."""
+class Step(NamedTuple):
+    """What the law decided for one fix (immutable; a NamedTuple, as it is built per fix and
+    a frozen dataclass costs a third of the law's time to construct)."""
 
     status: StepStatus
     wp_index: int | None
