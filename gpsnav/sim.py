@@ -148,6 +148,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         start=start,
         progress=_Progress(getattr(args, "quiet", False)),
         lockstep=not args.realtime,
+        keep_track=bool(args.plot or args.gpx),
     )
     limit = asyncio.get_running_loop().create_task(_time_limit(service, clock, args.time_limit))
     wall0 = time.perf_counter()

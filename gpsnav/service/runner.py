@@ -57,6 +57,7 @@ class Service:
         progress: Progress | None = None,
         tick_period_s: float | None = None,
         lockstep: bool = False,
+        keep_track: bool = False,
     ) -> None:
         self.config = config
         self.mission = mission
@@ -69,7 +70,7 @@ class Service:
             on_transition=self._on_transition,
             refresh_between_fixes=not lockstep,
         )
-        self.record = RunRecord()
+        self.record = RunRecord(keep_track=keep_track)
         self.progress = progress
         self.link: MavlinkLink | None = None
         self.target: tuple[int, int] | None = None
@@ -308,7 +309,7 @@ class Service:
         self.clock.owe_answer(out is None and fix.valid)
         if out is not None:
             self._send(out)
-            self.record.latencies_s.append(time.perf_counter() - arrival_s)
+            self.record.latency.add(time.perf_counter() - arrival_s)
         rec = self.record
         rec.fixes += 1
         step = nav.last_step if fix.valid else None
