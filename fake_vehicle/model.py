@@ -386,14 +386,19 @@ class VehicleModel:
     # -- physics ---------------------------------------------------------------------------
 
     def step(self, dt_s: float, steer_pwm_us: int, throttle_pwm_us: int) -> State:
-        """Advance the physics by dt_s (s) with these servo outputs (µs)."""
+        """Advance the physics by dt_s (s) with these servo outputs (µs); the new state."""
+        self.advance(dt_s, steer_pwm_us, throttle_pwm_us)
+        return self.state
+
+    def advance(self, dt_s: float, steer_pwm_us: int, throttle_pwm_us: int) -> None:
+        """``step`` without building the State (the endpoint reads ``state`` only to send)."""
         if not (math.isfinite(dt_s) and dt_s >= 0.0):
             raise ValueError(f"dt_s must be finite and >= 0, got {dt_s!r}")
         for pwm_us in (steer_pwm_us, throttle_pwm_us):
             if not PWM_RANGE_US[0] <= pwm_us <= PWM_RANGE_US[1]:
                 raise ValueError(f"servo pulse {pwm_us!r} µs outside {PWM_RANGE_US} µs")
         if dt_s == 0.0:
-            return self.state
+            return
         p = self.profile
         d_cmd = self.steer_deflection(steer_pwm_us)
         if not self._armed:
@@ -441,7 +446,6 @@ class VehicleModel:
             self._psi += math.radians(wrap180(arrival_deg - bearing))
             self._east_m = self._north_m = 0.0
         self._record()
-        return self.state
 
     def _yaw_rate(self, v_mps: float, deflection: float) -> float:
         """Yaw rate (rad/s, right positive) of the turn model at this speed and deflection."""

@@ -359,7 +359,7 @@ class FakeVehicle:
             wind=cfg.wind,
             gps=cfg.gps,
         )
-        self._state = self._model.state
+        self._state_now: State | None = self._model.state
         self._last_fix: GpsFix | None = None
         self._utc0 = cfg.utc_start or datetime.now(timezone.utc)
         self._params = self._initial_params()
@@ -412,7 +412,7 @@ class FakeVehicle:
         self._mode = 0
         self._streams: list[_Stream] = []
         self._next_stream_s = 0.0
-        self._outputs_cache: list[int] | None = None
+        self._outputs_cache: list[int | None] | None = None
         self._gps_raw_enabled = True
         self._fix_interval_s = 1.0 / cfg.gps.rate_hz
         self._next_fix_s = 0.0
@@ -713,9 +713,13 @@ class FakeVehicle:
 
     def _output_us(self, ch: int) -> int:
         """Servo output (µs) of channel ``ch`` (1..16), cached until an input changes."""
-        if self._outputs_cache is None:
-            self._outputs_cache = [self._compute_output_us(c) for c in range(1, NUM_SERVO + 1)]
-        return self._outputs_cache[ch - 1]
+        cache = self._outputs_cache
+        if cache is None:
+            cache = self._outputs_cache = [None] * NUM_SERVO
+        us = cache[ch - 1]
+        if us is None:  # each channel only when asked: most steps need two of sixteen
+            us = cache[ch - 1] = self._compute_output_us(ch)
+        return us
 
     def _compute_output_us(self, ch: int) -> int:
         """Servo output (µs) of channel ``ch``: RC in (override or pilot) through RCn → SERVOn."""
@@ -733,6 +737,13 @@ class FakeVehicle:
         if rc.reversed != servo.reversed:
             x = -x
         return servo.deflection_to_us(x)
+
+    @property
+    def _state(self) -> State:
+        """The model's true state now, built at most once per step."""
+        if self._state_now is None:
+            self._state_now = self._model.state
+        return self._state_now
 
     def _outputs_live(self) -> bool:
         return self._armed and "reboot" not in self._faults
@@ -827,9 +838,10 @@ class FakeVehicle:
         live = self._outputs_live()
         if live != self._model_armed:
             self._model.armed = self._model_armed = live
-        self._state = self._model.step(
+        self._model.advance(
             self._dt, self._output_us(self._steer_ch), self._output_us(self._throttle_ch)
         )
+        self._state_now = None  # built again only if a stream or a snapshot asks
         if t + 1e-9 >= self._next_stream_s:
             for stream in self._streams:
                 if t + 1e-9 >= stream.next_s:

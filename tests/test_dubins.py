@@ -6,7 +6,7 @@ import math
 import random
 
 import pytest
-from hypothesis import given, seed, settings
+from hypothesis import assume, given, seed, settings
 from hypothesis import strategies as st
 
 from gpsnav.guidance.dubins import (
@@ -120,20 +120,24 @@ def test_never_shorter_than_the_straight_line(e: float, n: float, c0: float, c1:
     assert free <= fixed + 1e-6  # a free final course can only help
     # the free path's arrival course, imposed, gives the same path back
     # (two formula chains for one path: a 3 m path on a 52 m circle agrees to ~1 ppm)
-    assert dubins_length_m(0, 0, c0, e, n, arrival, r) == pytest.approx(free, rel=1e-5, abs=1e-6)
+    assert dubins_length_m(0, 0, c0, e, n, arrival, r) == pytest.approx(free, rel=1e-5, abs=1e-4)
 
 
 @seed(20260514)
 @settings(max_examples=200, deadline=None)
 @given(coord, coord, course, course, radius)
 def test_translation_and_rotation_invariance(e: float, n: float, c0: float, c1: float, r: float):
+    # a goal within rounding of the start is ahead or behind by chance (0 m or a full loop)
+    assume(math.hypot(e, n) > 1e-3)
     rot_deg = 73.0
     c, s = math.cos(math.radians(rot_deg)), math.sin(math.radians(rot_deg))
     # rotating the frame clockwise by rot_deg adds rot_deg to every course
     e2, n2 = c * e + s * n, -s * e + c * n
     base = dubins_length_m(0, 0, c0, e, n, c1, r)
     moved = dubins_length_m(500, -300, c0 + rot_deg, 500 + e2, -300 + n2, c1 + rot_deg, r)
-    assert moved == pytest.approx(base, rel=1e-9, abs=1e-6)
+    # 0.1 mm: at degenerate poses (a goal dead ahead with the same course) the length has a
+    # square-root sensitivity, and 1e-14 m of rounding from the rotation shows as ~5e-5 m
+    assert moved == pytest.approx(base, rel=1e-9, abs=1e-4)
 
 
 # -- brute force -------------------------------------------------------------------------

@@ -52,17 +52,12 @@ def _centre(p: Vec, course_deg: float, turn: int, radius_m: float) -> Vec:
 
 
 _FULL_TURN_SLACK_DEG = 1e-7
-"""A sweep this close below 360° (deg) is rounding of "no turn", not a full circle."""
+"""In a CS path, a sweep this close below 360° (deg) is rounding of "no turn" (see below)."""
 
 
 def _sweep_rad(turn: int, from_deg: float, to_deg: float) -> float:
-    """Angle (rad, in [0, 2π)) swept turning ``turn`` from one course to another.
-
-    Courses computed through atan2 can land a hair past the start course the wrong way
-    (a goal dead ahead): that reads as 0, not as one full circle.
-    """
-    sweep_deg = wrap360(turn * (to_deg - from_deg))
-    return 0.0 if sweep_deg > 360.0 - _FULL_TURN_SLACK_DEG else math.radians(sweep_deg)
+    """Angle (rad, in [0, 2π)) swept turning ``turn`` from one course to another."""
+    return math.radians(wrap360(turn * (to_deg - from_deg)))
 
 
 def _csc(
@@ -141,7 +136,11 @@ def _free_course_paths(p0: Vec, c0_deg: float, goal: Vec, r: float) -> list[tupl
         if dist_m >= r:  # CS
             straight_m = math.sqrt(max(0.0, dist_m * dist_m - r * r))
             psi_deg = _bearing_deg(c, goal) + s * math.degrees(math.atan2(r, straight_m))
-            out.append((r * _sweep_rad(s, c0_deg, psi_deg) + straight_m, wrap360(psi_deg)))
+            sweep = wrap360(s * (psi_deg - c0_deg))
+            # a goal dead ahead: atan2 can put ψ a hair past the start course the wrong way,
+            # which is no turn at all, not a full circle (the straight then reaches the goal)
+            arc_rad = 0.0 if sweep > 360.0 - _FULL_TURN_SLACK_DEG else math.radians(sweep)
+            out.append((r * arc_rad + straight_m, wrap360(psi_deg)))
         if not r <= dist_m <= 3.0 * r:
             continue
         # CC: C2 on the circles |C2 − C1| = 2r and |C2 − G| = r; a = distance from C1 along C1G
