@@ -52,8 +52,10 @@ class GuidanceParams:
     """Also reach a target once past the line through it perpendicular to the leg."""
     bearing: BearingMethod = "great-circle"
     """Target-heading method: "great-circle", "equirect" or "paper" (SPEC §1.5, §2)."""
-    dead_band_deg: float = 2.0
-    """|error| below this (deg) keeps the rudder neutral: GPS course noise is ~1–2° at speed."""
+    dead_band_deg: float = 5.0
+    """|error| below this (deg) keeps the rudder neutral. docs/quality.md: against 2°, 5° gives
+    1.6 % shorter paths (square + zigzag, rover + plane) with 4.5× fewer rudder reversals
+    (5 vs 23 per km), since GPS course noise no longer moves the rudder."""
     limit: int = DEFAULT_LIMIT
     """Deflection limit (byte steps either side of 127): 107 … 147 by default."""
     min_speed_mps: float = 1.0
