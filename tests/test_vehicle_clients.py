@@ -251,3 +251,20 @@ def test_nmea_over_udp_one_rmc_and_gga_per_fix() -> None:
             assert v.nmea_addresses == [f"udpout:127.0.0.1:{port}"]
         kinds = [pynmea2.parse(line, check=True).sentence_type for line in lines]
         assert kinds == ["RMC", "GGA"]
+
+
+@pytest.mark.timeout(30)
+def test_lockstep_start_wait_holds_time_until_the_client_speaks() -> None:
+    # gpsnav sim opens its NMEA input only once it has heard the vehicle: time must wait
+    client, port = udp_client()
+    cfg = VehicleConfig(
+        outs=(f"udpout:127.0.0.1:{port}",), lockstep=True, lockstep_start_wait_s=20.0
+    )
+    with FakeVehicle(cfg) as v:
+        for _ in range(2):  # heartbeats a wall second apart, and no time passes meanwhile
+            recv(client, "HEARTBEAT", timeout_s=3.0)
+        assert v.snapshot().time_s == 0.0
+        client.mav.heartbeat_send(6, 8, 0, 0, 0)  # MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID
+        fix = recv(client, "GPS_RAW_INT", timeout_s=5.0)
+        assert fix.time_usec == 200_000  # the first fix, at 0.2 s: none was sent unheard
+    client.close()
