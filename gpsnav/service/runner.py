@@ -328,7 +328,10 @@ class Service:
         )
 
     def _on_link_state(self, up: bool, reason: str) -> None:
-        log.warning("link %s: %s", "up" if up else "down", reason)
+        if up:
+            log.info("link up: %s", reason)
+        elif not self._stop.is_set():  # closing at the end is no news
+            log.warning("link down: %s", reason)
 
     # --- outputs ---------------------------------------------------------------------------
 
