@@ -51,7 +51,8 @@ SEEDS = (1, 2, 3)
 QUICK_SEEDS = (1,)
 WORKERS = 2
 DEFAULT_DEAD_BAND_DEG = 2.0
-"""GuidanceParams.dead_band_deg's default, the baseline's."""
+"""The baseline's dead band: GuidanceParams' default when this report was designed (the
+report then moved the default to 5°); kept so that the matrix and its rule stay comparable."""
 GAINS = (0.25, 0.5, 1.0, 2.0)
 """Byte steps per degree around DEFAULT_GAIN = 0.5."""
 DEAD_BANDS_DEG = (0.0, 2.0, 5.0)
