@@ -37,6 +37,13 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
+from gpsnav.link.reconnect import (  # noqa: E402
+    RECONNECT_MAX_S,
+    RECONNECT_MIN_S,
+    LinkError,
+    OnState,
+    Reconnecting,
+)
 from gpsnav.link.tlog import TlogWriter  # noqa: E402
 
 DIALECT = "ardupilotmega"
@@ -47,18 +54,12 @@ log = logging.getLogger(__name__)
 Message: TypeAlias = Any
 """A pymavlink ``MAVLink_message`` (pymavlink ships no type information)."""
 OnMessage = Callable[[Message, float], None]
-OnState = Callable[[bool, str], None]
-
 DEFAULT_SOURCE_SYSTEM = 255
 """Our system id: ArduPilot takes overrides only from SYSID_MYGCS, 255 by default (SPEC §3)."""
 DEFAULT_SOURCE_COMPONENT = 190
 """Our component id: MAV_COMP_ID_MISSIONPLANNER, what a ground station uses."""
 DEFAULT_BAUD = 57600
 """Serial rate (bit/s) when none is given: MAVProxy's and ArduPilot's telemetry default."""
-RECONNECT_MIN_S = 0.5
-"""First wait (s) before reopening a dropped link; doubled after each failed attempt."""
-RECONNECT_MAX_S = 5.0
-"""Longest wait (s) between reopen attempts."""
 HEARTBEAT_RATE_HZ = 1.0
 """Our own HEARTBEAT rate (Hz): lets a udpout peer learn our address; 0 disables it."""
 HEARTBEAT_TIMEOUT_S = 10.0
@@ -101,10 +102,6 @@ STREAM_OF_MESSAGE = {
 _OVERRIDE_FIELDS = tuple(f"chan{i}_raw" for i in range(1, OVERRIDE_CHANNELS + 1))
 _SIGNING_EPOCH_S = 1420070400  # signing timestamps count 10 µs units from 2015-01-01 UTC
 _HEX_KEY = re.compile(r"[0-9a-fA-F]{64}")
-
-
-class LinkError(Exception):
-    """The link cannot be opened, or a request on it failed."""
 
 
 class LinkTimeout(LinkError):
@@ -156,7 +153,7 @@ def _allow_unsigned(mav: Any, msg_id: int) -> bool:
     return True
 
 
-class MavlinkLink:
+class MavlinkLink(Reconnecting):
     """One MAVLink connection read and written from the asyncio event loop.
 
     ``on_message(msg, arrival_s)`` is called for every good message, ``arrival_s`` being
@@ -197,10 +194,8 @@ class MavlinkLink:
         self.source_system = source_system
         self.source_component = source_component
         self.on_message = on_message
-        self.on_state = on_state
+        self._init_reconnect(on_state, reconnect_min_s, reconnect_max_s)
         self.counts: Counter[str] = Counter()
-        self.up = False
-        self.state_reason = "not started"
         self.vehicle: Heartbeat | None = None
         self._baud = baud
         self._signing_key = signing_key
@@ -211,8 +206,6 @@ class MavlinkLink:
         self._tlog: TlogWriter | None = None
         self._heartbeat_period_s = 1.0 / heartbeat_rate_hz if heartbeat_rate_hz > 0 else 0.0
         self._clock = clock
-        self._reconnect_min_s = reconnect_min_s
-        self._reconnect_max_s = reconnect_max_s
         self._loop: asyncio.AbstractEventLoop | None = None
         self._conn: Any = None  # a pymavlink mavfile: mavudp, mavtcp, mavtcpin or mavserial
         self._mav: Any = None  # the pymavlink MAVLink parser/packer of the connection
@@ -221,7 +214,6 @@ class MavlinkLink:
         self._datagram = False
         self._out = bytearray()  # bytes a stream could not take yet, in order
         self._waiters: dict[str, list[tuple[Callable[[Message], bool] | None, asyncio.Future]]] = {}
-        self._reconnect_task: asyncio.Task[None] | None = None
         self._heartbeat_handle: asyncio.Handle | None = None
         self._closing = False
         # COMMAND_ACK names only the command, not its parameters: one SET_MESSAGE_INTERVAL
@@ -261,9 +253,7 @@ class MavlinkLink:
         if self._heartbeat_handle is not None:
             self._heartbeat_handle.cancel()
             self._heartbeat_handle = None
-        if self._reconnect_task is not None:
-            self._reconnect_task.cancel()
-            self._reconnect_task = None
+        self._cancel_reconnect()
         for entries in self._waiters.values():
             for _, fut in entries:
                 if not fut.done():
@@ -399,32 +389,10 @@ class MavlinkLink:
         if isinstance(self._conn, mavutil.mavtcpin) and not self._closing:
             self._drop_client(reason)
             return
-        self._detach()
-        self._set_state(False, reason)
-        task = self._reconnect_task
-        if not self._closing and self._loop is not None and (task is None or task.done()):
-            self._reconnect_task = self._loop.create_task(self._reconnect())
+        super()._lost(reason)
 
-    async def _reconnect(self) -> None:
-        delay_s = self._reconnect_min_s
-        while not self._closing:
-            await asyncio.sleep(delay_s)
-            try:
-                await self._open()
-            except LinkError as e:
-                log.debug("%s; next attempt in %.1f s", e, delay_s)
-                self.state_reason = str(e)
-                delay_s = min(2.0 * delay_s, self._reconnect_max_s)
-            else:
-                self.counts["reconnects"] += 1
-                return
-
-    def _set_state(self, up: bool, reason: str) -> None:
-        self.state_reason = reason
-        if up != self.up:
-            self.up = up
-            if self.on_state is not None:
-                self.on_state(up, reason)
+    def _count_reconnect(self) -> None:
+        self.counts["reconnects"] += 1
 
     # ---- tcpin clients ------------------------------------------------------------------------
 

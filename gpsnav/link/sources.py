@@ -22,13 +22,18 @@ from typing import Any, Literal
 import serial
 
 from gpsnav.link.fix import Fix
-from gpsnav.link.mavlink import RECONNECT_MAX_S, RECONNECT_MIN_S, LinkError
 from gpsnav.link.nmea import NmeaStreamReader
+from gpsnav.link.reconnect import (
+    RECONNECT_MAX_S,
+    RECONNECT_MIN_S,
+    LinkError,
+    OnState,
+    Reconnecting,
+)
 
 log = logging.getLogger(__name__)
 
 OnFix = Callable[[Fix, float], None]
-OnState = Callable[[bool, str], None]
 SourceKind = Literal["serial", "udp", "tcp", "file"]
 
 NMEA_BAUD = 9600
@@ -52,7 +57,7 @@ def parse_source(src: str) -> tuple[SourceKind, str, int]:
     return "serial", src, 0
 
 
-class NmeaSource:
+class NmeaSource(Reconnecting):
     """One NMEA input; ``counts`` adds the reader's per-line outcomes to byte/reconnect tallies."""
 
     def __init__(
@@ -72,16 +77,12 @@ class NmeaSource:
         self.src = src
         self.kind, self._host, self._port = parse_source(src)
         self.on_fix = on_fix
-        self.on_state = on_state
+        self._init_reconnect(on_state, reconnect_min_s, reconnect_max_s)
         self.reader = reader if reader is not None else NmeaStreamReader()
-        self.up = False
-        self.state_reason = "not started"
         self.finished = asyncio.Event()  # set when a file has been replayed or on close
         self._baud = baud
         self._period_s = 1.0 / rate_hz if rate_hz else 0.0
         self._clock = clock
-        self._reconnect_min_s = reconnect_min_s
-        self._reconnect_max_s = reconnect_max_s
         self._own: Counter[str] = Counter()
         self._loop: asyncio.AbstractEventLoop | None = None
         self._serial: serial.Serial | None = None
@@ -119,6 +120,7 @@ class NmeaSource:
         if self._task is not None:
             self._task.cancel()
             self._task = None
+        self._cancel_reconnect()
         self._detach()
         self._set_state(False, "closed")
         self.finished.set()
@@ -163,33 +165,8 @@ class NmeaSource:
             self._transport.close()
         self._serial = self._fd = self._transport = None
 
-    def _lost(self, reason: str) -> None:
-        self._detach()
-        self._set_state(False, reason)
-        task = self._task
-        if not self._closing and self._loop is not None and (task is None or task.done()):
-            self._task = self._loop.create_task(self._reconnect())
-
-    async def _reconnect(self) -> None:
-        delay_s = self._reconnect_min_s
-        while not self._closing:
-            await asyncio.sleep(delay_s)
-            try:
-                await self._open()
-            except LinkError as e:
-                log.debug("%s; next attempt in %.1f s", e, delay_s)
-                self.state_reason = str(e)
-                delay_s = min(2.0 * delay_s, self._reconnect_max_s)
-            else:
-                self._own["reconnects"] += 1
-                return
-
-    def _set_state(self, up: bool, reason: str) -> None:
-        self.state_reason = reason
-        if up != self.up:
-            self.up = up
-            if self.on_state is not None:
-                self.on_state(up, reason)
+    def _count_reconnect(self) -> None:
+        self._own["reconnects"] += 1
 
     # ---- receive ----------------------------------------------------------------------------
 
