@@ -436,17 +436,10 @@ class MavlinkLink(Reconnecting):
 
     def _on_readable_stream(self) -> None:
         arrival_s = self._clock()
-        try:
-            data = os.read(self._fd, READ_CHUNK_BYTES)  # type: ignore[arg-type]
-        except (BlockingIOError, InterruptedError):
-            return
-        except OSError as e:
-            self._lost(f"read failed on {self.url}: {e.strerror or e}")
-            return
-        if not data:
-            self._lost(f"{self.url} closed by the other end")
-            return
-        self._parse(data, arrival_s)
+        assert self._fd is not None
+        data = self._read_or_lose(self._fd, self.url, READ_CHUNK_BYTES)
+        if data is not None:
+            self._parse(data, arrival_s)
 
     def _on_readable_datagram(self) -> None:
         arrival_s = self._clock()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 
@@ -81,6 +82,21 @@ class Reconnecting(ABC):
             else:
                 self._count_reconnect()
                 return
+
+    def _read_or_lose(self, fd: int, name: str, max_bytes: int) -> bytes | None:
+        """What a non-blocking fd has to read; None when nothing is there yet, or when the
+        read failed or the other end closed (then the link is lost and reopens)."""
+        try:
+            data = os.read(fd, max_bytes)
+        except (BlockingIOError, InterruptedError):
+            return None
+        except OSError as e:
+            self._lost(f"read failed on {name}: {e.strerror or e}")
+            return None
+        if not data:
+            self._lost(f"{name} closed by the other end")
+            return None
+        return data
 
     def _set_state(self, up: bool, reason: str) -> None:
         self.state_reason = reason

@@ -172,17 +172,10 @@ class NmeaSource(Reconnecting):
 
     def _on_readable(self) -> None:
         arrival_s = self._clock()
-        try:
-            data = os.read(self._fd, READ_CHUNK_BYTES)  # type: ignore[arg-type]
-        except (BlockingIOError, InterruptedError):
-            return
-        except OSError as e:
-            self._lost(f"read failed on {self.src}: {e.strerror or e}")
-            return
-        if not data:
-            self._lost(f"{self.src} closed by the other end")
-            return
-        self.feed(data, arrival_s)
+        assert self._fd is not None
+        data = self._read_or_lose(self._fd, self.src, READ_CHUNK_BYTES)
+        if data is not None:
+            self.feed(data, arrival_s)
 
     def feed(self, data: bytes, arrival_s: float) -> None:
         """Parse received bytes and report each Fix they complete."""

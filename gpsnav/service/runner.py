@@ -354,13 +354,15 @@ class Service:
     def _install_signal_handlers(self) -> None:
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGINT, signal.SIGTERM):
-            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+            # (NotImplementedError where signals are not supported is a RuntimeError)
+            with contextlib.suppress(RuntimeError, ValueError):
                 loop.add_signal_handler(sig, self.stop, f"signal {signal.Signals(sig).name}")
 
     def _remove_signal_handlers(self) -> None:
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGINT, signal.SIGTERM):
-            with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+            # (NotImplementedError where signals are not supported is a RuntimeError)
+            with contextlib.suppress(RuntimeError, ValueError):
                 loop.remove_signal_handler(sig)
 
     def summary(self) -> dict[str, Any]:
