@@ -140,7 +140,14 @@ class RunRecord:
         return {
             "waypoints": waypoints,
             "reached": [
-                {"index": r.index, "how": r.how, "time_s": round(r.time_s, 3)} for r in reached
+                {
+                    "index": r.index,
+                    "how": r.how,
+                    "time_s": round(r.time_s, 3),
+                    "lat_deg": round(r.lat_deg, 7),
+                    "lon_deg": round(r.lon_deg, 7),
+                }
+                for r in reached
             ],
             "all_reached": len(reached) == waypoints,
             "path_length_m": round(path, 2),
