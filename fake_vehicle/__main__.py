@@ -113,6 +113,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="lock-step: longest wall-clock wait for an answer (s, default %(default)s)",
     )
     a(
+        "--physics-dt",
+        type=float,
+        default=d.physics_dt_s,
+        metavar="S",
+        help="fixed physics step (s of simulation time, default %(default)s)",
+    )
+    a(
         "--lockstep-start-wait",
         type=float,
         default=d.lockstep_start_wait_s,
@@ -192,6 +199,7 @@ def config_from_args(args: argparse.Namespace) -> VehicleConfig:
         lockstep=args.lockstep,
         lockstep_timeout_s=args.lockstep_timeout,
         lockstep_start_wait_s=args.lockstep_start_wait,
+        physics_dt_s=args.physics_dt,
         duration_s=args.duration,
         wind=args.wind,
         gps=gps,

@@ -48,6 +48,12 @@ SIM_STREAM_RATES_HZ = {
 GPS_RAW_INT, RC_CHANNELS (it asks for them), HEARTBEAT and, for the summary's track, the true
 position at the GPS rate; the others stay on at a rate a watching MAVProxy still shows.
 Decoding fewer messages makes a lock-step run ~20 % faster."""
+SIM_PHYSICS_DT_S = 0.1
+"""The fake vehicle's endpoint step in gpsnav sim (s). Its model integrates exactly in
+sub-steps of ≤ 0.02 s whatever the step, so the step only sets when an override takes effect
+and when streams go out; in lock-step an answer takes effect at its fix's tick either way.
+Measured: the bundled mission gives the same summary, digit for digit, at 0.02 and 0.1 s
+(rover and plane), and a long run goes ~35 % faster."""
 VEHICLE_READY_TIMEOUT_S = 20.0
 """How long to wait for the vehicle process to say it is ready (wall s)."""
 PROGRESS_EVERY_S = 30.0
@@ -123,6 +129,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         cmd += ["--lockstep", "--speedup", str(LOCKSTEP_IDLE_SPEEDUP),
                 "--lockstep-timeout", str(LOCKSTEP_TIMEOUT_S),
                 "--lockstep-start-wait", str(LOCKSTEP_TIMEOUT_S)]  # fmt: skip
+    cmd += ["--physics-dt", str(SIM_PHYSICS_DT_S)]
     for name, rate_hz in SIM_STREAM_RATES_HZ.items():
         cmd += ["--rate", f"{name}={rate_hz:g}"]
     if args.wind:
