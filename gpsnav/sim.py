@@ -175,7 +175,8 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     wall0 = time.perf_counter()
     try:
         summary = await service.run(start_vehicle_and_nmea if args.gps == "nmea" else start_vehicle)
-        wall_s = time.perf_counter() - wall0
+        wall_end = time.perf_counter()
+        wall_s = wall_end - wall0
     finally:
         limit.cancel()
         for proc in procs:
@@ -185,7 +186,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         "mission": str(mission_path.name),
         "sim_time_s": round(sim_s, 3),
         "wall_time_s": round(wall_s, 3),
-        "speedup": round(sim_s / wall_s, 1) if wall_s > 0 else None,
+        "speedup": _speedup(service, sim_s, wall_end),
         "profile": args.profile,
         "seed": args.seed,
         "gps": args.gps,
@@ -198,6 +199,17 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     if args.gpx:
         _write_gpx(args.gpx, service.record.track, mission)
     return summary
+
+
+def _speedup(service: Service, sim_end_s: float, wall_end_s: float) -> float | None:
+    """Simulated seconds per wall second from the first fix to the end: how fast the
+    simulation runs, without the start-up (processes, imports, configuration) that
+    ``wall_time_s`` includes."""
+    if service.started_at is None:
+        return None
+    sim0_s, wall0_s = service.started_at
+    wall_s = wall_end_s - wall0_s
+    return round((sim_end_s - sim0_s) / wall_s, 1) if wall_s > 0 else None
 
 
 async def _wait_ready(proc: asyncio.subprocess.Process, want_nmea: bool) -> str | None:

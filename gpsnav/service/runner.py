@@ -87,6 +87,8 @@ class Service:
         # long the configuration took.
         self._navigating = False
         self._first_fix: tuple[Fix, float, float] | None = None
+        self.started_at: tuple[float, float] | None = None
+        """(service clock s, perf_counter s) when navigation began: start-up ends there."""
         self._telemetry: TelemetryCsv | None = None
         self._telemetry_file: IO[str] | None = None
         self._stop = asyncio.Event()
@@ -184,6 +186,7 @@ class Service:
         """Hand the navigator its first fix, with the vehicle's state as of then."""
         self._navigating = True
         self._first_fix = None
+        self.started_at = (now, time.perf_counter())
         self.nav.heard(now)
         self._send(self.nav.on_heartbeat(now))
         self._send(self.nav.standby(self._steer_block(), now))
