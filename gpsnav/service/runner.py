@@ -357,14 +357,14 @@ class Service:
     def _install_signal_handlers(self) -> None:
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGINT, signal.SIGTERM):
-            # (NotImplementedError where signals are not supported is a RuntimeError)
+            # (where asyncio has no signal support it raises a subclass of RuntimeError)
             with contextlib.suppress(RuntimeError, ValueError):
                 loop.add_signal_handler(sig, self.stop, f"signal {signal.Signals(sig).name}")
 
     def _remove_signal_handlers(self) -> None:
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGINT, signal.SIGTERM):
-            # (NotImplementedError where signals are not supported is a RuntimeError)
+            # (where asyncio has no signal support it raises a subclass of RuntimeError)
             with contextlib.suppress(RuntimeError, ValueError):
                 loop.remove_signal_handler(sig)
 
