@@ -7,6 +7,7 @@ Every wait is a deadline loop; nothing sleeps to synchronise.
 
 from __future__ import annotations
 
+import asyncio
 import os
 import socket
 import time
@@ -44,6 +45,19 @@ def wait_until(predicate: Callable[[], T | None], timeout_s: float, what: str) -
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
         time.sleep(0.002)  # polling interval, not synchronisation
+
+
+async def until(
+    predicate: Callable[[], T | None], timeout_s: float = 3.0, what: str = "the condition"
+) -> T:
+    """Await ``predicate()`` truthy, polled between event-loop turns; AssertionError naming
+    ``what`` after timeout_s. The asyncio twin of ``wait_until``."""
+    deadline = time.monotonic() + timeout_s
+    while not (value := predicate()):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+        await asyncio.sleep(0.002)  # polling interval, not synchronisation
+    return value
 
 
 def udp_client(sysid: int = GCS_SYSID, compid: int = 190) -> tuple[Any, int]:

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import asyncio
 import math
-import time
 from collections.abc import Awaitable, Callable
 from dataclasses import replace
 from typing import Any
 
 import pytest
-from conftest import free_port
+from conftest import free_port, until
 
 from fake_vehicle.vehicle import FakeVehicle, Snapshot, VehicleConfig
 from gpsnav.config import Config, ConfigError
@@ -57,18 +56,6 @@ def mission(*legs: tuple[float, float]) -> Mission:
 
 
 SHORT = mission((90.0, 120.0), (0.0, 100.0))
-
-
-async def until(
-    predicate: Callable[[], Any], timeout_s: float, what: str, poll_s: float = 0.005
-) -> Any:
-    """Await ``predicate()`` truthy (polled); AssertionError naming ``what`` after timeout_s."""
-    deadline = time.monotonic() + timeout_s
-    while not (value := predicate()):
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
-        await asyncio.sleep(poll_s)
-    return value
 
 
 def fly(

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import until
 
 from gpsnav.link.mavlink import (
     Heartbeat,
@@ -36,14 +37,6 @@ OVERRIDE = [1600, 65535, 65535, 0] + [65535] * 13 + [65534]
 
 def run(coro: Awaitable[None]) -> None:
     asyncio.run(coro)  # type: ignore[arg-type]
-
-
-async def until(cond: Callable[[], bool], timeout_s: float = 3.0) -> None:
-    """Wait for ``cond()`` to hold, failing the test after ``timeout_s``."""
-    deadline = time.monotonic() + timeout_s
-    while not cond():
-        assert time.monotonic() < deadline, "condition not met in time"
-        await asyncio.sleep(0.002)
 
 
 class PtyEnd:

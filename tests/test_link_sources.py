@@ -7,10 +7,11 @@ import os
 import socket
 import time
 import tty
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable
 from pathlib import Path
 
 import pytest
+from conftest import until
 
 from gpsnav.link.fix import Fix
 from gpsnav.link.mavlink import LinkError
@@ -26,14 +27,6 @@ CHUNK = b"".join(RMC[:5])  # five real fixes, one per second
 
 def run(coro: Awaitable[None]) -> None:
     asyncio.run(coro)  # type: ignore[arg-type]
-
-
-async def until(cond: Callable[[], bool], timeout_s: float = 3.0) -> None:
-    """Wait for ``cond()`` to hold, failing the test after ``timeout_s``."""
-    deadline = time.monotonic() + timeout_s
-    while not cond():
-        assert time.monotonic() < deadline, "condition not met in time"
-        await asyncio.sleep(0.002)
 
 
 def expected(data: bytes) -> list[Fix]:
