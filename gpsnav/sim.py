@@ -134,7 +134,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         cmd += ["--rate", f"{name}={rate_hz:g}"]
     if args.wind:
         cmd += ["--wind", args.wind]
-    if getattr(args, "pilot_throttle", None) is not None:
+    if args.pilot_throttle is not None:
         cmd += ["--pilot-throttle", str(args.pilot_throttle)]
     if args.gps == "nmea":
         cmd += ["--nmea-out", "pty"]
@@ -146,7 +146,6 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     config = replace(config, connect=f"udpin:127.0.0.1:{port}")
     clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
     procs: list[asyncio.subprocess.Process] = []
-    started: dict[str, str | None] = {}
 
     async def start_vehicle() -> None:
         # the service's socket is bound by now, so the vehicle's first fix is heard
@@ -155,26 +154,23 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
             *cmd, stdout=asyncio.subprocess.PIPE, stdin=asyncio.subprocess.DEVNULL
         )
         procs.append(proc)
-        started["nmea"] = await _wait_ready(proc, want_nmea=args.gps == "nmea")
-
-    async def start_vehicle_and_nmea() -> None:
-        # the NMEA pty exists once the vehicle runs: hand its path to the service
-        await start_vehicle()
-        service.config = replace(service.config, nmea=started["nmea"])
+        nmea_path = await _wait_ready(proc, want_nmea=args.gps == "nmea")
+        if nmea_path:  # the NMEA pty exists once the vehicle runs: hand it to the service
+            service.config = replace(service.config, nmea=nmea_path)
 
     service = Service(
         config,
         mission,
         clock=clock,
         start=start,
-        progress=_Progress(getattr(args, "quiet", False)),
+        progress=_Progress(args.quiet),
         lockstep=not args.realtime,
         keep_track=bool(args.plot or args.gpx),
     )
     limit = asyncio.get_running_loop().create_task(_time_limit(service, clock, args.time_limit))
     wall0 = time.perf_counter()
     try:
-        summary = await service.run(start_vehicle_and_nmea if args.gps == "nmea" else start_vehicle)
+        summary = await service.run(start_vehicle)
         wall_end = time.perf_counter()
         wall_s = wall_end - wall0
     finally:
