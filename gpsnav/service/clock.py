@@ -81,19 +81,21 @@ class VehicleClock:
         lock-step vehicle stands still while a fix is owed, so its clock must too."""
         self._owed = owed
 
+    def _extrapolated_s(self) -> float:
+        """Wall seconds to extrapolate over: the silence beyond idle_after_s, 0 while the
+        vehicle talks, has never talked, or waits for our answer."""
+        if not self._seen or self._owed:
+            return 0.0
+        return max(0.0, time.monotonic() - self._wall_at_last - self.idle_after_s)
+
     def idle(self) -> bool:
         """True when the vehicle has been silent long enough for the clock to extrapolate;
         until then every message advances it and wall-clock timers have nothing to add."""
-        return (
-            self._seen and not self._owed
-            and time.monotonic() - self._wall_at_last > self.idle_after_s
-        )  # fmt: skip
+        return self._extrapolated_s() > 0.0
 
     def now(self) -> float:
         """Simulated seconds: the vehicle's last time, or beyond it after a silence."""
-        idle = time.monotonic() - self._wall_at_last
-        if self._seen and not self._owed and idle > self.idle_after_s:
-            self._now_s = max(
-                self._now_s, self._vehicle_s + (idle - self.idle_after_s) * self.idle_speedup
-            )
+        ahead_s = self._extrapolated_s()
+        if ahead_s > 0.0:
+            self._now_s = max(self._now_s, self._vehicle_s + ahead_s * self.idle_speedup)
         return self._now_s
