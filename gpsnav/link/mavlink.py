@@ -45,6 +45,7 @@ from gpsnav.link.reconnect import (  # noqa: E402
     Reconnecting,
 )
 from gpsnav.link.tlog import TlogWriter  # noqa: E402
+from gpsnav.pwm.override import OVERRIDE_CHANNELS  # noqa: E402
 
 DIALECT = "ardupilotmega"
 mavutil.set_dialect(DIALECT)  # mavutil's default here is "all"; ArduPilot speaks this one
@@ -74,8 +75,6 @@ READ_CHUNK_BYTES = 65536
 """Most bytes taken from a stream in one read: far more than a wakeup's worth of MAVLink."""
 DATAGRAMS_PER_WAKEUP = 64
 """Most UDP datagrams read in one wakeup before the loop gets to run other callbacks."""
-OVERRIDE_CHANNELS = 18
-"""RC_CHANNELS_OVERRIDE carries 18 channels in MAVLink 2."""
 
 NON_VEHICLE_TYPES = frozenset(
     {
