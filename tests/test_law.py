@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import pytest
 
 from gpsnav.guidance import (
@@ -191,8 +189,12 @@ def test_closed_loop_u_turn_and_tight_waypoints_complete() -> None:
     t1 = wp_at(90.0, 15.0, (behind.lat_deg, behind.lon_deg))
     t2 = wp_at(0.0, 15.0, (t1.lat_deg, t1.lon_deg))
     law = GuidanceLaw([behind, t1, t2], start=Waypoint(*HOME))
-    _, track = fly(law, HOME, 0.0, 8.0, 1.0, 300.0)
+    t, track = fly(law, HOME, 0.0, 8.0, 1.0, 300.0)
     assert law.done
     hows = [r.how for r in law.reached]
     assert "passed" in hows  # 15 m legs with a 23 m turn radius: reached by passing
-    assert math.isfinite(track[-1][0])
+    # never orbits: 150 m of legs plus the U-turn (flown: 320 m in 40 s); one more loop of
+    # the 23 m turn circle (145 m) would break both bounds
+    path = sum(distance_m(*p, *q) for p, q in zip(track, track[1:], strict=False))
+    assert path < 400.0
+    assert t < 60.0
