@@ -22,8 +22,12 @@ REPEATS = 5
 REPO = Path(__file__).resolve().parents[1]
 """The gpsnav checkout the benchmarks run from."""
 
-NMEA_DIR = REPO.parent / "shared" / "nmea"
-"""The gpsd regression logs (BSD-2-Clause), beside the checkout."""
+
+def nmea_dir() -> Path:
+    """The gpsd regression logs (BSD-2-Clause): ``$GPSNAV_SHARED/nmea`` or ``../shared/nmea``
+    beside the checkout when present (57 logs), else the copies in ``tests/data/nmea``."""
+    shared = Path(os.environ.get("GPSNAV_SHARED") or REPO.parent / "shared") / "nmea"
+    return shared if any(shared.glob("*.log")) else REPO / "tests" / "data" / "nmea"
 
 
 def python() -> str:

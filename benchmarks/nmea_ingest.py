@@ -1,7 +1,8 @@
 """RMC sentences/s through ``NmeaStreamReader`` vs ``pynmea2.parse`` on the same lines.
 
-Input: every ``*.log`` in ``shared/nmea/`` (gpsd's regression logs: many receivers, binary
-junk, bad checksums). Two comparisons, both counted in RMC sentences per second:
+Input: every ``*.log`` in ``shared/nmea/`` beside the checkout (gpsd's regression logs: many
+receivers, binary junk, bad checksums), or the copies in ``tests/data/nmea`` in a lone clone.
+Two comparisons, both counted in RMC sentences per second:
 
 - ``rmc_lines`` (the target's figure): only the RMC lines of the logs (``$xxRMC`` at the
   start), CR LF joined and fed to the reader in 4096-byte chunks as a file or serial read
@@ -22,10 +23,11 @@ import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import pynmea2
 
-from benchmarks._stats import NMEA_DIR, REPEATS, emit, paired, result, stats
+from benchmarks._stats import REPEATS, REPO, emit, nmea_dir, paired, result, stats
 from gpsnav.link.nmea import NmeaStreamReader
 
 CHUNK_BYTES = 4096
@@ -37,10 +39,15 @@ TARGET_RATIO = 0.8
 
 def load_logs() -> list[bytes]:
     """The bytes of every log, in name order."""
-    logs = sorted(NMEA_DIR.glob("*.log"))
+    logs = sorted(nmea_dir().glob("*.log"))
     if not logs:
-        raise FileNotFoundError(f"no NMEA logs in {NMEA_DIR}")
+        raise FileNotFoundError(f"no NMEA logs in {nmea_dir()}")
     return [p.read_bytes() for p in logs]
+
+
+def _shown(path: Path) -> str:
+    """``path`` relative to the checkout when inside it (tests/data/nmea), else as it is."""
+    return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
 
 
 def rmc_lines(logs: list[bytes]) -> list[bytes]:
@@ -142,6 +149,7 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
         "nmea_ingest",
         what=f"RMC sentences/s through NmeaStreamReader: the {len(rmc)} RMC lines of "
         f"{len(logs)} gpsd logs, fed {CHUNK_BYTES} bytes at a time",
+        input=_shown(nmea_dir()),
         unit="RMC/s",
         value=only.reader,
         reference={"what": "pynmea2.parse(line) on the same RMC lines", "value": only.pynmea2},

@@ -10,17 +10,24 @@ from __future__ import annotations
 import asyncio
 import os
 import socket
+import tempfile
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any, TypeVar
 
 os.environ["MAVLINK20"] = "1"
 
+import hypothesis.configuration  # noqa: E402
 import pytest  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 
 from fake_vehicle.vehicle import FakeVehicle, VehicleConfig  # noqa: E402
+
+# Hypothesis keeps its example database and caches in the system's temp directory, not in
+# a .hypothesis/ of the working tree (a test run leaves the checkout as it found it).
+hypothesis.configuration.set_hypothesis_home_dir(Path(tempfile.gettempdir()) / "gpsnav-hypothesis")
 
 T = TypeVar("T")
 

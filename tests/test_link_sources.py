@@ -20,7 +20,8 @@ from gpsnav.link.sources import NmeaSource, open_nmea_source, parse_source
 
 pytestmark = pytest.mark.timeout(30)
 
-LOG = Path("/work/shared/nmea/mt3339.log")  # Adafruit MT3339, Bend, Oregon (gpsd regression log)
+# Adafruit MT3339, Bend, Oregon (gpsd regression log, copied into tests/data/nmea)
+LOG = Path(__file__).resolve().parent / "data" / "nmea" / "mt3339.log"
 RMC = [line + b"\r\n" for line in LOG.read_bytes().splitlines() if line.startswith(b"$GPRMC")]
 CHUNK = b"".join(RMC[:5])  # five real fixes, one per second
 

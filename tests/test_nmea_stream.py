@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import random
 import socket
 from collections import Counter
@@ -23,7 +24,10 @@ from gpsnav.link.nmea import (
 FUZZ = settings(derandomize=True, max_examples=60, deadline=None, database=None)
 
 DATA = Path(__file__).resolve().parent / "data" / "nmea"
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "nmea"
+SHARED = (
+    Path(os.environ.get("GPSNAV_SHARED") or Path(__file__).resolve().parents[1].parent / "shared")
+    / "nmea"
+)
 LOCAL_LOGS = sorted(DATA.glob("*.log"))
 SHARED_LOGS = sorted(SHARED.glob("*.log")) if SHARED.is_dir() else []
 
