@@ -214,9 +214,9 @@ def test_turn_throttle_below_the_cruise_one_in_sharp_turns() -> None:
     nav = Navigator(cfg, mission((90.0, 300.0)), start=Waypoint(*HOME))
     nav.on_heartbeat(0.0)
     out = nav.on_fix(Fix(HOME[0], HOME[1], 0.0, 5.0, None, True), 0.0)  # target 90° right
-    assert out is not None and out[2] == 1580
+    assert out is not None and out.throttle_us == 1580
     out = nav.on_fix(Fix(HOME[0], HOME[1], 80.0, 5.0, None, True), 0.2)  # 10° off: cruise
-    assert out is not None and out[2] == 1650
+    assert out is not None and out.throttle_us == 1650
     with pytest.raises(ConfigError, match="needs throttle_pwm_us"):
         Config(turn_throttle_pwm_us=1580)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from gpsnav.config import Config
 from gpsnav.guidance import Mission, Waypoint, destination
 from gpsnav.link.fix import Fix
-from gpsnav.pwm import UNCHANGED_US
+from gpsnav.link.output import RELEASE, Command
 from gpsnav.service.navigator import Navigator
 
 HOME = (15.5, 32.53)
@@ -31,8 +31,7 @@ def test_steers_at_once_and_refreshes_at_rate() -> None:
     nav = started()
     out = nav.on_fix(fix(), 0.0)
     assert out is not None and nav.state == "steering"
-    assert out[0] == 1563  # target due east, course north: full right (byte 107) on ch 1
-    assert all(v == UNCHANGED_US for v in out[1:])
+    assert out == Command(107)  # target due east, course north: full right (byte 107)
     assert nav.tick(0.05) is None  # not yet due at 10 Hz
     assert nav.tick(0.10) == out  # refreshed
     assert nav.tick(0.15) is None
@@ -45,22 +44,22 @@ def test_fix_lost_neutral_then_release_then_resume() -> None:
     assert nav.state == "steering"
     held = nav.tick(1.05)  # no fix for > 1 s
     assert nav.state == "holding" and "no fix" in nav.reason
-    assert held is not None and held[0] == 1500  # neutral
+    assert held is not None and held == Command(127)  # neutral
     nav.on_heartbeat(1.9)
     released = nav.tick(2.05)  # a further second
     assert nav.state == "released"
-    assert released is not None and released[0] == 0
+    assert released is not None and released == RELEASE
     back = nav.on_fix(fix(), 2.2)
-    assert nav.state == "steering" and back is not None and back[0] == 1563
+    assert nav.state == "steering" and back is not None and back == Command(107)
 
 
 def test_invalid_fix_holds_neutral_and_is_answered() -> None:
     nav = started()
     nav.on_fix(fix(), 0.0)
     out = nav.on_fix(fix(valid=False), 0.2)
-    assert nav.state == "holding" and out is not None and out[0] == 1500
+    assert nav.state == "holding" and out == Command(127)
     nav.on_heartbeat(1.0)
-    assert nav.on_fix(fix(valid=False), 1.2)[0] == 0  # type: ignore[index]
+    assert nav.on_fix(fix(valid=False), 1.2) == RELEASE
     assert nav.state == "released"
 
 
@@ -68,25 +67,25 @@ def test_slow_holds_neutral() -> None:
     nav = started()
     out = nav.on_fix(fix(speed=0.3), 0.0)
     assert nav.state == "holding" and "slow" in nav.reason
-    assert out is not None and out[0] == 1500
+    assert out == Command(127)
 
 
 def test_manual_takeover_releases_and_resumes() -> None:
     nav = started()
     nav.on_fix(fix(), 0.0)
     out = nav.on_rc_channels(1900, 0.05)
-    assert nav.state == "released" and out is not None and out[0] == 0
+    assert nav.state == "released" and out == RELEASE
     assert nav.tick(0.5) is None  # no refresh while released
     nav.on_rc_channels(1000, 0.6)
     assert nav.state == "steering"
-    assert nav.on_fix(fix(), 0.6)[0] == 1563  # type: ignore[index]
+    assert nav.on_fix(fix(), 0.6) == Command(107)
 
 
 def test_no_resume_stops_for_good() -> None:
     nav = started(Config(resume=False))
     nav.on_fix(fix(), 0.0)
     out = nav.on_rc_channels(1900, 0.05)
-    assert nav.done and out is not None and out[0] == 0
+    assert nav.done and out == RELEASE
     nav.on_rc_channels(1000, 0.1)
     assert nav.done
 
@@ -104,15 +103,13 @@ def test_link_lost_stops_sending_and_resumes() -> None:
 def test_throttle_goes_with_steering_and_is_released_with_it() -> None:
     nav = started(Config(throttle_channel=3, throttle_pwm_us=1650))
     out = nav.on_fix(fix(), 0.0)
-    assert out is not None and (out[0], out[2]) == (1563, 1650)
-    rel = nav.on_rc_channels(1900, 0.1)
-    assert rel is not None and (rel[0], rel[2]) == (0, 0)
-    assert rel[1] == UNCHANGED_US
+    assert out == Command(107, 1650)
+    assert nav.on_rc_channels(1900, 0.1) == RELEASE
 
 
 def test_mission_complete_releases() -> None:
     nav = started()
     m = mission().waypoints[0]
     out = nav.on_fix(Fix(m.lat_deg, m.lon_deg, 90.0, 8.0, None, True), 0.0)
-    assert nav.done and out is not None and out[0] == 0
+    assert nav.done and out == RELEASE
     assert [t.new for t in nav.transitions][-1] == "done"

@@ -16,6 +16,16 @@ _RIGHT_SPAN = NEUTRAL_BYTE  # bytes 127 → 0: 127 steps to full right
 _LEFT_SPAN = BYTE_MAX - NEUTRAL_BYTE  # bytes 127 → 255: 128 steps to full left
 
 
+def byte_to_deflection(duty: int) -> float:
+    """Duty byte (0..255) → fraction of full deflection to the right: +1 at 0, 0 at 127,
+    −1 at 255."""
+    if not 0 <= duty <= BYTE_MAX:
+        raise ValueError(f"duty byte {duty} outside 0..{BYTE_MAX}")
+    if duty <= NEUTRAL_BYTE:
+        return (NEUTRAL_BYTE - duty) / _RIGHT_SPAN
+    return -(duty - NEUTRAL_BYTE) / _LEFT_SPAN
+
+
 @dataclass(frozen=True)
 class ServoChannel:
     """One output channel's limits (µs), like ArduPilot's SERVOn_MIN/TRIM/MAX/REVERSED."""
@@ -34,13 +44,7 @@ class ServoChannel:
 
     def byte_to_us(self, duty: int) -> int:
         """Duty byte (0..255) → pulse width (µs) in [min, max]; 127 → trim exactly."""
-        if not 0 <= duty <= BYTE_MAX:
-            raise ValueError(f"duty byte {duty} outside 0..{BYTE_MAX}")
-        # fraction of full deflection to the right: +1 at byte 0, −1 at byte 255
-        if duty <= NEUTRAL_BYTE:
-            right = (NEUTRAL_BYTE - duty) / _RIGHT_SPAN
-        else:
-            right = -(duty - NEUTRAL_BYTE) / _LEFT_SPAN
+        right = byte_to_deflection(duty)
         return self.deflection_to_us(-right if self.reversed else right)
 
     def deflection_to_us(self, right: float) -> int:

@@ -2,8 +2,9 @@
 
 A small state machine with the clock as a parameter (every input carries ``now_s``), so the
 same code runs on the monotonic clock (``gpsnav run``) and on the simulation's clock
-(``gpsnav sim``). It does no I/O: each input returns the 18 RC_CHANNELS_OVERRIDE values to
-send now, or None. The state is derived from a few facts, in this order of precedence:
+(``gpsnav sim``). It does no I/O: each input returns the Command (duty byte and throttle, or
+release; gpsnav.link.output) to send now, or None. The state is derived from a few facts, in
+this order of precedence:
 
     done        the mission is complete (or the pilot took over with resume off)
     link-lost   no heartbeat for link_timeout_s: send nothing
@@ -27,12 +28,14 @@ from gpsnav.config import Config
 from gpsnav.guidance.law import GuidanceLaw, Reached, Step
 from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.fix import Fix
+from gpsnav.link.output import RELEASE, Command
 from gpsnav.pwm.duty import NEUTRAL_BYTE
-from gpsnav.pwm.override import manual_override, override_values
+from gpsnav.pwm.override import manual_override
 
 log = logging.getLogger("gpsnav.service")
 
-Values = tuple[int, ...]
+Values = Command
+"""What the navigator asks of the steering output (gpsnav.link.output)."""
 
 
 @dataclass(frozen=True)
@@ -88,13 +91,11 @@ class Navigator:
         self.config = config = config.with_output_defaults()
         assert config.channel is not None and config.servo is not None
         self.servo = config.servo
-        self._channels = (config.channel,) + (
-            (config.throttle_channel,) if config.throttle_channel is not None else ()
-        )
-        self._release = override_values(release=self._channels)
+        self._release = RELEASE
+        self.steer_byte = NEUTRAL_BYTE
         self.steer_us = config.servo.trim_us
         self.throttle_us = config.throttle_pwm_us
-        self._drive = self._drive_values(self.steer_us)
+        self._drive = self._drive_command()
 
     # --- inputs ------------------------------------------------------------------------
 
@@ -119,9 +120,9 @@ class Navigator:
             for r in step.reached:
                 self._log_reached(r)
             duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
-            self.steer_us = self.servo.byte_to_us(duty)
+            self.steer_byte, self.steer_us = duty, self.servo.byte_to_us(duty)
             self.throttle_us = self._throttle_for(step)
-            self._drive = self._drive_values(self.steer_us)
+            self._drive = self._drive_command()
         return self._update(now_s, answer=True)
 
     def on_rc_channels(self, switch_us: int, now_s: float) -> Values | None:
@@ -152,7 +153,7 @@ class Navigator:
         return self._update(now_s)
 
     def release_values(self) -> Values:
-        """The override values that give every channel we drive back to the pilot."""
+        """The command that gives everything we drive back to the pilot."""
         return self._release
 
     # --- state ---------------------------------------------------------------------------
@@ -212,9 +213,9 @@ class Navigator:
             if entering and (state in ("released", "done") or (state == "standby" and drove)):
                 return self._sent(now_s, self._release)
         if state in ("steering", "holding"):
-            if state == "holding" and self.steer_us != self.servo.trim_us:
-                self.steer_us = self.servo.trim_us
-                self._drive = self._drive_values(self.steer_us)
+            if state == "holding" and self.steer_byte != NEUTRAL_BYTE:
+                self.steer_byte, self.steer_us = NEUTRAL_BYTE, self.servo.trim_us
+                self._drive = self._drive_command()
             due = now_s - self._last_sent_s >= self.refresh_period_s
             if due and not self._refresh_between_fixes:
                 # only while fixes have stopped coming (they are the refresh otherwise)
@@ -231,13 +232,10 @@ class Navigator:
         self._last_sent_s = now_s
         return values
 
-    def _drive_values(self, steer_us: int) -> Values:
+    def _drive_command(self) -> Values:
         c = self.config
-        assert c.channel is not None
-        pwm = {c.channel: steer_us}
-        if c.throttle_channel is not None and self.throttle_us is not None:
-            pwm[c.throttle_channel] = self.throttle_us
-        return override_values(pwm)
+        throttle = self.throttle_us if c.throttle_channel is not None else None
+        return Command(self.steer_byte, throttle)
 
     def _throttle_for(self, step: Step) -> int | None:
         """Cruise throttle (µs), or the turn throttle while |heading error| ≥ turn_error_deg."""

@@ -23,6 +23,7 @@ from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.fix import Fix
 from gpsnav.link.gps import fix_from_gps_raw_int
 from gpsnav.link.mavlink import MavlinkLink, signing_key_from_arg
+from gpsnav.link.output import RcOverrideOutput, SteeringOutput
 from gpsnav.service.clock import Clock, MonotonicClock
 from gpsnav.service.navigator import Navigator, Transition, Values
 from gpsnav.service.records import RunRecord, TelemetryCsv
@@ -73,6 +74,8 @@ class Service:
         self.record = RunRecord(keep_track=keep_track)
         self.progress = progress
         self.link: MavlinkLink | None = None
+        self.output: SteeringOutput | None = None
+        """Where the navigator's commands go; chosen once the vehicle is known."""
         self.target: tuple[int, int] | None = None
         self.events: list[dict[str, Any]] = []
         self.nmea_counts: dict[str, int] = {}
@@ -174,6 +177,10 @@ class Service:
             c, channel=out.channel, servo=out.servo, throttle_channel=out.throttle_channel
         )
         self.nav.set_outputs(c)
+        assert c.channel is not None and c.servo is not None
+        self.output = RcOverrideOutput(
+            self.link, self.target, c.channel, c.servo, c.throttle_channel
+        )
         kind = (vehicle.mav_type, vehicle.autopilot)
         self._vehicle_modes = await mode_and_arm(
             self.link, c, self.target, kind, self._vehicle_modes
@@ -225,13 +232,13 @@ class Service:
     async def _release_and_close(self, nmea: Any) -> None:
         """Hand every driven channel back (several times), then close everything."""
         link = self.link
-        if link is not None and self.target is not None and self._ever_sent:
+        if link is not None and self.output is not None and self._ever_sent:
             values = self.nav.release_values()
             for i in range(self.config.release_repeats):
                 if i:
                     await asyncio.sleep(self.config.release_spacing_s)
                 self._send(values)
-            log.info("override released (%d times)", self.config.release_repeats)
+            log.info("%s released (%d times)", self.output.name, self.config.release_repeats)
         if nmea is not None:
             self.nmea_counts = dict(nmea.counts)
             nmea.close()
@@ -339,9 +346,9 @@ class Service:
     # --- outputs ---------------------------------------------------------------------------
 
     def _send(self, values: Values | None) -> None:
-        if values is None or self.link is None or self.target is None:
+        if values is None or self.output is None:
             return
-        if self.link.send_override(self.target[0], self.target[1], values):
+        if self.output.send(values):
             self.record.overrides_sent += 1
             self._ever_sent = True
 
