@@ -198,3 +198,43 @@ def test_closed_loop_u_turn_and_tight_waypoints_complete() -> None:
     path = sum(distance_m(*p, *q) for p, q in zip(track, track[1:], strict=False))
     assert path < 400.0
     assert t < 60.0
+
+
+def test_a_repeated_waypoint_is_passed_across_the_leg_before() -> None:
+    # ArduPilot's sprayer mission repeats a point: once the first is passed outside the
+    # radius, the second leg has zero length; its passed line is the leg before's
+    a = wp_at(0.0, 100.0)
+    law = GuidanceLaw([a, a, wp_at(90.0, 100.0, (a.lat_deg, a.lon_deg))], start=Waypoint(*HOME))
+    beside = destination(a.lat_deg, a.lon_deg, 80.0, 15.0)  # 15 m off, just past the line
+    step = law.update(*beside, 0.0, 8.0, 3.0)
+    assert [(r.index, r.how) for r in step.reached] == [(0, "passed"), (1, "passed")]
+    assert step.wp_index == 2
+
+
+def test_a_zero_length_first_leg_is_passed_across_the_course() -> None:
+    a = wp_at(0.0, 10.0)
+    law = GuidanceLaw([a], GuidanceParams(reach_radius_m=1.0), start=a)
+    before = destination(a.lat_deg, a.lon_deg, 180.0, 5.0)  # 5 m short, heading north
+    assert law.update(*before, 0.0, 8.0, 0.0).reached == ()
+    after = destination(a.lat_deg, a.lon_deg, 10.0, 5.0)  # 5 m past it
+    assert [r.how for r in law.update(*after, 0.0, 8.0, 1.0).reached] == ["passed"]
+
+
+def test_the_duplicated_waypoint_mission_completes_in_closed_loop() -> None:
+    # the repro: rows 2 and 3 are the same point; home 47 m east of the first
+    home = (40.071375, -105.229789)
+    wps = [Waypoint(40.071364, -105.230440), Waypoint(40.071319, -105.230331)]
+    law = GuidanceLaw([wps[0], wps[1], wps[1]], start=Waypoint(*home))
+    t, track = fly(law, home, 0.0, 8.0, 1.0, 300.0)
+    assert law.done, f"stuck at waypoint {law.index}"
+    path = sum(distance_m(*p, *q) for p, q in zip(track, track[1:], strict=False))
+    assert path < 300.0  # 66 m of legs and the turns; circling flew 2482 m
+
+
+def test_skip_target_moves_on_from_where_the_vehicle_is() -> None:
+    a, b = wp_at(0.0, 100.0), wp_at(0.0, 200.0)
+    law = GuidanceLaw([a, b], start=Waypoint(*HOME))
+    law.update(*HOME, 0.0, 8.0, 0.0)
+    here = destination(*HOME, 90.0, 30.0)
+    assert law.skip_target(*here) == 0
+    assert law.index == 1 and law.reached == [] and law.leg_start == here

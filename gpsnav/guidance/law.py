@@ -18,6 +18,7 @@ Pure: numbers in, numbers out; time is only carried into the reach records.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
@@ -131,6 +132,7 @@ class GuidanceLaw:
         )
         self._turn_sign = 0.0
         self._leg: tuple[float, float, float] | None = None  # leg_vector_m of the active leg
+        self._prev_leg: tuple[float, float, float] | None = None  # the last leg of length > 0
 
     @property
     def done(self) -> bool:
@@ -149,7 +151,7 @@ class GuidanceLaw:
         p = self.params
         if self._leg_start is None:
             self._leg_start = (lat_deg, lon_deg)  # the first leg starts where the vehicle is
-        reached, dist = self._advance(lat_deg, lon_deg, time_s)
+        reached, dist = self._advance(lat_deg, lon_deg, course_deg, time_s)
         if self.index >= len(self.waypoints):  # done (inlined: this runs once per fix)
             return Step("done", None, None, None, None, 0.0, NEUTRAL_BYTE, reached)
 
@@ -172,7 +174,9 @@ class GuidanceLaw:
         duty = duty_byte(turn, p.gain, p.limit)
         return Step("steer", self.index, target, dist, error, turn, duty, reached)
 
-    def _advance(self, lat: float, lon: float, time_s: float) -> tuple[tuple[Reached, ...], float]:
+    def _advance(
+        self, lat: float, lon: float, course_deg: float | None, time_s: float
+    ) -> tuple[tuple[Reached, ...], float]:
         """Mark every target this fix reaches (area first, then passed).
 
         Returns them and the distance (m) to the target left active (0 when done).
@@ -196,7 +200,8 @@ class GuidanceLaw:
                 if self._leg is None:
                     start_lat, start_lon = self._leg_start
                     self._leg = leg_vector_m(start_lat, start_lon, wp.lat_deg, wp.lon_deg)
-                if not along_leg_m(self._leg, wp.lat_deg, wp.lon_deg, lat, lon) > 0.0:
+                leg = self._leg if self._leg[2] > 0.0 else self._zero_leg(course_deg)
+                if leg is None or not along_leg_m(leg, wp.lat_deg, wp.lon_deg, lat, lon) > 0.0:
                     break  # not past the target (written so that NaN is not past either)
                 how = "passed"
             else:
@@ -204,10 +209,36 @@ class GuidanceLaw:
             reached = Reached(self.index, how, time_s, lat, lon)
             out += (reached,)
             self.reached.append(reached)
-            self._leg_start = (wp.lat_deg, wp.lon_deg)
-            self._leg = None
-            self.index += 1
+            self._next_leg((wp.lat_deg, wp.lon_deg))
         return out, dist
+
+    def _zero_leg(self, course_deg: float | None) -> tuple[float, float, float] | None:
+        """The passed line of a leg of zero length (a waypoint repeated, or the first fix on
+        the first waypoint): across the leg before, else across the vehicle's course; None
+        (no passing) with neither. Without it "passed" never fires there and the vehicle
+        circles a target it cannot enter the reaching area of."""
+        if self._prev_leg is not None:
+            return self._prev_leg
+        if course_deg is None:
+            return None
+        rad = math.radians(course_deg)  # leg vectors point from the target back to the start
+        return -math.sin(rad), -math.cos(rad), 1.0
+
+    def _next_leg(self, start: tuple[float, float]) -> None:
+        """The active target is done: the next leg starts at ``start`` (lat_deg, lon_deg)."""
+        if self._leg is not None and self._leg[2] > 0.0:
+            self._prev_leg = self._leg
+        self._leg_start = start
+        self._leg = None
+        self.index += 1
+
+    def skip_target(self, lat_deg: float, lon_deg: float) -> int:
+        """Give up the active target unreached (the navigator's orbit guard): the next leg
+        starts where the vehicle is (deg). Returns the index given up."""
+        index = self.index
+        self._leg = None  # the leg from here to the next target, not the one given up
+        self._next_leg((lat_deg, lon_deg))
+        return index
 
     @property
     def leg_start(self) -> tuple[float, float] | None:
