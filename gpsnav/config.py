@@ -113,6 +113,16 @@ class Config:
     """The release value is sent this many times, so a lost packet cannot keep the servo."""
     release_spacing_s: float = 0.02
     """Wall-clock gap (s) between the repeated release messages at exit."""
+    orbit_turn_deg: float = 540.0
+    """Net course change (deg, ≥ 360) without getting closer after which the active target is
+    given up, logged and listed in the summary (gpsnav.guidance.orbit): 1.5 turns."""
+    orbit_progress_m: float = 1.0
+    """Getting this much (m) closer to the target restarts the orbit guard's count."""
+    far_start_m: float = 50_000.0
+    """Refuse to start when waypoint 0 is farther than this (m) from the vehicle's first fix
+    (a lat/lon swap, the wrong file)."""
+    allow_far_start: bool = False
+    """Start even when waypoint 0 is farther than ``far_start_m``."""
 
     # --- records ----------------------------------------------------------------------
     telemetry_csv: str | None = None
@@ -145,6 +155,8 @@ class Config:
                 raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.release_after_s < 0 or self.release_repeats < 1:
             raise ConfigError("release_after_s must be >= 0 and release_repeats >= 1")
+        if self.orbit_turn_deg < 360 or self.orbit_progress_m <= 0 or self.far_start_m <= 0:
+            raise ConfigError("orbit_turn_deg must be >= 360, orbit_progress_m and far_start_m > 0")
         if self.require_signed and not self.signing_key:
             raise ConfigError("require_signed needs a signing_key")
         if not (0 < self.source_system < 256 and 0 <= self.source_component < 256):

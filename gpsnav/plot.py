@@ -41,7 +41,7 @@ def plot_run(
     for i, (e, n) in enumerate(route[1:]):
         ax.add_patch(plt.Circle((e, n), radius_m, color="tab:red", alpha=0.3))
         ax.plot(e, n, "x", color="tab:red")
-        ax.annotate(f"WP{i}", (e, n), textcoords="offset points", xytext=(5, 5))
+        ax.annotate(f"WP{mission.seq(i)}", (e, n), textcoords="offset points", xytext=(5, 5))
     ax.plot(0, 0, "o", color="k", label="start")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("east (m)")

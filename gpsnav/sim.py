@@ -17,6 +17,7 @@ import re
 import socket
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -102,9 +103,10 @@ class _Progress:
         self._reached = len(law.reached)
         step = service.nav.last_step
         dist = f"{step.dist_m:6.1f} m" if step is not None and step.dist_m is not None else "   -"
+        k = min(law.index, len(law.waypoints) - 1)
         print(
-            f"  t={now_s:7.1f} s  waypoint {min(law.index + 1, len(law.waypoints))}/"
-            f"{len(law.waypoints)}  {dist} to go  {service.nav.state}",
+            f"  t={now_s:7.1f} s  waypoint {service.mission.label(k)} ({k + 1}/"
+            f"{len(law.waypoints)})  {dist} to go  {service.nav.state}",
             file=sys.stderr,
         )
 
@@ -120,6 +122,9 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     else:
         raise ValueError(f"{mission_path}: the mission has no home: give --home LAT,LON")
     start = Waypoint(lat, lon, alt)
+    far = None if config.allow_far_start else mission.far_start(lat, lon, config.far_start_m)
+    if far is not None:
+        raise ValueError(f"{mission_path.name}: {far}")
     port = _free_udp_port()
     cmd = [sys.executable, "-m", "fake_vehicle", "--out", f"udpout:127.0.0.1:{port}",
            f"--home={lat},{lon},{alt},{hdg}",  # "=": a negative latitude is not an option
@@ -158,16 +163,30 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         if nmea_path:  # the NMEA pty exists once the vehicle runs: hand it to the service
             service.config = replace(service.config, nmea=nmea_path)
 
+    progress = _Progress(args.quiet)
+    stopped_at: list[float] = []
+
+    def at_limit(now_s: float) -> None:
+        if now_s >= args.time_limit and not stopped_at:
+            stopped_at.append(now_s)
+            service.stop(f"time limit of {args.time_limit:g} simulated seconds")
+
+    def on_fix(service: Service, now_s: float) -> None:
+        # the limit in simulated time, at the fix that reaches it (a wall-clock poll of the
+        # clock overshoots by the lock-step speedup)
+        progress(service, now_s)
+        at_limit(now_s)
+
     service = Service(
         config,
         mission,
         clock=clock,
         start=start,
-        progress=_Progress(args.quiet),
+        progress=on_fix,
         lockstep=not args.realtime,
         keep_track=bool(args.plot or args.gpx),
     )
-    limit = asyncio.get_running_loop().create_task(_time_limit(service, clock, args.time_limit))
+    limit = asyncio.get_running_loop().create_task(_time_limit(clock, args.time_limit, at_limit))
     wall0 = time.perf_counter()
     try:
         summary = await service.run(start_vehicle)
@@ -177,7 +196,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         limit.cancel()
         for proc in procs:
             await _stop_vehicle(proc)
-    sim_s = clock.now()
+    sim_s = stopped_at[0] if stopped_at else clock.now()
     summary.update({
         "mission": str(mission_path.name),
         "sim_time_s": round(sim_s, 3),
@@ -241,10 +260,13 @@ async def _drain(proc: asyncio.subprocess.Process) -> None:
         pass
 
 
-async def _time_limit(service: Service, clock: VehicleClock, limit_s: float) -> None:
+async def _time_limit(
+    clock: VehicleClock, limit_s: float, at_limit: Callable[[float], None]
+) -> None:
+    """The limit while no fixes come (the fix hook stops at the limit exactly otherwise)."""
     while clock.now() < limit_s:
         await asyncio.sleep(0.05)
-    service.stop(f"time limit of {limit_s:g} simulated seconds")
+    at_limit(clock.now())
 
 
 async def _stop_vehicle(proc: asyncio.subprocess.Process) -> None:
@@ -259,7 +281,13 @@ async def _stop_vehicle(proc: asyncio.subprocess.Process) -> None:
 
 
 def _print_summary(s: dict[str, Any]) -> None:
-    reached = ", ".join(f"{r['index']}:{r['how']}@{r['time_s']:.0f}s" for r in s["reached"])
+    reached = ", ".join(f"#{r['seq']}:{r['how']}@{r['time_s']:.0f}s" for r in s["reached"])
+    given_up = "".join(
+        f"\n  waypoint #{g['seq']} given up at {g['time_s']:.0f} s: circled without getting "
+        f"closer ({g['dist_m']} m to go)"
+        for g in s["given_up"]
+    )
+    skipped = "".join(f"\n  skipped: {line}" for line in s["skipped"])
     lat = s["latency_ms"]
     print(
         f"gpsnav sim: {s['mission']}: {len(s['reached'])}/{s['waypoints']} waypoints "
@@ -269,7 +297,7 @@ def _print_summary(s: dict[str, Any]) -> None:
         f"(ratio {s['path_ratio']}), cross-track rms {s['xtrack_rms_m']} m max "
         f"{s['xtrack_max_m']} m, {s['steering_reversals']} rudder reversals\n"
         f"  {s['fixes']} fixes, {s['overrides_sent']} overrides, latency p50 {lat['p50']} ms "
-        f"p99 {lat['p99']} ms; stopped: {s['stopped_because']}",
+        f"p99 {lat['p99']} ms; stopped: {s['stopped_because']}{given_up}{skipped}",
         file=sys.stderr,
     )
 
@@ -284,5 +312,7 @@ def _write_gpx(path: str, track: list[tuple[float, float, float]], mission: Miss
     trk.segments.append(seg)
     gpx.tracks.append(trk)
     for i, wp in enumerate(mission.waypoints):
-        gpx.waypoints.append(gpxpy.gpx.GPXWaypoint(wp.lat_deg, wp.lon_deg, name=f"WP{i}"))
+        gpx.waypoints.append(
+            gpxpy.gpx.GPXWaypoint(wp.lat_deg, wp.lon_deg, name=f"WP{mission.seq(i)}")
+        )
     Path(path).write_text(gpx.to_xml(), encoding="utf-8")

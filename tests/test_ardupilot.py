@@ -211,7 +211,7 @@ def test_throttle_is_released_on_each_failsafe(failsafe: str) -> None:
 @pytest.mark.timeout(60)
 def test_turn_throttle_below_the_cruise_one_in_sharp_turns() -> None:
     cfg = Config(throttle_channel=3, throttle_pwm_us=1650, turn_throttle_pwm_us=1580)
-    nav = Navigator(cfg, mission((90.0, 300.0)), start=Waypoint(*HOME))
+    nav = Navigator(cfg, mission((90.0, 300.0)))
     nav.on_heartbeat(0.0)
     out = nav.on_fix(Fix(HOME[0], HOME[1], 0.0, 5.0, None, True), 0.0)  # target 90° right
     assert out is not None and out.throttle_us == 1580

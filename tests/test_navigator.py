@@ -21,7 +21,7 @@ def fix(valid: bool = True, course: float | None = 0.0, speed: float = 8.0) -> F
 
 
 def started(config: Config | None = None) -> Navigator:
-    nav = Navigator(config or Config(), mission(), start=Waypoint(*HOME))
+    nav = Navigator(config or Config(), mission())
     assert nav.on_heartbeat(0.0) is None
     assert nav.state == "waiting"
     return nav

@@ -130,6 +130,8 @@ class GuidanceLaw:
         self._leg_start: tuple[float, float] | None = (
             (start.lat_deg, start.lon_deg) if start is not None else None
         )
+        self.origin: tuple[float, float] | None = None
+        """Where the first fix was (lat_deg, lon_deg); None before it."""
         self._turn_sign = 0.0
         self._leg: tuple[float, float, float] | None = None  # leg_vector_m of the active leg
         self._prev_leg: tuple[float, float, float] | None = None  # the last leg of length > 0
@@ -149,6 +151,8 @@ class GuidanceLaw:
     ) -> Step:
         """One fix (deg, deg, deg or None, m/s, s) → the step: target, error, duty byte."""
         p = self.params
+        if self.origin is None:
+            self.origin = (lat_deg, lon_deg)
         if self._leg_start is None:
             self._leg_start = (lat_deg, lon_deg)  # the first leg starts where the vehicle is
         reached, dist = self._advance(lat_deg, lon_deg, course_deg, time_s)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import pairwise
 
 from gpsnav.guidance.geodesy import distance_m
@@ -16,6 +16,8 @@ class Waypoint:
     lat_deg: float
     lon_deg: float
     alt_m: float = 0.0
+    seq: int | None = field(default=None, compare=False)
+    """The file's own number for it (INDEX, doJumpId, …), as planners show it; None: unknown."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.lat_deg) and -90.0 <= self.lat_deg <= 90.0):
@@ -39,6 +41,29 @@ class Mission:
     def __post_init__(self) -> None:
         if not self.waypoints:
             raise ValueError(f"mission {self.name or '(unnamed)'} has no waypoints")
+
+    def seq(self, index: int) -> int:
+        """The file's own number of waypoint ``index`` (0-based); index + 1 when the file has
+        none (planners number home 0, the first waypoint 1)."""
+        seq = self.waypoints[index].seq
+        return index + 1 if seq is None else seq
+
+    def label(self, index: int) -> str:
+        """How logs and summaries name waypoint ``index``: its file number, e.g. "#3"."""
+        return f"#{self.seq(index)}"
+
+    def far_start(self, lat_deg: float, lon_deg: float, limit_m: float) -> str | None:
+        """Why waypoint 0 is implausibly far (more than ``limit_m``) from a vehicle at
+        (lat_deg, lon_deg): a lat/lon swap or the wrong file; None when it is not."""
+        wp = self.waypoints[0]
+        dist = distance_m(lat_deg, lon_deg, wp.lat_deg, wp.lon_deg)
+        if dist <= limit_m:
+            return None
+        return (
+            f"waypoint {self.label(0)} is {dist / 1e3:.1f} km from the vehicle (more than "
+            f"{limit_m / 1e3:g} km: a lat/lon swap or the wrong file?); allow_far_start "
+            "(--allow-far-start) to fly it anyway"
+        )
 
     def ideal_length_m(self, start: Waypoint | None = None) -> float:
         """Sum of great-circle legs (m) from ``start`` (default: home) through every waypoint."""

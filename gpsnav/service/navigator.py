@@ -6,7 +6,8 @@ same code runs on the monotonic clock (``gpsnav run``) and on the simulation's c
 release; gpsnav.link.output) to send now, or None. The state is derived from a few facts, in
 this order of precedence:
 
-    done        the mission is complete (or the pilot took over with resume off)
+    done        the mission is complete (or the pilot took over with resume off, or the
+                first waypoint is implausibly far from the first fix: refused)
     link-lost   no heartbeat for link_timeout_s: send nothing
     standby     the vehicle cannot be steered yet (being configured, disarmed, a mode in
                 which RC does not steer): send nothing (a release once, if we drove it)
@@ -15,7 +16,8 @@ this order of precedence:
     holding     the fix is lost (or too slow / no course): rudder neutral
     steering    the paper's law drives the rudder
 
-Every change of state is logged with its reason.
+Every change of state is logged with its reason. A target circled without getting closer
+(gpsnav.guidance.orbit) is given up, logged and listed in ``given_up``: never an endless orbit.
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ from dataclasses import dataclass
 
 from gpsnav.config import Config
 from gpsnav.guidance.law import GuidanceLaw, Reached, Step
-from gpsnav.guidance.mission import Mission, Waypoint
+from gpsnav.guidance.mission import Mission
+from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
 from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
 from gpsnav.pwm.duty import NEUTRAL_BYTE
@@ -48,6 +51,17 @@ class Transition:
     reason: str
 
 
+@dataclass(frozen=True)
+class GivenUp:
+    """A target the orbit guard gave up: its index, when (s), where (deg), how far (m)."""
+
+    index: int
+    time_s: float
+    lat_deg: float
+    lon_deg: float
+    dist_m: float
+
+
 class Navigator:
     """Fixes, heartbeats and pilot channels in; override values out (see module doc)."""
 
@@ -55,13 +69,16 @@ class Navigator:
         self,
         config: Config,
         mission: Mission,
-        start: Waypoint | None = None,
         on_transition: Callable[[Transition], None] | None = None,
         refresh_between_fixes: bool = True,
         standby: str | None = None,
     ) -> None:
         self.mission = mission
-        self.law = GuidanceLaw(mission.waypoints, config.guidance, start=start)
+        # the first leg starts at the first fix, not at the file's home (it may be stale)
+        self.law = GuidanceLaw(mission.waypoints, config.guidance)
+        self.orbit = OrbitGuard(OrbitParams(config.orbit_turn_deg, config.orbit_progress_m))
+        self.given_up: list[GivenUp] = []
+        self._refused: str | None = None  # why the mission may not start, once decided
         self.state = "link-lost"
         self.reason = "no heartbeat yet"
         self.transitions: list[Transition] = []
@@ -114,11 +131,14 @@ class Navigator:
         self._fix_lost_s = None
         if self._standby is not None:
             self._pending_fix = (fix, now_s)
+        elif self._refuse_far_start(fix):
+            pass
         elif self._may_steer():
             step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, now_s)
-            self.last_step = step
             for r in step.reached:
                 self._log_reached(r)
+            step = self._orbit_guard(step, fix, now_s)
+            self.last_step = step
             duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
             self.steer_byte, self.steer_us = duty, self.servo.byte_to_us(duty)
             self.throttle_us = self._throttle_for(step)
@@ -168,8 +188,45 @@ class Navigator:
             self._manual or self.law.done or self._stopped_by_pilot or self._standby is not None
         )
 
+    def _refuse_far_start(self, fix: Fix) -> bool:
+        """At the first fix steered: refuse a first waypoint implausibly far away (a lon/lat
+        swap, the wrong file) unless ``allow_far_start``. True when refused."""
+        c = self.config
+        if self.last_step is None and self._refused is None and not c.allow_far_start:
+            far = self.mission.far_start(fix.lat_deg, fix.lon_deg, c.far_start_m)
+            if far is not None:
+                self._refused = f"refused: {far}"
+                log.warning("%s", self._refused)
+        return self._refused is not None
+
+    def _orbit_guard(self, step: Step, fix: Fix, now_s: float) -> Step:
+        """Give up the active target when the vehicle circles it without getting closer."""
+        if step.wp_index is None or step.dist_m is None:
+            return step
+        course = fix.course_deg if step.status in ("steer", "dead-band") else None
+        if not self.orbit.update(step.wp_index, step.dist_m, course):
+            return step
+        g = GivenUp(step.wp_index, now_s, fix.lat_deg, fix.lon_deg, step.dist_m)
+        self.given_up.append(g)
+        self.law.skip_target(fix.lat_deg, fix.lon_deg)
+        self.orbit.reset()
+        log.warning(
+            "%.2f s: waypoint %s given up: circled %.0f° without getting closer (%.1f m to go)",
+            now_s,
+            self.mission.label(g.index),
+            self.orbit.params.max_turn_deg,
+            g.dist_m,
+        )
+        # steer for the next target at once, from this same fix
+        step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, now_s)
+        for r in step.reached:
+            self._log_reached(r)
+        return step
+
     def _derive(self, now_s: float) -> tuple[str, str]:
         c = self.config
+        if self._refused is not None:
+            return "done", self._refused
         if self.law.done:
             return "done", "mission complete"
         if self._stopped_by_pilot:
@@ -247,9 +304,9 @@ class Navigator:
 
     def _log_reached(self, r: Reached) -> None:
         log.info(
-            "%.2f s: waypoint %d reached (%s) at %.7f, %.7f",
+            "%.2f s: waypoint %s reached (%s) at %.7f, %.7f",
             r.time_s,
-            r.index,
+            self.mission.label(r.index),
             r.how,
             r.lat_deg,
             r.lon_deg,

@@ -63,11 +63,11 @@ class Service:
         self.config = config
         self.mission = mission
         self.clock: Clock = clock or MonotonicClock()
-        self.start = start or mission.home
+        self.start = start
+        """Where the vehicle starts, when known before the first fix (``gpsnav sim``)."""
         self.nav = Navigator(
             config,
             mission,
-            start=self.start,
             on_transition=self._on_transition,
             refresh_between_fixes=not lockstep,
         )
@@ -378,11 +378,22 @@ class Service:
     def summary(self) -> dict[str, Any]:
         """The run's summary (the ``--json`` fields that do not depend on the simulator)."""
         law = self.nav.law
-        start = self.start
+        origin = law.origin
+        start = self.start or (Waypoint(*origin) if origin is not None else self.mission.home)
         out: dict[str, Any] = {"mission": self.mission.name}
         out.update(
             self.record.summary(law.reached, len(law.waypoints), self.mission.ideal_length_m(start))
         )
+        for r in out["reached"]:
+            r["seq"] = self.mission.seq(r["index"])
+        out["given_up"] = [
+            {"index": g.index, "seq": self.mission.seq(g.index), "time_s": round(g.time_s, 3),
+             "lat_deg": round(g.lat_deg, 7), "lon_deg": round(g.lon_deg, 7),
+             "dist_m": round(g.dist_m, 1), "why": "orbit"}
+            for g in self.nav.given_up
+        ]  # fmt: skip
+        out["orbits"] = len(self.nav.given_up)
+        out["skipped"] = list(self.mission.skipped)
         out["stopped_because"] = self._stop_reason or self.nav.reason
         out["events"] = self.events
         if self.nmea_counts:
