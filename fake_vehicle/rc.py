@@ -1,0 +1,156 @@
+"""The fake vehicle's RC input and servo output: the pilot's sticks, RC_CHANNELS_OVERRIDE with
+its RC_OVERRIDE_TIME lapse, and the RCn → SERVOn mixing with mode and arming (SPEC §3).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from fake_vehicle.model import Profile
+from gpsnav.pwm.servo import ServoChannel
+
+NUM_RC = 18
+"""RC input channels (RC_CHANNELS_OVERRIDE has 18)."""
+NUM_SERVO = 16
+"""Servo outputs (SERVO_OUTPUT_RAW has 16); RCn/SERVOn params exist for n = 1..8."""
+NUM_PARAM_CHANNELS = 8
+
+RC_STEERED_MODES: dict[str, frozenset[str]] = {
+    "rover": frozenset({"MANUAL", "ACRO", "STEERING"}),
+    "plane": frozenset(
+        {"MANUAL", "STABILIZE", "TRAINING", "ACRO", "FBWA", "FBWB", "CRUISE", "AUTOTUNE"}
+    ),
+}
+"""Modes in which the pilot's (or the override's) RC steers; in others steering is neutral."""
+
+UINT16_MAX = 65535
+_RELEASE_HIGH = 65534  # channels 9–18: release
+
+
+class RcMixer:
+    """RC in (pilot or override) → servo out (µs), cached until an input changes.
+
+    ``outputs_live()`` says whether the vehicle drives its servos (armed, not rebooting);
+    ``mode_name()`` is the current mode, which decides whether RC steers.
+    """
+
+    def __init__(
+        self,
+        profile: Profile,
+        plane: bool,
+        outputs_live: Callable[[], bool],
+        mode_name: Callable[[], str],
+    ) -> None:
+        self.profile = profile
+        self._plane = plane
+        self._rc_steered = RC_STEERED_MODES["plane" if plane else "rover"]
+        self._outputs_live = outputs_live
+        self._mode_name = mode_name
+        self.pilot_us = [1500] * NUM_RC
+        """The pilot's sticks (µs), channel n at index n - 1."""
+        self.overrides: dict[int, tuple[int, int, float]] = {}
+        """channel → (pwm_us, sysid that set it, vehicle time s when set)."""
+        self._cache: list[int | None] | None = None
+        self.gcs_sysid = 255
+        self.override_timeout_s = 3.0
+        self.steer_ch = 1
+        self.throttle_ch = 3
+        self._rc_cal: list[ServoChannel] = []
+        self._servo_cal: list[ServoChannel] = []
+
+    def apply_params(self, param: Callable[[str], float]) -> None:
+        """Recompute what the hot path uses from the parameters (``param(name)`` → value)."""
+        self.gcs_sysid = int(param("SYSID_MYGCS"))
+        self.override_timeout_s = param("RC_OVERRIDE_TIME")
+        self.steer_ch = int(param("RCMAP_YAW" if self._plane else "RCMAP_ROLL"))
+        self.throttle_ch = int(param("RCMAP_THROTTLE"))
+        default = ServoChannel()
+
+        def channel(kind: str, n: int) -> ServoChannel:
+            if n > NUM_PARAM_CHANNELS:
+                return default
+            return ServoChannel(
+                int(param(f"{kind}{n}_MIN")),
+                int(param(f"{kind}{n}_TRIM")),
+                int(param(f"{kind}{n}_MAX")),
+                bool(param(f"{kind}{n}_REVERSED")),
+            )
+
+        self._rc_cal = [channel("RC", n) for n in range(1, NUM_RC + 1)]
+        self._servo_cal = [channel("SERVO", n) for n in range(1, NUM_SERVO + 1)]
+        self._cache = None
+
+    def invalidate(self) -> None:
+        """An input, the mode, arming or a fault changed: compute outputs again when asked."""
+        self._cache = None
+
+    def accept_override(self, msg: Any, sysid: int, compid: int, now_s: float) -> bool:
+        """Apply an RC_CHANNELS_OVERRIDE; False (nothing changed) when it is not accepted."""
+        src = msg.get_srcSystem()
+        if (
+            src != self.gcs_sysid
+            or msg.target_system != sysid
+            or msg.target_component not in (compid, 0)
+            or self.override_timeout_s == 0.0
+        ):
+            return False
+        for ch in range(1, NUM_RC + 1):
+            value = getattr(msg, f"chan{ch}_raw")
+            if ch <= 8:
+                if value == UINT16_MAX:
+                    continue
+                release = value == 0
+            else:
+                if value in (0, UINT16_MAX):
+                    continue
+                release = value == _RELEASE_HIGH
+            if release:
+                self.overrides.pop(ch, None)
+            else:
+                self.overrides[ch] = (value, src, now_s)
+        return True
+
+    def live_overrides(self, now_s: float) -> dict[int, tuple[int, int, float]]:
+        """Overrides still in force, after RC_OVERRIDE_TIME of vehicle time (lapsed ones go)."""
+        timeout = self.override_timeout_s
+        if timeout == 0.0 and self.overrides:
+            self.overrides.clear()
+            self._cache = None
+        elif timeout > 0.0 and self.overrides:
+            for ch in [ch for ch, (_, _, t) in self.overrides.items() if now_s - t >= timeout]:
+                del self.overrides[ch]
+                self._cache = None
+        return self.overrides
+
+    def input_us(self, ch: int) -> int:
+        """RC input (µs) of channel ``ch``: the override if one is live, else the pilot's."""
+        ov = self.overrides.get(ch)
+        return ov[0] if ov is not None else self.pilot_us[ch - 1]
+
+    def output_us(self, ch: int) -> int:
+        """Servo output (µs) of channel ``ch`` (1..16), cached until an input changes."""
+        cache = self._cache
+        if cache is None:
+            cache = self._cache = [None] * NUM_SERVO
+        us = cache[ch - 1]
+        if us is None:  # each channel only when asked: most steps need two of sixteen
+            us = cache[ch - 1] = self._compute_output_us(ch)
+        return us
+
+    def _compute_output_us(self, ch: int) -> int:
+        """Servo output (µs) of channel ``ch``: RC in (override or pilot) through RCn → SERVOn."""
+        servo = self._servo_cal[ch - 1]
+        if not self._outputs_live():
+            if ch == self.throttle_ch and not self.profile.throttle_driven:
+                return servo.min_us
+            return servo.trim_us
+        if (
+            ch == self.steer_ch or ch == self.throttle_ch
+        ) and self._mode_name() not in self._rc_steered:
+            return servo.trim_us  # a mode that does not take RC steering holds neutral and stops
+        rc = self._rc_cal[ch - 1]
+        x = rc.us_to_deflection(self.input_us(ch))
+        if rc.reversed != servo.reversed:
+            x = -x
+        return servo.deflection_to_us(x)
