@@ -1,0 +1,172 @@
+"""The servo controller's real firmware (``firmware/``) on a simulated ATmega328P (simavr).
+
+``build_firmware`` runs ``make -C firmware`` (avr-gcc) and builds the C harness against
+libsimavr; ``SimMcu`` drives that harness over a pipe in simulated time: bytes onto the
+chip's UART, the pilot's receiver pulse onto its input-capture pin, and the servo pin's
+level changes back, timed in simulated CPU cycles. What the servo gets is measured at the
+pin, never read from the firmware's variables.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+F_CPU_HZ = 16_000_000
+"""The simulated chip's clock (Hz): an Arduino Uno or Nano."""
+
+FIRMWARE_DIR = Path(__file__).resolve().parents[1] / "firmware"
+"""The firmware's sources in this checkout."""
+
+REQUIRED_TOOLS = ("make", "avr-gcc", "cc")
+
+
+class McuUnavailable(RuntimeError):
+    """The firmware or the simulator cannot be built here (tools or libsimavr missing)."""
+
+
+def missing_tools() -> str | None:
+    """Why the simulated MCU cannot be built here, in one line; None when it can."""
+    for tool in REQUIRED_TOOLS:
+        if shutil.which(tool) is None:
+            return f"{tool} not installed (Debian: gcc-avr avr-libc libsimavr-dev)"
+    if not Path("/usr/include/simavr/sim_avr.h").exists():
+        return "libsimavr headers not installed (Debian: libsimavr-dev)"
+    if not (FIRMWARE_DIR / "Makefile").exists():
+        return f"no firmware sources at {FIRMWARE_DIR}"
+    return None
+
+
+def build_firmware(build_dir: Path) -> tuple[Path, Path]:
+    """Build the firmware ELF and the simavr harness into ``build_dir``: (elf, harness).
+
+    McuUnavailable (with make's output) when the tools are missing or the build fails.
+    """
+    why = missing_tools()
+    if why:
+        raise McuUnavailable(why)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    cmd = ["make", "-s", "-C", str(FIRMWARE_DIR), f"BUILD={build_dir.resolve()}", "all", "harness"]
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise McuUnavailable(f"{' '.join(cmd)} failed:\n{done.stdout}{done.stderr}")
+    return build_dir / "gpsnav-servo.elf", build_dir / "simharness"
+
+
+@dataclass(frozen=True, slots=True)
+class Pulse:
+    """One servo pulse as measured at the pin: rising edge (s of simulated time) and width."""
+
+    start_s: float
+    width_us: float
+
+
+class SimMcu:
+    """One simulated chip running ``elf``, driven through the harness program (a pipe)."""
+
+    def __init__(self, elf: Path, harness: Path) -> None:
+        env = dict(os.environ, SIMHARNESS_LOG="0")
+        self._proc = subprocess.Popen(
+            [str(harness), str(elf)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            bufsize=1,
+            env=env,
+        )
+        assert self._proc.stdin is not None and self._proc.stdout is not None
+        self._in = self._proc.stdin
+        self._out = self._proc.stdout
+        while True:  # simavr prints what it loaded before the harness is ready
+            line = self._out.readline()
+            if not line:
+                raise McuUnavailable(f"{harness} exited before it was ready")
+            if line.startswith("READY"):
+                break
+        self.cycle = 0
+        """Simulated CPU cycles since reset."""
+        self._rise_cycle: int | None = None
+        self._pilot_rise_cycle: int | None = None
+        self.pulses: list[Pulse] = []
+        """Every complete servo pulse measured so far (``take_pulses`` empties it)."""
+        self.pilot_pulses: list[Pulse] = []
+        """Every pulse the harness put on the pilot's input (for latencies)."""
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time since reset (s)."""
+        return self.cycle / F_CPU_HZ
+
+    def send(self, data: bytes) -> None:
+        """Put bytes on the chip's UART RX now (they arrive at the baud rate)."""
+        if data:
+            self._in.write("tx " + " ".join(f"{b:02x}" for b in data) + "\n")
+
+    def pilot(self, width_us: int, period_us: int = 20_000) -> None:
+        """The pilot's receiver pulse on ICP1 from its next frame on (0: no pulse)."""
+        self._in.write(f"pilot {int(width_us)} {int(period_us)}\n")
+
+    def run(self, duration_s: float) -> list[Pulse]:
+        """Advance simulated time; the pulses completed meanwhile (also kept in ``pulses``)."""
+        self._in.write(f"run {round(duration_s * 1e6)}\n")
+        self._in.flush()
+        done: list[Pulse] = []
+        while True:
+            line = self._out.readline()
+            if not line:
+                raise RuntimeError("the simulated MCU exited")
+            kind, *fields = line.split()
+            if kind == "E":
+                cycle, level = int(fields[0]), int(fields[1])
+                if level:
+                    self._rise_cycle = cycle
+                elif self._rise_cycle is not None:
+                    width_us = (cycle - self._rise_cycle) * 1e6 / F_CPU_HZ
+                    done.append(Pulse(self._rise_cycle / F_CPU_HZ, width_us))
+                    self._rise_cycle = None
+            elif kind == "I":
+                cycle, level = int(fields[0]), int(fields[1])
+                if level:
+                    self._pilot_rise_cycle = cycle
+                elif self._pilot_rise_cycle is not None:
+                    width_us = (cycle - self._pilot_rise_cycle) * 1e6 / F_CPU_HZ
+                    self.pilot_pulses.append(Pulse(self._pilot_rise_cycle / F_CPU_HZ, width_us))
+                    self._pilot_rise_cycle = None
+            elif kind == "T":
+                self.cycle = int(fields[0])
+                break
+            elif kind == "X":
+                raise RuntimeError(f"the simulated MCU crashed at cycle {fields[0]}")
+        self.pulses.extend(done)
+        return done
+
+    def take_pulses(self) -> list[Pulse]:
+        """The pulses measured since the last call."""
+        out, self.pulses = self.pulses, []
+        return out
+
+    def close(self) -> None:
+        """Stop the simulator."""
+        if self._proc.poll() is None:
+            try:
+                self._in.write("quit\n")
+                self._in.flush()
+                self._in.close()
+            except (BrokenPipeError, OSError):
+                pass
+            try:
+                self._proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self._proc.kill()
+                self._proc.wait()
+        self._out.close()
+
+    def __enter__(self) -> SimMcu:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
