@@ -8,93 +8,109 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import dataclasses
 import json
 import logging
 import sys
+import typing
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from gpsnav import __version__
 from gpsnav.config import Config, ConfigError, load_config
-from gpsnav.guidance.geodesy import BEARING_METHODS
+from gpsnav.tunable import Tunable, spec_of
 
 log = logging.getLogger("gpsnav")
 
-# flag → (Config field, nested table or None); a flag left out keeps the file / default value
-_CONFIG_FLAGS: dict[str, tuple[str, str | None]] = {
-    "connect": ("connect", None),
-    "baud": ("baud", None),
-    "nmea": ("nmea", None),
-    "nmea_baud": ("nmea_baud", None),
-    "sysid": ("source_system", None),
-    "compid": ("source_component", None),
-    "signing_key": ("signing_key", None),
-    "channel": ("channel", None),
-    "throttle_channel": ("throttle_channel", None),
-    "throttle_pwm": ("throttle_pwm_us", None),
-    "turn_throttle_pwm": ("turn_throttle_pwm_us", None),
-    "turn_error": ("turn_error_deg", None),
-    "mode": ("set_mode", None),
-    "rate": ("rate_hz", None),
-    "gps_timeout": ("gps_timeout_s", None),
-    "link_timeout": ("link_timeout_s", None),
-    "heartbeat_timeout": ("heartbeat_timeout_s", None),
-    "switch_channel": ("switch_channel", None),
-    "telemetry": ("telemetry_csv", None),
-    "tlog": ("tlog", None),
-    "bearing": ("bearing", "guidance"),
-    "gain": ("gain", "guidance"),
-    "radius": ("reach_radius_m", "guidance"),
-    "reach_area": ("reach_area", "guidance"),
-    "dead_band": ("dead_band_deg", "guidance"),
-    "limit": ("limit", "guidance"),
-    "min_speed": ("min_speed_mps", "guidance"),
-}
+ConfigPath = tuple[str, ...]
+"""A Config field by name, through the nested tables: ("rate_hz",), ("guidance", "gain")."""
+GROUP_ORDER = ("link", "guidance (the paper's law)", "output", "safety", "records")
+"""--help sections of the Config flags, in this order (a group not listed comes after)."""
 
 
-def _navigator_flags(p: argparse.ArgumentParser) -> None:
-    """Flags shared by ``run`` and ``sim`` (every one maps to a Config field)."""
+def config_flags(command: str) -> list[tuple[ConfigPath, dataclasses.Field[Any], Tunable]]:
+    """Every Config field (nested tables included) with a flag in ``command``, in order."""
+    out: list[tuple[ConfigPath, dataclasses.Field[Any], Tunable]] = []
+
+    def walk(cls: type, prefix: ConfigPath) -> None:
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            spec = spec_of(f)
+            if spec is None:
+                raise TypeError(f"{cls.__name__}.{f.name} is not declared with tunable()")
+            if spec.flag is None:
+                nested = hints[f.name]
+                if dataclasses.is_dataclass(nested) and isinstance(nested, type):
+                    walk(nested, (*prefix, f.name))
+                continue
+            if command in spec.commands:
+                out.append(((*prefix, f.name), f, spec))
+
+    walk(Config, ())
+    return out
+
+
+def _default(f: dataclasses.Field[Any]) -> Any:
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return f.default
+
+
+def _value_type(hint: Any) -> type:
+    """The argparse ``type`` of a field annotated ``hint`` (``X | None`` → X, Literal → str)."""
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    if typing.get_origin(hint) is typing.Literal:
+        return str
+    if args and typing.get_origin(hint) is not typing.Literal:
+        return _value_type(args[0])
+    return hint if isinstance(hint, type) else str
+
+
+def _add_config_flags(p: argparse.ArgumentParser, command: str) -> None:
+    """The Config flags of ``command``, each with its default, unit and range in --help."""
+    groups: dict[str, argparse._ArgumentGroup] = {}
+    flags = config_flags(command)
+    order = {g: i for i, g in enumerate(GROUP_ORDER)}
+    for path, f, spec in sorted(flags, key=lambda x: order.get(x[2].group, len(order))):
+        if spec.group not in groups:
+            groups[spec.group] = p.add_argument_group(spec.group)
+        g = groups[spec.group]
+        assert spec.flag is not None
+        default = _default(f)
+        hint = typing.get_type_hints(_owner(path))[path[-1]]
+        kw: dict[str, Any] = {
+            "dest": _dest(path),
+            "default": None,
+            "help": spec.help_text(default).replace("%", "%%"),
+        }
+        if hint is bool:
+            kw.update(action="store_const", const=not default)
+        else:
+            metavar = spec.metavar or spec.flag.lstrip("-").upper().replace("-", "_")
+            kw.update(type=_value_type(hint), metavar=metavar)
+            if spec.choices is not None:
+                kw.update(choices=spec.choices, metavar=None)
+        g.add_argument(spec.flag, **kw)
+
+
+def _owner(path: ConfigPath) -> type:
+    """The dataclass that declares the last field of ``path``."""
+    cls: type = Config
+    for name in path[:-1]:
+        cls = typing.get_type_hints(cls)[name]
+    return cls
+
+
+def _dest(path: ConfigPath) -> str:
+    return "config:" + ".".join(path)
+
+
+def _navigator_flags(p: argparse.ArgumentParser, command: str) -> None:
+    """Flags shared by ``run`` and ``sim``: every Config flag, then the records and logging."""
     p.add_argument("--config", metavar="FILE", help="TOML file with any Config field")
-    g = p.add_argument_group("guidance (the paper's law)")
-    g.add_argument("--bearing", choices=BEARING_METHODS, help="target-heading method")
-    g.add_argument("--gain", type=float, metavar="K", help="byte steps per degree (eq. 5)")
-    g.add_argument("--radius", type=float, metavar="M", help="reach radius R in metres")
-    g.add_argument("--reach-area", choices=("circle", "box"), help="circle, or the paper's box")
-    g.add_argument("--dead-band", type=float, metavar="DEG", help="neutral below this error")
-    g.add_argument("--limit", type=int, metavar="N", help="deflection limit, byte steps")
-    g.add_argument("--min-speed", type=float, metavar="MPS", help="hold neutral below this")
-    o = p.add_argument_group("output")
-    o.add_argument(
-        "--channel", type=int, metavar="N", help="steering/rudder RC channel (default: RCMAP)"
-    )
-    o.add_argument(
-        "--throttle-channel", type=int, metavar="N", help="throttle RC channel (RCMAP_THROTTLE)"
-    )
-    o.add_argument("--throttle-pwm", type=int, metavar="US", help="cruise throttle (µs)")
-    o.add_argument(
-        "--turn-throttle-pwm", type=int, metavar="US", help="throttle (µs) in sharp turns"
-    )
-    o.add_argument(
-        "--turn-error", type=float, metavar="DEG", help="sharp turn: |heading error| ≥ this"
-    )
-    o.add_argument("--mode", metavar="NAME", help="set this ArduPilot mode at start (MANUAL)")
-    o.add_argument("--arm", action="store_true", help="arm the vehicle at start")
-    o.add_argument("--rate", type=float, metavar="HZ", help="override refresh rate")
-    o.add_argument("--sysid", type=int, help="our MAVLink system id (default 255)")
-    o.add_argument("--compid", type=int, help="our MAVLink component id (default 190)")
-    s = p.add_argument_group("safety")
-    s.add_argument("--gps-timeout", type=float, metavar="S", help="fix lost after this")
-    s.add_argument("--link-timeout", type=float, metavar="S", help="link lost after this")
-    s.add_argument("--heartbeat-timeout", type=float, metavar="S", help="wait at start")
-    s.add_argument("--switch-channel", type=int, metavar="N", help="pilot takeover switch")
-    s.add_argument("--no-resume", action="store_true", help="stop for good at a takeover")
-    s.add_argument("--signing-key", metavar="HEX|@FILE|PASSPHRASE", help="MAVLink 2 signing")
-    s.add_argument("--require-signed", action="store_true", help="ignore unsigned input")
-    r = p.add_argument_group("records")
-    r.add_argument("--telemetry", metavar="CSV", help="one row per fix")
-    r.add_argument("--tlog", metavar="FILE", help="MAVLink traffic, both directions")
-    r.add_argument("--json", metavar="OUT", help="write the summary as JSON")
+    _add_config_flags(p, command)
+    p.add_argument("--json", metavar="OUT", help="write the summary as JSON")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="warnings only")
 
@@ -111,32 +127,29 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="navigate a real autopilot (or SITL)")
     run.add_argument(
-        "--connect",
-        metavar="URL",
-        help="udpin:0.0.0.0:14550, udpout:H:P, tcp:H:P, tcpin:H:P, /dev/ttyUSB0",
-    )
-    run.add_argument("--baud", type=int, help="serial baud rate of --connect")
-    run.add_argument(
         "--mission", required=True, metavar="FILE", help=".waypoints, .plan, .gpx or lat,lon .csv"
     )
-    run.add_argument(
-        "--nmea", metavar="SRC", help="GPS from NMEA: /dev/ttyACM0, udpin:, tcp:, FILE"
-    )
-    run.add_argument("--nmea-baud", type=int, help="serial baud rate of --nmea")
-    _navigator_flags(run)
+    _navigator_flags(run, "run")
 
     sim = sub.add_parser("sim", help="dry-run a mission against the bundled fake vehicle")
     sim.add_argument("--mission", metavar="FILE", help="default: the bundled Khartoum loop")
     sim.add_argument("--home", metavar="LAT,LON[,ALT,HDG]", help="default: the mission's home")
-    sim.add_argument("--profile", choices=("rover", "plane", "boat"), default="rover")
-    sim.add_argument("--wind", metavar="SPEED_MPS@FROM_DEG", help="e.g. 3@270")
+    sim.add_argument(
+        "--profile",
+        choices=("rover", "plane", "boat"),
+        default="rover",
+        help="the vehicle's model (default: %(default)s)",
+    )
+    sim.add_argument("--wind", metavar="SPEED_MPS@FROM_DEG", help="e.g. 3@270 (default: calm)")
     sim.add_argument(
         "--gps",
         choices=("mavlink", "nmea"),
         default="mavlink",
-        help="GPS_RAW_INT, or NMEA through the vehicle's pseudo-terminal",
+        help="GPS_RAW_INT, or NMEA through the vehicle's pseudo-terminal (default: %(default)s)",
     )
-    sim.add_argument("--seed", type=int, default=1, help="the vehicle's random seed")
+    sim.add_argument(
+        "--seed", type=int, default=1, help="the vehicle's random seed (default: %(default)s)"
+    )
     sim.add_argument(
         "--pilot-throttle",
         type=int,
@@ -149,7 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=1800.0,
         metavar="S",
-        help="give up after this many simulated seconds",
+        help="give up after this many simulated seconds (default: %(default)g s)",
     )
     sim.add_argument(
         "--vehicle-arg",
@@ -160,7 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument("--plot", metavar="OUT.png", help="track and rudder plot")
     sim.add_argument("--gpx", metavar="OUT.gpx", help="the flown track as GPX")
-    _navigator_flags(sim)
+    _navigator_flags(sim, "sim")
     return parser
 
 
@@ -169,20 +182,14 @@ def config_from_args(args: argparse.Namespace) -> Config:
     config = load_config(args.config) if args.config else Config()
     top: dict[str, Any] = {}
     nested: dict[str, dict[str, Any]] = {}
-    for flag, (name, table) in _CONFIG_FLAGS.items():
-        value = getattr(args, flag, None)
+    for path, _, _ in config_flags(args.command):
+        value = getattr(args, _dest(path), None)
         if value is None:
             continue
-        if table is None:
-            top[name] = value
+        if len(path) == 1:
+            top[path[0]] = value
         else:
-            nested.setdefault(table, {})[name] = value
-    if getattr(args, "no_resume", False):
-        top["resume"] = False
-    if getattr(args, "require_signed", False):
-        top["require_signed"] = True
-    if getattr(args, "arm", False):
-        top["arm"] = True
+            nested.setdefault(path[0], {})[path[1]] = value
     try:
         for table, values in nested.items():
             top[table] = replace(getattr(config, table), **values)

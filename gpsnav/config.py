@@ -27,13 +27,14 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
 from gpsnav.guidance.law import GuidanceParams
-from gpsnav.pwm.override import MANUAL_THRESHOLD_US, OVERRIDE_CHANNELS
+from gpsnav.pwm.override import MANUAL_THRESHOLD_US, OVERRIDE_CHANNELS, VALID_PULSE_US
 from gpsnav.pwm.servo import ServoChannel
+from gpsnav.tunable import check_ranges, tunable
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -41,6 +42,7 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 
+PULSE_MIN_US, PULSE_MAX_US = VALID_PULSE_US
 DEFAULT_CHANNEL = 1
 """Steering channel when neither the flags nor the vehicle say (ArduPilot's RCMAP_ROLL)."""
 
@@ -51,116 +53,191 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class Config:
-    """The navigator's settings (units in the names)."""
+    """The navigator's settings (units in the names). Each field carries its unit, range,
+    help and flag (gpsnav.tunable); the ``run`` / ``sim`` flags are built from them."""
 
     # --- link -----------------------------------------------------------------------
-    connect: str = "udpin:0.0.0.0:14550"
+    connect: str = tunable(
+        "udpin:0.0.0.0:14550", help="autopilot: udpin:H:P, udpout:H:P, tcp:H:P, tcpin:H:P, "
+        "/dev/ttyUSB0", flag="--connect", metavar="URL", group="link", commands=("run",),
+    )  # fmt: skip
     """pymavlink connection string of the autopilot (udpin:, udpout:, tcp:, tcpin:, serial)."""
-    baud: int = 57600
-    """Serial baud rate when ``connect`` is a serial device."""
-    nmea: str | None = None
+    baud: int = tunable(
+        57600, help="serial baud rate of --connect", units="bit/s", min=1, flag="--baud",
+        group="link", commands=("run",),
+    )  # fmt: skip
+    """Serial baud rate when ``connect`` is a serial device (MAVProxy's and ArduPilot's)."""
+    nmea: str | None = tunable(
+        None, help="GPS from NMEA: /dev/ttyACM0, udpin:, tcp:, FILE", flag="--nmea",
+        metavar="SRC", group="link", commands=("run",), default_text="GPS_RAW_INT",
+    )  # fmt: skip
     """Raw NMEA GPS source instead of GPS_RAW_INT: serial device, udpin:, tcp: or a file."""
-    nmea_baud: int = 9600
-    """Serial baud rate of the NMEA receiver."""
-    source_system: int = 255
+    nmea_baud: int = tunable(
+        9600, help="serial baud rate of --nmea", units="bit/s", min=1, flag="--nmea-baud",
+        group="link", commands=("run",),
+    )  # fmt: skip
+    """Serial baud rate of the NMEA receiver (most current receivers start at 9600)."""
+    source_system: int = tunable(
+        255, help="our MAVLink system id", min=1, max=255, flag="--sysid", group="output",
+    )  # fmt: skip
     """Our MAVLink system id: ArduPilot accepts overrides only from SYSID_MYGCS (255)."""
-    source_component: int = 190
+    source_component: int = tunable(
+        190, help="our MAVLink component id", min=1, max=255, flag="--compid", group="output",
+    )  # fmt: skip
     """Our MAVLink component id (MAV_COMP_ID_MISSIONPLANNER, as a GCS)."""
-    signing_key: str | None = None
+    signing_key: str | None = tunable(
+        None, help="MAVLink 2 signing key", flag="--signing-key",
+        metavar="HEX|@FILE|PASSPHRASE", group="safety", default_text="unsigned",
+    )  # fmt: skip
     """MAVLink 2 signing key: 64 hex digits, @FILE, or a passphrase (SHA-256 as MAVProxy)."""
-    require_signed: bool = False
+    require_signed: bool = tunable(
+        False, help="ignore unsigned input", flag="--require-signed", group="safety",
+    )  # fmt: skip
     """Ignore unsigned input (needs ``signing_key``)."""
-    heartbeat_timeout_s: float = 30.0
+    heartbeat_timeout_s: float = tunable(
+        30.0, help="wait this long for the first heartbeat at start", units="s", min=0,
+        min_open=True, flag="--heartbeat-timeout", metavar="S", group="safety",
+    )  # fmt: skip
     """How long to wait for the autopilot's first heartbeat at start (s)."""
 
     # --- what to drive --------------------------------------------------------------
-    channel: int | None = None
+    channel: int | None = tunable(
+        None, help="steering/rudder RC channel", min=1, max=OVERRIDE_CHANNELS,
+        flag="--channel", metavar="N", group="output", default_text="the vehicle's RCMAP",
+    )  # fmt: skip
     """RC channel of the rudder / steering servo (1..18); None = from the vehicle."""
-    servo: ServoChannel | None = None
+    servo: ServoChannel | None = tunable(
+        None, help="the steering channel's min / trim / max (µs) and reversal",
+        no_flag="a table: [servo] in --config; unset, the vehicle's RCn_MIN/TRIM/MAX/REVERSED",
+    )  # fmt: skip
     """The steering channel's min / trim / max (µs) and reversal; None = the vehicle's RCn_*."""
-    throttle_channel: int | None = None
+    throttle_channel: int | None = tunable(
+        None, help="throttle RC channel", min=1, max=OVERRIDE_CHANNELS,
+        flag="--throttle-channel", metavar="N", group="output",
+        default_text="RCMAP_THROTTLE",
+    )  # fmt: skip
     """RC channel of the throttle; None = RCMAP_THROTTLE when ``throttle_pwm_us`` is set."""
-    throttle_pwm_us: int | None = None
+    throttle_pwm_us: int | None = tunable(
+        None, help="cruise throttle", units="µs", min=PULSE_MIN_US, max=PULSE_MAX_US,
+        flag="--throttle-pwm", metavar="US", group="output", default_text="the pilot's",
+    )  # fmt: skip
     """Cruise throttle (µs) held while navigating; None = leave throttle to the pilot."""
-    turn_throttle_pwm_us: int | None = None
+    turn_throttle_pwm_us: int | None = tunable(
+        None, help="throttle in sharp turns", units="µs", min=PULSE_MIN_US, max=PULSE_MAX_US,
+        flag="--turn-throttle-pwm", metavar="US", group="output", default_text="the cruise one",
+    )  # fmt: skip
     """Throttle (µs) instead of the cruise one while the heading error is large; None = off."""
-    turn_error_deg: float = 45.0
+    turn_error_deg: float = tunable(
+        45.0, help="sharp turn: |heading error| at or above this", units="deg", min=0,
+        max=180, min_open=True, flag="--turn-error", metavar="DEG", group="output",
+    )  # fmt: skip
     """|Heading error| (deg) at or above which ``turn_throttle_pwm_us`` is sent."""
-    set_mode: str | None = None
+    set_mode: str | None = tunable(
+        None, help="set this ArduPilot mode at start (MANUAL)", flag="--mode",
+        metavar="NAME", group="output", default_text="leave the mode alone",
+    )  # fmt: skip
     """ArduPilot mode (e.g. MANUAL) to set at start; None = leave the vehicle's mode alone."""
-    arm: bool = False
+    arm: bool = tunable(False, help="arm the vehicle at start", flag="--arm", group="output")
     """Arm the vehicle at start (opt-in: bench tests and dry runs)."""
 
     # --- the law ----------------------------------------------------------------------
-    guidance: GuidanceParams = field(default_factory=GuidanceParams)
+    guidance: GuidanceParams = tunable(
+        default_factory=GuidanceParams, help="the law's knobs",
+        no_flag="a table: [guidance] in --config; each of its fields has its own flag",
+    )  # fmt: skip
 
     # --- service timing and failsafes (seconds of the service's clock) ----------------
-    rate_hz: float = 10.0
+    rate_hz: float = tunable(
+        10.0, help="override refresh rate", units="Hz", min=0, min_open=True, flag="--rate",
+        metavar="HZ", group="output",
+    )  # fmt: skip
     """Override refresh rate (Hz); ArduPilot drops an override after RC_OVERRIDE_TIME (3 s)."""
-    gps_timeout_s: float = 1.0
+    gps_timeout_s: float = tunable(
+        1.0, help="fix lost (rudder neutral) after no fix for this long", units="s", min=0,
+        min_open=True, flag="--gps-timeout", metavar="S", group="safety",
+    )  # fmt: skip
     """No fix for this long (s) = fix lost: rudder to neutral."""
-    release_after_s: float = 1.0
+    release_after_s: float = tunable(
+        1.0, help="after a fix loss, hold neutral this long more, then release", units="s",
+        min=0, no_flag="a failsafe timing: set it in --config",
+    )  # fmt: skip
     """After a fix loss, hold neutral this long (s) more, then release the channel."""
-    link_timeout_s: float = 3.0
+    link_timeout_s: float = tunable(
+        3.0, help="link lost (stop sending) after no heartbeat for this long", units="s",
+        min=0, min_open=True, flag="--link-timeout", metavar="S", group="safety",
+    )  # fmt: skip
     """No heartbeat for this long (s) = link lost: stop sending until it returns."""
-    switch_channel: int = 8
+    switch_channel: int = tunable(
+        8, help="pilot's takeover switch channel", min=1, max=OVERRIDE_CHANNELS,
+        flag="--switch-channel", metavar="N", group="safety",
+    )  # fmt: skip
     """Pilot's takeover switch channel in RC_CHANNELS (1..18)."""
-    switch_threshold_us: int = MANUAL_THRESHOLD_US
+    switch_threshold_us: int = tunable(
+        MANUAL_THRESHOLD_US, help="switch pulse above this = the pilot has taken over",
+        units="µs", no_flag="the paper's 1.5 ms; set it in --config",
+    )  # fmt: skip
     """Switch pulse above this (µs) = the pilot has taken over (the paper's 1.5 ms)."""
-    resume: bool = True
+    resume: bool = tunable(
+        True, help="stop for good at a takeover", flag="--no-resume", group="safety",
+        default_text="resume when the switch returns",
+    )  # fmt: skip
     """Resume navigating when the switch returns; False = stop for good at a takeover."""
-    release_repeats: int = 5
+    release_repeats: int = tunable(
+        5, help="send the release value this many times", min=1,
+        no_flag="the exit protocol: set it in --config",
+    )  # fmt: skip
     """The release value is sent this many times, so a lost packet cannot keep the servo."""
-    release_spacing_s: float = 0.02
+    release_spacing_s: float = tunable(
+        0.02, help="wall-clock gap between the repeated releases at exit", units="s", min=0,
+        no_flag="the exit protocol: set it in --config",
+    )  # fmt: skip
     """Wall-clock gap (s) between the repeated release messages at exit."""
-    orbit_turn_deg: float = 540.0
+    orbit_turn_deg: float = tunable(
+        540.0, help="give a target up after this net course change without getting closer",
+        units="deg", min=360, no_flag="a failsafe: set it in --config",
+    )  # fmt: skip
     """Net course change (deg, ≥ 360) without getting closer after which the active target is
     given up, logged and listed in the summary (gpsnav.guidance.orbit): 1.5 turns."""
-    orbit_progress_m: float = 1.0
+    orbit_progress_m: float = tunable(
+        1.0, help="getting this much closer restarts the orbit guard's count", units="m",
+        min=0, min_open=True, no_flag="a failsafe: set it in --config",
+    )  # fmt: skip
     """Getting this much (m) closer to the target restarts the orbit guard's count."""
-    far_start_m: float = 50_000.0
+    far_start_m: float = tunable(
+        50_000.0, help="refuse to start when waypoint 0 is farther than this", units="m",
+        min=0, min_open=True, no_flag="a failsafe: set it in --config",
+    )  # fmt: skip
     """Refuse to start when waypoint 0 is farther than this (m) from the vehicle's first fix
     (a lat/lon swap, the wrong file)."""
-    allow_far_start: bool = False
+    allow_far_start: bool = tunable(
+        False, help="start even when waypoint 0 is far",
+        no_flag="a deliberate override of a failsafe: allow_far_start = true in --config",
+    )  # fmt: skip
     """Start even when waypoint 0 is farther than ``far_start_m``."""
 
     # --- records ----------------------------------------------------------------------
-    telemetry_csv: str | None = None
+    telemetry_csv: str | None = tunable(
+        None, help="one CSV row per fix", flag="--telemetry", metavar="CSV", group="records",
+        default_text="none",
+    )  # fmt: skip
     """Write one CSV row per fix here (time, position, course, target, error, byte, PWM…)."""
-    tlog: str | None = None
+    tlog: str | None = tunable(
+        None, help="MAVLink traffic, both directions", flag="--tlog", metavar="FILE",
+        group="records", default_text="none",
+    )  # fmt: skip
     """Write the MAVLink traffic, both directions, as a .tlog here."""
 
     def __post_init__(self) -> None:
-        for name in ("channel", "switch_channel"):
-            value = getattr(self, name)
-            if value is not None and not 1 <= value <= OVERRIDE_CHANNELS:
-                raise ConfigError(f"{name} = {value}: RC channels are 1..{OVERRIDE_CHANNELS}")
+        check_ranges(self, ConfigError)
         if self.throttle_channel is not None:
-            if not 1 <= self.throttle_channel <= OVERRIDE_CHANNELS:
-                raise ConfigError(f"throttle_channel = {self.throttle_channel}: not 1..18")
             if self.throttle_channel == self.channel:
                 raise ConfigError("throttle_channel must differ from the steering channel")
             if self.throttle_pwm_us is None:
                 raise ConfigError("throttle_channel needs throttle_pwm_us")
-        for name in ("throttle_pwm_us", "turn_throttle_pwm_us"):
-            value = getattr(self, name)
-            if value is not None and not 800 <= value <= 2200:
-                raise ConfigError(f"{name} = {value}: not 800..2200 µs")
         if self.turn_throttle_pwm_us is not None and self.throttle_pwm_us is None:
             raise ConfigError("turn_throttle_pwm_us needs throttle_pwm_us")
-        if not 0 < self.turn_error_deg <= 180:
-            raise ConfigError(f"turn_error_deg = {self.turn_error_deg}: not in (0, 180]")
-        for name in ("rate_hz", "gps_timeout_s", "link_timeout_s", "heartbeat_timeout_s"):
-            if getattr(self, name) <= 0:
-                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
-        if self.release_after_s < 0 or self.release_repeats < 1:
-            raise ConfigError("release_after_s must be >= 0 and release_repeats >= 1")
-        if self.orbit_turn_deg < 360 or self.orbit_progress_m <= 0 or self.far_start_m <= 0:
-            raise ConfigError("orbit_turn_deg must be >= 360, orbit_progress_m and far_start_m > 0")
         if self.require_signed and not self.signing_key:
             raise ConfigError("require_signed needs a signing_key")
-        if not (0 < self.source_system < 256 and 0 <= self.source_component < 256):
-            raise ConfigError("source_system must be 1..255 and source_component 0..255")
 
     @property
     def refresh_period_s(self) -> float:
