@@ -37,6 +37,7 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
+from gpsnav.config import Config  # noqa: E402
 from gpsnav.link.reconnect import (  # noqa: E402
     RECONNECT_MAX_S,
     RECONNECT_MIN_S,
@@ -55,16 +56,8 @@ log = logging.getLogger(__name__)
 Message: TypeAlias = Any
 """A pymavlink ``MAVLink_message`` (pymavlink ships no type information)."""
 OnMessage = Callable[[Message, float], None]
-DEFAULT_SOURCE_SYSTEM = 255
-"""Our system id: ArduPilot takes overrides only from SYSID_MYGCS, 255 by default (SPEC §3)."""
-DEFAULT_SOURCE_COMPONENT = 190
-"""Our component id: MAV_COMP_ID_MISSIONPLANNER, what a ground station uses."""
-DEFAULT_BAUD = 57600
-"""Serial rate (bit/s) when none is given: MAVProxy's and ArduPilot's telemetry default."""
 HEARTBEAT_RATE_HZ = 1.0
 """Our own HEARTBEAT rate (Hz): lets a udpout peer learn our address; 0 disables it."""
-HEARTBEAT_TIMEOUT_S = 10.0
-"""Default wait (s) for the vehicle's first heartbeat."""
 COMMAND_ACK_TIMEOUT_S = 1.0
 """Wait (s) for one COMMAND_ACK before the command is resent."""
 PARAM_TIMEOUT_S = 3.0
@@ -166,9 +159,9 @@ class MavlinkLink(Reconnecting):
         *,
         on_message: OnMessage | None = None,
         on_state: OnState | None = None,
-        baud: int = DEFAULT_BAUD,
-        source_system: int = DEFAULT_SOURCE_SYSTEM,
-        source_component: int = DEFAULT_SOURCE_COMPONENT,
+        baud: int = Config.baud,
+        source_system: int = Config.source_system,
+        source_component: int = Config.source_component,
         signing_key: bytes | None = None,
         require_signed: bool = False,
         signing_link_id: int = 0,
@@ -613,9 +606,7 @@ class MavlinkLink(Reconnecting):
             if not entries:
                 del self._waiters[msg_type]
 
-    async def wait_heartbeat(
-        self, timeout_s: float = HEARTBEAT_TIMEOUT_S, system: int | None = None
-    ) -> Heartbeat:
+    async def wait_heartbeat(self, timeout_s: float, system: int | None = None) -> Heartbeat:
         """The vehicle's next heartbeat (not a GCS, companion, gimbal, ADS-B or our own).
 
         Sets ``self.vehicle``, the default target of later requests. Raises LinkTimeout.

@@ -21,6 +21,7 @@ from typing import Any, Literal
 
 import serial
 
+from gpsnav.config import Config
 from gpsnav.link.fix import Fix
 from gpsnav.link.nmea import NmeaStreamReader
 from gpsnav.link.reconnect import (
@@ -36,8 +37,6 @@ log = logging.getLogger(__name__)
 OnFix = Callable[[Fix, float], None]
 SourceKind = Literal["serial", "udp", "tcp", "file"]
 
-NMEA_BAUD = 9600
-"""Serial rate (bit/s) when none is given: most current receivers (u-blox, MTK) start at 9600."""
 READ_CHUNK_BYTES = 4096
 """Most bytes taken in one read: about 50 sentences."""
 FILE_LINES_PER_YIELD = 200
@@ -66,7 +65,7 @@ class NmeaSource(Reconnecting):
         on_fix: OnFix,
         *,
         on_state: OnState | None = None,
-        baud: int = NMEA_BAUD,
+        baud: int = Config.nmea_baud,
         rate_hz: float | None = None,
         clock: Callable[[], float] = time.perf_counter,
         reconnect_min_s: float = RECONNECT_MIN_S,
