@@ -12,7 +12,7 @@ VALID_PULSE_US = (800, 2200)
 def manual_override(pwm_us: int, threshold_us: int = MANUAL_THRESHOLD_US) -> bool:
     """True when the pilot's switch pulse (µs) is longer than the threshold (µs).
 
-    A value outside 800..2200 µs (0 = no receiver, 65535 = channel unused) is not a
+    A value outside VALID_PULSE_US (0 = no receiver, 65535 = channel unused) is not a
     switch position and does not count as a takeover.
     """
     lo, hi = VALID_PULSE_US

@@ -143,7 +143,9 @@ def choose_outputs(config: Config, mav_type: int, params: Params) -> Outputs:
     else:
         read, why = channel_limits(channel, params)
         servo = read or ServoChannel()
-        notes.append(f"steering limits: {why}" + ("" if read else ", default 1100/1500/1900 µs"))
+        d = ServoChannel()
+        default = f", default {d.min_us}/{d.trim_us}/{d.max_us} µs"
+        notes.append(f"steering limits: {why}" + ("" if read else default))
     throttle: int | None = config.throttle_channel
     if throttle is not None:
         notes.append(f"throttle channel {throttle} at {config.throttle_pwm_us} µs: given")
@@ -160,7 +162,7 @@ def choose_outputs(config: Config, mav_type: int, params: Params) -> Outputs:
         if throttle == channel:
             raise ConfigError(f"the throttle channel {throttle} is also the steering channel")
         trim = params.get(f"RC{throttle}_TRIM")
-        trim_us = int(trim) if trim is not None else 1500
+        trim_us = int(trim) if trim is not None else ServoChannel.trim_us
         pwm = config.throttle_pwm_us
         assert pwm is not None  # Config refuses a throttle channel without a throttle
         for what, us in (("throttle", pwm), ("turn throttle", config.turn_throttle_pwm_us)):
