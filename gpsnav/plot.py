@@ -15,11 +15,11 @@ def plot_run(
     mission: Mission,
     start: Waypoint,
     record: RunRecord,
-    radius_m: float = 3.0,
+    radius_m: float,
     title: str | None = None,
 ) -> None:
     """Write a PNG: the track over the mission (metres east/north of the start), waypoints
-    with their reach circles, and the rudder command over time below it."""
+    with their reach circles (radius_m, m), and the rudder command over time below it."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -210,7 +210,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     if args.plot:
         from gpsnav.plot import plot_run
 
-        plot_run(args.plot, mission, start, service.record)
+        plot_run(args.plot, mission, start, service.record, service.config.guidance.reach_radius_m)
     if args.gpx:
         _write_gpx(args.gpx, service.record.track, mission)
     return summary
