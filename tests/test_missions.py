@@ -33,11 +33,13 @@ def test_mission_planner_waypoints_home_do_commands_and_rtl() -> None:
         (15.512, 32.541),  # NAV_RETURN_TO_LAUNCH → home
     ]
     assert m.name == "mission_planner.waypoints"
-    assert m.skipped == (
-        "line 3: NAV_TAKEOFF (22) skipped: at the current position",
-        "line 5: DO_CHANGE_SPEED (178) skipped: not a position",
-        "line 9: DO_SET_SERVO (183) skipped: not a position",
-    )
+    assert [w.seq for w in m.waypoints] == [2, 4, 5, 6, 8]  # the file's INDEX (RTL: its own)
+    assert [str(s) for s in m.skipped] == [
+        "line 3: NAV_TAKEOFF #1 skipped: at 0, 0: ArduPilot flies it where the vehicle is when "
+        "it becomes active",
+        "line 5: DO_CHANGE_SPEED #3 skipped: not a position",
+        "line 9: DO_SET_SERVO #7 skipped: not a position",
+    ]
 
 
 def test_qgc_plan_with_planned_home() -> None:
@@ -50,9 +52,10 @@ def test_qgc_plan_with_planned_home() -> None:
         (15.5201, 32.5499),
     ]
     assert m.waypoints[2].alt_m == 2.0
-    assert m.skipped == (
-        "line 36 (mission.items[1]): DO_CHANGE_SPEED (178) skipped: not a position",
-    )
+    assert [w.seq for w in m.waypoints] == [1, 3, 4, 5]  # doJumpId, as QGC numbers them
+    assert [str(s) for s in m.skipped] == [
+        "line 36 (mission.items[1]): DO_CHANGE_SPEED #2 skipped: not a position",
+    ]
 
 
 def test_gpx_route_wins_over_waypoints_and_track() -> None:
@@ -60,10 +63,10 @@ def test_gpx_route_wins_over_waypoints_and_track() -> None:
     assert m.home is None
     assert latlon(m) == [(15.531, 32.561), (15.5325, 32.5612), (15.5322, 32.563)]
     assert [w.alt_m for w in m.waypoints] == [380.5, 0.0, 0.0]
-    assert m.skipped == (
-        "1 <wpt> ignored: route points used",
-        "2 <trkpt> ignored: route points used",
-    )
+    assert [str(s) for s in m.skipped] == [
+        "1 <wpt> skipped: the route points (<rtept>) are flown",
+        "2 <trkpt> skipped: the route points (<rtept>) are flown",
+    ]
 
 
 def test_gpx_waypoints_only() -> None:
@@ -123,9 +126,8 @@ def test_csv_row_errors(tmp_path: Path) -> None:
         ("bad_number.waypoints", 4, "x", "field 'x' (latitude, column 9): '15,52' is not a number"),
         ("too_few_fields.waypoints", 3, "z", "10 fields, expected 12"),
         ("bad_header.waypoints", 1, "header", "'QGC WPL 100' is not supported"),
-        ("null_island.waypoints", 4, "x", "Null Island"),
         ("no_positions.waypoints", None, None, "no waypoints"),
-        ("bad_header.csv", 1, "name", "header 'name,lat,lon' not understood"),
+        ("ambiguous_header.csv", 1, "Latitude (deg)", "'lat' and 'Latitude (deg)' both name"),
         ("lat_out_of_range.csv", 3, "lat", "155.1 is outside -90..90"),
         ("notes.txt", 1, "Hello", "not understood"),
         ("syntax_error.plan", 6, None, "JSON syntax: Expecting property name"),
@@ -165,7 +167,7 @@ HOME_ROW = "0\t1\t0\t16\t0\t0\t0\t0\t15.5\t32.5\t381\t1\n"
         (
             "1\t0\t3\t16\t0\t0\t0\t0\tnan\t32.5\t0\t1",
             "x",
-            "'x' (latitude, column 9): nan is not a finite",
+            "'x' (latitude, column 9): NaN (or null) is not a finite",
         ),
         ("1\t0\t3\t16\t0\t0\t0\t0\t15.5\t181\t0\t1", "y", "181 is outside -180..180"),
         ("1\t0\t3\t16.0\t0\t0\t0\t0\t15.5\t32.5\t0\t1", "command", "'16.0' is not an integer"),
@@ -184,18 +186,19 @@ def test_waypoints_without_home_and_rtl_without_home(tmp_path: Path) -> None:
     rows = "1\t0\t3\t16\t0\t0\t0\t0\t15.5\t32.5\t0\t1\n2\t0\t3\t20\t0\t0\t0\t0\t0\t0\t0\t1\n"
     m = load_mission(write(tmp_path, "m.waypoints", "QGC WPL 110\n" + rows))  # no INDEX 0 row
     assert m.home is None and latlon(m) == [(15.5, 32.5)]
-    assert m.skipped == ("line 3: NAV_RETURN_TO_LAUNCH (20) skipped: home unknown",)
+    assert [str(s) for s in m.skipped] == ["line 3: NAV_RETURN_TO_LAUNCH #2 skipped: home unknown"]
     unknown_home = "0\t1\t0\t16\t0\t0\t0\t0\t0\t0\t0\t1\n"  # Mission Planner before a GPS fix
     m = load_mission(write(tmp_path, "m.waypoints", "QGC WPL 110\n" + unknown_home + rows))
     assert m.home is None and len(m.waypoints) == 1
 
 
 def test_byte_order_mark_before_a_waypoints_header(tmp_path: Path) -> None:
+    # Windows editors write one; the other formats already stripped it, .waypoints refused it
     f = tmp_path / "bom.waypoints"
-    f.write_bytes(b"\xef\xbb\xbf" + ("QGC WPL 110\n" + HOME_ROW).encode())
-    with pytest.raises(MissionError, match="byte-order mark") as caught:
-        load_mission(f)
-    assert caught.value.line == 1
+    row = "1\t0\t3\t16\t0\t0\t0\t0\t15.51\t32.51\t0\t1\r\n"
+    f.write_bytes(b"\xef\xbb\xbf" + ("QGC WPL 110\r\n" + HOME_ROW + row).encode())
+    m = load_mission(f)
+    assert m.home == Waypoint(15.5, 32.5, 381.0) and latlon(m) == [(15.51, 32.51)]
 
 
 def test_plan_errors_name_the_item(tmp_path: Path) -> None:
@@ -268,3 +271,73 @@ def test_round_trip_keeps_six_decimals(
     save_waypoints(m, f)
     back = load_mission(f)
     assert (back.home, back.waypoints) == (m.home, m.waypoints)
+
+
+# --- what users' files hold (issue 10): each of these was refused or silently misread ------
+
+
+def test_nav_items_at_zero_zero_are_skipped_as_ardupilot_flies_them() -> None:
+    m = load_mission(DATA / "zero_zero_waypoint.waypoints")  # was refused: "Null Island"
+    assert latlon(m) == [(15.501, 32.53), (15.501, 32.531)]
+    assert [(s.seq, s.command) for s in m.skipped] == [
+        (2, "NAV_WAYPOINT"), (3, "NAV_SPLINE_WAYPOINT"), (5, "NAV_LOITER_TIME"),
+    ]  # fmt: skip
+    assert all("where the vehicle is when it becomes active" in s.reason for s in m.skipped)
+
+
+def test_null_altitudes_of_a_qgc_plan_are_not_refused() -> None:
+    m = load_mission(DATA / "null_altitude.plan")
+    assert [w.seq for w in m.waypoints] == [1, 3, 4, 5]  # 5: RTL, the planned home
+    assert all(w.alt_m == 0.0 for w in m.waypoints)
+    assert m.home is not None and m.home.alt_m == 0.0
+
+
+def test_every_nav_command_with_a_location_is_a_target_by_pymavlink() -> None:
+    m = load_mission(DATA / "vtol_payload.waypoints")  # VTOL_TAKEOFF, LOITER_TO_ALT, ...
+    assert [w.seq for w in m.waypoints] == [1, 2, 3, 4]
+    assert [(s.seq, s.command, s.reason) for s in m.skipped] == [
+        (5, "DO_SET_ROI", "its location is not a place to go")
+    ]
+
+
+def test_do_jump_is_skipped_with_why_and_logged_once_at_load(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    caplog.set_level("INFO", logger="gpsnav.missions")
+    m = load_mission(DATA / "do_jump.waypoints")
+    assert len(m.waypoints) == 4
+    (jump,) = m.skipped
+    assert (jump.seq, jump.command) == (5, "DO_JUMP")
+    assert jump.reason == "jump to item 1, forever: not followed, the items are flown once"
+    assert [r.getMessage() for r in caplog.records] == [f"do_jump.waypoints: {jump}"]
+
+
+def test_gpx_track_points_left_for_waypoints_are_listed_and_logged(
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    caplog.set_level("INFO", logger="gpsnav.missions")
+    m = load_mission(DATA / "waypoints_and_track.gpx")
+    assert len(m.waypoints) == 2
+    assert [str(s) for s in m.skipped] == ["3 <trkpt> skipped: the waypoints (<wpt>) are flown"]
+    assert "3 <trkpt> skipped" in caplog.text
+
+
+@pytest.mark.parametrize(
+    ("name", "seqs"),
+    [("units_header.csv", [1, 2, 3]), ("pid_lon_lat.csv", [10, 20, 30]), ("name_column.csv", [1])],
+)
+def test_csv_columns_are_picked_by_name(name: str, seqs: list[int]) -> None:
+    m = load_mission(DATA / name)
+    assert [w.seq for w in m.waypoints] == seqs
+    assert all(abs(w.lat_deg - 15.5) < 0.05 and abs(w.lon_deg - 32.53) < 0.05 for w in m.waypoints)
+
+
+def test_csv_without_a_latitude_column_is_refused_clearly(tmp_path: Path) -> None:
+    f = write(tmp_path, "m.csv", "name,lon\nA,32.5\n")
+    with pytest.raises(MissionError, match="no latitude column"):
+        load_mission(f)
+
+
+def test_a_byte_order_mark_and_crlf_in_a_waypoints_file() -> None:
+    m = load_mission(DATA / "bom_crlf.waypoints")
+    assert m.home == Waypoint(15.5, 32.53, 381.0) and [w.seq for w in m.waypoints] == [1, 2]

@@ -29,13 +29,32 @@ class Waypoint:
 
 
 @dataclass(frozen=True)
+class Skipped:
+    """An item of the file that is not a target: its number in the file (None: no number),
+    the command (``DO_JUMP``, ``<trkpt>``), why, and where (``line 7``) for the log line."""
+
+    seq: int | None
+    command: str
+    reason: str
+    where: str = ""
+
+    def __str__(self) -> str:
+        what = f"{self.command} #{self.seq}" if self.seq is not None else self.command
+        return (
+            f"{self.where}: {what} skipped: {self.reason}"
+            if self.where
+            else (f"{what} skipped: {self.reason}")
+        )
+
+
+@dataclass(frozen=True)
 class Mission:
     """Waypoints in the order to reach them, and the home (start) position when known."""
 
     waypoints: tuple[Waypoint, ...]
     home: Waypoint | None = None
     name: str = ""
-    skipped: tuple[str, ...] = ()
+    skipped: tuple[Skipped, ...] = ()
     """What the file held that is not a target (DO_* commands, …), one log line each."""
 
     def __post_init__(self) -> None:

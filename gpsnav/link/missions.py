@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import bisect
 import csv
+import io
 import json
 import json.decoder
 import json.scanner
+import logging
 import math
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,14 +25,31 @@ import gpxpy
 import gpxpy.gpx
 from pymavlink import mavutil, mavwp
 
-from gpsnav.guidance.mission import Mission, Waypoint
+from gpsnav.guidance.mission import Mission, Skipped, Waypoint
 
-MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
-POSITION_COMMANDS = frozenset({16, 17, 18, 19, 21, 22, 82})
-"""MAV_CMDs that become targets: NAV_WAYPOINT, NAV_LOITER_UNLIM, _TURNS, _TIME, NAV_LAND,
-NAV_TAKEOFF, NAV_SPLINE_WAYPOINT. Every other command is skipped and listed in ``skipped``."""
-HERE_AT_ZERO = frozenset({21, 22})
-"""Commands for which lat = lon = 0 means "where the vehicle is" (ArduPilot): skipped."""
+log = logging.getLogger("gpsnav.missions")
+
+_MAV_CMD = mavutil.mavlink.enums["MAV_CMD"]
+MAV_CMD_NAV_RETURN_TO_LAUNCH = mavutil.mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
+MAV_CMD_DO_JUMP = mavutil.mavlink.MAV_CMD_DO_JUMP
+MAV_CMD_NAV_LAST = mavutil.mavlink.MAV_CMD_NAV_LAST
+"""NAV commands are the MAV_CMDs up to this one (ArduPilot's AP_Mission::is_nav_cmd)."""
+NOT_DESTINATIONS = frozenset(
+    {mavutil.mavlink.MAV_CMD_NAV_ROI, mavutil.mavlink.MAV_CMD_NAV_PATHPLANNING}
+)
+"""NAV commands whose location is not a place to go: where to look, a planner's goal."""
+
+
+def is_target_command(command: int) -> bool:
+    """A MAV_CMD the vehicle flies to: a NAV command (≤ MAV_CMD_NAV_LAST) that carries a
+    location by pymavlink's MAV_CMD table (mavwp's ``is_location_command``), not an ROI."""
+    return (
+        command <= MAV_CMD_NAV_LAST
+        and command not in NOT_DESTINATIONS
+        and mavwp.MAVWPLoader().is_location_command(command)
+    )
+
+
 GLOBAL_FRAMES = frozenset({0, 3, 5, 6, 10, 11})
 """MAV_FRAMEs whose x, y are latitude, longitude (GLOBAL, RELATIVE_ALT, TERRAIN_ALT, _INT)."""
 
@@ -70,11 +89,15 @@ class _Item:
 
     line: int | None
     label: str
+    seq: int | None
+    """The item's number in the file (INDEX, doJumpId), as planners show it."""
     command: int
     frame: int
     lat: float
     lon: float
     alt: float
+    params: tuple[float, float]
+    """param1, param2 (DO_JUMP: target item, repeat count)."""
     fields: tuple[_Field, ...]
     """Fields holding the frame, latitude, longitude, altitude (for messages)."""
 
@@ -85,6 +108,8 @@ def _point(
     """Checked Waypoint: finite, lat −90..90, lon −180..180, not lat = lon = 0 (Null Island)."""
     f_lat, f_lon, f_alt = fields[-3:]
     for f, value, limit in ((f_lat, lat, 90.0), (f_lon, lon, 180.0), (f_alt, alt, math.inf)):
+        if math.isnan(value):
+            raise f.error(path, line, "NaN (or null) is not a finite number: no position")
         if not math.isfinite(value):
             raise f.error(path, line, f"{value!r} is not a finite number")
         if abs(value) > limit:
@@ -103,34 +128,55 @@ def _home(
     return _point(path, line, fields, lat, lon, alt)
 
 
-def _command_name(command: int) -> str:
-    entry = mavutil.mavlink.enums["MAV_CMD"].get(command)
-    return entry.name.removeprefix("MAV_CMD_") if entry is not None else "unknown command"
+def command_name(command: int) -> str:
+    """``DO_JUMP`` for 177: the MAV_CMD's name without its prefix; ``MAV_CMD 9999`` unknown."""
+    entry = _MAV_CMD.get(command)
+    return entry.name.removeprefix("MAV_CMD_") if entry is not None else f"MAV_CMD {command}"
+
+
+def _skip_reason(it: _Item) -> str:
+    """Why a command that is not a target is skipped (what the vehicle would do instead)."""
+    if it.command == MAV_CMD_DO_JUMP:
+        p1, p2 = it.params
+        times = "forever" if p2 < 0 else f"{p2:g} times"
+        return f"jump to item {p1:g}, {times}: not followed, the items are flown once"
+    if it.command in _MAV_CMD and mavwp.MAVWPLoader().is_location_command(it.command):
+        return "its location is not a place to go"
+    return "not a position"
 
 
 def _build(path: str, home: Waypoint | None, items: list[_Item]) -> Mission:
-    """Items → Mission: position NAV commands are targets, RTL appends home, the rest skipped."""
+    """Items → Mission: NAV commands with a location are targets, RTL appends home, the rest
+    skipped (each with the file's number and why)."""
     targets: list[Waypoint] = []
-    skipped: list[str] = []
+    skipped: list[Skipped] = []
     for it in items:
-        name = f"{_command_name(it.command)} ({it.command})"
+        name = command_name(it.command)
+
+        def skip(reason: str, it: _Item = it, name: str = name) -> None:
+            skipped.append(Skipped(it.seq, name, reason, it.label))
+
         if it.command == MAV_CMD_NAV_RETURN_TO_LAUNCH:
             if home is not None:
-                targets.append(home)
+                targets.append(replace(home, seq=it.seq))
             else:
-                skipped.append(f"{it.label}: {name} skipped: home unknown")
+                skip("home unknown")
             continue
-        if it.command not in POSITION_COMMANDS:
-            skipped.append(f"{it.label}: {name} skipped: not a position")
+        if not is_target_command(it.command):
+            skip(_skip_reason(it))
             continue
-        if it.command in HERE_AT_ZERO and it.lat == 0.0 and it.lon == 0.0:
-            skipped.append(f"{it.label}: {name} skipped: at the current position")
+        if it.lat == 0.0 and it.lon == 0.0:
+            # ArduPilot (Location::sanitize): 0, 0 means "where the vehicle is" when the item
+            # becomes active: there is nothing to steer to
+            skip("at 0, 0: ArduPilot flies it where the vehicle is when it becomes active")
             continue
         if it.frame not in GLOBAL_FRAMES:
             raise it.fields[0].error(
                 path, it.line, f"{name} in frame {it.frame}: x, y are not latitude, longitude"
             )
-        targets.append(_point(path, it.line, it.fields, it.lat, it.lon, it.alt))
+        alt = 0.0 if math.isnan(it.alt) else it.alt  # QGC writes null; not used for steering
+        point = _point(path, it.line, it.fields, it.lat, it.lon, alt)
+        targets.append(replace(point, seq=it.seq))
     if not targets:
         raise MissionError(path, "no waypoints: the file holds no position to steer to")
     return Mission(tuple(targets), home, Path(path).name, tuple(skipped))
@@ -162,16 +208,9 @@ def _wpl_field(i: int) -> _Field:
 
 def _load_waypoints(path: str, text: str) -> Mission:
     """QGC WPL 110: checked line by line here (mavwp gives no line), then loaded by mavwp."""
+    text = text.removeprefix("\ufeff")  # a byte-order mark (Windows editors): not content
     lines = _lines(text)
     header = lines[0].strip()
-    if text.startswith("\ufeff"):
-        raise MissionError(
-            path,
-            "a UTF-8 byte-order mark precedes the header: mavwp refuses it; save the "
-            "file without BOM",
-            1,
-            "header",
-        )
     if header != _WPL_HEADER:
         raise MissionError(
             path, f"header {header[:40]!r} is not supported: expected {_WPL_HEADER!r}", 1, "header"
@@ -199,17 +238,18 @@ def _load_waypoints(path: str, text: str) -> Mission:
                 raise _wpl_field(i).error(path, number, f"{value!r} is not {what}") from None
         rows.append((number, values))
     loader = mavwp.MAVWPLoader()
-    try:
-        count = loader.load(path)
-    except (mavwp.MAVWPError, ValueError) as e:  # a BOM, or a comment not in the locale's encoding
+    try:  # mavwp's own reader, fed the text already read (its load() re-opens the path)
+        loader._read_waypoints_v110(io.StringIO("\n".join(lines[1:])))
+    except (mavwp.MAVWPError, ValueError) as e:
         raise MissionError(path, f"pymavlink's mavwp cannot read it: {e}") from None
-    if count != len(rows):
-        raise MissionError(path, "the file changed while it was read")
+    if loader.count() != len(rows):
+        raise MissionError(path, f"mavwp read {loader.count()} items of {len(rows)} rows")
     fields = (_wpl_field(2), _wpl_field(8), _wpl_field(9), _wpl_field(10))
     items = [
-        _Item(n, f"line {n}", w.command, w.frame, w.x, w.y, w.z, fields)
-        for (n, _), w in zip(rows, loader.wpoints, strict=True)
-    ]
+        _Item(n, f"line {n}", int(values[0]), w.command, w.frame, w.x, w.y, w.z,
+              (w.param1, w.param2), fields)
+        for (n, values), w in zip(rows, loader.wpoints, strict=True)
+    ]  # fmt: skip  (INDEX from the row: mavwp renumbers seq)
     home = None
     if items and int(rows[0][1][0]) == 0:  # INDEX 0 is home (Mission Planner, QGC, MAVProxy)
         first = items.pop(0)
@@ -341,7 +381,16 @@ def _load_plan(path: str, text: str) -> Mission:
             _plan_number(path, item.line, f, v) for f, v in zip(fields[1:], values, strict=True)
         )
         label = f"line {item.line} ({where})"
-        items.append(_Item(item.line, label, command, frame, lat, lon, alt, fields))
+        seq = item.get("doJumpId")  # the number QGC shows; home is 0, the first item 1
+        seq = seq if isinstance(seq, int) and not isinstance(seq, bool) else i + 1
+        params = item.get("params")
+        p12 = tuple(
+            float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+            for v in (params[:2] if isinstance(params, list) and len(params) >= 2 else (0, 0))
+        )
+        items.append(
+            _Item(item.line, label, seq, command, frame, lat, lon, alt, (p12[0], p12[1]), fields)
+        )
     return _build(path, home, items)
 
 
@@ -400,9 +449,10 @@ def _load_gpx(path: str, text: str) -> Mission:
         targets: list[Waypoint] = []
         for i, p in enumerate(points):
             line = lines[i] if len(lines) == len(points) else None
-            targets.append(_point(path, line, fields, p.latitude, p.longitude, p.elevation or 0.0))
+            point = _point(path, line, fields, p.latitude, p.longitude, p.elevation or 0.0)
+            targets.append(replace(point, seq=i + 1))
         notes = [
-            f"{len(other)} <{t}> ignored: {what}s used"
+            Skipped(None, f"{len(other)} <{t}>", f"the {what}s (<{tag}>) are flown")
             for (t, _), other in zip(_GPX_KINDS, candidates, strict=True)
             if other and t != tag
         ]
@@ -413,11 +463,13 @@ def _load_gpx(path: str, text: str) -> Mission:
 # --- CSV ----------------------------------------------------------------------------------
 
 _CSV_NAMES = {
-    "lat": "lat", "latitude": "lat", "lat_deg": "lat",
-    "lon": "lon", "lng": "lon", "long": "lon", "longitude": "lon", "lon_deg": "lon",
+    "lat": "lat", "latitude": "lat", "lat_deg": "lat", "y": "lat",
+    "lon": "lon", "lng": "lon", "long": "lon", "longitude": "lon", "lon_deg": "lon", "x": "lon",
     "alt": "alt", "altitude": "alt", "alt_m": "alt", "ele": "alt", "elevation": "alt",
+    "seq": "seq", "id": "seq", "pid": "seq", "index": "seq", "wp": "seq", "no": "seq", "#": "seq",
 }  # fmt: skip
-_CSV_WHAT = {"lat": "latitude", "lon": "longitude", "alt": "altitude"}
+"""Header names (lower case, units in brackets dropped: ``Latitude (deg)``) → column role."""
+_CSV_WHAT = {"lat": "latitude", "lon": "longitude", "alt": "altitude", "seq": "number"}
 
 
 def _is_number(text: str) -> bool:
@@ -428,9 +480,47 @@ def _is_number(text: str) -> bool:
     return True
 
 
+def _csv_role(name: str) -> str | None:
+    """A header cell → its role (lat, lon, alt, seq) or None for a column not used."""
+    bare = re.sub(r"[\(\[].*?[\)\]]", "", name).strip().lower()
+    return _CSV_NAMES.get(bare)
+
+
+def _csv_header(path: str, number: int, values: list[str]) -> dict[str, int]:
+    """Header cells → {role: column}; other columns are not used; ambiguity is refused."""
+    columns: dict[str, int] = {}
+    for k, value in enumerate(values):
+        role = _csv_role(value)
+        if role is None:
+            continue
+        if role in columns:
+            raise MissionError(
+                path,
+                f"header: columns {values[columns[role]]!r} and {value!r} both name the "
+                f"{_CSV_WHAT[role]}: keep one",
+                number,
+                value,
+            )
+        columns[role] = k
+    missing = [_CSV_WHAT[r] for r in ("lat", "lon") if r not in columns]
+    if missing:
+        raise MissionError(
+            path,
+            f"header {','.join(values)[:60]!r} not understood: no {' or '.join(missing)} column "
+            "(expected names such as lat, lon, Latitude (deg); a file that is not QGC WPL 110, "
+            ".plan JSON or GPX is read as CSV)",
+            number,
+            values[0] if values else None,
+        )
+    return columns
+
+
 def _load_csv(path: str, text: str) -> Mission:
-    """``lat,lon[,alt]`` rows; an optional header names the columns; ``#`` lines skipped."""
-    columns: list[str] | None = None
+    """``lat,lon[,alt]`` rows, or any columns a header names (lat, Latitude (deg), lon, alt,
+    pid/seq…; other columns not used); ``#`` lines skipped."""
+    columns: dict[str, int] | None = None
+    header: list[str] = []
+    width = 0
     targets: list[Waypoint] = []
     for number, raw in enumerate(_lines(text), start=1):
         if not raw.strip() or raw.lstrip().startswith("#"):
@@ -438,37 +528,30 @@ def _load_csv(path: str, text: str) -> Mission:
         values = [v.strip() for v in next(csv.reader([raw]))]
         words = not any(_is_number(v) for v in values) and any(c.isalpha() for c in raw)
         if columns is None and not targets and words:
-            names = [_CSV_NAMES.get(v.lower()) for v in values]
-            bad = [v for v, n in zip(values, names, strict=True) if n is None]
-            if bad or len(set(names)) != len(names) or not {"lat", "lon"} <= set(names):
-                raise MissionError(
-                    path,
-                    f"header {raw.strip()[:60]!r} not understood: expected lat,lon[,alt] "
-                    "(a file that is not QGC WPL 110, .plan JSON or GPX is read as CSV)",
-                    number,
-                    bad[0] if bad else None,
-                )
-            columns = [n for n in names if n is not None]
+            columns, header, width = _csv_header(path, number, values), values, len(values)
             continue
-        expected = columns or (
-            ["lat", "lon", "alt"][: len(values)] if len(values) in (2, 3) else None
-        )
-        if expected is None or len(values) != len(expected):
-            want = len(columns) if columns else "2 or 3"
+        if columns is None and len(values) in (2, 3):
+            wanted = dict(zip(("lat", "lon", "alt"), range(len(values)), strict=False))
+        elif columns is not None and len(values) == width:
+            wanted = columns
+        else:
+            want = width if columns is not None else "2 or 3"
             raise MissionError(
                 path,
                 f"{len(values)} comma-separated fields, expected {want} (lat,lon[,alt])",
                 number,
             )
-        row = {}
-        for name, value in zip(expected, values, strict=True):
-            if not _is_number(value):
-                raise _Field(name, _CSV_WHAT[name]).error(
-                    path, number, f"{value!r} is not a number"
-                )
-            row[name] = float(value)
+        row: dict[str, float] = {}
+        for role, k in wanted.items():
+            if not _is_number(values[k]):
+                field = _Field(header[k] if header else role, _CSV_WHAT[role])
+                raise field.error(path, number, f"{values[k]!r} is not a number")
+            row[role] = float(values[k])
         fields = tuple(_Field(n, _CSV_WHAT[n]) for n in ("lat", "lon", "alt"))
-        targets.append(_point(path, number, fields, row["lat"], row["lon"], row.get("alt", 0.0)))
+        point = _point(path, number, fields, row["lat"], row["lon"], row.get("alt", 0.0))
+        seq = row.get("seq")
+        number_in_file = int(seq) if seq is not None and seq.is_integer() else len(targets) + 1
+        targets.append(replace(point, seq=number_in_file))
     if not targets:
         raise MissionError(path, "no waypoints: the CSV holds no lat,lon row")
     return Mission(tuple(targets), None, Path(path).name)
@@ -503,13 +586,17 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise MissionError(name, f"byte {e.start} is not UTF-8 text, {_NOT_A_MISSION}") from None
-    bare = text.removeprefix("\ufeff")  # a byte-order mark: harmless except to mavwp
+    bare = text.removeprefix("\ufeff")  # a byte-order mark (Windows editors): not content
     head = bare.lstrip()
     suffix = Path(name).suffix.lower()
     if head.startswith("QGC WPL") or (suffix == ".waypoints" and not head.startswith(("{", "<"))):
-        return _load_waypoints(name, text)
-    if head.startswith("{") or suffix == ".plan":
-        return _load_plan(name, bare)
-    if head.startswith("<") or suffix == ".gpx":
-        return _load_gpx(name, bare)
-    return _load_csv(name, bare)
+        mission = _load_waypoints(name, bare)
+    elif head.startswith("{") or suffix == ".plan":
+        mission = _load_plan(name, bare)
+    elif head.startswith("<") or suffix == ".gpx":
+        mission = _load_gpx(name, bare)
+    else:
+        mission = _load_csv(name, bare)
+    for item in mission.skipped:  # once, at load
+        log.info("%s: %s", mission.name, item)
+    return mission
