@@ -287,7 +287,11 @@ def _print_summary(s: dict[str, Any]) -> None:
         f"closer ({g['dist_m']} m to go)"
         for g in s["given_up"]
     )
-    skipped = "".join(f"\n  skipped: {line}" for line in s["skipped"])
+    skipped = "".join(
+        f"\n  skipped: {k['command']}{'' if k['seq'] is None else ' #' + str(k['seq'])}: "
+        f"{k['reason']}"
+        for k in s["skipped"]
+    )
     lat = s["latency_ms"]
     print(
         f"gpsnav sim: {s['mission']}: {len(s['reached'])}/{s['waypoints']} waypoints "

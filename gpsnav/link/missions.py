@@ -246,8 +246,18 @@ def _load_waypoints(path: str, text: str) -> Mission:
         raise MissionError(path, f"mavwp read {loader.count()} items of {len(rows)} rows")
     fields = (_wpl_field(2), _wpl_field(8), _wpl_field(9), _wpl_field(10))
     items = [
-        _Item(n, f"line {n}", int(values[0]), w.command, w.frame, w.x, w.y, w.z,
-              (w.param1, w.param2), fields)
+        _Item(
+            n,
+            f"line {n}",
+            int(values[0]),
+            w.command,
+            w.frame,
+            w.x,
+            w.y,
+            w.z,
+            (w.param1, w.param2),
+            fields,
+        )
         for (n, values), w in zip(rows, loader.wpoints, strict=True)
     ]  # fmt: skip  (INDEX from the row: mavwp renumbers seq)
     home = None

@@ -393,7 +393,9 @@ class Service:
             for g in self.nav.given_up
         ]  # fmt: skip
         out["orbits"] = len(self.nav.given_up)
-        out["skipped"] = list(self.mission.skipped)
+        out["skipped"] = [
+            {"seq": k.seq, "command": k.command, "reason": k.reason} for k in self.mission.skipped
+        ]
         out["stopped_because"] = self._stop_reason or self.nav.reason
         out["events"] = self.events
         if self.nmea_counts:
