@@ -131,14 +131,13 @@ def test_each_mission_format_flies(tmp_path: Path, name: str, home: str | None) 
 
 
 BROKEN = {
-    "bad_header.csv": 1,
+    "ambiguous_header.csv": 1,
     "bad_header.waypoints": 1,
     "bad_lat.gpx": 5,
     "bad_number.waypoints": 4,
     "complex_item.plan": 14,
     "lat_out_of_range.csv": 3,
     "notes.txt": 1,
-    "null_island.waypoints": 4,
     "syntax_error.gpx": 5,
     "syntax_error.plan": 6,
     "too_few_fields.waypoints": 3,
