@@ -17,7 +17,7 @@ import re
 import socket
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -25,7 +25,7 @@ from typing import Any
 from gpsnav.config import Config
 from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.missions import load_mission
-from gpsnav.service.clock import VehicleClock
+from gpsnav.service.clock import Clock, VehicleClock
 from gpsnav.service.runner import Service
 
 log = logging.getLogger("gpsnav.sim")
@@ -79,6 +79,38 @@ def parse_home(text: str) -> tuple[float, float, float, float]:
     if not (-90 <= lat <= 90 and -180 <= lon <= 180):
         raise ValueError(f"--home {text!r}: latitude or longitude out of range")
     return lat, lon, alt, hdg
+
+
+class SimPacing:
+    """The service's pacing against a simulated vehicle (gpsnav.service.pacing.Pacing).
+
+    Time is the vehicle's (a VehicleClock); the ticker runs the timers only while the
+    vehicle is silent, and the timers run through every jump of the vehicle's clock as they
+    would have in real time. In lock-step the vehicle waits for each fix's answer: the
+    navigator does not refresh between fixes (a refresh would be taken as the answer), and
+    the clock stands still while a fix is owed.
+    """
+
+    def __init__(self, clock: VehicleClock, lockstep: bool = True) -> None:
+        self.clock: Clock = clock
+        self.vehicle_clock = clock
+        self.refresh_between_fixes = not lockstep
+
+    def timers_due(self) -> bool:
+        """Only while the vehicle is silent: otherwise its messages run the timers."""
+        return self.vehicle_clock.extrapolating()
+
+    def skipped_ticks(self, before_s: float, now_s: float, period_s: float) -> Iterator[float]:
+        """Every ``period_s`` after ``before_s`` and before ``now_s`` (s): the vehicle's clock
+        jumped over a silence (lock-step: it ran on while the service waited)."""
+        t_s = before_s + period_s
+        while t_s < now_s:
+            yield t_s
+            t_s += period_s
+
+    def fix_owed(self, owed: bool) -> None:
+        """A lock-step vehicle stands still while its fix is unanswered: so does its clock."""
+        self.vehicle_clock.owe_answer(owed)
 
 
 def _free_udp_port() -> int:
@@ -152,16 +184,15 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
     procs: list[asyncio.subprocess.Process] = []
 
-    async def start_vehicle() -> None:
+    async def start_vehicle() -> str | None:
         # the service's socket is bound by now, so the vehicle's first fix is heard
         log.info("starting the fake vehicle: %s", " ".join(cmd))
         proc = await asyncio.create_subprocess_exec(
             *cmd, stdout=asyncio.subprocess.PIPE, stdin=asyncio.subprocess.DEVNULL
         )
         procs.append(proc)
-        nmea_path = await _wait_ready(proc, want_nmea=args.gps == "nmea")
-        if nmea_path:  # the NMEA pty exists once the vehicle runs: hand it to the service
-            service.config = replace(service.config, nmea=nmea_path)
+        # the NMEA pty exists once the vehicle runs: the service reads it
+        return await _wait_ready(proc, want_nmea=args.gps == "nmea")
 
     progress = _Progress(args.quiet)
     stopped_at: list[float] = []
@@ -180,10 +211,9 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     service = Service(
         config,
         mission,
-        clock=clock,
+        pacing=SimPacing(clock, lockstep=not args.realtime),
         start=start,
         progress=on_fix,
-        lockstep=not args.realtime,
         keep_track=bool(args.plot or args.gpx),
     )
     limit = asyncio.get_running_loop().create_task(_time_limit(clock, args.time_limit, at_limit))

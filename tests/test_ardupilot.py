@@ -32,6 +32,7 @@ from gpsnav.service.vehicle_setup import (
     refresh_period_for,
     steer_block,
 )
+from gpsnav.sim import SimPacing
 
 HOME = (15.5, 32.53)
 LOCKSTEP_SPEEDUP = 50.0
@@ -83,8 +84,8 @@ def fly(
     )
     fake = FakeVehicle(replace(vcfg, **(vehicle or {})))
     cfg = replace(Config(connect=f"udpin:127.0.0.1:{port}", heartbeat_timeout_s=5.0), **config)
-    clock = VehicleClock(idle_speedup=LOCKSTEP_SPEEDUP) if lockstep else None
-    service = Service(cfg, route, clock=clock, start=route.home, lockstep=lockstep)
+    pacing = SimPacing(VehicleClock(idle_speedup=LOCKSTEP_SPEEDUP)) if lockstep else None
+    service = Service(cfg, route, pacing=pacing, start=route.home)
 
     async def start_vehicle() -> None:
         for name, value in (params or {}).items():

@@ -28,6 +28,7 @@ from gpsnav.guidance.mission import Waypoint
 from gpsnav.link.missions import load_mission
 from gpsnav.service.clock import VehicleClock
 from gpsnav.service.runner import Service
+from gpsnav.sim import SimPacing
 
 PILOT_STEER_US = 1600
 """The pilot's steering stick (µs): off trim, so "released" and "neutral" differ on the servo."""
@@ -99,7 +100,7 @@ def fly(
             service.stop("test time limit")
 
     service = Service(
-        cfg, mission, clock=clock, start=Waypoint(*HOME), progress=progress, lockstep=True
+        cfg, mission, pacing=SimPacing(clock), start=Waypoint(*HOME), progress=progress
     )
     flight.service = service
 

@@ -21,10 +21,6 @@ class Clock(Protocol):
 
     def observe(self, msg: Any) -> None: ...
 
-    def idle(self) -> bool: ...
-
-    def owe_answer(self, owed: bool) -> None: ...
-
 
 class MonotonicClock:
     """Wall time (s) from ``time.monotonic``; ignores messages."""
@@ -33,13 +29,6 @@ class MonotonicClock:
         return time.monotonic()
 
     def observe(self, msg: Any) -> None:
-        return None
-
-    def idle(self) -> bool:
-        """Always: timers must run off the wall clock between messages."""
-        return True
-
-    def owe_answer(self, owed: bool) -> None:
         return None
 
 
@@ -88,7 +77,7 @@ class VehicleClock:
             return 0.0
         return max(0.0, time.monotonic() - self._wall_at_last - self.idle_after_s)
 
-    def idle(self) -> bool:
+    def extrapolating(self) -> bool:
         """True when the vehicle has been silent long enough for the clock to extrapolate;
         until then every message advances it and wall-clock timers have nothing to add."""
         return self._extrapolated_s() > 0.0

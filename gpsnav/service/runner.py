@@ -26,6 +26,7 @@ from gpsnav.link.mavlink import MavlinkLink, signing_key_from_arg
 from gpsnav.link.output import RcOverrideOutput, SteeringOutput
 from gpsnav.service.clock import Clock, MonotonicClock
 from gpsnav.service.navigator import Navigator, Transition, Values
+from gpsnav.service.pacing import Pacing, RealTime
 from gpsnav.service.records import RunRecord, TelemetryCsv
 from gpsnav.service.vehicle_setup import (
     ClockRatio,
@@ -53,23 +54,24 @@ class Service:
         config: Config,
         mission: Mission,
         *,
-        clock: Clock | None = None,
+        pacing: Pacing | None = None,
         start: Waypoint | None = None,
         progress: Progress | None = None,
         tick_period_s: float | None = None,
-        lockstep: bool = False,
         keep_track: bool = False,
     ) -> None:
         self.config = config
         self.mission = mission
-        self.clock: Clock = clock or MonotonicClock()
+        self.pacing: Pacing = pacing or RealTime()
+        """How time runs: the wall clock (``gpsnav run``) or a simulation (gpsnav.sim)."""
+        self.clock: Clock = self.pacing.clock
         self.start = start
         """Where the vehicle starts, when known before the first fix (``gpsnav sim``)."""
         self.nav = Navigator(
             config,
             mission,
             on_transition=self._on_transition,
-            refresh_between_fixes=not lockstep,
+            refresh_between_fixes=self.pacing.refresh_between_fixes,
         )
         self.record = RunRecord(keep_track=keep_track)
         self.progress = progress
@@ -86,8 +88,8 @@ class Service:
         self._vehicle_modes = (0, 0)  # (base_mode, custom_mode) of the last heartbeat
         self._configured = False
         # The navigator starts at the first fix after the vehicle is configured; until then
-        # fixes go unanswered (a lock-step vehicle waits), so a run does not depend on how
-        # long the configuration took.
+        # fixes go unanswered (the pacing is told: a simulated vehicle waits), so a run does
+        # not depend on how long the configuration took.
         self._navigating = False
         self._first_fix: tuple[Fix, float, float] | None = None
         self.started_at: tuple[float, float] | None = None
@@ -101,12 +103,13 @@ class Service:
     # --- the task --------------------------------------------------------------------------
 
     async def run(
-        self, on_listening: Callable[[], Awaitable[None]] | None = None
+        self, on_listening: Callable[[], Awaitable[str | None]] | None = None
     ) -> dict[str, Any]:
         """Navigate until the mission is complete or a stop is asked; returns the summary.
 
         ``on_listening`` is awaited once the link is open, before waiting for the vehicle
-        (``gpsnav sim`` starts the vehicle there, so the vehicle's first fix is heard).
+        (``gpsnav sim`` starts the vehicle there, so the vehicle's first fix is heard); it
+        returns the NMEA source it created, if any, to read instead of ``config.nmea``.
         """
         c = self.config
         key = signing_key_from_arg(c.signing_key) if c.signing_key else None
@@ -124,9 +127,9 @@ class Service:
         nmea = None
         try:
             await self.link.start()
-            if on_listening is not None:
-                await on_listening()
-                c = self.config  # the callback may have named the NMEA source
+            created = await on_listening() if on_listening is not None else None
+            if created:
+                self.config = c = replace(c, nmea=created)
             # every input open before the vehicle is waited for: no first fix is missed
             if c.nmea:
                 from gpsnav.link.sources import open_nmea_source
@@ -223,7 +226,7 @@ class Service:
         """Run the navigator's timers between messages: refresh, timeouts."""
         while True:
             await asyncio.sleep(self._tick_period_s)
-            if not self.clock.idle():
+            if not self.pacing.timers_due():
                 continue  # the vehicle's messages drive the clock and the timers
             self._send(self.nav.tick(self.clock.now()))
             if self.nav.done:
@@ -268,12 +271,8 @@ class Service:
         before_s = self.clock.now()
         self.clock.observe(msg)
         now = self.clock.now()
-        # the vehicle's clock jumped over a silence (lock-step: it ran on while we idled):
-        # run the timers through it as the ticker would have in real time
-        t_s = before_s + self._tick_period_s
-        while t_s < now:
+        for t_s in self.pacing.skipped_ticks(before_s, now, self._tick_period_s):
             self._send(self.nav.tick(t_s))
-            t_s += self._tick_period_s
         if self._navigating:
             self.nav.heard(now)  # any message proves the link, as MAVProxy judges it
         kind = msg.get_type()
@@ -312,11 +311,11 @@ class Service:
                 self._start_navigating(fix, now, arrival_s)
             else:
                 self._first_fix = (fix, now, arrival_s)
-                self.clock.owe_answer(fix.valid)
+                self.pacing.fix_owed(fix.valid)
             return
         nav = self.nav
         out = nav.on_fix(fix, now)
-        self.clock.owe_answer(out is None and fix.valid)
+        self.pacing.fix_owed(out is None and fix.valid)
         if out is not None:
             self._send(out)
             self.record.latency.add(time.perf_counter() - arrival_s)

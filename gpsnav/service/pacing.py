@@ -1,0 +1,57 @@
+"""How the service's time runs: the one seam between the service and a simulator.
+
+``gpsnav run`` paces by the wall clock (``RealTime``: it does nothing but hand out the
+monotonic clock). ``gpsnav sim`` passes ``gpsnav.sim.SimPacing``: the vehicle's clock, its
+timers run through the clock's jumps, and lock-step bookkeeping of unanswered fixes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Protocol
+
+from gpsnav.service.clock import Clock, MonotonicClock
+
+
+class Pacing(Protocol):
+    """What the service asks of its pacing (see the module doc)."""
+
+    clock: Clock
+    """The service's "now" (s)."""
+    refresh_between_fixes: bool
+    """Whether the navigator refreshes its override between fixes (False: each fix's
+    answer is the refresh, as a lock-step vehicle takes any override as the answer)."""
+
+    def timers_due(self) -> bool:
+        """True when the ticker should run the navigator's timers now."""
+        ...
+
+    def skipped_ticks(self, before_s: float, now_s: float, period_s: float) -> Iterator[float]:
+        """Times (s) of the timer ticks a jump of the clock from ``before_s`` to ``now_s``
+        went over, to run in order."""
+        ...
+
+    def fix_owed(self, owed: bool) -> None:
+        """The last fix was left unanswered (True) or answered (False)."""
+        ...
+
+
+class RealTime:
+    """``gpsnav run``: the monotonic clock; the ticker runs the timers; nothing else."""
+
+    refresh_between_fixes = True
+
+    def __init__(self, clock: Clock | None = None) -> None:
+        self.clock: Clock = clock or MonotonicClock()
+
+    def timers_due(self) -> bool:
+        """Always: the wall clock runs between messages."""
+        return True
+
+    def skipped_ticks(self, before_s: float, now_s: float, period_s: float) -> Iterator[float]:
+        """None: the wall clock does not jump."""
+        return iter(())
+
+    def fix_owed(self, owed: bool) -> None:
+        """Nobody waits for our answer."""
+        return None
