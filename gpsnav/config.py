@@ -77,6 +77,20 @@ class Config:
         group="link", commands=("run",),
     )  # fmt: skip
     """Serial baud rate of the NMEA receiver (most current receivers start at 9600)."""
+    gps: str = tunable(
+        "mavlink", help="GPS from the autopilot's GPS_RAW_INT, or from gpsd: gpsd[:HOST[:PORT]]",
+        flag="--gps", metavar="SRC", group="link", commands=("run",),
+    )  # fmt: skip
+    """``mavlink`` (GPS_RAW_INT) or ``gpsd``, ``gpsd:HOST``, ``gpsd:HOST:PORT`` (TCP 2947);
+    ``nmea`` set wins over ``mavlink``."""
+    output: str = tunable(
+        "rc-override", help="rc-override (the autopilot), or duty-serial:DEVICE[,BAUD]: the "
+        "servo controller of firmware/, no autopilot", flag="--output", metavar="OUT",
+        group="output", commands=("run",),
+    )  # fmt: skip
+    """Where the steering goes: RC_CHANNELS_OVERRIDE to the autopilot, or the paper's serial
+    line to the servo controller (``duty-serial:/dev/ttyUSB0[,57600]``; GPS from ``nmea`` or
+    ``gps = "gpsd…"``, no MAVLink at all)."""
     source_system: int = tunable(
         255, help="our MAVLink system id", min=1, max=255, flag="--sysid", group="output",
     )  # fmt: skip
@@ -236,8 +250,24 @@ class Config:
                 raise ConfigError("throttle_channel needs throttle_pwm_us")
         if self.turn_throttle_pwm_us is not None and self.throttle_pwm_us is None:
             raise ConfigError("turn_throttle_pwm_us needs throttle_pwm_us")
+        if self.gps != "mavlink" and self.gps != "gpsd" and not self.gps.startswith("gpsd:"):
+            raise ConfigError(f"gps = {self.gps!r}: mavlink or gpsd[:HOST[:PORT]]")
+        if self.nmea and self.gps != "mavlink":
+            raise ConfigError("nmea and gpsd are two GPS sources: choose one")
+        if self.output != "rc-override":
+            if not self.output.startswith("duty-serial:"):
+                raise ConfigError(
+                    f"output = {self.output!r}: rc-override or duty-serial:DEVICE[,BAUD]"
+                )
+            if not self.external_gps:
+                raise ConfigError("output duty-serial has no autopilot: GPS from nmea or gpsd")
         if self.require_signed and not self.signing_key:
             raise ConfigError("require_signed needs a signing_key")
+
+    @property
+    def external_gps(self) -> bool:
+        """GPS from NMEA or gpsd, not from the autopilot's GPS_RAW_INT."""
+        return bool(self.nmea) or self.gps != "mavlink"
 
     @property
     def refresh_period_s(self) -> float:

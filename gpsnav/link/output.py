@@ -7,7 +7,9 @@ output turns it into what one kind of vehicle takes:
   released with 0 / 65534 (ArduPilot; PX4 when it is set up to take RC);
 - ``ManualControlOutput``: MAVLink MANUAL_CONTROL, PX4's own companion stick input: the
   byte's deflection on the roll axis (y), the throttle on z; released by no longer sending
-  (PX4 then applies its manual-control-loss failsafe, COM_RC_LOSS_T / NAV_RCL_ACT).
+  (PX4 then applies its manual-control-loss failsafe, COM_RC_LOSS_T / NAV_RCL_ACT);
+- ``DutySerialOutput``: no autopilot; the paper's serial line to the servo controller in
+  ``firmware/``: a 3-byte frame with the duty byte, or a release frame.
 
 Each output's ``send`` returns True when a message went out, False when none did (the link
 could not take it, or a release by silence).
@@ -15,10 +17,24 @@ could not take it, or a release by silence).
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
+import os
+from collections import Counter
 from dataclasses import dataclass
 from typing import Protocol
 
+import serial
+
 from gpsnav.link.mavlink import MavlinkLink, mavlink2
+from gpsnav.link.reconnect import (
+    RECONNECT_MAX_S,
+    RECONNECT_MIN_S,
+    LinkError,
+    OnState,
+    Reconnecting,
+)
+from gpsnav.pwm.frame import release_frame, steer_frame
 from gpsnav.pwm.override import override_values
 from gpsnav.pwm.servo import ServoChannel, byte_to_deflection
 
@@ -126,3 +142,102 @@ class ManualControlOutput:
         fields = self._msg.__dict__  # one reused message, as the override
         fields["y"], fields["z"] = y, z
         return self.link.send(self._msg)
+
+
+DUTY_SERIAL_BAUD = 57600
+"""The servo controller firmware's UART rate (firmware/Makefile BAUD)."""
+
+
+def parse_duty_serial(spec: str) -> tuple[str, int]:
+    """(device, baud) of ``duty-serial:DEVICE[,BAUD]``; ValueError otherwise."""
+    prefix = "duty-serial:"
+    if not spec.startswith(prefix) or len(spec) == len(prefix):
+        raise ValueError(f"output {spec!r}: expected duty-serial:DEVICE[,BAUD]")
+    device, sep, baud = spec[len(prefix) :].partition(",")
+    if sep and not (baud.isdigit() and int(baud) > 0):
+        raise ValueError(f"output {spec!r}: baud {baud!r} is not a positive number")
+    return device, int(baud) if sep else DUTY_SERIAL_BAUD
+
+
+class DutySerialOutput(Reconnecting):
+    """The paper's serial line: a 3-byte frame per command (gpsnav.pwm.frame) to the servo
+    controller (firmware/) on a serial port, no autopilot. The controller detects the pilot's
+    takeover itself and falls back to neutral, then the pilot, when the frames stop.
+
+    A write that the port cannot take at once is dropped and counted (the next refresh
+    follows within 0.1 s); a port that fails is reopened with the usual back-off."""
+
+    name = "duty-serial"
+
+    def __init__(
+        self,
+        spec: str,
+        *,
+        on_state: OnState | None = None,
+        reconnect_min_s: float = RECONNECT_MIN_S,
+        reconnect_max_s: float = RECONNECT_MAX_S,
+    ) -> None:
+        self.spec = spec
+        self.device, self.baud = parse_duty_serial(spec)
+        self._init_reconnect(on_state, reconnect_min_s, reconnect_max_s)
+        self.counts: Counter[str] = Counter()
+        """``frames``, ``releases``, ``bytes``, ``dropped`` (port busy or down), ``reconnects``."""
+        self._serial: serial.Serial | None = None
+        self._fd: int | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._closing = False
+
+    async def start(self) -> None:
+        """Open the port; LinkError when it cannot be opened (later failures reopen)."""
+        self._loop = asyncio.get_running_loop()
+        self._closing = False
+        await self._open()
+
+    async def _open(self) -> None:
+        try:
+            port = serial.Serial(self.device, self.baud, timeout=0, write_timeout=0)
+        except (OSError, ValueError) as e:  # serial.SerialException is an OSError
+            raise LinkError(f"cannot open the servo controller at {self.device}: {e}") from e
+        self._serial, self._fd = port, port.fileno()
+        os.set_blocking(self._fd, False)
+        self._set_state(True, f"opened {self.device} at {self.baud} baud")
+
+    def _detach(self) -> None:
+        if self._serial is not None:
+            with contextlib.suppress(OSError):
+                self._serial.close()
+        self._serial = self._fd = None
+
+    def _count_reconnect(self) -> None:
+        self.counts["reconnects"] += 1
+
+    def send(self, command: Command) -> bool:
+        """Write the frame of ``command`` (a release frame for a release)."""
+        frame = release_frame() if command.steer_byte is None else steer_frame(command.steer_byte)
+        if self._fd is None:
+            self.counts["dropped"] += 1
+            return False
+        try:
+            n = os.write(self._fd, frame)
+        except (BlockingIOError, InterruptedError):
+            n = 0
+        except OSError as e:
+            self.counts["dropped"] += 1
+            self._lost(f"write failed on {self.device}: {e.strerror or e}")
+            return False
+        if n != len(frame):  # a partial frame is dropped by the controller's framing
+            self.counts["dropped"] += 1
+            return False
+        self.counts["bytes"] += n
+        self.counts["releases" if command.steer_byte is None else "frames"] += 1
+        return True
+
+    def close(self) -> None:
+        """Close the port (after the caller sent its releases)."""
+        self._closing = True
+        self._cancel_reconnect()
+        if self._serial is not None:
+            with contextlib.suppress(OSError, serial.SerialException):
+                self._serial.flush()  # the release frames out before the port closes
+        self._detach()
+        self._set_state(False, "closed")

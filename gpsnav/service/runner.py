@@ -23,7 +23,7 @@ from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.fix import Fix
 from gpsnav.link.gps import fix_from_gps_raw_int
 from gpsnav.link.mavlink import MavlinkLink, signing_key_from_arg
-from gpsnav.link.output import RcOverrideOutput, SteeringOutput
+from gpsnav.link.output import DutySerialOutput, RcOverrideOutput, SteeringOutput
 from gpsnav.service.clock import Clock, MonotonicClock
 from gpsnav.service.navigator import Navigator, Transition, Values
 from gpsnav.service.pacing import Pacing, RealTime
@@ -81,6 +81,9 @@ class Service:
         self.target: tuple[int, int] | None = None
         self.events: list[dict[str, Any]] = []
         self.nmea_counts: dict[str, int] = {}
+        """The GPS source's counts (NMEA reader or gpsd client)."""
+        self.output_counts: dict[str, int] = {}
+        self._duty_serial: DutySerialOutput | None = None
         self._tick_period_given_s = tick_period_s
         self._tick_period_s = tick_period_s or min(0.05, config.refresh_period_s / 2)
         # on the wall clock, the refresh follows the vehicle's clock rate (SITL --speedup)
@@ -112,6 +115,8 @@ class Service:
         returns the NMEA source it created, if any, to read instead of ``config.nmea``.
         """
         c = self.config
+        if c.output.startswith("duty-serial:"):
+            return await self._run_without_autopilot(on_listening)
         key = signing_key_from_arg(c.signing_key) if c.signing_key else None
         self.link = MavlinkLink(
             c.connect, on_message=self._on_message, on_state=self._on_link_state, baud=c.baud,
@@ -119,10 +124,7 @@ class Service:
             signing_key=key, require_signed=c.require_signed, tlog_path=c.tlog,
             clock=time.perf_counter,
         )  # fmt: skip
-        if c.telemetry_csv:
-            # open for the whole run; closed in _release_and_close
-            self._telemetry_file = Path(c.telemetry_csv).open("w", newline="", encoding="utf-8")  # noqa: SIM115
-            self._telemetry = TelemetryCsv(self._telemetry_file)
+        self._open_telemetry()
         self._install_signal_handlers()
         nmea = None
         try:
@@ -131,10 +133,7 @@ class Service:
             if created:
                 self.config = c = replace(c, nmea=created)
             # every input open before the vehicle is waited for: no first fix is missed
-            if c.nmea:
-                from gpsnav.link.sources import open_nmea_source
-
-                nmea = await open_nmea_source(c.nmea, self._on_nmea_fix, baud=c.nmea_baud)
+            nmea = await self._open_gps()
             log.info("waiting for a vehicle heartbeat on %s", c.connect)
             hb = await self.link.wait_heartbeat(c.heartbeat_timeout_s)
             self.target = self.target or (hb.system, hb.component)
@@ -146,16 +145,65 @@ class Service:
                 hb.autopilot,
             )
             await self._configure_vehicle()
-            ticker = asyncio.create_task(self._ticker())
-            try:
-                await self._stop.wait()
-            finally:
-                ticker.cancel()
-                with contextlib.suppress(asyncio.CancelledError):
-                    await ticker
+            await self._steer_until_stopped()
         finally:
             await self._release_and_close(nmea)
         return self.summary()
+
+    async def _run_without_autopilot(
+        self, on_listening: Callable[[], Awaitable[None]] | None
+    ) -> dict[str, Any]:
+        """The paper's own hardware: GPS from NMEA or gpsd, the duty byte over a serial line
+        to the servo controller (firmware/), no MAVLink. The controller detects the pilot's
+        takeover itself and falls back to neutral, then the pilot, when the frames stop; the
+        serial port stands for the link (link-lost when it is down)."""
+        self.config = c = self.config.with_output_defaults()
+        self.nav.set_outputs(c)
+        out = DutySerialOutput(c.output, on_state=self._on_link_state)
+        self._open_telemetry()
+        self._install_signal_handlers()
+        gps = None
+        try:
+            await out.start()
+            self.output = self._duty_serial = out
+            if on_listening is not None:
+                await on_listening()
+            gps = await self._open_gps()
+            self._configured = True
+            await self._steer_until_stopped()
+        finally:
+            await self._release_and_close(gps)
+            out.close()
+        return self.summary()
+
+    def _open_telemetry(self) -> None:
+        path = self.config.telemetry_csv
+        if path:
+            # open for the whole run; closed in _release_and_close
+            self._telemetry_file = Path(path).open("w", newline="", encoding="utf-8")  # noqa: SIM115
+            self._telemetry = TelemetryCsv(self._telemetry_file)
+
+    async def _open_gps(self) -> Any:
+        """The NMEA or gpsd source when the config names one (None: GPS_RAW_INT)."""
+        c = self.config
+        if c.nmea:
+            from gpsnav.link.sources import open_nmea_source
+
+            return await open_nmea_source(c.nmea, self._on_gps_fix, baud=c.nmea_baud)
+        if c.gps != "mavlink":
+            from gpsnav.link.gpsd import open_gpsd_source
+
+            return await open_gpsd_source(c.gps, self._on_gps_fix, on_state=self._on_gps_state)
+        return None
+
+    async def _steer_until_stopped(self) -> None:
+        ticker = asyncio.create_task(self._ticker())
+        try:
+            await self._stop.wait()
+        finally:
+            ticker.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await ticker
 
     def stop(self, reason: str) -> None:
         """Ask the run to end (releases the servo on the way out)."""
@@ -169,7 +217,7 @@ class Service:
         assert self.link is not None
         c = self.config
         requests = [self.link.request_message_interval(RC_CHANNELS_ID, c.rate_hz)]
-        if not c.nmea:
+        if not c.external_gps:
             requests.append(self.link.request_message_interval(GPS_RAW_INT_ID, GPS_REQUEST_RATE_HZ))
         how = await asyncio.gather(*requests)
         log.info("streams requested (%s)", ", ".join(how))
@@ -204,6 +252,8 @@ class Service:
 
     def _steer_block(self) -> str | None:
         """Why the vehicle's arming or mode keeps us from steering (None: it does not)."""
+        if self._duty_serial is not None:
+            return None  # no autopilot: nothing else decides whether we may steer
         vehicle = self.link.vehicle if self.link is not None else None
         if vehicle is None:
             return "no vehicle"
@@ -228,14 +278,17 @@ class Service:
             await asyncio.sleep(self._tick_period_s)
             if not self.pacing.timers_due():
                 continue  # the vehicle's messages drive the clock and the timers
-            self._send(self.nav.tick(self.clock.now()))
+            now = self.clock.now()
+            if self._navigating and self._duty_serial is not None and self._duty_serial.up:
+                self.nav.heard(now)  # the serial line to the controller is the link
+            self._send(self.nav.tick(now))
             if self.nav.done:
                 self.stop(self.nav.reason)
 
     async def _release_and_close(self, nmea: Any) -> None:
         """Hand every driven channel back (several times), then close everything."""
         link = self.link
-        if link is not None and self.output is not None and self._ever_sent:
+        if self.output is not None and self._ever_sent:
             values = self.nav.release_values()
             for i in range(self.config.release_repeats):
                 if i:
@@ -245,6 +298,8 @@ class Service:
         if nmea is not None:
             self.nmea_counts = dict(nmea.counts)
             nmea.close()
+        if self._duty_serial is not None:
+            self.output_counts = dict(self._duty_serial.counts)
         if link is not None:
             link.close()
         if self._telemetry_file is not None:
@@ -277,7 +332,7 @@ class Service:
             self.nav.heard(now)  # any message proves the link, as MAVProxy judges it
         kind = msg.get_type()
         out: Values | None
-        if kind == "GPS_RAW_INT" and not self.config.nmea:
+        if kind == "GPS_RAW_INT" and not self.config.external_gps:
             self._on_fix(fix_from_gps_raw_int(msg), now, arrival_s)
             return
         if kind == "HEARTBEAT":
@@ -300,7 +355,7 @@ class Service:
             out = self.nav.tick(now)
         self._send(out)
 
-    def _on_nmea_fix(self, fix: Fix, arrival_s: float) -> None:
+    def _on_gps_fix(self, fix: Fix, arrival_s: float) -> None:
         if self._stop.is_set():
             return
         self._on_fix(fix, self.clock.now(), arrival_s)
@@ -335,6 +390,12 @@ class Service:
         self.events.append(
             {"time_s": round(t.time_s, 3), "from": t.old, "to": t.new, "reason": t.reason}
         )
+
+    def _on_gps_state(self, up: bool, reason: str) -> None:
+        if up:
+            log.info("GPS up: %s", reason)
+        elif not self._stop.is_set():
+            log.warning("GPS down: %s", reason)
 
     def _on_link_state(self, up: bool, reason: str) -> None:
         if up:
@@ -398,7 +459,10 @@ class Service:
         out["stopped_because"] = self._stop_reason or self.nav.reason
         out["events"] = self.events
         if self.nmea_counts:
-            out["nmea_counts"] = self.nmea_counts
+            key = "nmea_counts" if self.config.nmea else "gpsd_counts"
+            out[key] = self.nmea_counts
+        if self.output_counts:
+            out["output_counts"] = self.output_counts
         if self.clock_ratio is not None and self.clock_ratio.ratio is not None:
             out["vehicle_clock_ratio"] = round(self.clock_ratio.ratio, 3)
         return out
