@@ -151,7 +151,7 @@ class Service:
         return self.summary()
 
     async def _run_without_autopilot(
-        self, on_listening: Callable[[], Awaitable[None]] | None
+        self, on_listening: Callable[[], Awaitable[str | None]] | None
     ) -> dict[str, Any]:
         """The paper's own hardware: GPS from NMEA or gpsd, the duty byte over a serial line
         to the servo controller (firmware/), no MAVLink. The controller detects the pilot's
@@ -166,8 +166,9 @@ class Service:
         try:
             await out.start()
             self.output = self._duty_serial = out
-            if on_listening is not None:
-                await on_listening()
+            created = await on_listening() if on_listening is not None else None
+            if created:
+                self.config = replace(self.config, nmea=created)
             gps = await self._open_gps()
             self._configured = True
             await self._steer_until_stopped()
