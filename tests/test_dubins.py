@@ -242,3 +242,33 @@ def test_mission_optimum_is_no_longer_than_greedy_and_no_shorter_than_legs() -> 
     straight = sum(dubins_length_m(0, 0, 0, 0, 150.0, None, R_M) for _ in range(4))
     assert straight <= optimum <= greedy + 1e-6
     assert optimum < greedy  # the zigzag's greedy chain is not the true optimum
+
+
+# -- the segments of the path ---------------------------------------------------------------
+
+_pose = st.tuples(st.floats(-300, 300), st.floats(-300, 300), st.floats(0, 360, exclude_max=True))
+
+
+@seed(12)
+@settings(max_examples=300, deadline=None)
+@given(_pose, _pose, st.booleans(), st.floats(5.0, 80.0))
+def test_dubins_path_segments_join_up_and_have_the_shortest_length(
+    a: tuple[float, float, float], b: tuple[float, float, float], free: bool, r: float
+) -> None:
+    from gpsnav.guidance.dubins import dubins_path, path_length_m
+    from gpsnav.guidance.geodesy import wrap180
+
+    goal_course = None if free else b[2]
+    assume(math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-3)
+    path = dubins_path((a[0], a[1]), a[2], (b[0], b[1]), goal_course, r)
+    length = dubins_length_m(a[0], a[1], a[2], b[0], b[1], goal_course, r)
+    assert path_length_m(path) == pytest.approx(length, abs=1e-6)
+    pos, course = (a[0], a[1]), a[2]
+    for s in path:  # each piece starts where and on the course the last one ended
+        assert math.hypot(s.start_e - pos[0], s.start_n - pos[1]) < 1e-6
+        assert abs(wrap180(s.course_deg - course)) < 1e-6
+        assert s.turn in (-1, 0, 1) and s.length_m > 0
+        pos, course = s.end, s.end_course_deg
+    assert math.hypot(pos[0] - b[0], pos[1] - b[1]) < 1e-6
+    if goal_course is not None:
+        assert abs(wrap180(course - goal_course)) < 1e-6

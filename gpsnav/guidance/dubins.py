@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from itertools import pairwise
+from typing import NamedTuple
 
 from gpsnav.guidance.geodesy import enu_offset_m, wrap360
 
@@ -287,3 +288,163 @@ def dubins_mission_optimum_m(
 def _check_radius(radius_m: float) -> None:
     if not (math.isfinite(radius_m) and radius_m > 0.0):
         raise ValueError(f"turn radius must be > 0 m, got {radius_m!r}")
+
+
+# -- the paths themselves: lines and arcs to follow ------------------------------------
+
+
+class Segment(NamedTuple):
+    """One piece of a planned path in a flat east/north frame (m, deg clockwise from north).
+
+    A line (``turn`` 0) starts at (start_e, start_n) on ``course_deg`` and runs ``length_m``.
+    An arc (``turn`` +1 right, −1 left) of ``radius_m`` about (centre_e, centre_n) starts on
+    ``course_deg`` and sweeps ``length_m / radius_m`` rad; its start point is
+    C − r · u(ψ + 90° · s).
+    """
+
+    turn: int
+    start_e: float
+    start_n: float
+    course_deg: float
+    length_m: float
+    radius_m: float = math.inf
+    centre_e: float = 0.0
+    centre_n: float = 0.0
+
+    @property
+    def end_course_deg(self) -> float:
+        """Course (deg) at the segment's end: ψ + s · sweep."""
+        if self.turn == 0:
+            return self.course_deg
+        return self.course_deg + self.turn * math.degrees(self.length_m / self.radius_m)
+
+    @property
+    def end(self) -> Vec:
+        """End point (m): the start plus L · u(ψ), or C − r · u(ψ_end + 90° · s) on an arc."""
+        if self.turn == 0:
+            ue, un = _u(self.course_deg)
+            return self.start_e + self.length_m * ue, self.start_n + self.length_m * un
+        oe, on = _u(self.end_course_deg + 90.0 * self.turn)
+        return self.centre_e - self.radius_m * oe, self.centre_n - self.radius_m * on
+
+
+def line_segment(start: Vec, course_deg: float, length_m: float) -> Segment:
+    """A straight piece from ``start`` (m) on ``course_deg`` for ``length_m``."""
+    return Segment(0, start[0], start[1], course_deg, length_m)
+
+
+def arc_segment(centre: Vec, turn: int, from_deg: float, sweep_rad: float, r: float) -> Segment:
+    """An arc about ``centre`` (m) turning ``turn`` from course ``from_deg`` by ``sweep_rad``."""
+    oe, on = _u(from_deg + 90.0 * turn)
+    start = (centre[0] - r * oe, centre[1] - r * on)
+    return Segment(turn, start[0], start[1], from_deg, r * sweep_rad, r, centre[0], centre[1])
+
+
+def _pieces(segments: Sequence[Segment]) -> list[Segment]:
+    return [s for s in segments if s.length_m > _EPS_M]
+
+
+def _csc_path(
+    p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, s1: int, s2: int, r: float
+) -> list[Segment] | None:
+    """The segments of the word (s1) S (s2) (see ``_csc`` for the geometry)."""
+    ca, cb = _centre(p0, c0_deg, s1, r), _centre(p1, c1_deg, s2, r)
+    dist_m = math.hypot(cb[0] - ca[0], cb[1] - ca[1])
+    if s1 == s2:
+        if dist_m < _EPS_M:
+            return _pieces([arc_segment(ca, s1, c0_deg, _sweep_rad(s1, c0_deg, c1_deg), r)])
+        psi_deg, straight_m = _bearing_deg(ca, cb), dist_m
+    else:
+        if dist_m < 2.0 * r:
+            return None
+        straight_m = math.sqrt(max(0.0, dist_m * dist_m - 4.0 * r * r))
+        psi_deg = _bearing_deg(ca, cb) - s2 * math.degrees(math.atan2(2.0 * r, straight_m))
+    first = arc_segment(ca, s1, c0_deg, _sweep_rad(s1, c0_deg, psi_deg), r)
+    last = arc_segment(cb, s2, psi_deg, _sweep_rad(s2, psi_deg, c1_deg), r)
+    t1 = (ca[0] - r * _u(psi_deg + 90.0 * s1)[0], ca[1] - r * _u(psi_deg + 90.0 * s1)[1])
+    return _pieces([first, line_segment(t1, psi_deg, straight_m), last])
+
+
+def _ccc_paths(
+    p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, s: int, r: float
+) -> list[list[Segment]]:
+    """The segments of both words s (−s) s (see ``_ccc``)."""
+    ca, cb = _centre(p0, c0_deg, s, r), _centre(p1, c1_deg, s, r)
+    dx, dy = cb[0] - ca[0], cb[1] - ca[1]
+    dist_m = math.hypot(dx, dy)
+    if dist_m > 4.0 * r or dist_m < _EPS_M:
+        return []
+    h = math.sqrt(max(0.0, 4.0 * r * r - dist_m * dist_m / 4.0))
+    mx, my = (ca[0] + cb[0]) / 2.0, (ca[1] + cb[1]) / 2.0
+    out = []
+    for side in (1.0, -1.0):
+        c3 = (mx + side * h * dy / dist_m, my - side * h * dx / dist_m)
+        psi_a = _bearing_deg(ca, ((ca[0] + c3[0]) / 2.0, (ca[1] + c3[1]) / 2.0)) + 90.0 * s
+        psi_b = _bearing_deg(cb, ((c3[0] + cb[0]) / 2.0, (c3[1] + cb[1]) / 2.0)) + 90.0 * s
+        out.append(_pieces([
+            arc_segment(ca, s, c0_deg, _sweep_rad(s, c0_deg, psi_a), r),
+            arc_segment(c3, -s, psi_a, _sweep_rad(-s, psi_a, psi_b), r),
+            arc_segment(cb, s, psi_b, _sweep_rad(s, psi_b, c1_deg), r),
+        ]))  # fmt: skip
+    return out
+
+
+def _free_paths(p0: Vec, c0_deg: float, goal: Vec, r: float) -> list[list[Segment]]:
+    """The segments of every CS and CC path to a point, any final course (as
+    ``_free_course_paths``)."""
+    out = []
+    for s in (1, -1):
+        c = _centre(p0, c0_deg, s, r)
+        dist_m = math.hypot(goal[0] - c[0], goal[1] - c[1])
+        if dist_m >= r:
+            straight_m = math.sqrt(max(0.0, dist_m * dist_m - r * r))
+            psi_deg = _bearing_deg(c, goal) + s * math.degrees(math.atan2(r, straight_m))
+            sweep = wrap360(s * (psi_deg - c0_deg))
+            arc_rad = 0.0 if sweep > 360.0 - _FULL_TURN_SLACK_DEG else math.radians(sweep)
+            arc = arc_segment(c, s, c0_deg, arc_rad, r)
+            out.append(_pieces([arc, line_segment(arc.end, psi_deg, straight_m)]))
+        if not r <= dist_m <= 3.0 * r:
+            continue
+        a = (4.0 * r * r - r * r + dist_m * dist_m) / (2.0 * dist_m)
+        h = math.sqrt(max(0.0, 4.0 * r * r - a * a))
+        ex, ey = (goal[0] - c[0]) / dist_m, (goal[1] - c[1]) / dist_m
+        for side in (1.0, -1.0):
+            c2 = (c[0] + a * ex + side * h * ey, c[1] + a * ey - side * h * ex)
+            m = ((c[0] + c2[0]) / 2.0, (c[1] + c2[1]) / 2.0)
+            psi_m = _bearing_deg(c, m) + 90.0 * s
+            psi_g = _bearing_deg(c2, goal) - 90.0 * s
+            out.append(_pieces([
+                arc_segment(c, s, c0_deg, _sweep_rad(s, c0_deg, psi_m), r),
+                arc_segment(c2, -s, psi_m, _sweep_rad(-s, psi_m, psi_g), r),
+            ]))  # fmt: skip
+    return out
+
+
+def path_length_m(path: Sequence[Segment]) -> float:
+    """Total length (m) of a path's segments."""
+    return sum(s.length_m for s in path)
+
+
+def dubins_path(
+    start: Vec, start_course_deg: float, goal: Vec, goal_course_deg: float | None, radius_m: float
+) -> list[Segment]:
+    """The segments of the shortest path of ``dubins_length_m`` (same frame, same words).
+
+    Empty when the goal is the start (and, with a course, the start course).
+    """
+    _check_radius(radius_m)
+    if goal_course_deg is None:
+        if math.hypot(goal[0] - start[0], goal[1] - start[1]) < _EPS_M:
+            return []
+        candidates = _free_paths(start, start_course_deg, goal, radius_m)
+    else:
+        candidates = [
+            p
+            for s1 in (1, -1)
+            for s2 in (1, -1)
+            if (p := _csc_path(start, start_course_deg, goal, goal_course_deg, s1, s2, radius_m))
+            is not None
+        ]
+        for s in (1, -1):
+            candidates += _ccc_paths(start, start_course_deg, goal, goal_course_deg, s, radius_m)
+    return min(candidates, key=path_length_m)
