@@ -36,7 +36,7 @@ from gpsnav.pwm.duty import DEFAULT_GAIN, DEFAULT_LIMIT, NEUTRAL_BYTE, duty_byte
 from gpsnav.tunable import check_ranges, tunable
 
 ReachArea = Literal["circle", "box"]
-ReachHow = Literal["area", "passed"]
+ReachHow = Literal["area", "passed", "cut"]
 StepStatus = Literal["steer", "dead-band", "slow", "no-course", "done"]
 GROUP = "guidance (the paper's law)"
 """--help section of the law's flags."""
@@ -101,13 +101,16 @@ class GuidanceParams:
 
 @dataclass(frozen=True)
 class Reached:
-    """A target reached: its index, how ("area" or "passed"), when (s) and where (deg)."""
+    """A target reached: its index, how ("area", "passed", or "cut" by the track law's
+    --cut-corners), when (s) and where (deg); a cut one also says by how much it was missed."""
 
     index: int
     how: ReachHow
     time_s: float
     lat_deg: float
     lon_deg: float
+    miss_m: float | None = None
+    """"cut": the distance (m) from the waypoint to the turn that cut it; else None."""
 
 
 class Step(NamedTuple):

@@ -1,0 +1,714 @@
+"""The track-following law: L1 lateral guidance on a planned path through every waypoint.
+
+A second law beside the paper's (gpsnav.guidance.law), with the same inputs (one GPS fix
+after another: position, course over ground, speed) and the same output (the rudder duty
+byte, 127 ± limit). Where the paper's law points at the waypoint, this one follows a path:
+
+1. Plan (when a waypoint becomes active). In a flat east/north frame (m) at the active
+   waypoint W_k: the leg line runs from the previous waypoint (or the start) to W_k on
+   course c_k. With r_p = (1 + radius_margin) · r (r = turn radius at the deflection
+   limit, measured online: gpsnav.guidance.turn_radius) the path is
+
+   - a leg of at least ``line_min_r`` · r_p: a Dubins path (gpsnav.guidance.dubins) from
+     the vehicle's pose onto the leg line, the line itself, and a Dubins path from the line
+     (``line_join_r`` · r_p before W_k) into W_k on the arrival course ψ_k;
+   - a shorter leg (points closer than the turn circle): one Dubins path from the pose into
+     W_k on ψ_k — a loop the vehicle can fly when W_k is inside its turn circle.
+
+   ψ_k minimises the length into W_k plus the length of the next leg's first piece (the
+   Dubins path onto the next leg line, or to the next waypoint); the last waypoint is
+   reached along its leg. With ``cut_corners`` (ArduPilot's behaviour) a corner between two
+   long legs is an arc of r_p tangent to both lines instead: the turn starts d = r_p ·
+   tan(|Δc| / 2) before W_k, which counts as reached there ("cut"), missed by
+   r_p · (1 / cos(Δc / 2) − 1).
+2. Position. The fix is filtered (first order, velocity-aided: p̂ += v Δt + (Δt / τ) ·
+   (p − p̂ − v Δt), τ = ``position_tau_s``) against the GPS noise, and led by ``lead_s``
+   (GPS latency + servo lag): p_c = p̂ + v · lead_s.
+3. Lateral guidance (Park, Deyst & How 2004; ArduPilot's AP_L1_Control). On the current
+   segment (line or arc) of the path: cross-track e (m, + = right of the path), path course
+   χ_p and curvature κ_p (1/m, + = right). With the ground speed V and course χ (so a
+   crosswind or current is crabbed into automatically), L1 = ζ · T · V / π (m),
+   Nu1 = asin(clamp(e / L1, ±sin 45°)) (the capture angle), Nu2 = χ − χ_p, and
+   η = −(Nu1 + Nu2) (+ = turn right; the ±180° guard of the paper keeps the turn side when
+   |η| > indecision_deg), the commanded curvature is
+
+       κ = 4 ζ² / L1 · sin(clamp(η, ±90°)) + κ_p   [1/m].
+
+4. Byte. κ is normalised by the vehicle's maximum curvature κ_max = 1 / r: x = κ · r ∈ (−∞,
+   ∞) → byte offset x · limit → duty = 127 − round(x · limit), clamped to 127 ± limit by
+   gpsnav.pwm.duty_byte (gain 1 step per step): the same byte and limits as the paper.
+5. Reached. A waypoint is reached ("area") when the path's end has been passed and the
+   vehicle came inside the reach area (radius R) on the way; if it did not, the path is
+   planned again from where the vehicle is (a loop back), at most ``max_misses`` times,
+   then it counts as "passed". A waypoint whose area the vehicle is already inside when it
+   becomes active (a duplicate) is reached at once.
+
+State (named, as AP_L1 names its own): the active index and its plan (segments, current
+segment, swept angle), ``_last_Nu`` (the last η, for the ±180° guard), the filtered
+position, and the turn-radius estimate. Pure: numbers in, numbers out.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from gpsnav.guidance.dubins import (
+    Segment,
+    dubins_length_m,
+    dubins_path,
+    dubins_path_free_course,
+    line_segment,
+    path_length_m,
+)
+from gpsnav.guidance.geodesy import (
+    EARTH_RADIUS_M,
+    bearing_deg,
+    distance_m,
+    enu_offset_m,
+    wrap180,
+    wrap360,
+)
+from gpsnav.guidance.law import GuidanceParams, Reached, ReachHow, Step, StepStatus
+from gpsnav.guidance.mission import Waypoint
+from gpsnav.guidance.reach import in_reach_box
+from gpsnav.guidance.turn_radius import TurnRadiusEstimate
+from gpsnav.pwm.duty import NEUTRAL_BYTE, duty_byte
+
+TURN_RADIUS_PRIOR_M: dict[int, float] = {10: 27.0, 1: 61.0, 11: 21.0}
+"""Prior turn radius (m) at the ±20 limit by MAV_TYPE (10 rover, 1 fixed wing, 11 boat):
+the bundled fake vehicle's (a small car, the paper's rudder-only plane, a survey boat)."""
+DEFAULT_TURN_RADIUS_M = 27.0
+"""Prior (m) until the vehicle's type is known, or for another type: the rover's."""
+
+_ARRIVAL_GRID_DEG = 5.0
+"""Arrival courses tried (deg apart) for ψ_k, then refined to 1° around the best."""
+_JOIN_STEP_R = 0.25
+"""Join points on the leg line tried (in r_p apart)."""
+_SAMPLE_M = 2.0
+"""Spacing (m) of the points of a plan kept for plots."""
+
+
+@dataclass(frozen=True)
+class TrackParams:
+    """The track law's own knobs, with units and defaults (reach, limit, min speed and the
+    ±180° threshold are the paper's, in GuidanceParams)."""
+
+    period_s: float | None = None
+    """L1 period T (s): the tracking loop's natural period (its frequency is 2π / T).
+    None = T = π · r / (ζ · V), the period whose L1 distance is the turn radius r."""
+    damping: float = 0.75
+    """L1 damping ratio ζ (ArduPilot NAVL1_DAMPING's default); 0.6 … 1.0."""
+    turn_radius_m: float | None = None
+    """Prior turn radius (m) at the deflection limit; None = by vehicle type
+    (TURN_RADIUS_PRIOR_M). The law measures it online from the vehicle's own turns."""
+    estimate_radius: bool = True
+    """Measure the turn radius online (gpsnav.guidance.turn_radius); False = keep the prior."""
+    radius_margin: float = 0.05
+    """Arcs are planned at (1 + margin) · r, so the law keeps authority to correct on them."""
+    cut_corners: bool = False
+    """Start each turn early and roll out on the next leg (the waypoint counts as "cut")."""
+    line_min_r: float = 6.0
+    """Legs of at least this many planning radii hold their leg line; shorter are one Dubins."""
+    line_join_r: float = 3.0
+    """A held line is left at most this many planning radii (and half the leg) before W_k."""
+    join_slack_r: float = 0.05
+    """Join the line at the first point whose path is within this (× r_p) of the shortest."""
+    capture_deg: float = 45.0
+    """Largest angle (deg) at which the track is approached from far away (Nu1's clamp)."""
+    position_tau_s: float = 4.0
+    """Time constant (s) of the velocity-aided position filter; 0 = raw fixes."""
+    lead_s: float = 0.2
+    """The position is led by this (s): GPS latency plus the servo's lag."""
+    max_misses: int = 2
+    """Replans of one waypoint before it counts as "passed"."""
+    replan_m: float = 1.5
+    """Further than this (m) from the path, it is planned again from where the vehicle is."""
+    max_replans: int = 3
+    """Such replans per waypoint (then the path is followed back as it is)."""
+    final_s: float = 0.0
+    """Every path into a waypoint ends with this much (s at the current speed) of straight,
+    where the law has authority both ways (on an arc at the margin it has little outwards)."""
+    dead_band_steps: float = 1.0
+    """|commanded byte offset| below this (byte steps) keeps the rudder neutral: GPS noise
+    left after the filter no longer flips the rudder on a straight (0.5 = rounding only)."""
+
+    def __post_init__(self) -> None:
+        if self.period_s is not None and not self.period_s > 0.0:
+            raise ValueError(f"L1 period must be > 0 s, got {self.period_s}")
+        if not 0.1 <= self.damping <= 2.0:
+            raise ValueError(f"L1 damping must be in 0.1 … 2, got {self.damping}")
+        if self.turn_radius_m is not None and not self.turn_radius_m > 0.0:
+            raise ValueError(f"turn radius must be > 0 m, got {self.turn_radius_m}")
+        if not 0.0 <= self.radius_margin <= 1.0:
+            raise ValueError(f"radius margin must be in 0 … 1, got {self.radius_margin}")
+        if not 0.0 < self.capture_deg <= 90.0:
+            raise ValueError(f"capture angle must be in (0, 90] deg, got {self.capture_deg}")
+        if self.position_tau_s < 0.0 or self.lead_s < 0.0 or self.max_misses < 0:
+            raise ValueError("position_tau_s, lead_s and max_misses must be >= 0")
+        if self.line_min_r <= 0.0 or self.line_join_r <= 0.0 or self.join_slack_r < 0.0:
+            raise ValueError("line_min_r, line_join_r must be > 0 and join_slack_r >= 0")
+
+
+@dataclass
+class _Plan:
+    """The path to the active waypoint in the frame at ``anchor`` (its lat, lon)."""
+
+    anchor: tuple[float, float]
+    segments: list[Segment]
+    cut_miss_m: float | None = None
+    """Set when the path ends where a cut corner's turn begins: the planned miss (m)."""
+    index: int = 0
+    swept_rad: float = 0.0
+    over: bool = False
+    closest_m: float = math.inf
+    """Closest approach (m) to the waypoint so far, between fixes too."""
+    last_en: tuple[float, float] | None = None
+    """The last filtered position (m) in this frame."""
+
+    progress_m: float = 0.0
+    """How far along the current segment (m)."""
+
+    def remaining_m(self) -> float:
+        """Length (m) of the path still ahead."""
+        ahead = sum(s.length_m for s in self.segments[self.index + 1 :])
+        if not self.segments:
+            return 0.0
+        return ahead + max(0.0, self.segments[self.index].length_m - self.progress_m)
+
+    def end_pose(self) -> tuple[float, float, float] | None:
+        """(lat_deg, lon_deg, course_deg) where the path ends, None for an empty path."""
+        if not self.segments:
+            return None
+        e, n = self.segments[-1].end
+        lat, lon = TrackLaw._shift(self.anchor[0], self.anchor[1], e, n)
+        return lat, lon, wrap360(self.segments[-1].end_course_deg)
+
+
+class TrackLaw:
+    """The track law over a list of waypoints; ``update`` once per fix (see module doc)."""
+
+    def __init__(
+        self,
+        waypoints: Sequence[Waypoint],
+        params: GuidanceParams | None = None,
+        track: TrackParams | None = None,
+        start: Waypoint | None = None,
+    ) -> None:
+        if not waypoints:
+            raise ValueError("no waypoints to steer to")
+        self.params = params or GuidanceParams()
+        self.track = track or TrackParams()
+        self.waypoints: tuple[Waypoint, ...] = tuple(waypoints)
+        self.index = 0
+        self.reached: list[Reached] = []
+        self.plans: list[list[tuple[float, float]]] = []
+        """Every path planned, as (lat_deg, lon_deg) points every ~2 m (for plots)."""
+        self._leg_start: tuple[float, float] | None = (
+            (start.lat_deg, start.lon_deg) if start is not None else None
+        )
+        self.xtrack_m: float | None = None
+        """Cross-track (m, + = right) from the planned path at the last steering fix."""
+        self._plan: _Plan | None = None
+        self._resume: tuple[float, float, float] | None = None  # next plan starts here
+        self._misses = 0
+        self._replans = 0
+        self._final_m = 0.0  # straight (m) into each waypoint of the plan being made
+        self._speed_mps = 0.0  # the last ground speed (m/s)
+        self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
+        self._last_Nu = 0.0  # noqa: N815 - AP_L1's name for the last η (rad), the ±180° guard
+        self._pos: tuple[float, float, float, float, float] | None = None
+        # filtered fix: (time_s, lat_deg, lon_deg, course_deg, speed_mps)
+        self._radius = self._estimator(self.track.turn_radius_m or DEFAULT_TURN_RADIUS_M)
+
+    # --- the interface the navigator uses (as GuidanceLaw's) -------------------------------
+
+    @property
+    def done(self) -> bool:
+        """True once every waypoint has been reached."""
+        return self.index >= len(self.waypoints)
+
+    @property
+    def leg_start(self) -> tuple[float, float] | None:
+        """Start of the active leg (lat_deg, lon_deg): previous waypoint, or the first fix."""
+        return self._leg_start
+
+    @property
+    def turn_radius_m(self) -> float:
+        """The turn radius (m) at the deflection limit the law uses now (prior or measured)."""
+        return self._radius.radius_m
+
+    def set_vehicle_type(self, mav_type: int) -> None:
+        """The vehicle's MAV_TYPE is known: its prior radius, unless one was configured."""
+        if self.track.turn_radius_m is None and self._radius.samples == 0:
+            self._radius = self._estimator(TURN_RADIUS_PRIOR_M.get(mav_type, self.turn_radius_m))
+
+    def update(
+        self,
+        lat_deg: float,
+        lon_deg: float,
+        course_deg: float | None,
+        speed_mps: float,
+        time_s: float,
+    ) -> Step:
+        """One fix (deg, deg, deg or None, m/s, s) → the step: target, L1 angle, duty byte."""
+        p, t = self.params, self.track
+        if self._leg_start is None:
+            self._leg_start = (lat_deg, lon_deg)
+        lat, lon = self._filter(lat_deg, lon_deg, course_deg, speed_mps, time_s)
+        steerable = course_deg is not None and speed_mps >= p.min_speed_mps
+        self._speed_mps = speed_mps
+        lead = lat, lon
+        lead_deg = course_deg
+        if course_deg is not None:  # on the arc the last byte commands, lead_s ahead
+            turn_deg = math.degrees(self._last_kappa * speed_mps * t.lead_s)
+            lead = self._offset(lat, lon, course_deg + 0.5 * turn_deg, speed_mps * t.lead_s)
+            lead_deg = course_deg + turn_deg
+        followed = self._follow(*lead) if self._plan is not None and steerable else None
+        reached = self._advance(lat, lon, time_s, lead)
+        if self.done:
+            self._last_kappa = 0.0
+            self._radius_update(time_s, course_deg, speed_mps, None)
+            return Step("done", None, None, None, None, 0.0, NEUTRAL_BYTE, reached)
+        wp = self.waypoints[self.index]
+        target = bearing_deg(lat, lon, wp.lat_deg, wp.lon_deg, p.bearing)
+        dist = distance_m(lat, lon, wp.lat_deg, wp.lon_deg)
+        if lead_deg is None or not steerable:
+            self._last_kappa = 0.0
+            self._radius_update(time_s, course_deg, speed_mps, None)
+            status: StepStatus = "no-course" if course_deg is None else "slow"
+            return Step(status, self.index, target, dist, None, 0.0, NEUTRAL_BYTE, reached)
+        if self._plan is None or followed is None:
+            if self._plan is None:
+                resume, self._resume = self._resume, None
+                pose = resume or (*lead, lead_deg)
+                self._plan = self._make_plan(*pose)
+                self._approach(self._plan, lat, lon, wp, lead)
+            followed = self._follow(*lead)
+        xt_m, path_deg, kappa_path = followed
+        if abs(xt_m) > t.replan_m and self._replans < t.max_replans and not self._plan.over:
+            # off the path: a new one from here, unless that is a loop the old one is not
+            self._replans += 1
+            old = self._plan
+            new = self._make_plan(*lead, lead_deg)
+            if path_length_m(new.segments) <= old.remaining_m() + 0.5 * self.turn_radius_m:
+                new.closest_m = old.closest_m
+                self._plan = new
+                xt_m, path_deg, kappa_path = self._follow(*lead)
+        self.xtrack_m = xt_m
+        eta = self._l1_angle(xt_m, lead_deg, path_deg, speed_mps)
+        kappa = self._l1_gain(speed_mps) * math.sin(max(-0.5 * math.pi, min(0.5 * math.pi, eta)))
+        x = (kappa + kappa_path) * self.turn_radius_m
+        steps = max(-1e3, min(1e3, x * p.limit))
+        duty = duty_byte(steps, 1.0, p.limit) if abs(steps) >= t.dead_band_steps else NEUTRAL_BYTE
+        self._last_kappa = (NEUTRAL_BYTE - duty) / (p.limit * self.turn_radius_m)
+        self._radius_update(time_s, course_deg, speed_mps, duty)
+        eta_deg = math.degrees(eta)
+        status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
+        return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
+
+    # --- L1 --------------------------------------------------------------------------------
+
+    def _l1_dist_m(self, speed_mps: float) -> float:
+        """L1 = ζ T V / π (m); with no period set, the turn radius."""
+        t = self.track
+        if t.period_s is None:
+            return self.turn_radius_m
+        return max(1.0, t.damping * t.period_s * speed_mps / math.pi)
+
+    def _l1_gain(self, speed_mps: float) -> float:
+        """4 ζ² / L1 (1/m): the curvature commanded per unit sin(η)."""
+        return 4.0 * self.track.damping**2 / self._l1_dist_m(speed_mps)
+
+    def _l1_angle(self, xt_m: float, course_deg: float, path_deg: float, speed_mps: float) -> float:
+        """η (rad, + = turn right) from the cross-track and the course error, guarded."""
+        s1 = max(-1.0, min(1.0, xt_m / self._l1_dist_m(speed_mps)))
+        cap = math.sin(math.radians(self.track.capture_deg))
+        nu1 = math.asin(max(-cap, min(cap, s1)))
+        nu2 = math.radians(wrap180(course_deg - path_deg))
+        eta = math.radians(wrap180(-math.degrees(nu1 + nu2)))
+        eta = self._prevent_indecision(eta)
+        self._last_Nu = eta
+        return eta
+
+    def _prevent_indecision(self, eta: float) -> float:
+        """The paper's ±180° guard (AP_L1's _prevent_indecision): with the path almost
+        behind, a flip of the turn side is refused; the angle then reads > 180° that way."""
+        limit = math.radians(self.params.indecision_deg)
+        if abs(eta) > limit and eta * self._last_Nu < 0.0:
+            return eta + 2.0 * math.pi if eta < 0.0 else eta - 2.0 * math.pi
+        return eta
+
+    # --- position --------------------------------------------------------------------------
+
+    def _filter(
+        self, lat: float, lon: float, course_deg: float | None, speed_mps: float, time_s: float
+    ) -> tuple[float, float]:
+        """Velocity-aided first-order filter of the fix (see module doc, 2)."""
+        tau = self.track.position_tau_s
+        last = self._pos
+        self._pos = None if course_deg is None else (time_s, lat, lon, course_deg, speed_mps)
+        if last is None or tau <= 0.0 or course_deg is None:
+            return lat, lon
+        dt = time_s - last[0]
+        if not 0.0 < dt <= 1.0:
+            return lat, lon
+        # predicted with the mean of the two velocities (a turn's chord, not its tangent)
+        mean_deg = last[3] + 0.5 * wrap180(course_deg - last[3])
+        ds = 0.5 * (speed_mps + last[4]) * dt
+        pred_lat, pred_lon = self._offset(last[1], last[2], mean_deg, ds)
+        de, dn = enu_offset_m(pred_lat, pred_lon, lat, lon)
+        a = min(1.0, dt / tau)
+        flat, flon = self._shift(pred_lat, pred_lon, a * de, a * dn)
+        self._pos = (time_s, flat, flon, course_deg, speed_mps)
+        return flat, flon
+
+    @staticmethod
+    def _shift(lat: float, lon: float, de_m: float, dn_m: float) -> tuple[float, float]:
+        """The point (deg) de_m east and dn_m north: the inverse of ``enu_offset_m``."""
+        new_lat = lat + math.degrees(dn_m / EARTH_RADIUS_M)
+        new_lon = lon + math.degrees(de_m / (EARTH_RADIUS_M * math.cos(math.radians(lat))))
+        return new_lat, wrap180(new_lon)
+
+    @classmethod
+    def _offset(
+        cls, lat: float, lon: float, course_deg: float, dist_m: float
+    ) -> tuple[float, float]:
+        """The point (deg) dist_m along course_deg (flat, over a few metres)."""
+        c = math.radians(course_deg)
+        return cls._shift(lat, lon, dist_m * math.sin(c), dist_m * math.cos(c))
+
+    # --- turn radius ---------------------------------------------------------------------------
+
+    def _estimator(self, prior_m: float) -> TurnRadiusEstimate:
+        return TurnRadiusEstimate(prior_m, self.params.limit)
+
+    def _radius_update(
+        self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None
+    ) -> None:
+        if self.track.estimate_radius:
+            self._radius.update(time_s, course_deg, speed_mps, duty)
+
+    # --- reaching --------------------------------------------------------------------------
+
+    def _inside(self, lat: float, lon: float, wp: Waypoint) -> bool:
+        p = self.params
+        if p.reach_area == "box":
+            return in_reach_box(lat, lon, wp.lat_deg, wp.lon_deg, p.reach_radius_m)
+        return distance_m(lat, lon, wp.lat_deg, wp.lon_deg) < p.reach_radius_m
+
+    def _approach(
+        self, plan: _Plan, lat: float, lon: float, wp: Waypoint, lead: tuple[float, float]
+    ) -> bool:
+        """Track the closest approach to the waypoint (the plan's origin), between fixes too
+        (a plane at 15 m/s moves 3 m a fix) and on to the led point (the path's end is
+        judged there); True once it came inside the reach area."""
+        en = enu_offset_m(plan.anchor[0], plan.anchor[1], lat, lon)
+        ahead = enu_offset_m(plan.anchor[0], plan.anchor[1], *lead)
+        if self.params.reach_area == "box":
+            if self._inside(lat, lon, wp) or self._inside(*lead, wp):
+                plan.closest_m = 0.0
+        else:
+            a = plan.last_en or en
+            near = min(_dist_to_chord_m(a, en), _dist_to_chord_m(en, ahead))
+            plan.closest_m = min(plan.closest_m, near)
+        plan.last_en = en
+        return plan.closest_m < self.params.reach_radius_m
+
+    def _advance(
+        self, lat: float, lon: float, time_s: float, lead: tuple[float, float]
+    ) -> tuple[Reached, ...]:
+        """Mark every waypoint this fix reaches (see module doc, 5)."""
+        out: tuple[Reached, ...] = ()
+        while not self.done:
+            wp = self.waypoints[self.index]
+            plan = self._plan
+            how: ReachHow
+            miss: float | None = None
+            if plan is None:
+                if not self._inside(lat, lon, wp):
+                    break
+                how = "area"  # inside at activation: a duplicate, or the start
+            elif not plan.over:
+                self._approach(plan, lat, lon, wp, lead)
+                break
+            elif plan.cut_miss_m is not None:
+                how, miss = "cut", plan.cut_miss_m
+            elif self._approach(plan, lat, lon, wp, lead):
+                how = "area"
+            elif self._misses < self.track.max_misses:
+                self._misses += 1
+                self._plan = None  # loop back: planned again from here
+                break
+            else:
+                how = "passed"
+            r = Reached(self.index, how, time_s, lat, lon, miss)
+            out += (r,)
+            self.reached.append(r)
+            self._leg_start = (wp.lat_deg, wp.lon_deg)
+            # flown through (or cut): the next path goes on from where this one ended
+            self._resume = plan.end_pose() if plan is not None and how != "passed" else None
+            self._plan = None
+            self._misses = self._replans = 0
+            self.index += 1
+        return out
+
+    # --- following the plan ----------------------------------------------------------------
+
+    def _follow(self, lat: float, lon: float) -> tuple[float, float, float]:
+        """Project onto the plan: (cross-track m + = right, path course deg, curvature 1/m).
+
+        Moves to the next segment once past the end of this one; past the end of the last,
+        the plan is over (its line, or its arc's tangent line, still steers)."""
+        plan = self._plan
+        assert plan is not None
+        e, n = enu_offset_m(plan.anchor[0], plan.anchor[1], lat, lon)
+        if not plan.segments:
+            plan.over = True
+            return 0.0, 0.0, 0.0
+        while True:
+            seg = plan.segments[plan.index]
+            xt, course, kappa, progress = self._project(seg, plan, e, n)
+            plan.progress_m = progress
+            if progress < seg.length_m:
+                return xt, course, kappa
+            if plan.index + 1 < len(plan.segments):
+                plan.index += 1
+                plan.swept_rad = 0.0
+                continue
+            plan.over = True
+            if seg.turn != 0:  # past the end of an arc: its tangent line steers
+                end = seg.end
+                return self._project(line_segment(end, seg.end_course_deg, 0.0), plan, e, n)[:3]
+            return xt, course, kappa
+
+    @staticmethod
+    def _project(
+        seg: Segment, plan: _Plan, e: float, n: float
+    ) -> tuple[float, float, float, float]:
+        """(cross-track m, course deg, curvature 1/m, progress m) of (e, n) on a segment."""
+        if seg.turn == 0:
+            c = math.radians(seg.course_deg)
+            de, dn = e - seg.start_e, n - seg.start_n
+            along = de * math.sin(c) + dn * math.cos(c)
+            xt = de * math.cos(c) - dn * math.sin(c)  # · u(ψ + 90°): + = right
+            return xt, seg.course_deg, 0.0, along
+        ve, vn = e - seg.centre_e, n - seg.centre_n
+        dist = math.hypot(ve, vn)
+        course = math.degrees(math.atan2(ve, vn)) + 90.0 * seg.turn
+        raw_deg = seg.turn * (course - seg.course_deg) - math.degrees(plan.swept_rad)
+        plan.swept_rad += math.radians(wrap180(raw_deg))
+        xt = seg.turn * (seg.radius_m - dist)
+        return xt, course, seg.turn / seg.radius_m, plan.swept_rad * seg.radius_m
+
+    # --- planning --------------------------------------------------------------------------
+
+    def _make_plan(self, lat: float, lon: float, course_deg: float) -> _Plan:
+        """The path from this pose to the active waypoint (see module doc, 1)."""
+        t = self.track
+        self._final_m = t.final_s * max(self._speed_mps, self.params.min_speed_mps)
+        k = self.index
+        wp = self.waypoints[k]
+        anchor = (wp.lat_deg, wp.lon_deg)
+
+        def en(point: tuple[float, float]) -> tuple[float, float]:
+            return enu_offset_m(anchor[0], anchor[1], point[0], point[1])
+
+        r_p = (1.0 + t.radius_margin) * self.turn_radius_m
+        p0 = en((lat, lon))
+        assert self._leg_start is not None
+        prev = en(self._leg_start)
+        leg_m = math.hypot(prev[0], prev[1])
+        c_k = _course(prev, (0.0, 0.0)) if leg_m > 0.0 else course_deg
+        hold = leg_m >= t.line_min_r * r_p
+        a_k = min(t.line_join_r * r_p, leg_m / 2.0)
+        nxt = None
+        if k + 1 < len(self.waypoints):
+            nxt = en((self.waypoints[k + 1].lat_deg, self.waypoints[k + 1].lon_deg))
+        cut_miss: float | None = None
+        leave_m = 0.0  # distance before W_k where the held line ends
+        psi: float | None = None
+        if nxt is not None:
+            next_m = math.hypot(*nxt)
+            c_next = _course((0.0, 0.0), nxt) if next_m > 0.0 else c_k
+            hold_next = next_m >= t.line_min_r * r_p
+            turn = wrap180(c_next - c_k)
+            d_cut = r_p * math.tan(math.radians(abs(turn)) / 2.0) if abs(turn) < 179.0 else math.inf
+            fits = d_cut <= min(leg_m - a_k, next_m / 2.0)
+            if t.cut_corners and hold and hold_next and fits and d_cut > self.params.reach_radius_m:
+                leave_m = d_cut
+                cut_miss = r_p * (1.0 / math.cos(math.radians(turn) / 2.0) - 1.0)
+            if cut_miss is None:
+                psi, leave_m = self._corner(p0, course_deg, hold, c_k, a_k, nxt, c_next, r_p)
+                leave_m = leave_m if hold else 0.0
+        segments: list[Segment] = []
+        if hold:
+            segments = self._line_plan(p0, course_deg, prev, c_k, leg_m, leave_m, psi, r_p)
+        if not segments:  # a short leg, or too far along it: one Dubins path through W_k
+            if psi is None:
+                segments = dubins_path(p0, course_deg, (0.0, 0.0), None, r_p)
+            else:
+                segments = _into(p0, course_deg, psi, r_p, self._final_m)
+            cut_miss = None
+        plan = _Plan(anchor, segments, cut_miss)
+        self.plans.append(self._sampled(plan))
+        return plan
+
+    def _corner(
+        self,
+        p0: tuple[float, float],
+        course_deg: float,
+        hold: bool,
+        c_k: float,
+        a_max: float,
+        nxt: tuple[float, float],
+        c_next: float,
+        r_p: float,
+    ) -> tuple[float, float]:
+        """Arrival course ψ_k (deg) and where the held line is left (m before W_k).
+
+        Minimises (into W_k) + (the next leg's first piece), each less the line it replaces:
+        into W_k from the held line left a before it (a on a grid up to ``a_max``), or from
+        the pose when the line is not held; then onto the next line b after W_k when that is
+        held, or to the next waypoint. a is the shortest within ``join_slack_r`` of the best.
+        """
+        t = self.track
+        next_m = math.hypot(*nxt)
+        hold_next = next_m >= t.line_min_r * r_p
+        step = _JOIN_STEP_R * 2.0 * r_p
+        a_grid = [min(a_max, step * (i + 1)) for i in range(max(1, math.ceil(a_max / step)))]
+        b_max = min(t.line_join_r * r_p, next_m / 2.0) if hold_next else 0.0
+        b_grid = [min(b_max, step * (i + 1)) for i in range(max(1, math.ceil(b_max / step)))]
+        ue, un = _u(c_k)
+        ve, vn = _u(c_next)
+
+        def into(psi_deg: float, a: float) -> float:
+            if not hold:
+                return _into_m(p0, course_deg, psi_deg, r_p, self._final_m)
+            return _into_m((-a * ue, -a * un), c_k, psi_deg, r_p, self._final_m) - a
+
+        def out(psi_deg: float) -> float:
+            if not hold_next:
+                return dubins_path_free_course(0.0, 0.0, psi_deg, *nxt, r_p)[0]
+            return min(
+                dubins_length_m(0.0, 0.0, psi_deg, b * ve, b * vn, c_next, r_p) - b for b in b_grid
+            )
+
+        def cost(psi_deg: float) -> float:
+            return min(into(psi_deg, a) for a in a_grid) + out(psi_deg)
+
+        psi = _argmin_course(cost)
+        extras = [into(psi, a) for a in a_grid]
+        best = min(extras)
+        a = next(a for a, x in zip(a_grid, extras, strict=True) if x <= best + t.join_slack_r * r_p)
+        return psi, a
+
+    def _line_plan(
+        self,
+        p0: tuple[float, float],
+        course_deg: float,
+        prev: tuple[float, float],
+        c_k: float,
+        leg_m: float,
+        leave_m: float,
+        psi: float | None,
+        r_p: float,
+    ) -> list[Segment]:
+        """Onto the leg line, along it, and off it ``leave_m`` before W_k into ψ (None: along
+        the line to W_k). Empty when the vehicle is too far along the leg for that."""
+        ue, un = _u(c_k)
+        s0 = (p0[0] - prev[0]) * ue + (p0[1] - prev[1]) * un  # vehicle's position along
+        s_max = leg_m - leave_m
+        s_lo = max(s0, 0.0) + _JOIN_STEP_R * r_p
+        if s_lo > s_max:
+            return []
+
+        def at(s: float) -> tuple[float, float]:
+            return prev[0] + s * ue, prev[1] + s * un
+
+        steps = max(1, math.ceil((s_max - s_lo) / (_JOIN_STEP_R * r_p)))
+        cands = [s_lo + (s_max - s_lo) * i / steps for i in range(steps + 1)]
+        for turn in (1, -1):  # one arc from the pose tangent to the line (a cut corner's)
+            ce, cn = (
+                p0[0] + r_p * _u(course_deg + 90 * turn)[0],
+                p0[1] + r_p * _u(course_deg + 90 * turn)[1],
+            )
+            off = (ce - prev[0]) * un - (cn - prev[1]) * ue  # centre right of the line (m)
+            s_t = (ce - prev[0]) * ue + (cn - prev[1]) * un
+            if abs(abs(off) - r_p) < 0.02 * r_p and s_lo - _JOIN_STEP_R * r_p <= s_t <= s_max:
+                cands = sorted({*cands, max(s_t, 0.0)})
+        extra = [dubins_length_m(*p0, course_deg, *at(s), c_k, r_p) - (s - s0) for s in cands]
+        best = min(extra)
+        slack_m = self.track.join_slack_r * r_p
+        s_join = next(s for s, x in zip(cands, extra, strict=True) if x <= best + slack_m)
+        segments = dubins_path(p0, course_deg, at(s_join), c_k, r_p)
+        if s_max - s_join > 1e-6:
+            segments.append(line_segment(at(s_join), c_k, s_max - s_join))
+        if psi is not None:
+            segments += _into(at(s_max), c_k, psi, r_p, self._final_m)
+        return segments
+
+    def _sampled(self, plan: _Plan) -> list[tuple[float, float]]:
+        """The plan as (lat, lon) points every ~_SAMPLE_M."""
+        out = []
+        for seg in plan.segments:
+            n = max(1, math.ceil(seg.length_m / _SAMPLE_M))
+            for i in range(n + 1):
+                e, nn = _point_on(seg, seg.length_m * i / n)
+                out.append(self._shift(plan.anchor[0], plan.anchor[1], e, nn))
+        return out
+
+
+def _into(
+    start: tuple[float, float], course_deg: float, psi_deg: float, r_p: float, final_m: float
+) -> list[Segment]:
+    """A Dubins path from a pose to the origin arriving on ψ, its last ``final_m`` straight."""
+    ue, un = _u(psi_deg)
+    pre = (-final_m * ue, -final_m * un)
+    return [*dubins_path(start, course_deg, pre, psi_deg, r_p), line_segment(pre, psi_deg, final_m)]
+
+
+def _into_m(
+    start: tuple[float, float], course_deg: float, psi_deg: float, r_p: float, final_m: float
+) -> float:
+    """Length (m) of ``_into``."""
+    ue, un = _u(psi_deg)
+    return dubins_length_m(*start, course_deg, -final_m * ue, -final_m * un, psi_deg, r_p) + final_m
+
+
+def _dist_to_chord_m(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Distance (m) from the origin to the segment a–b (m)."""
+    de, dn = b[0] - a[0], b[1] - a[1]
+    span = de * de + dn * dn
+    f = 0.0 if span == 0.0 else max(0.0, min(1.0, -(a[0] * de + a[1] * dn) / span))
+    return math.hypot(a[0] + f * de, a[1] + f * dn)
+
+
+def _u(course_deg: float) -> tuple[float, float]:
+    c = math.radians(course_deg)
+    return math.sin(c), math.cos(c)
+
+
+def _course(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Course (deg, [0, 360)) of a → b in the flat frame."""
+    return wrap360(math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])))
+
+
+def _point_on(seg: Segment, s_m: float) -> tuple[float, float]:
+    """The point (m) s_m along a segment."""
+    if seg.turn == 0:
+        ue, un = _u(seg.course_deg)
+        return seg.start_e + s_m * ue, seg.start_n + s_m * un
+    course = seg.course_deg + seg.turn * math.degrees(s_m / seg.radius_m)
+    oe, on = _u(course + 90.0 * seg.turn)
+    return seg.centre_e - seg.radius_m * oe, seg.centre_n - seg.radius_m * on
+
+
+def _argmin_course(cost: object) -> float:
+    """The course (deg) of least cost: a 5° grid, then 1° around the best."""
+    assert callable(cost)
+    grid = [i * _ARRIVAL_GRID_DEG for i in range(round(360.0 / _ARRIVAL_GRID_DEG))]
+    best = min(grid, key=cost)
+    fine = [best + d for d in range(-4, 5)]
+    return wrap360(min(fine, key=cost))

@@ -1,0 +1,112 @@
+"""Online estimate of the vehicle's turn radius at the deflection limit, from its own turns.
+
+The track law needs the vehicle's maximum curvature κ_max = 1 / r (r = turn radius at the
+deflection limit) to turn a curvature into a byte, and r to plan flyable paths. The user
+gives a prior (per vehicle type); this measures it.
+
+Model: the path curvature is proportional to the byte offset x = 127 − duty (byte steps,
++ = right): κ = b · x [1/m], so r = 1 / (b · limit). That holds for a coordinated turn
+(ω = d · ω_max, κ = ω / v) and, to 0.3 % at gpsnav's ±20 limit, for a bicycle
+(κ = tan(d · δ_max) / L). Between two fixes the vehicle turns Δψ (rad, from the GPS
+courses) over Δs = v̄ · Δt (m); when the commands that flew that interval were steady
+(the last ``steady_fixes`` commands within one step of each other, |x̄| ≥ min_fraction ·
+limit) the interval is a sample: b ≈ sign(x̄) · Δψ / (Δs · x̄). The samples are pooled as
+a ratio of sums with the prior as pseudo-data worth ``prior_weight_deg`` of turning:
+
+    b̂ = (A0 + Σ sign(x̄ᵢ) Δψᵢ) / (A0 / b0 + Σ Δsᵢ · |x̄ᵢ|),   A0 = prior weight (rad),
+
+so the estimate starts at the prior and is dominated by the vehicle after a turn or two;
+it is used once ``min_turned_deg`` of turning has been measured (before, the prior).
+GPS course noise averages out in Σ Δψ (no sample is selected by its Δψ).
+
+Pure: numbers in, numbers out. State: the last fix, the last commands, the two sums.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+from gpsnav.guidance.geodesy import wrap180
+from gpsnav.pwm.duty import NEUTRAL_BYTE
+
+
+class TurnRadiusEstimate:
+    """Turn radius (m) at the deflection limit, from (course, speed, byte sent) per fix."""
+
+    def __init__(
+        self,
+        prior_m: float,
+        limit: int,
+        *,
+        prior_weight_deg: float = 10.0,
+        min_fraction: float = 0.5,
+        min_speed_mps: float = 1.5,
+        steady_fixes: int = 3,
+        max_gap_s: float = 1.0,
+        min_turned_deg: float = 45.0,
+    ) -> None:
+        if not (math.isfinite(prior_m) and prior_m > 0.0) or limit <= 0:
+            raise ValueError(f"prior radius must be > 0 m and limit > 0, got {prior_m}, {limit}")
+        self.limit = limit
+        self.prior_m = prior_m
+        self.min_fraction = min_fraction
+        self.min_speed_mps = min_speed_mps
+        self.max_gap_s = max_gap_s
+        self.min_turned_deg = min_turned_deg
+        a0 = math.radians(prior_weight_deg)
+        b0 = 1.0 / (prior_m * limit)  # curvature per byte step (1/m)
+        self._angle_rad = a0  # Σ sign(x) Δψ, with the prior's pseudo-angle
+        self._dist_steps = a0 / b0  # Σ Δs · |x| (m · steps), with the prior's
+        self._last: tuple[float, float, float] | None = None  # (time_s, course_deg, speed)
+        self._commands: deque[int] = deque(maxlen=steady_fixes)  # offsets sent, oldest first
+        self.samples = 0
+        """Intervals used so far."""
+        self.turned_deg = 0.0
+        """Turning (deg) measured in those intervals, the way the rudder turned (GPS course
+        noise cancels in the sum)."""
+
+    @property
+    def radius_m(self) -> float:
+        """Current estimate (m) of the turn radius at the deflection limit."""
+        return (
+            self._dist_steps / (self._angle_rad * self.limit)
+            if self._angle_rad > 0
+            else (self.prior_m)
+        )
+
+    def update(
+        self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None
+    ) -> None:
+        """One fix (s, deg or None, m/s) and the byte sent in answer to it (None: not steering).
+
+        The interval from the previous fix to this one is a sample if the commands before
+        it were steady, large enough and sent while moving fast enough for a clean course.
+        """
+        last, self._last = self._last, None
+        if course_deg is None or speed_mps < self.min_speed_mps:
+            self._commands.clear()
+            return
+        self._last = (time_s, course_deg, speed_mps)
+        if last is not None and 0.0 < time_s - last[0] <= self.max_gap_s:
+            self._sample(last, time_s, course_deg, speed_mps)
+        if duty is None:
+            self._commands.clear()
+        else:
+            self._commands.append(NEUTRAL_BYTE - duty)
+
+    def _sample(
+        self, last: tuple[float, float, float], time_s: float, course_deg: float, speed_mps: float
+    ) -> None:
+        cmds = self._commands
+        if len(cmds) < (cmds.maxlen or 1) or max(cmds) - min(cmds) > 1:
+            return
+        x = sum(cmds) / len(cmds)
+        if abs(x) < self.min_fraction * self.limit:
+            return
+        dpsi_rad = math.radians(wrap180(course_deg - last[1]))
+        ds_m = 0.5 * (speed_mps + last[2]) * (time_s - last[0])
+        self._angle_rad += dpsi_rad if x > 0 else -dpsi_rad
+        self._dist_steps += ds_m * abs(x)
+        self.samples += 1
+        self.turned_deg += math.degrees(dpsi_rad if x > 0 else -dpsi_rad)

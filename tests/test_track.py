@@ -1,0 +1,287 @@
+"""The track law: closed cases through the fake vehicle's model, the L1 signs, the ±180° guard,
+cut corners, and the online turn-radius estimate against the model's geometry."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from itertools import pairwise
+
+import pytest
+
+from fake_vehicle.model import PROFILES, VehicleModel, Wind
+from gpsnav.guidance import GuidanceParams, Waypoint, destination, distance_m
+from gpsnav.guidance.dubins import dubins_length_m, dubins_mission_optimum_m
+from gpsnav.guidance.geodesy import enu_offset_m
+from gpsnav.guidance.reach import cross_track_m
+from gpsnav.guidance.track import TrackLaw, TrackParams
+from gpsnav.guidance.turn_radius import TurnRadiusEstimate
+from gpsnav.pwm import NEUTRAL_BYTE, ServoChannel
+
+HOME = (15.5, 32.53)
+SERVO = ServoChannel()
+
+
+def true_radius_m(profile: str, limit: int = 20) -> float:
+    """The model's turn radius (m) at byte 127 − limit, from its own equations (eq. 3):
+    bicycle r = L / tan(d δ_max), coordinated turn r = v / (d ω_max)."""
+    d = SERVO.us_to_deflection(SERVO.byte_to_us(NEUTRAL_BYTE - limit))
+    p = PROFILES[profile]
+    if p.wheelbase_m is not None and p.max_steer_deg is not None:
+        return p.wheelbase_m / math.tan(math.radians(d * p.max_steer_deg))
+    assert p.max_yaw_rate_dps is not None
+    return p.cruise_speed_mps / math.radians(d * p.max_yaw_rate_dps)
+
+
+def chain(start: tuple[float, float], legs: list[tuple[float, float]]) -> list[Waypoint]:
+    """Waypoints from ``start`` by (course_deg, dist_m) legs."""
+    out, point = [], start
+    for course, dist in legs:
+        point = destination(*point, course, dist)
+        out.append(Waypoint(*point))
+    return out
+
+
+@dataclass
+class Flight:
+    law: TrackLaw
+    track: list[tuple[float, float]] = field(default_factory=list)
+    """True positions, one per fix."""
+    index: list[int] = field(default_factory=list)
+    """Active waypoint at each fix."""
+    duties: list[int] = field(default_factory=list)
+    time_s: float = 0.0
+
+    @property
+    def path_m(self) -> float:
+        return sum(distance_m(*a, *b) for a, b in pairwise(self.track))
+
+    def closest_m(self, wp: Waypoint) -> float:
+        return min(distance_m(wp.lat_deg, wp.lon_deg, *p) for p in self.track)
+
+
+def fly(
+    waypoints: list[Waypoint],
+    profile: str = "rover",
+    start: tuple[float, float] = HOME,
+    heading_deg: float = 0.0,
+    track: TrackParams | None = None,
+    wind: Wind | None = None,
+    seed: int = 1,
+    time_limit_s: float = 400.0,
+    leg_start: tuple[float, float] | None = None,
+) -> Flight:
+    """The law in a closed loop with fake_vehicle.model at 5 Hz fixes, cruise throttle; the
+    first leg starts at ``leg_start`` (default: where the vehicle starts)."""
+    prof = PROFILES[profile]
+    model = VehicleModel(prof, *start, heading_deg=heading_deg, seed=seed, wind=wind or Wind())
+    law = TrackLaw(waypoints, GuidanceParams(), track, start=Waypoint(*(leg_start or start)))
+    law.set_vehicle_type(prof.mav_type)
+    throttle_us = model.throttle_us_for_speed(prof.cruise_speed_mps)
+    steer_us = SERVO.trim_us
+    flight = Flight(law)
+    t = 0.0
+    while t < time_limit_s and not law.done:
+        for _ in range(10):
+            model.advance(0.02, steer_us, throttle_us)
+        t += 0.2
+        fix = model.gps_fix()
+        step = law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, t)
+        duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
+        steer_us = SERVO.byte_to_us(duty)
+        state = model.state
+        flight.track.append((state.lat_deg, state.lon_deg))
+        flight.index.append(law.index)
+        flight.duties.append(duty)
+    flight.time_s = t
+    return flight
+
+
+# -- closed cases ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("profile", ["rover", "plane", "boat"])
+def test_straight_line_cross_track_converges_and_stays(profile: str) -> None:
+    # the vehicle starts 20 m right of the leg line, heading along it
+    leg_from = HOME
+    leg_to = destination(*HOME, 0.0, 1500.0)
+    start = destination(*HOME, 90.0, 20.0)
+    flight = fly([Waypoint(*leg_to)], profile, start=start, time_limit_s=1000.0, leg_start=HOME)
+    assert flight.law.done
+    assert [r.how for r in flight.law.reached] == ["area"]
+    xt = [cross_track_m(*leg_from, *leg_to, *p) for p in flight.track]
+    r = true_radius_m(profile)
+    # converged within 8 turn radii of travel and held within 1.5 m to the end
+    settled = [x for x, p in zip(xt, flight.track, strict=True) if distance_m(*start, *p) > 8.0 * r]
+    assert settled and max(abs(x) for x in settled) < 1.5
+    rms = math.sqrt(sum(x * x for x in settled) / len(settled))
+    assert rms < 1.0
+
+
+def test_a_waypoint_behind_is_reached_on_the_shortest_turn() -> None:
+    behind = Waypoint(*destination(*HOME, 180.0, 200.0))
+    flight = fly([behind], "rover")
+    assert [r.how for r in flight.law.reached] == ["area"]
+    assert flight.closest_m(behind) < 3.0
+    e, n = enu_offset_m(*HOME, behind.lat_deg, behind.lon_deg)
+    bound = dubins_length_m(0.0, 0.0, 0.0, e, n, None, true_radius_m("rover"))
+    assert flight.path_m < 1.05 * bound
+
+
+@pytest.mark.parametrize("profile", ["rover", "plane"])
+def test_points_inside_the_turn_circle_are_reached_within_r_not_passed(profile: str) -> None:
+    r = true_radius_m(profile)
+    square = chain(HOME, [(0.0, 4 * r), (90.0, 0.8 * r), (180.0, 0.8 * r), (270.0, 0.8 * r)])
+    flight = fly(square, profile)
+    assert flight.law.done
+    assert [x.how for x in flight.law.reached] == ["area"] * 4
+    for wp in square:
+        assert flight.closest_m(wp) < 3.0
+    # the loops the vehicle can fly, not more: within 8 % of the shortest through-point path
+    opt = dubins_mission_optimum_m((*HOME, 0.0), [(w.lat_deg, w.lon_deg) for w in square], r)
+    assert flight.path_m < 1.08 * opt
+
+
+def test_duplicate_and_collinear_waypoints() -> None:
+    a = Waypoint(*destination(*HOME, 0.0, 150.0))
+    b = Waypoint(*destination(*HOME, 0.0, 300.0))
+    c = Waypoint(*destination(*HOME, 0.0, 450.0))
+    flight = fly([a, a, b, c, c], "rover")
+    assert [r.index for r in flight.law.reached] == [0, 1, 2, 3, 4]
+    assert {r.how for r in flight.law.reached} == {"area"}
+    # a straight run: no loop for the duplicates, no swing for the collinear points
+    assert flight.path_m < 1.01 * 450.0
+    assert max(abs(cross_track_m(*HOME, c.lat_deg, c.lon_deg, *p)) for p in flight.track) < 2.0
+
+
+def test_across_the_antimeridian() -> None:
+    start = (0.5, 179.997)
+    wps = chain(start, [(90.0, 600.0), (45.0, 300.0)])
+    assert wps[0].lon_deg < 0.0  # the first leg crosses 180°
+    flight = fly(wps, "rover", start=start, heading_deg=90.0)
+    assert [r.how for r in flight.law.reached] == ["area", "area"]
+    assert flight.path_m < 1.03 * 900.0
+    xt = [cross_track_m(*start, wps[0].lat_deg, wps[0].lon_deg, *p) for p in flight.track[:200]]
+    assert max(abs(x) for x in xt) < 2.0
+
+
+def test_square_holds_the_leg_lines_and_reaches_every_corner() -> None:
+    r = true_radius_m("rover")
+    square = chain(HOME, [(0.0, 10 * r), (90.0, 10 * r), (180.0, 10 * r), (270.0, 10 * r)])
+    flight = fly(square, "rover")
+    assert [x.how for x in flight.law.reached] == ["area"] * 4
+    assert max(flight.closest_m(wp) for wp in square) < 2.0
+    points = [HOME, *((w.lat_deg, w.lon_deg) for w in square)]
+    # the middle of every leg is on its line
+    for k in range(4):
+        mid = [
+            p
+            for p, i in zip(flight.track, flight.index, strict=True)
+            if i == k and min(distance_m(*p, *points[k]), distance_m(*p, *points[k + 1])) > 3 * r
+        ]
+        assert mid and max(abs(cross_track_m(*points[k], *points[k + 1], *p)) for p in mid) < 2.0
+    opt = dubins_mission_optimum_m((*HOME, 0.0), points[1:], r)
+    assert flight.path_m < 1.02 * opt
+
+
+def test_cut_corners_reaches_where_the_turn_begins() -> None:
+    r = true_radius_m("rover")
+    square = chain(HOME, [(0.0, 10 * r), (90.0, 10 * r), (180.0, 10 * r), (270.0, 10 * r)])
+    through = fly(square, "rover")
+    cut = fly(square, "rover", track=TrackParams(cut_corners=True))
+    hows = [x.how for x in cut.law.reached]
+    assert hows == ["cut", "cut", "cut", "area"]
+    r_p = 1.05 * cut.law.turn_radius_m
+    for x in cut.law.reached[:3]:
+        # a 90° corner cut by an arc of r_p tangent to both legs misses it by r_p (√2 − 1)
+        # (r_p as estimated when the corner was planned: within a few % of the final one)
+        assert x.miss_m == pytest.approx(r_p * (math.sqrt(2.0) - 1.0), rel=0.08)
+        wp = square[x.index]
+        # reached where the turn begins: r_p · tan 45° before the corner
+        assert distance_m(x.lat_deg, x.lon_deg, wp.lat_deg, wp.lon_deg) == pytest.approx(
+            r_p, abs=4.0
+        )
+    assert cut.path_m < through.path_m - 2 * r
+    assert cut.time_s < through.time_s
+
+
+# -- the law's signs and guards, open loop ---------------------------------------------------
+
+
+def test_right_of_the_line_steers_left_and_on_it_is_neutral() -> None:
+    target = Waypoint(*destination(*HOME, 0.0, 1000.0))
+    law = TrackLaw([target], start=Waypoint(*HOME))
+    on = law.update(*destination(*HOME, 0.0, 100.0), 0.0, 8.0, 0.0)
+    assert on.duty == NEUTRAL_BYTE
+    law = TrackLaw([target], start=Waypoint(*HOME))
+    right = law.update(*destination(*destination(*HOME, 0.0, 100.0), 90.0, 15.0), 0.0, 8.0, 0.0)
+    assert right.duty > NEUTRAL_BYTE  # above 127 = turn left, back to the line
+    law = TrackLaw([target], start=Waypoint(*HOME))
+    left = law.update(*destination(*destination(*HOME, 0.0, 100.0), 270.0, 15.0), 0.0, 8.0, 0.0)
+    assert left.duty < NEUTRAL_BYTE
+    assert left.duty - NEUTRAL_BYTE == -(right.duty - NEUTRAL_BYTE)
+
+
+def test_limits_and_slow_and_no_course() -> None:
+    target = Waypoint(*destination(*HOME, 90.0, 1000.0))
+    law = TrackLaw([target], start=Waypoint(*HOME))
+    assert law.update(*HOME, None, 8.0, 0.0).status == "no-course"
+    assert law.update(*HOME, 0.0, 0.5, 0.2).duty == NEUTRAL_BYTE
+    step = law.update(*HOME, 0.0, 8.0, 0.4)  # heading north, the line runs east: turn right
+    # on the planned arc of (1 + margin) r: that curvature's share of the limit
+    assert step.duty == NEUTRAL_BYTE - round(20 / (1.0 + TrackParams().radius_margin))
+    limited = TrackLaw([target], GuidanceParams(limit=7), start=Waypoint(*HOME))
+    assert limited.update(*HOME, 270.0, 8.0, 0.0).duty in (NEUTRAL_BYTE - 7, NEUTRAL_BYTE + 7)
+
+
+def test_near_180_the_turn_side_is_kept() -> None:
+    # the path straight behind: GPS noise flips the course across the line of the path;
+    # the turn chosen on the first fix is kept
+    target = Waypoint(*destination(*HOME, 0.0, 2000.0))
+    law = TrackLaw([target], start=Waypoint(*HOME))
+    first = law.update(*HOME, 181.0, 8.0, 0.0)
+    for i, course in enumerate((179.0, 181.5, 178.5, 180.5)):
+        step = law.update(*HOME, course, 8.0, 0.2 * (i + 1))
+        assert (step.duty < NEUTRAL_BYTE) == (first.duty < NEUTRAL_BYTE)
+
+
+def test_params_are_validated() -> None:
+    with pytest.raises(ValueError):
+        TrackParams(period_s=0.0)
+    with pytest.raises(ValueError):
+        TrackParams(damping=5.0)
+    with pytest.raises(ValueError):
+        TrackParams(turn_radius_m=-1.0)
+    with pytest.raises(ValueError):
+        TrackLaw([])
+
+
+# -- the turn radius, online -----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("profile", ["rover", "plane", "boat"])
+@pytest.mark.parametrize("prior_factor", [1.0, 1.5, 0.7])
+def test_turn_radius_estimate_within_5_percent_after_two_turns(
+    profile: str, prior_factor: float
+) -> None:
+    r = true_radius_m(profile)
+    # two 90° turns, legs long enough to settle in between
+    wps = chain(HOME, [(0.0, 6 * r), (90.0, 8 * r), (180.0, 8 * r)])
+    law_params = TrackParams(turn_radius_m=prior_factor * r)
+    flight = fly(wps, profile, track=law_params, time_limit_s=2000.0)
+    assert flight.law.done
+    assert flight.law.turn_radius_m == pytest.approx(r, rel=0.05)
+
+
+def test_turn_radius_estimate_ignores_straight_flight_and_gaps() -> None:
+    est = TurnRadiusEstimate(30.0, 20)
+    for i in range(50):  # straight: commands neutral, nothing learned
+        est.update(0.2 * i, 0.0, 8.0, NEUTRAL_BYTE)
+    assert est.radius_m == pytest.approx(30.0) and est.samples == 0
+    # steady full right at 8 m/s on a 20 m circle: 22.9°/s; a 5 s gap is skipped
+    course = 0.0
+    for i in range(60):
+        t = 10.0 + 0.2 * i + (5.0 if i == 30 else 0.0)
+        course += math.degrees(8.0 * 0.2 / 20.0)
+        est.update(t, course % 360.0, 8.0, NEUTRAL_BYTE - 20)
+    assert est.radius_m == pytest.approx(20.0, rel=0.03)
