@@ -11,6 +11,7 @@ import asyncio
 import dataclasses
 import json
 import logging
+import os
 import sys
 import typing
 from dataclasses import replace
@@ -213,15 +214,78 @@ def _write_json(path: str | None, summary: dict[str, Any]) -> None:
         Path(path).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
 
 
+def _value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """Option strings that take exactly one value, in the parser and its subcommands."""
+    out: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                out |= _value_options(sub)
+        elif action.option_strings and action.nargs is None:
+            out.update(action.option_strings)
+    return out
+
+
+def _all_options(parser: argparse.ArgumentParser) -> set[str]:
+    out: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                out |= _all_options(sub)
+        out.update(action.option_strings)
+    return out
+
+
+def glue_dash_values(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
+    """``--home -35.3,149.1`` → ``--home=-35.3,149.1``: argparse takes a value that starts
+    with "-" (a southern or western position, ``--vehicle-arg --fault=…``) for an option and
+    refuses it; a value that is one of our own options is left alone (a forgotten value)."""
+    takes_value, ours = _value_options(parser), _all_options(parser)
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else None
+        dash_value = nxt is not None and nxt.startswith("-") and nxt.split("=")[0] not in ours
+        if tok in takes_value and dash_value:
+            out.append(f"{tok}={nxt}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def check_output_paths(paths: dict[str, str | None]) -> None:
+    """Refuse, before anything runs, an output path that cannot be written (flag → path)."""
+    for flag, name in paths.items():
+        if not name:
+            continue
+        path = Path(name)
+        parent = path.parent
+        if path.is_dir():
+            raise ConfigError(f"{flag} {name}: is a directory, not a file")
+        if not parent.is_dir():
+            raise ConfigError(f"{flag} {name}: the directory {parent} does not exist")
+        writable = os.access(path, os.W_OK) if path.exists() else os.access(parent, os.W_OK)
+        if not writable:
+            raise ConfigError(f"{flag} {name}: not writable")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``gpsnav`` script; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(glue_dash_values(parser, sys.argv[1:] if argv is None else argv))
     _setup_logging(args)
     from gpsnav.link.mavlink import LinkError
     from gpsnav.link.missions import MissionError
 
     try:
         config = config_from_args(args)
+        check_output_paths({
+            "--json": args.json, "--telemetry": config.telemetry_csv, "--tlog": config.tlog,
+            "--plot": getattr(args, "plot", None), "--gpx": getattr(args, "gpx", None),
+        })  # fmt: skip
         if args.command == "run":
             return _run(args, config)
         from gpsnav.sim import run_sim

@@ -224,8 +224,8 @@ class Config:
     """Refuse to start when waypoint 0 is farther than this (m) from the vehicle's first fix
     (a lat/lon swap, the wrong file)."""
     allow_far_start: bool = tunable(
-        False, help="start even when waypoint 0 is far",
-        no_flag="a deliberate override of a failsafe: allow_far_start = true in --config",
+        False, help="start even when waypoint 0 is farther than far_start_m from the vehicle",
+        flag="--allow-far-start", group="safety",
     )  # fmt: skip
     """Start even when waypoint 0 is farther than ``far_start_m``."""
 

@@ -60,9 +60,8 @@ def test_a_first_waypoint_far_from_the_vehicle_is_refused_unless_told(tmp_path: 
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert "waypoint #1 is 80.0 km from the vehicle" in proc.stderr
-    (tmp_path / "far.toml").write_text("allow_far_start = true\n")
     s = run_sim(
-        tmp_path, "--mission", str(csv), f"--home={HOME[0]},{HOME[1]}",
-        "--config", str(tmp_path / "far.toml"), "--time-limit", "3", expect_rc=1,
+        tmp_path, "--mission", str(csv), f"--home={HOME[0]},{HOME[1]}", "--allow-far-start",
+        "--time-limit", "3", expect_rc=1,
     )  # fmt: skip
     assert s["stopped_because"].startswith("time limit")
