@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
+import importlib
 import importlib.resources
 import logging
 import re
@@ -81,6 +82,14 @@ def parse_home(text: str) -> tuple[float, float, float, float]:
     return lat, lon, alt, hdg
 
 
+def _need(module: str, what: str) -> None:
+    """ValueError naming the extra to install when ``module`` is missing."""
+    try:
+        importlib.import_module(module)
+    except ImportError:
+        raise ValueError(f"{what} needs {module}: pip install 'gpsnav[sim]'") from None
+
+
 class SimPacing:
     """The service's pacing against a simulated vehicle (gpsnav.service.pacing.Pacing).
 
@@ -145,6 +154,9 @@ class _Progress:
 
 async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     """Start the vehicle, run the service against it, stop the vehicle; the summary."""
+    _need("numpy", "gpsnav sim (the fake vehicle)")
+    if args.plot:
+        _need("matplotlib", "--plot")
     mission_path = Path(args.mission) if args.mission else bundled_mission_path()
     mission = load_mission(mission_path)
     if args.home:
