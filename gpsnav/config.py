@@ -153,6 +153,11 @@ class Config:
     """ArduPilot mode (e.g. MANUAL) to set at start; None = leave the vehicle's mode alone."""
     arm: bool = tunable(False, help="arm the vehicle at start", flag="--arm", group="output")
     """Arm the vehicle at start (opt-in: bench tests and dry runs)."""
+    arm_timeout_s: float = tunable(
+        60.0, help="with --arm: keep asking while the pre-arm checks refuse", units="s",
+        min=0, min_open=True, flag="--arm-timeout", metavar="S", group="output",
+    )  # fmt: skip
+    """With ``arm``: keep asking while the pre-arm checks refuse, for this long (s)."""
 
     # --- the law ----------------------------------------------------------------------
     guidance: GuidanceParams = tunable(
@@ -181,11 +186,15 @@ class Config:
         min=0, min_open=True, flag="--link-timeout", metavar="S", group="safety",
     )  # fmt: skip
     """No heartbeat for this long (s) = link lost: stop sending until it returns."""
-    switch_channel: int = tunable(
-        8, help="pilot's takeover switch channel", min=1, max=OVERRIDE_CHANNELS,
+    switch_channel: int | None = tunable(
+        None, help="pilot's takeover switch channel", min=1, max=OVERRIDE_CHANNELS,
         flag="--switch-channel", metavar="N", group="safety",
+        default_text="none: the pilot's mode switch hands back",
     )  # fmt: skip
-    """Pilot's takeover switch channel in RC_CHANNELS (1..18)."""
+    """Pilot's takeover switch channel in RC_CHANNELS (1..18); None = none (the pilot's own
+    mode switch hands the vehicle back: leaving MANUAL is standby). Refused at start when it
+    is the vehicle's mode channel (MODE_CH / FLTMODE_CH); not a takeover while it reads high
+    before gpsnav ever steered (the pilot hands over by moving it low)."""
     switch_threshold_us: int = tunable(
         MANUAL_THRESHOLD_US, help="switch pulse above this = the pilot has taken over",
         units="µs", no_flag="the paper's 1.5 ms; set it in --config",

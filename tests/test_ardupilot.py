@@ -31,6 +31,7 @@ from gpsnav.service.vehicle_setup import (
     mode_number,
     refresh_period_for,
     steer_block,
+    switch_refusal,
 )
 from gpsnav.sim import SimPacing
 
@@ -199,7 +200,7 @@ def test_throttle_is_released_on_each_failsafe(failsafe: str) -> None:
     summary, service, fake = fly(
         scenario, route=mission((90.0, 2000.0)),
         vehicle={"pilot_throttle_us": PARKED_US, "lockstep_timeout_s": 0.05},  # no answers now
-        throttle_channel=3, throttle_pwm_us=CRUISE_US,
+        throttle_channel=3, throttle_pwm_us=CRUISE_US, switch_channel=8,
     )  # fmt: skip
     assert after[0].overrides == {} or failsafe == "silence"  # silent: steering lapses too
     assert 3 not in after[0].overrides
@@ -278,6 +279,17 @@ def test_gcs_id_under_both_names() -> None:
 
 
 # --- mode and arming -------------------------------------------------------------------------
+
+
+def test_a_takeover_switch_on_the_mode_channel_is_refused() -> None:
+    why = switch_refusal(Config(switch_channel=8), ROVER, {"MODE_CH": 8.0})
+    assert why is not None and "mode switch (MODE_CH = 8)" in why
+    assert "FLTMODE_CH = 8" in (
+        switch_refusal(Config(switch_channel=8), PLANE, {"FLTMODE_CH": 8.0}) or ""
+    )
+    assert switch_refusal(Config(switch_channel=7), ROVER, {"MODE_CH": 8.0}) is None
+    assert switch_refusal(Config(), ROVER, {"MODE_CH": 8.0}) is None  # no switch: nothing to refuse
+    assert switch_refusal(Config(switch_channel=8), ROVER, {"MODE_CH": None}) is None  # unread
 
 
 def test_mode_and_arming_decoded_per_vehicle_type() -> None:

@@ -81,6 +81,18 @@ def test_manual_takeover_releases_and_resumes() -> None:
     assert nav.on_fix(fix(), 0.6) == Command(107)
 
 
+def test_a_switch_high_before_gpsnav_ever_steered_is_no_takeover() -> None:
+    nav = started(Config(switch_channel=7))
+    assert nav.on_rc_channels(1800, 0.0) is None  # high from the start (SITL's ch5 / ch8)
+    assert nav.on_fix(fix(), 0.05) is None  # nothing steered, nothing released
+    assert nav.state == "standby" and "reads high (1800 µs) before gpsnav steered" in nav.reason
+    nav.on_rc_channels(1000, 0.1)  # the pilot hands over by moving it low
+    assert nav.on_fix(fix(), 0.15)[0] == 1563  # type: ignore[index]
+    out = nav.on_rc_channels(1800, 0.2)  # and high again is a takeover
+    assert nav.state == "released" and "pilot took over" in nav.reason
+    assert out is not None and out[0] == 0
+
+
 def test_no_resume_stops_for_good() -> None:
     nav = started(Config(resume=False))
     nav.on_fix(fix(), 0.0)

@@ -10,7 +10,8 @@ this order of precedence:
                 first waypoint is implausibly far from the first fix: refused)
     link-lost   no heartbeat for link_timeout_s: send nothing
     standby     the vehicle cannot be steered yet (being configured, disarmed, a mode in
-                which RC does not steer): send nothing (a release once, if we drove it)
+                which RC does not steer, the takeover switch high before gpsnav ever
+                steered): send nothing (a release once, if we drove it)
     waiting     no valid fix yet: send nothing (the pilot keeps the servo)
     released    the pilot's switch is up, or the fix has been lost for release_after_s
     holding     the fix is lost (or too slow / no course): rudder neutral
@@ -97,6 +98,9 @@ class Navigator:
         self._fix_lost_s: float | None = None  # when the fix was lost; None while it is good
         self._fix_lost_why = ""
         self._manual = False
+        self._switch_blocked_us: int | None = None  # switch high before we ever steered
+        self._switch_seen_low = False
+        self._steered = False  # a steering command has gone out
         self._stopped_by_pilot = False
         self._last_sent_s = float("-inf")
 
@@ -146,8 +150,17 @@ class Navigator:
         return self._update(now_s, answer=True)
 
     def on_rc_channels(self, switch_us: int, now_s: float) -> Values | None:
-        """The pilot's receiver channels arrived; ``switch_us`` is the takeover switch (µs)."""
+        """The pilot's receiver channels arrived; ``switch_us`` is the takeover switch (µs).
+
+        A switch that reads high before gpsnav ever steered (and before it was seen low) is
+        not a takeover: gpsnav stands by until the pilot moves it low, which hands over."""
         manual = manual_override(switch_us, self.config.switch_threshold_us)
+        if not manual:
+            self._switch_seen_low = True
+        elif not (self._switch_seen_low or self._steered):
+            self._switch_blocked_us = switch_us
+            return self._update(now_s)
+        self._switch_blocked_us = None
         if manual and not self.config.resume:
             self._stopped_by_pilot = True
         self._manual = manual
@@ -185,7 +198,11 @@ class Navigator:
 
     def _may_steer(self) -> bool:
         return not (
-            self._manual or self.law.done or self._stopped_by_pilot or self._standby is not None
+            self._manual
+            or self.law.done
+            or self._stopped_by_pilot
+            or self._standby is not None
+            or self._switch_blocked_us is not None
         )
 
     def _refuse_far_start(self, fix: Fix) -> bool:
@@ -238,6 +255,11 @@ class Navigator:
             )
         if self._standby is not None:
             return "standby", self._standby
+        if self._switch_blocked_us is not None:
+            return "standby", (
+                f"takeover switch channel {c.switch_channel} reads high "
+                f"({self._switch_blocked_us} µs) before gpsnav steered: move it low to hand over"
+            )
         if self._last_fix_s is None:
             return "waiting", "waiting for the first valid fix"
         if self._fix_lost_s is None and now_s - self._last_fix_s > c.gps_timeout_s:
@@ -280,6 +302,7 @@ class Navigator:
                     self._last_fix_s is None or now_s - self._last_fix_s > self.config.gps_timeout_s
                 )
             if answer or due:
+                self._steered = True
                 return self._sent(now_s, self._drive)
         elif state == "released" and answer:
             return self._sent(now_s, self._release)

@@ -30,6 +30,7 @@ from gpsnav.service.pacing import Pacing, RealTime
 from gpsnav.service.records import RunRecord, TelemetryCsv
 from gpsnav.service.vehicle_setup import (
     ClockRatio,
+    arm,
     mode_and_arm,
     read_outputs,
     refresh_period_for,
@@ -40,6 +41,9 @@ log = logging.getLogger("gpsnav.service")
 
 GPS_RAW_INT_ID = 24
 RC_CHANNELS_ID = 65
+ARM_RETRY_S = 1.0
+"""With --arm: wall seconds between arming attempts while the pre-arm checks refuse."""
+ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
 GPS_REQUEST_RATE_HZ = 5.0
 """GPS_RAW_INT rate asked of the autopilot (Hz): a typical receiver's update rate."""
 
@@ -99,6 +103,7 @@ class Service:
         """(service clock s, perf_counter s) when navigation began: start-up ends there."""
         self._telemetry: TelemetryCsv | None = None
         self._telemetry_file: IO[str] | None = None
+        self._arming: asyncio.Task[None] | None = None
         self._stop = asyncio.Event()
         self._stop_reason = ""
         self._ever_sent = False
@@ -202,9 +207,11 @@ class Service:
         try:
             await self._stop.wait()
         finally:
-            ticker.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await ticker
+            for task in (ticker, self._arming):
+                if task is not None:
+                    task.cancel()
+                    with contextlib.suppress(asyncio.CancelledError):
+                        await task
 
     def stop(self, reason: str) -> None:
         """Ask the run to end (releases the servo on the way out)."""
@@ -237,9 +244,31 @@ class Service:
         self._vehicle_modes = await mode_and_arm(
             self.link, c, self.target, kind, self._vehicle_modes
         )
+        if c.arm and not self._vehicle_modes[0] & ARMED_FLAG:
+            self._arming = asyncio.create_task(self._keep_arming())
         self._configured = True
         if self._first_fix is not None:
             self._start_navigating(*self._first_fix)
+
+    async def _keep_arming(self) -> None:
+        """--arm refused (pre-arm checks still running): ask again until armed or timeout."""
+        assert self.link is not None and self.target is not None
+        target = self.target
+        timeout_s = self.config.arm_timeout_s
+        log.info("asking to arm every %g s for up to %g s", ARM_RETRY_S, timeout_s)
+        deadline = time.monotonic() + timeout_s
+
+        def armed(msg: Any) -> bool:
+            return msg.get_srcSystem() == target[0] and bool(msg.base_mode & ARMED_FLAG)
+
+        while time.monotonic() < deadline:
+            if await self.link.wait_message("HEARTBEAT", armed, ARM_RETRY_S) is not None:
+                log.info("vehicle armed")
+                return
+            if await arm(self.link, target) == 0:  # MAV_RESULT_ACCEPTED
+                log.info("vehicle armed (--arm)")
+                return
+        log.warning("not armed after %g s of asking: arm it from a ground station", timeout_s)
 
     def _start_navigating(self, fix: Fix, now: float, arrival_s: float) -> None:
         """Hand the navigator its first fix, with the vehicle's state as of then."""
@@ -333,6 +362,9 @@ class Service:
             self.nav.heard(now)  # any message proves the link, as MAVProxy judges it
         kind = msg.get_type()
         out: Values | None
+        if kind == "STATUSTEXT":
+            log.info("vehicle says: %s", msg.text)
+            return
         if kind == "GPS_RAW_INT" and not self.config.external_gps:
             self._on_fix(fix_from_gps_raw_int(msg), now, arrival_s)
             return
@@ -346,7 +378,7 @@ class Service:
             out = self.nav.standby(self._steer_block(), now)
         elif not self._navigating:
             return
-        elif kind == "RC_CHANNELS":
+        elif kind == "RC_CHANNELS" and self.config.switch_channel is not None:
             out = self.nav.on_rc_channels(
                 getattr(msg, f"chan{self.config.switch_channel}_raw"), now
             )

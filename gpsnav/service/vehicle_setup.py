@@ -36,6 +36,8 @@ RCMAP_DEFAULTS = {"RCMAP_ROLL": 1, "RCMAP_PITCH": 2, "RCMAP_THROTTLE": 3, "RCMAP
 RCMAP_PARAMS = ("RCMAP_ROLL", "RCMAP_YAW", "RCMAP_THROTTLE")
 GCS_ID_PARAMS = ("SYSID_MYGCS", "MAV_GCS_SYSID")
 """The ground-station id under both names: ArduPilot ≤ 4.6, and 4.7 and later."""
+MODE_CHANNEL_PARAMS = {"rover": "MODE_CH", "plane": "FLTMODE_CH"}
+"""The parameter naming the pilot's mode-switch channel, per vehicle family."""
 THROTTLE_DEAD_ZONE_US = 30
 """ArduPilot's default throttle dead zone either side of trim (RC3_DZ, µs)."""
 
@@ -174,6 +176,23 @@ def choose_outputs(config: Config, mav_type: int, params: Params) -> Outputs:
     return Outputs(channel, servo, throttle, tuple(notes), tuple(warnings))
 
 
+def switch_refusal(config: Config, mav_type: int, params: Params) -> str | None:
+    """Why the takeover switch cannot be used (None: it can): it is the mode channel."""
+    family = vehicle_family(mav_type)
+    name = MODE_CHANNEL_PARAMS.get(family or "")
+    if config.switch_channel is None or name is None:
+        return None
+    value = params.get(name)
+    if value is not None and int(value) == config.switch_channel:
+        return (
+            f"--switch-channel {config.switch_channel} is the vehicle's mode switch "
+            f"({name} = {int(value)}): its positions select modes, so it cannot be the "
+            "takeover switch; give a free channel, or none (leaving MANUAL on the mode "
+            "switch already hands the vehicle back)"
+        )
+    return None
+
+
 async def read_params(link: MavlinkLink, names: list[str]) -> dict[str, float | None]:
     """Read ``names`` together (PARAM_REQUEST_READ); None for each one not answered."""
     values = await asyncio.gather(*(link.read_param(n, PARAM_READ_TIMEOUT_S) for n in names))
@@ -182,9 +201,14 @@ async def read_params(link: MavlinkLink, names: list[str]) -> dict[str, float | 
 
 async def read_outputs(link: MavlinkLink, config: Config, mav_type: int) -> Outputs:
     """Read the GCS id, RC map and channel limits from the vehicle; choose and log outputs."""
-    params = await read_params(link, [*GCS_ID_PARAMS, *RCMAP_PARAMS])
+    mode_ch = MODE_CHANNEL_PARAMS.get(vehicle_family(mav_type) or "")
+    extra = [mode_ch] if mode_ch is not None and config.switch_channel is not None else []
+    params = await read_params(link, [*GCS_ID_PARAMS, *RCMAP_PARAMS, *extra])
     for warning in gcs_id_warnings(params, config.source_system):
         log.warning(warning)
+    refusal = switch_refusal(config, mav_type, params)
+    if refusal is not None:
+        raise ConfigError(refusal)
     if any(v is not None for v in params.values()):  # it answers: read the chosen channels'
         channel, _ = steering_channel(config, mav_type, params)
         names = list(rc_limit_params(channel)) if config.servo is None else []
