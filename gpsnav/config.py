@@ -193,8 +193,8 @@ class Config:
     )  # fmt: skip
     """Pilot's takeover switch channel in RC_CHANNELS (1..18); None = none (the pilot's own
     mode switch hands the vehicle back: leaving MANUAL is standby). Refused at start when it
-    is the vehicle's mode channel (MODE_CH / FLTMODE_CH); not a takeover while it reads high
-    before gpsnav ever steered (the pilot hands over by moving it low)."""
+    is the vehicle's mode channel (MODE_CH / FLTMODE_CH); counted only once it has been seen
+    low (one high from the start is no takeover: the pilot hands over by moving it low)."""
     switch_threshold_us: int = tunable(
         MANUAL_THRESHOLD_US, help="switch pulse above this = the pilot has taken over",
         units="µs", no_flag="the paper's 1.5 ms; set it in --config",

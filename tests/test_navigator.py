@@ -72,6 +72,7 @@ def test_slow_holds_neutral() -> None:
 
 def test_manual_takeover_releases_and_resumes() -> None:
     nav = started()
+    nav.on_rc_channels(1000, 0.0)
     nav.on_fix(fix(), 0.0)
     out = nav.on_rc_channels(1900, 0.05)
     assert nav.state == "released" and out == RELEASE
@@ -81,11 +82,13 @@ def test_manual_takeover_releases_and_resumes() -> None:
     assert nav.on_fix(fix(), 0.6) == Command(107)
 
 
-def test_a_switch_high_before_gpsnav_ever_steered_is_no_takeover() -> None:
+def test_a_switch_high_before_it_was_ever_seen_low_is_no_takeover() -> None:
     nav = started(Config(switch_channel=7))
+    assert nav.on_fix(fix(), 0.0) is None  # the switch's state is not known yet
+    assert nav.state == "waiting" and "waiting for RC_CHANNELS" in nav.reason
     assert nav.on_rc_channels(1800, 0.0) is None  # high from the start (SITL's ch5 / ch8)
     assert nav.on_fix(fix(), 0.05) is None  # nothing steered, nothing released
-    assert nav.state == "standby" and "reads high (1800 µs) before gpsnav steered" in nav.reason
+    assert nav.state == "standby" and "reads high (1800 µs) and was never seen low" in nav.reason
     nav.on_rc_channels(1000, 0.1)  # the pilot hands over by moving it low
     assert nav.on_fix(fix(), 0.15)[0] == 1563  # type: ignore[index]
     out = nav.on_rc_channels(1800, 0.2)  # and high again is a takeover
@@ -95,6 +98,7 @@ def test_a_switch_high_before_gpsnav_ever_steered_is_no_takeover() -> None:
 
 def test_no_resume_stops_for_good() -> None:
     nav = started(Config(resume=False))
+    nav.on_rc_channels(1000, 0.0)
     nav.on_fix(fix(), 0.0)
     out = nav.on_rc_channels(1900, 0.05)
     assert nav.done and out == RELEASE

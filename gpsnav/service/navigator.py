@@ -10,9 +10,9 @@ this order of precedence:
                 first waypoint is implausibly far from the first fix: refused)
     link-lost   no heartbeat for link_timeout_s: send nothing
     standby     the vehicle cannot be steered yet (being configured, disarmed, a mode in
-                which RC does not steer, the takeover switch high before gpsnav ever
-                steered): send nothing (a release once, if we drove it)
-    waiting     no valid fix yet: send nothing (the pilot keeps the servo)
+                which RC does not steer, the takeover switch high and never yet seen
+                low): send nothing (a release once, if we drove it)
+    waiting     no valid fix yet, or the takeover switch not yet heard: send nothing
     released    the pilot's switch is up, or the fix has been lost for release_after_s
     holding     the fix is lost (or too slow / no course): rudder neutral
     steering    the paper's law drives the rudder
@@ -98,9 +98,9 @@ class Navigator:
         self._fix_lost_s: float | None = None  # when the fix was lost; None while it is good
         self._fix_lost_why = ""
         self._manual = False
-        self._switch_blocked_us: int | None = None  # switch high before we ever steered
+        self._switch_blocked_us: int | None = None  # switch high, never seen low yet
         self._switch_seen_low = False
-        self._steered = False  # a steering command has gone out
+        self._switch_heard = config.switch_channel is None  # its state known (RC_CHANNELS)
         self._stopped_by_pilot = False
         self._last_sent_s = float("-inf")
 
@@ -152,12 +152,14 @@ class Navigator:
     def on_rc_channels(self, switch_us: int, now_s: float) -> Values | None:
         """The pilot's receiver channels arrived; ``switch_us`` is the takeover switch (µs).
 
-        A switch that reads high before gpsnav ever steered (and before it was seen low) is
-        not a takeover: gpsnav stands by until the pilot moves it low, which hands over."""
+        The switch counts once it has been seen low: one that reads high from the start (a
+        mode channel, a switch left up) is no takeover, gpsnav stands by until the pilot
+        moves it low, which hands over."""
         manual = manual_override(switch_us, self.config.switch_threshold_us)
+        self._switch_heard = True
         if not manual:
             self._switch_seen_low = True
-        elif not (self._switch_seen_low or self._steered):
+        elif not self._switch_seen_low:
             self._switch_blocked_us = switch_us
             return self._update(now_s)
         self._switch_blocked_us = None
@@ -203,6 +205,7 @@ class Navigator:
             or self._stopped_by_pilot
             or self._standby is not None
             or self._switch_blocked_us is not None
+            or not self._switch_heard
         )
 
     def _refuse_far_start(self, fix: Fix) -> bool:
@@ -255,10 +258,15 @@ class Navigator:
             )
         if self._standby is not None:
             return "standby", self._standby
+        if not self._switch_heard:
+            return (
+                "waiting",
+                f"waiting for RC_CHANNELS (takeover switch channel {c.switch_channel})",
+            )
         if self._switch_blocked_us is not None:
             return "standby", (
                 f"takeover switch channel {c.switch_channel} reads high "
-                f"({self._switch_blocked_us} µs) before gpsnav steered: move it low to hand over"
+                f"({self._switch_blocked_us} µs) and was never seen low: move it low to hand over"
             )
         if self._last_fix_s is None:
             return "waiting", "waiting for the first valid fix"
@@ -302,7 +310,6 @@ class Navigator:
                     self._last_fix_s is None or now_s - self._last_fix_s > self.config.gps_timeout_s
                 )
             if answer or due:
-                self._steered = True
                 return self._sent(now_s, self._drive)
         elif state == "released" and answer:
             return self._sent(now_s, self._release)
