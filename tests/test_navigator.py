@@ -90,10 +90,10 @@ def test_a_switch_high_before_it_was_ever_seen_low_is_no_takeover() -> None:
     assert nav.on_fix(fix(), 0.05) is None  # nothing steered, nothing released
     assert nav.state == "standby" and "reads high (1800 µs) and was never seen low" in nav.reason
     nav.on_rc_channels(1000, 0.1)  # the pilot hands over by moving it low
-    assert nav.on_fix(fix(), 0.15)[0] == 1563  # type: ignore[index]
+    assert nav.on_fix(fix(), 0.15) == Command(107)
     out = nav.on_rc_channels(1800, 0.2)  # and high again is a takeover
     assert nav.state == "released" and "pilot took over" in nav.reason
-    assert out is not None and out[0] == 0
+    assert out == RELEASE
 
 
 def test_no_resume_stops_for_good() -> None:
