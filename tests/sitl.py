@@ -48,8 +48,10 @@ from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
 REPO = Path(__file__).resolve().parents[1]
 SITL_DIR_ENV = "GPSNAV_SITL_DIR"
 SPEEDUP_ENV = "GPSNAV_SITL_SPEEDUP"
-DEFAULT_SPEEDUP = 10.0
-"""Simulated seconds per wall second: stable on a loaded 2-core machine (see the README)."""
+DEFAULT_SPEEDUP = 20.0
+"""Simulated seconds per wall second. Measured on the shared 2-core machine (load 6): at 10
+ the vehicle clock held 9.9–10.0× wall, at 20 it wandered 15–23× with the same tracks and
+misses (SITL keeps its own time exact; only the wall duration stretches), so 20."""
 HOME = "15.5,32.53,381,0"
 """The bundled Khartoum mission's home: LAT,LON,ALT_M,HEADING_DEG."""
 START_TIMEOUT_S = 30.0
