@@ -11,6 +11,7 @@ import argparse
 import sys
 from dataclasses import replace
 
+from fake_vehicle.mcu import McuUnavailable
 from fake_vehicle.model import PROFILES, GpsConfig, Wind
 from fake_vehicle.vehicle import (
     DEFAULT_HOME,
@@ -83,6 +84,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ADDR",
         default=[],
         help="NMEA output ($GPRMC+$GPGGA at the GPS rate): pty, udpout:H:P or tcpin:H:P",
+    )
+    a(
+        "--servo-mcu",
+        action="store_true",
+        help="the steering servo is driven by the servo controller firmware (firmware/) on a "
+        "simulated ATmega328P (simavr), its UART on a pty: gpsnav run --output duty-serial:PTY",
     )
     a(
         "--home",
@@ -189,6 +196,7 @@ def config_from_args(args: argparse.Namespace) -> VehicleConfig:
     return VehicleConfig(
         outs=tuple(args.out or VehicleConfig().outs),
         nmea_outs=tuple(args.nmea_out),
+        servo_mcu=args.servo_mcu,
         home_lat_deg=lat,
         home_lon_deg=lon,
         home_alt_m=alt,
@@ -222,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         vehicle = FakeVehicle(config_from_args(args))
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, McuUnavailable) as exc:
         print(f"fake-vehicle: {exc}", file=sys.stderr)
         return 2
     try:
@@ -230,6 +238,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"fake-vehicle: mavlink {address} ready", flush=True)
         for address in vehicle.nmea_addresses:
             print(f"fake-vehicle: nmea {address} ready", flush=True)
+        if vehicle.mcu is not None:
+            print(f"fake-vehicle: servo-mcu pty:{vehicle.mcu.path} ready", flush=True)
         speed = "lock-step" if args.lockstep else f"speedup {args.speedup or 1:g}"
         print(f"fake-vehicle: running ({args.profile}, seed {args.seed}, {speed})", flush=True)
         vehicle.run()

@@ -24,6 +24,9 @@ class VehicleConfig:
     """MAVLink outputs: ``udpout:H:P``, ``udpin:H:P``, ``tcpin:H:P``, ``pty`` (port 0 = free)."""
     nmea_outs: tuple[str, ...] = ()
     """NMEA outputs ($GPRMC + $GPGGA at the GPS rate), same syntax."""
+    servo_mcu: bool = False
+    """The steering servo is driven by the servo controller firmware (firmware/) on a
+    simulated ATmega328P, its UART on a pty (fake_vehicle.mcu), not by the RC mixing."""
     home_lat_deg: float = DEFAULT_HOME[0]
     home_lon_deg: float = DEFAULT_HOME[1]
     home_alt_m: float = DEFAULT_HOME[2]

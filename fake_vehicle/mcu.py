@@ -9,11 +9,14 @@ pin, never read from the firmware's variables.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
+
+from gpsnav.pwm.frame import decode_frames
 
 F_CPU_HZ = 16_000_000
 """The simulated chip's clock (Hz): an Arduino Uno or Nano."""
@@ -170,3 +173,76 @@ class SimMcu:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+FRAME_S = 0.02
+"""The controller's servo frame (s): 50 Hz."""
+
+
+class PtyServoController:
+    """The vehicle's steering servo driven by the servo controller firmware: its UART on a
+    pseudo-terminal (the navigator writes its duty frames there), its servo pulse measured
+    at the pin, one 20 ms frame at a time, in the vehicle's simulation time."""
+
+    def __init__(self, pilot_us: int) -> None:
+        import pty
+        import tempfile
+        import tty
+
+        self._build = tempfile.TemporaryDirectory(prefix="gpsnav-mcu-")
+        elf, harness = build_firmware(Path(self._build.name))
+        self.chip = SimMcu(elf, harness)
+        self.master, self._slave = pty.openpty()
+        tty.setraw(self._slave)
+        tty.setraw(self.master)
+        os.set_blocking(self.master, False)
+        self.path = os.ttyname(self._slave)
+        """The pty the navigator opens (``gpsnav run --output duty-serial:PATH``)."""
+        self._pilot_us = -1
+        self.pilot(pilot_us)
+        self.pulse_us = 1500
+        """The last complete servo pulse (µs) measured at the pin."""
+        self._frame_buf = b""
+        self.frames = 0
+        """Valid frames (steer or release) received so far."""
+
+    def pilot(self, width_us: int) -> None:
+        """The pilot's receiver pulse on the controller's input (µs)."""
+        if width_us != self._pilot_us:
+            self._pilot_us = width_us
+            self.chip.pilot(width_us)
+
+    def read(self) -> int:
+        """Take what the navigator wrote onto the chip's UART; the valid frames it completed."""
+        try:
+            data = os.read(self.master, 4096)
+        except (BlockingIOError, InterruptedError):
+            return 0
+        except OSError:  # the navigator closed its end
+            return 0
+        self.chip.send(data)
+        buf = self._frame_buf + data
+        start = max((i for i, b in enumerate(buf) if b & 0x80), default=-1)
+        if start >= 0 and len(buf) - start < 3:
+            buf, self._frame_buf = buf[:start], buf[start:]
+        else:
+            self._frame_buf = b""
+        n = len(decode_frames(buf))
+        self.frames += n
+        return n
+
+    def advance(self, dt_s: float) -> int:
+        """Run the chip ``dt_s`` (one frame or less); the servo pulse (µs) now."""
+        pulses = self.chip.run(dt_s)
+        self.chip.pulses.clear()
+        if pulses:
+            self.pulse_us = round(pulses[-1].width_us)
+        return self.pulse_us
+
+    def close(self) -> None:
+        """Stop the chip, close the pty, remove the build."""
+        self.chip.close()
+        for fd in (self.master, self._slave):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        self._build.cleanup()

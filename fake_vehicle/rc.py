@@ -58,6 +58,9 @@ class RcMixer:
         self.throttle_ch = 3
         self._rc_cal: list[ServoChannel] = []
         self._servo_cal: list[ServoChannel] = []
+        self.external_us: dict[int, int] = {}
+        """Servo outputs (µs) driven by something other than the mixing (the servo
+        controller of ``--servo-mcu``), reported as they are."""
 
     def apply_params(self, param: Callable[[str], float]) -> None:
         """Recompute what the hot path uses from the parameters (``param(name)`` → value)."""
@@ -138,8 +141,17 @@ class RcMixer:
             us = cache[ch - 1] = self._compute_output_us(ch)
         return us
 
+    def set_external(self, ch: int, pwm_us: int) -> None:
+        """Servo output ``ch`` is driven from outside the mixing, at ``pwm_us`` now."""
+        if self.external_us.get(ch) != pwm_us:
+            self.external_us[ch] = pwm_us
+            self._cache = None
+
     def _compute_output_us(self, ch: int) -> int:
         """Servo output (µs) of channel ``ch``: RC in (override or pilot) through RCn → SERVOn."""
+        external = self.external_us.get(ch)
+        if external is not None:
+            return external
         servo = self._servo_cal[ch - 1]
         if not self._outputs_live():
             if ch == self.throttle_ch and not self.profile.throttle_driven:

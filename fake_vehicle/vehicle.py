@@ -47,6 +47,8 @@ from fake_vehicle.commands import DATA_STREAM_GROUPS, Commands  # noqa: E402
 from fake_vehicle.config import DEFAULT_HOME, Snapshot, VehicleConfig  # noqa: E402
 from fake_vehicle.faults import FAULT_CODES, Faults, FaultSpec, parse_fault  # noqa: E402
 from fake_vehicle.links import Endpoint, Peer, open_endpoint  # noqa: E402
+from fake_vehicle.mcu import FRAME_S as MCU_FRAME_S  # noqa: E402
+from fake_vehicle.mcu import McuUnavailable, PtyServoController  # noqa: E402
 from fake_vehicle.model import PROFILES, GpsFix, State, VehicleModel  # noqa: E402
 from fake_vehicle.parameters import ParamTable, initial_params  # noqa: E402
 from fake_vehicle.rc import (  # noqa: E402
@@ -191,10 +193,15 @@ class FakeVehicle:
         }
         self._boot(first=True)
         self.nmea_eps: list[Endpoint] = []
+        self.mcu: PtyServoController | None = None
+        """With ``servo_mcu``: the servo controller firmware on a simulated chip drives the
+        steering servo (the RC mixing still drives the throttle)."""
         try:
             self.wire.endpoints = [open_endpoint(s) for s in cfg.outs]
             self.nmea_eps = [open_endpoint(s) for s in cfg.nmea_outs]
-        except (OSError, ValueError):
+            if cfg.servo_mcu:
+                self.mcu = PtyServoController(self.rc.pilot_us[self.rc.steer_ch - 1])
+        except (OSError, ValueError, McuUnavailable):
             self.close()
             raise
 
@@ -236,6 +243,10 @@ class FakeVehicle:
         """Close sockets, pseudo-terminals and the wake-up pipe (idempotent)."""
         wire = getattr(self, "wire", None)
         mav_eps = wire.endpoints if wire is not None else []
+        mcu = getattr(self, "mcu", None)
+        if mcu is not None:
+            mcu.close()
+            self.mcu = None
         for ep in mav_eps + getattr(self, "nmea_eps", []):
             ep.close()
         if wire is not None:
@@ -369,8 +380,10 @@ class FakeVehicle:
     def _poll(self, timeout_s: float) -> None:
         """Wait up to timeout_s for input and handle it (the lock is not held while waiting)."""
         owners = {fd: ep for ep in self.wire.endpoints + self.nmea_eps for fd in ep.fds()}
+        mcu = self.mcu
+        extra = [self._wake_r] if mcu is None else [self._wake_r, mcu.master]
         try:
-            ready, _, _ = select.select([self._wake_r, *owners], [], [], max(0.0, timeout_s))
+            ready, _, _ = select.select([*extra, *owners], [], [], max(0.0, timeout_s))
         except (OSError, ValueError):  # closed under us by stop()
             self._stop.set()
             return
@@ -378,6 +391,12 @@ class FakeVehicle:
             if fd == self._wake_r:
                 with contextlib.suppress(OSError):
                     os.read(self._wake_r, 64)
+                continue
+            if mcu is not None and fd == mcu.master:
+                with self._lock:
+                    # a valid frame from the navigator answers the fix, as an override does
+                    if mcu.read() and self.pacer.answered():
+                        self.counters["fixes_answered"] += 1
                 continue
             ep = owners[fd]
             received = ep.on_readable(fd)
@@ -400,7 +419,11 @@ class FakeVehicle:
         if live != self._model_armed:
             self.model.armed = self._model_armed = live
         rc = self.rc
-        self.model.advance(self.clock.dt_s, rc.output_us(rc.steer_ch), rc.output_us(rc.throttle_ch))
+        if self.mcu is None:
+            steer_us = rc.output_us(rc.steer_ch)
+            self.model.advance(self.clock.dt_s, steer_us, rc.output_us(rc.throttle_ch))
+        else:
+            self._advance_with_mcu(self.clock.dt_s)
         self._state_now = None  # built again only if a stream or a snapshot asks
         if t + 1e-9 >= streams.next_s:
             streams.send_due(t)
@@ -410,6 +433,19 @@ class FakeVehicle:
             self.pacer.fix_sent(answerable)
         if not self.pacer.free_run:  # running free, the steps up to the fix go out with it
             self.wire.flush()
+
+    def _advance_with_mcu(self, dt_s: float) -> None:
+        """The physics over ``dt_s`` in servo frames: each frame's pulse, measured at the
+        simulated chip's pin, steers for that frame (the RC mixing gives the throttle)."""
+        mcu, rc = self.mcu, self.rc
+        assert mcu is not None
+        mcu.pilot(rc.pilot_us[rc.steer_ch - 1])
+        n = max(1, round(dt_s / MCU_FRAME_S))
+        throttle_us = rc.output_us(rc.throttle_ch)
+        for _ in range(n):
+            steer_us = mcu.advance(dt_s / n)
+            self.model.advance(dt_s / n, steer_us, throttle_us)
+        rc.set_external(rc.steer_ch, mcu.pulse_us)
 
     def _boot(self, first: bool = False) -> None:
         """(Re)boot: boot time from 0, overrides cleared, start arm/mode/rates, seq 0."""

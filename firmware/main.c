@@ -126,7 +126,11 @@ ISR(TIMER1_CAPT_vect)
 		}
 		pilot_have_rise = 0;
 	}
-	TIFR1 = _BV(ICF1); /* the edge change may set the flag again */
+	/* The edge change may set ICF1 again: clear it, but only when it is set. simavr (1.6)
+	 * clears every pending Timer1 flag on any TIFR1 write, which would lose a compare B
+	 * that came during this ISR; the hardware clears only the bits written. */
+	if (TIFR1 & _BV(ICF1))
+		TIFR1 = _BV(ICF1);
 }
 
 /* One byte of a frame; a bad byte drops the frame, a start byte always begins one. */

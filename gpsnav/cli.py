@@ -149,6 +149,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="GPS_RAW_INT, or NMEA through the vehicle's pseudo-terminal (default: %(default)s)",
     )
     sim.add_argument(
+        "--output",
+        choices=("rc-override", "duty-serial"),
+        default="rc-override",
+        help="RC_CHANNELS_OVERRIDE, or duty frames to the servo controller firmware "
+        "(firmware/) on a simulated chip whose measured pulses steer the vehicle (default: "
+        "%(default)s)",
+    )
+    sim.add_argument(
         "--seed", type=int, default=1, help="the vehicle's random seed (default: %(default)s)"
     )
     sim.add_argument(

@@ -26,6 +26,7 @@ from typing import Any
 from gpsnav.config import Config
 from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.missions import load_mission
+from gpsnav.link.output import DutySerialOutput
 from gpsnav.service.clock import Clock, VehicleClock
 from gpsnav.service.runner import Service
 
@@ -187,6 +188,9 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         cmd += ["--pilot-throttle", str(args.pilot_throttle)]
     if args.gps == "nmea":
         cmd += ["--nmea-out", "pty"]
+    duty_serial = getattr(args, "output", "rc-override") == "duty-serial"
+    if duty_serial:
+        cmd += ["--servo-mcu"]
     cmd += args.vehicle_arg
     if config.signing_key:
         from gpsnav.link.mavlink import signing_key_from_arg
@@ -195,6 +199,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     config = replace(config, connect=f"udpin:127.0.0.1:{port}")
     clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
     procs: list[asyncio.subprocess.Process] = []
+    outputs: list[DutySerialOutput] = []
 
     async def start_vehicle() -> str | None:
         # the service's socket is bound by now, so the vehicle's first fix is heard
@@ -204,7 +209,15 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         )
         procs.append(proc)
         # the NMEA pty exists once the vehicle runs: the service reads it
-        return await _wait_ready(proc, want_nmea=args.gps == "nmea")
+        nmea_path, mcu_path = await _wait_ready(
+            proc, want_nmea=args.gps == "nmea", want_mcu=duty_serial
+        )
+        if mcu_path is not None:  # the duty frames to the vehicle's servo controller
+            out = DutySerialOutput(f"duty-serial:{mcu_path}")
+            await out.start()
+            outputs.append(out)
+            service.use_output(out)
+        return nmea_path
 
     progress = _Progress(args.quiet)
     stopped_at: list[float] = []
@@ -236,6 +249,8 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         wall_s = wall_end - wall0
     finally:
         limit.cancel()
+        for out in outputs:
+            out.close()
         for proc in procs:
             await _stop_vehicle(proc)
     sim_s = stopped_at[0] if stopped_at else clock.now()
@@ -247,6 +262,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         "profile": args.profile,
         "seed": args.seed,
         "gps": args.gps,
+        "output": "duty-serial" if duty_serial else "rc-override",
     })  # fmt: skip
     _print_summary(summary)
     if args.plot:
@@ -269,13 +285,17 @@ def _speedup(service: Service, sim_end_s: float, wall_end_s: float) -> float | N
     return round((sim_end_s - sim0_s) / wall_s, 1) if wall_s > 0 else None
 
 
-async def _wait_ready(proc: asyncio.subprocess.Process, want_nmea: bool) -> str | None:
-    """Read the vehicle's stdout until it says its outputs are ready; the NMEA pty path."""
+async def _wait_ready(
+    proc: asyncio.subprocess.Process, want_nmea: bool, want_mcu: bool = False
+) -> tuple[str | None, str | None]:
+    """Read the vehicle's stdout until it says its outputs are ready; the NMEA pty path and
+    the servo controller's pty path."""
     assert proc.stdout is not None
     nmea_path: str | None = None
+    mcu_path: str | None = None
     mavlink_ready = False
     deadline = time.monotonic() + VEHICLE_READY_TIMEOUT_S
-    while not (mavlink_ready and (nmea_path or not want_nmea)):
+    while not (mavlink_ready and (nmea_path or not want_nmea) and (mcu_path or not want_mcu)):
         remaining = deadline - time.monotonic()
         try:
             line = await asyncio.wait_for(proc.stdout.readline(), max(0.01, remaining))
@@ -285,14 +305,16 @@ async def _wait_ready(proc: asyncio.subprocess.Process, want_nmea: bool) -> str 
             raise RuntimeError(f"the fake vehicle exited (status {await proc.wait()})")
         text = line.decode(errors="replace").strip()
         log.debug("vehicle: %s", text)
-        if "nmea" in text:
+        if "nmea" in text or "servo-mcu" in text:
             m = re.search(r"(/dev/\S+)", text)
-            if m:
+            if m and "servo-mcu" in text:
+                mcu_path = m.group(1)
+            elif m:
                 nmea_path = m.group(1)
         elif "ready" in text:
             mavlink_ready = True
     asyncio.get_running_loop().create_task(_drain(proc))
-    return nmea_path
+    return nmea_path, mcu_path
 
 
 async def _drain(proc: asyncio.subprocess.Process) -> None:

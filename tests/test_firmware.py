@@ -232,3 +232,16 @@ def test_a_noisy_line_never_moves_the_servo_to_a_value_not_sent(mcu: SimMcu) -> 
     pulses = mcu.take_pulses()
     assert len(pulses) >= 1490
     assert all(any(abs(p.width_us - us) <= TOLERANCE_US for us in sent) for p in pulses)
+
+
+def test_a_pilot_pulse_in_step_with_the_servo_never_stalls_the_controller(mcu: SimMcu) -> None:
+    """The pilot's pulse ending just before the servo's (same period, 1.5 ms): its capture
+    interrupt must never swallow the frame's compare interrupt (found in simavr: a TIFR1
+    write there cleared a pending compare B, and the output froze after ~2 s)."""
+    channel = ServoChannel()
+    mcu.pilot(1500)
+    for k in range(150):
+        duty = 107 + (k * 7) % 41
+        mcu.send(steer_frame(duty))
+        width_us = mcu.run(0.2)[-1].width_us
+        assert width_us == pytest.approx(channel.byte_to_us(duty), abs=TOLERANCE_US), k

@@ -80,6 +80,7 @@ class Service:
         self.record = RunRecord(keep_track=keep_track)
         self.progress = progress
         self.link: MavlinkLink | None = None
+        self._given_output: SteeringOutput | None = None
         self.output: SteeringOutput | None = None
         """Where the navigator's commands go; chosen once the vehicle is known."""
         self.target: tuple[int, int] | None = None
@@ -87,7 +88,7 @@ class Service:
         self.nmea_counts: dict[str, int] = {}
         """The GPS source's counts (NMEA reader or gpsd client)."""
         self.output_counts: dict[str, int] = {}
-        self._duty_serial: DutySerialOutput | None = None
+        self._serial_out: DutySerialOutput | None = None
         self._tick_period_given_s = tick_period_s
         self._tick_period_s = tick_period_s or min(0.05, config.refresh_period_s / 2)
         # on the wall clock, the refresh follows the vehicle's clock rate (SITL --speedup)
@@ -170,7 +171,7 @@ class Service:
         gps = None
         try:
             await out.start()
-            self.output = self._duty_serial = out
+            self.output = self._serial_out = out
             created = await on_listening() if on_listening is not None else None
             if created:
                 self.config = replace(self.config, nmea=created)
@@ -213,6 +214,12 @@ class Service:
                     with contextlib.suppress(asyncio.CancelledError):
                         await task
 
+    def use_output(self, output: SteeringOutput) -> None:
+        """Send the commands to ``output`` (started) instead of the vehicle's RC override;
+        before the vehicle is configured (``gpsnav sim``: the fake vehicle's servo controller
+        on its pty, from the start-up hook)."""
+        self._given_output = output
+
     def stop(self, reason: str) -> None:
         """Ask the run to end (releases the servo on the way out)."""
         if not self._stop.is_set():
@@ -237,9 +244,11 @@ class Service:
         )
         self.nav.set_outputs(c)
         assert c.channel is not None and c.servo is not None
-        self.output = RcOverrideOutput(
+        self.output = self._given_output or RcOverrideOutput(
             self.link, self.target, c.channel, c.servo, c.throttle_channel
         )
+        if isinstance(self.output, DutySerialOutput):
+            self._serial_out = self.output
         kind = (vehicle.mav_type, vehicle.autopilot)
         self._vehicle_modes = await mode_and_arm(
             self.link, c, self.target, kind, self._vehicle_modes
@@ -282,7 +291,7 @@ class Service:
 
     def _steer_block(self) -> str | None:
         """Why the vehicle's arming or mode keeps us from steering (None: it does not)."""
-        if self._duty_serial is not None:
+        if self.link is None and self._serial_out is not None:
             return None  # no autopilot: nothing else decides whether we may steer
         vehicle = self.link.vehicle if self.link is not None else None
         if vehicle is None:
@@ -309,7 +318,8 @@ class Service:
             if not self.pacing.timers_due():
                 continue  # the vehicle's messages drive the clock and the timers
             now = self.clock.now()
-            if self._navigating and self._duty_serial is not None and self._duty_serial.up:
+            out = self._serial_out
+            if self._navigating and self.link is None and out is not None and out.up:
                 self.nav.heard(now)  # the serial line to the controller is the link
             self._send(self.nav.tick(now))
             if self.nav.done:
@@ -328,8 +338,8 @@ class Service:
         if nmea is not None:
             self.nmea_counts = dict(nmea.counts)
             nmea.close()
-        if self._duty_serial is not None:
-            self.output_counts = dict(self._duty_serial.counts)
+        if self._serial_out is not None:
+            self.output_counts = dict(self._serial_out.counts)
         if link is not None:
             link.close()
         if self._telemetry_file is not None:
