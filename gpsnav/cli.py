@@ -24,6 +24,9 @@ from gpsnav.tunable import Tunable, spec_of
 
 log = logging.getLogger("gpsnav")
 
+PROFILE_MAV_TYPE = {"rover": 10, "plane": 1, "boat": 11}
+"""The fake vehicle's profiles and the MAV_TYPE each reports (gpsnav.guidance.track priors)."""
+
 ConfigPath = tuple[str, ...]
 """A Config field by name, through the nested tables: ("rate_hz",), ("guidance", "gain")."""
 GROUP_ORDER = ("link", "guidance (the paper's law)", "output", "safety", "records")
@@ -132,12 +135,26 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _navigator_flags(run, "run")
 
+    mission = sub.add_parser(
+        "mission", help="show what the navigator will fly from a mission file, and warnings"
+    )
+    mission.add_argument("file", metavar="FILE", help=".waypoints, .plan, .gpx or lat,lon .csv")
+    mission.add_argument("--home", metavar="LAT,LON", help="default: the file's home, if any")
+    mission.add_argument(
+        "--profile",
+        choices=tuple(PROFILE_MAV_TYPE),
+        default="rover",
+        help="whose turn circle the warnings use (default: %(default)s)",
+    )
+    mission.add_argument("--json", action="store_true", help="print one JSON object")
+    mission.set_defaults(quiet=True, verbose=0)
+
     sim = sub.add_parser("sim", help="dry-run a mission against the bundled fake vehicle")
     sim.add_argument("--mission", metavar="FILE", help="default: the bundled Khartoum loop")
     sim.add_argument("--home", metavar="LAT,LON[,ALT,HDG]", help="default: the mission's home")
     sim.add_argument(
         "--profile",
-        choices=("rover", "plane", "boat"),
+        choices=tuple(PROFILE_MAV_TYPE),
         default="rover",
         help="the vehicle's model (default: %(default)s)",
     )
@@ -289,6 +306,8 @@ def main(argv: list[str] | None = None) -> int:
     from gpsnav.link.missions import MissionError
 
     try:
+        if args.command == "mission":
+            return _mission(args)
         config = config_from_args(args)
         check_output_paths({
             "--json": args.json, "--telemetry": config.telemetry_csv, "--tlog": config.tlog,
@@ -304,6 +323,44 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, MissionError, LinkError, ValueError, OSError) as exc:
         print(f"gpsnav: error: {exc}", file=sys.stderr)
         return 2
+
+
+def _mission(args: argparse.Namespace) -> int:
+    """``gpsnav mission FILE``: what will be flown; 0, or 2 (raised) with the loader's error."""
+    from gpsnav.guidance.mission import Waypoint, describe
+    from gpsnav.guidance.track import TURN_RADIUS_PRIOR_M
+    from gpsnav.link.missions import load_mission
+    from gpsnav.sim import parse_home
+
+    mission = load_mission(args.file)
+    home = mission.home
+    if args.home:
+        lat, lon, _, _ = parse_home(args.home)
+        home = Waypoint(lat, lon)
+    radius_m = TURN_RADIUS_PRIOR_M[PROFILE_MAV_TYPE[args.profile]]
+    report = describe(mission, home, radius_m, Config().far_start_m, args.profile)
+    if args.json:
+        print(json.dumps(report))
+    else:
+        print(mission_text(mission.name, report))
+    return 0
+
+
+def mission_text(name: str, r: dict[str, Any]) -> str:
+    """The ``gpsnav mission`` report as lines of text."""
+    home = r["home"]
+    where = "none" if home is None else f"{home['lat_deg']:.7f}, {home['lon_deg']:.7f}"
+    lines = [f"mission {name}", f"home: {where}", f"waypoints ({len(r['waypoints'])}):"]
+    lines += [f"  #{w['seq']:<4} {w['lat_deg']:12.7f} {w['lon_deg']:13.7f}" for w in r["waypoints"]]
+    lines.append(f"skipped ({len(r['skipped'])}):")
+    lines += [
+        f"  {'#' + str(k['seq']) if k['seq'] is not None else '-':<5} {k['command']}: {k['reason']}"
+        for k in r["skipped"]
+    ]
+    lines.append(f"legs: {r['legs_m']:.1f} m" + (" from home" if home is not None else ""))
+    lines.append(f"warnings ({len(r['warnings'])}):")
+    lines += [f"  {w}" for w in r["warnings"]]
+    return "\n".join(lines)
 
 
 def _run(args: argparse.Namespace, config: Config) -> int:

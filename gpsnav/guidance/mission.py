@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from itertools import pairwise
+from typing import Any
 
-from gpsnav.guidance.geodesy import distance_m
+from gpsnav.guidance.geodesy import bearing_deg, distance_m, enu_offset_m
 
 
 @dataclass(frozen=True)
@@ -93,3 +94,76 @@ class Mission:
         return sum(
             distance_m(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg) for a, b in pairwise(points)
         )
+
+
+DUPLICATE_M = 0.5
+"""Consecutive waypoints closer than this (m) are reported as duplicates."""
+
+
+def inside_turn_circle(
+    before: Waypoint, at: Waypoint, point: Waypoint, turn_radius_m: float
+) -> bool:
+    """True when ``point`` lies inside either turn circle (radius m) of a vehicle at ``at``
+    heading along the leg ``before`` → ``at``: it cannot be flown through from there."""
+    heading = bearing_deg(before.lat_deg, before.lon_deg, at.lat_deg, at.lon_deg)
+    east, north = enu_offset_m(at.lat_deg, at.lon_deg, point.lat_deg, point.lon_deg)
+    rad = math.radians(heading)
+    right_e, right_n = math.cos(rad), -math.sin(rad)  # unit vector 90° right of the heading
+    return any(
+        math.hypot(east - side * turn_radius_m * right_e, north - side * turn_radius_m * right_n)
+        < turn_radius_m
+        for side in (1.0, -1.0)
+    )
+
+
+def describe(
+    mission: Mission,
+    home: Waypoint | None,
+    turn_radius_m: float,
+    far_start_m: float,
+    vehicle: str = "vehicle",
+) -> dict[str, Any]:
+    """What will be flown, as ``gpsnav mission --json`` prints it: home (or None), every
+    waypoint by the file's number, every skipped item, the legs' total length (m, from home
+    when known) and warnings (far first waypoint, duplicates, a point inside the turn circle
+    of radius ``turn_radius_m`` of a ``vehicle``)."""
+    wps = mission.waypoints
+    warnings: list[str] = []
+    if home is not None:
+        far = mission.far_start(home.lat_deg, home.lon_deg, far_start_m)
+        if far is not None:
+            warnings.append(far.replace("from the vehicle", "from home"))
+    points = ([home] if home is not None else []) + list(wps)
+    offset = len(points) - len(wps)  # points[k + offset] is waypoint k
+    for k in range(1, len(wps)):
+        a, b = wps[k - 1], wps[k]
+        gap_m = distance_m(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
+        if gap_m < DUPLICATE_M:
+            warnings.append(
+                f"waypoint {mission.label(k)} repeats {mission.label(k - 1)} ({gap_m:.1f} m "
+                "apart): it is passed at once after it"
+            )
+            continue
+        before = points[k - 2 + offset] if k - 2 + offset >= 0 else None
+        if (
+            before is not None
+            and distance_m(before.lat_deg, before.lon_deg, a.lat_deg, a.lon_deg) >= DUPLICATE_M
+            and inside_turn_circle(before, a, b, turn_radius_m)
+        ):
+            warnings.append(
+                f"waypoint {mission.label(k)} is inside the {vehicle}'s turn circle at "
+                f"{mission.label(k - 1)} (radius {turn_radius_m:g} m, {gap_m:.1f} m away): "
+                "reached by passing it, not through it"
+            )
+    return {
+        "home": None if home is None else {"lat_deg": home.lat_deg, "lon_deg": home.lon_deg},
+        "waypoints": [
+            {"seq": mission.seq(k), "lat_deg": w.lat_deg, "lon_deg": w.lon_deg}
+            for k, w in enumerate(wps)
+        ],
+        "skipped": [
+            {"seq": s.seq, "command": s.command, "reason": s.reason} for s in mission.skipped
+        ],
+        "legs_m": round(mission.ideal_length_m(home), 1),
+        "warnings": warnings,
+    }
