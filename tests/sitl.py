@@ -11,11 +11,12 @@
             sitl.pilot(8, 1000)                                # the pilot's RC input (UDP)
             summary = gpsnav.wait(120)                         # its --json summary
 
-The binaries are found in ``$GPSNAV_SITL_DIR``, else ``<repo>/../shared/sitl``; without them
-``needs_sitl`` skips with a one-line reason. Every instance runs in its own scratch directory
-with its own instance number N (TCP 5760+10N … 5763+10N, UDP RC input 5501+10N), taken under a
-lock file in the system temp dir so parallel runs never collide. Every wait has a timeout and
-waits for a message or an output line, never for time; everything started is killed at exit.
+The binaries are found in ``$GPSNAV_SITL_DIR``, else ``$GPSNAV_SHARED/sitl`` or
+``<repo>/../shared/sitl``; without them ``needs_sitl`` skips with a one-line reason. Every
+instance runs in its own scratch directory with its own instance number N (TCP 5760+10N …
+5763+10N, UDP RC input 5501+10N), taken under a lock file in the system temp dir so parallel
+runs never collide. Every wait has a timeout and waits for a message or an output line, never
+for time; everything started is killed at exit.
 """
 
 from __future__ import annotations
@@ -71,8 +72,10 @@ MODELS_DEFAULTS = {
 
 
 def sitl_dir() -> Path:
-    """Where the SITL binaries are: $GPSNAV_SITL_DIR, else ../shared/sitl beside the repo."""
-    return Path(os.environ.get(SITL_DIR_ENV) or REPO / ".." / "shared" / "sitl").resolve()
+    """Where the SITL binaries are: $GPSNAV_SITL_DIR, else $GPSNAV_SHARED/sitl, else
+    ../shared/sitl beside the repo."""
+    shared = Path(os.environ.get("GPSNAV_SHARED") or REPO / ".." / "shared")
+    return Path(os.environ.get(SITL_DIR_ENV) or shared / "sitl").resolve()
 
 
 def skip_reason(binary: str) -> str | None:

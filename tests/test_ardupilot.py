@@ -248,6 +248,19 @@ def test_channel_map_and_limits_are_read_from_the_vehicle() -> None:
 
 
 @pytest.mark.timeout(60)
+@pytest.mark.parametrize("mode", ["FBWA", "FBWB", "CRUISE", "STABILIZE", None])
+def test_a_plane_steers_on_the_roll_stick_where_that_turns_it(mode: str | None) -> None:
+    o = choose_outputs(Config(), PLANE, {"RCMAP_ROLL": 1.0, "RCMAP_YAW": 4.0}, mode)
+    assert o.channel == 1 and o.plane_stick == "roll" and "RCMAP_ROLL = 1" in o.notes[0]
+    assert any("deflection limit on that stick" in n and "1438…1563 µs" in n for n in o.notes)
+    assert choose_outputs(Config(channel=4), PLANE, {}, mode).plane_stick is None  # asked for
+    armed, manual, fbwa = ARMED, 0, 5
+    assert steer_block(PLANE, ARDUPILOT, armed, fbwa, "roll") is None
+    why = steer_block(PLANE, ARDUPILOT, armed, manual, "roll")
+    assert why is not None and "rudder stick" in why
+    assert steer_block(PLANE, ARDUPILOT, armed, manual, None) is None
+
+
 def test_plane_gets_the_rudder_channel_from_mav_type() -> None:
     summary, service, _ = fly(route=mission((90.0, 400.0)), vehicle={"profile": "plane"})
     assert summary["all_reached"], summary["stopped_because"]
@@ -255,9 +268,10 @@ def test_plane_gets_the_rudder_channel_from_mav_type() -> None:
 
 
 def test_channel_choice_flags_win_then_params_then_mav_type() -> None:
-    o = choose_outputs(Config(), PLANE, {})
+    o = choose_outputs(Config(), PLANE, {}, "MANUAL")
     assert (o.channel, o.servo, o.throttle_channel) == (4, ServoChannel(), None)
-    assert "fixed wing" in o.notes[0] and "not read" in o.notes[0]
+    assert "rudder channel 4" in o.notes[0] and "not read" in o.notes[0]
+    assert o.plane_stick == "rudder"
     o = choose_outputs(Config(), ROVER, {"RCMAP_ROLL": 2.0})
     assert o.channel == 2 and "RCMAP_ROLL = 2" in o.notes[0]
     assert any("--throttle-pwm" in n for n in o.notes)  # a rover is told about throttle

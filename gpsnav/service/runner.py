@@ -32,6 +32,7 @@ from gpsnav.service.vehicle_setup import (
     ClockRatio,
     arm,
     mode_and_arm,
+    mode_name,
     read_outputs,
     refresh_period_for,
     steer_block,
@@ -105,6 +106,8 @@ class Service:
         self._telemetry: TelemetryCsv | None = None
         self._telemetry_file: IO[str] | None = None
         self._arming: asyncio.Task[None] | None = None
+        self._streams: asyncio.Task[None] | None = None
+        self._plane_stick: str | None = None  # the plane's stick gpsnav chose at start
         self._stop = asyncio.Event()
         self._stop_reason = ""
         self._ever_sent = False
@@ -208,7 +211,7 @@ class Service:
         try:
             await self._stop.wait()
         finally:
-            for task in (ticker, self._arming):
+            for task in (ticker, self._arming, self._streams):
                 if task is not None:
                     task.cancel()
                     with contextlib.suppress(asyncio.CancelledError):
@@ -231,14 +234,15 @@ class Service:
         """Ask for the streams we need and check the autopilot will accept our overrides."""
         assert self.link is not None
         c = self.config
-        requests = [self.link.request_message_interval(RC_CHANNELS_ID, c.rate_hz)]
-        if not c.external_gps:
-            requests.append(self.link.request_message_interval(GPS_RAW_INT_ID, GPS_REQUEST_RATE_HZ))
-        how = await asyncio.gather(*requests)
-        log.info("streams requested (%s)", ", ".join(how))
+        # the streams are asked for in the background: their acks need not hold up steering
+        self._streams = asyncio.create_task(self._request_streams())
         vehicle = self.link.vehicle
         assert vehicle is not None and self.target is not None
-        out = await read_outputs(self.link, c, vehicle.mav_type)
+        mode = (
+            c.set_mode.upper() if c.set_mode else mode_name(vehicle.mav_type, vehicle.custom_mode)
+        )
+        out = await read_outputs(self.link, c, vehicle.mav_type, mode)
+        self._plane_stick = out.plane_stick
         self.config = c = replace(
             c, channel=out.channel, servo=out.servo, throttle_channel=out.throttle_channel
         )
@@ -258,6 +262,16 @@ class Service:
         self._configured = True
         if self._first_fix is not None:
             self._start_navigating(*self._first_fix)
+
+    async def _request_streams(self) -> None:
+        """Ask for RC_CHANNELS (and GPS_RAW_INT unless the GPS is elsewhere); log how."""
+        assert self.link is not None
+        c = self.config
+        requests = [self.link.request_message_interval(RC_CHANNELS_ID, c.rate_hz)]
+        if not c.external_gps:
+            requests.append(self.link.request_message_interval(GPS_RAW_INT_ID, GPS_REQUEST_RATE_HZ))
+        how = await asyncio.gather(*requests)
+        log.info("streams requested (%s)", ", ".join(how))
 
     async def _keep_arming(self) -> None:
         """--arm refused (pre-arm checks still running): ask again until armed or timeout."""
@@ -296,7 +310,9 @@ class Service:
         vehicle = self.link.vehicle if self.link is not None else None
         if vehicle is None:
             return "no vehicle"
-        return steer_block(vehicle.mav_type, vehicle.autopilot, *self._vehicle_modes)
+        return steer_block(
+            vehicle.mav_type, vehicle.autopilot, *self._vehicle_modes, self._plane_stick
+        )
 
     def _on_clock_ratio(self, ratio: float) -> None:
         """The vehicle's clock runs ``ratio`` × wall time: refresh often enough in its time."""

@@ -59,8 +59,13 @@ SPEEDUP_MIN_RATIO = 1.1
 """Below this vehicle/wall ratio the vehicle counts as real time (no refresh scaling)."""
 SPEEDUP_REFRESH_MARGIN = 1.25
 """A fast vehicle's refresh is this much above rate_hz × ratio, so tick jitter stays ≥ rate."""
-PARAM_READ_TIMEOUT_S = 2.0
-"""Wait (s) for each parameter at start, over all its attempts (the reads run together)."""
+PARAM_READ_TIMEOUT_S = 1.0
+"""Wait (s) for each parameter at start, over all its attempts. Every parameter gpsnav may
+need is asked for at once, so a vehicle that never answers costs this once, not per batch."""
+PLANE_RUDDER_MODES = frozenset({"MANUAL"})
+"""Plane modes in which the sticks move the surfaces directly: the rudder turns the plane
+(the paper's plane has no ailerons). In every other RC-steered mode (FBWA, FBWB, CRUISE,
+STABILIZE …) the roll stick commands a bank angle or rate, and banking turns it."""
 COMMAND_TIMEOUT_S = 2.0
 """Wait (s) for the COMMAND_ACK of --mode / --arm, per attempt."""
 
@@ -77,6 +82,14 @@ class Outputs:
     throttle_channel: int | None
     notes: tuple[str, ...]
     warnings: tuple[str, ...] = ()
+    plane_stick: str | None = None
+    """For a plane whose channel gpsnav chose: "roll" or "rudder", the stick it steers with
+    (a mode that turns on the other one is no mode gpsnav steers in); None otherwise."""
+
+
+def plane_stick(mode: str | None) -> str:
+    """The stick that turns ArduPlane in ``mode``: "rudder" in MANUAL, else "roll"."""
+    return "rudder" if mode in PLANE_RUDDER_MODES else "roll"
 
 
 def vehicle_family(mav_type: int) -> str | None:
@@ -101,17 +114,30 @@ def rc_limit_params(channel: int) -> tuple[str, ...]:
     return tuple(f"RC{channel}_{k}" for k in ("MIN", "TRIM", "MAX", "REVERSED"))
 
 
-def steering_channel(config: Config, mav_type: int, params: Params) -> tuple[int, str]:
-    """The steering / rudder channel: the flag, else RCMAP by vehicle type; and why."""
+def steering_channel(
+    config: Config, mav_type: int, params: Params, mode: str | None = None
+) -> tuple[int, str]:
+    """The steering channel: the flag, else RCMAP by vehicle type (a plane: by the ``mode``
+    it will be steered in, see PLANE_RUDDER_MODES); and why."""
     if config.channel is not None:
         return config.channel, f"channel {config.channel}: given (--channel / config)"
     family = vehicle_family(mav_type)
     if family == "rover":
         ch, src = _rc_channel(params, "RCMAP_ROLL")
         return ch, f"steering channel {ch}: MAV_TYPE {mav_type} steers on the roll input ({src})"
-    if family == "plane":
+    if family == "plane" and plane_stick(mode) == "rudder":
         ch, src = _rc_channel(params, "RCMAP_YAW")
-        return ch, f"rudder channel {ch}: MAV_TYPE {mav_type} is a fixed wing ({src})"
+        return ch, (
+            f"rudder channel {ch}: MAV_TYPE {mav_type} in {mode}: the sticks move the "
+            f"surfaces directly, the rudder turns it ({src})"
+        )
+    if family == "plane":
+        ch, src = _rc_channel(params, "RCMAP_ROLL")
+        return ch, (
+            f"roll channel {ch}: MAV_TYPE {mav_type} in {mode or 'a stabilised mode'}: the "
+            f"roll stick commands the bank, banking turns it ({src}; the rudder only in "
+            "MANUAL or with --channel)"
+        )
     return DEFAULT_CHANNEL, (
         f"channel {DEFAULT_CHANNEL}: MAV_TYPE {mav_type} is not a rover, boat or plane, "
         "so the default (give --channel)"
@@ -133,11 +159,14 @@ def channel_limits(channel: int, params: Params) -> tuple[ServoChannel | None, s
     )
 
 
-def choose_outputs(config: Config, mav_type: int, params: Params) -> Outputs:
-    """Channels and limits to drive: flags win, then the vehicle's parameters, then MAV_TYPE."""
+def choose_outputs(
+    config: Config, mav_type: int, params: Params, mode: str | None = None
+) -> Outputs:
+    """Channels and limits to drive: flags win, then the vehicle's parameters, then MAV_TYPE
+    (and for a plane the ``mode`` it is to be steered in)."""
     notes: list[str] = []
     warnings: list[str] = []
-    channel, why = steering_channel(config, mav_type, params)
+    channel, why = steering_channel(config, mav_type, params, mode)
     notes.append(why)
     if config.servo is not None:
         servo = config.servo
@@ -173,7 +202,15 @@ def choose_outputs(config: Config, mav_type: int, params: Params) -> Outputs:
                     f"{what} {us} µs is within ±{THROTTLE_DEAD_ZONE_US} µs of RC{throttle} "
                     f"trim {trim_us}: ArduPilot's dead zone, the vehicle will not move"
                 )
-    return Outputs(channel, servo, throttle, tuple(notes), tuple(warnings))
+    chosen = vehicle_family(mav_type) == "plane" and config.channel is None
+    if chosen:
+        lim = config.guidance.limit
+        notes.append(
+            f"the paper's deflection limit on that stick: duty 127 ± {lim} = "
+            f"{servo.byte_to_us(127 + lim)}…{servo.byte_to_us(127 - lim)} µs"
+        )
+    stick = plane_stick(mode) if chosen else None
+    return Outputs(channel, servo, throttle, tuple(notes), tuple(warnings), stick)
 
 
 def switch_refusal(config: Config, mav_type: int, params: Params) -> str | None:
@@ -199,24 +236,36 @@ async def read_params(link: MavlinkLink, names: list[str]) -> dict[str, float | 
     return dict(zip(names, values, strict=True))
 
 
-async def read_outputs(link: MavlinkLink, config: Config, mav_type: int) -> Outputs:
-    """Read the GCS id, RC map and channel limits from the vehicle; choose and log outputs."""
-    mode_ch = MODE_CHANNEL_PARAMS.get(vehicle_family(mav_type) or "")
+async def read_outputs(
+    link: MavlinkLink, config: Config, mav_type: int, mode: str | None = None
+) -> Outputs:
+    """Read the GCS id, RC map, mode channel and channel limits from the vehicle, all at once
+    (the limits of ArduPilot's default channels with them); choose and log the outputs. A
+    second read only follows when the RC map names other channels than the defaults."""
+    family = vehicle_family(mav_type)
+    mode_ch = MODE_CHANNEL_PARAMS.get(family or "")
     extra = [mode_ch] if mode_ch is not None and config.switch_channel is not None else []
-    params = await read_params(link, [*GCS_ID_PARAMS, *RCMAP_PARAMS, *extra])
+
+    def limits_wanted(p: Params) -> list[str]:
+        channel, _ = steering_channel(config, mav_type, p, mode)
+        names = list(rc_limit_params(channel)) if config.servo is None else []
+        if config.throttle_pwm_us is not None:
+            throttle = config.throttle_channel or _rc_channel(p, "RCMAP_THROTTLE")[0]
+            names.append(f"RC{throttle}_TRIM")
+        return names
+
+    first = [*GCS_ID_PARAMS, *RCMAP_PARAMS, *extra, *limits_wanted({})]
+    params = await read_params(link, list(dict.fromkeys(first)))
     for warning in gcs_id_warnings(params, config.source_system):
         log.warning(warning)
     refusal = switch_refusal(config, mav_type, params)
     if refusal is not None:
         raise ConfigError(refusal)
-    if any(v is not None for v in params.values()):  # it answers: read the chosen channels'
-        channel, _ = steering_channel(config, mav_type, params)
-        names = list(rc_limit_params(channel)) if config.servo is None else []
-        if config.throttle_pwm_us is not None:
-            throttle = config.throttle_channel or _rc_channel(params, "RCMAP_THROTTLE")[0]
-            names.append(f"RC{throttle}_TRIM")
-        params.update(await read_params(link, names))
-    outputs = choose_outputs(config, mav_type, params)
+    if any(v is not None for v in params.values()):  # it answers: the channels it names
+        missing = [n for n in limits_wanted(params) if n not in params]
+        if missing:
+            params.update(await read_params(link, missing))
+    outputs = choose_outputs(config, mav_type, params, mode)
     for note in outputs.notes:
         log.info(note)
     for warning in outputs.warnings:
@@ -264,9 +313,12 @@ def mode_number(mav_type: int, name: str) -> int:
     )
 
 
-def steer_block(mav_type: int, autopilot: int, base_mode: int, custom_mode: int) -> str | None:
-    """Why the vehicle cannot be steered by RC now (None = it can): disarmed, or a mode in
-    which ArduPilot ignores RC steering. Other autopilots and types: arming only."""
+def steer_block(
+    mav_type: int, autopilot: int, base_mode: int, custom_mode: int, stick: str | None = None
+) -> str | None:
+    """Why the vehicle cannot be steered by RC now (None = it can): disarmed, a mode in
+    which ArduPilot ignores RC steering, or (a plane set up for ``stick``) a mode that turns
+    on the other stick. Other autopilots and types: arming only."""
     if not base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED:
         return "vehicle disarmed (arm it, or give --arm)"
     family = vehicle_family(mav_type)
@@ -276,6 +328,11 @@ def steer_block(mav_type: int, autopilot: int, base_mode: int, custom_mode: int)
     steered = RC_STEERED_MODES[family]
     if name not in steered:
         return f"mode {name}: RC does not steer (needs {', '.join(sorted(steered))}; or --mode)"
+    if stick is not None and plane_stick(name) != stick:
+        return (
+            f"mode {name} turns the plane on the {plane_stick(name)} stick, gpsnav was set up "
+            f"for the {stick} stick at start (give --channel to fix one)"
+        )
     return None
 
 
