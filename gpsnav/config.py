@@ -270,6 +270,11 @@ class Config:
                 )
             if not self.external_gps:
                 raise ConfigError("output duty-serial has no autopilot: GPS from nmea or gpsd")
+            if self.throttle_pwm_us is not None:
+                raise ConfigError(
+                    "output duty-serial drives one servo, the steering: throttle_pwm_us "
+                    "cannot go out on it"
+                )
         if self.require_signed and not self.signing_key:
             raise ConfigError("require_signed needs a signing_key")
 

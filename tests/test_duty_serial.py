@@ -210,6 +210,10 @@ def test_duty_serial_config() -> None:
     with pytest.raises(ConfigError):
         Config(output="pwm:/dev/ttyUSB0", nmea="x")
     assert Config(output="duty-serial:/dev/ttyUSB0", gps="gpsd").external_gps
+    with pytest.raises(ConfigError, match="one servo"):
+        Config(output="duty-serial:/dev/ttyUSB0", gps="gpsd", throttle_pwm_us=1600)
+    with pytest.raises(ConfigError, match="two GPS sources"):
+        Config(nmea="/dev/ttyACM0", gps="gpsd")
 
 
 def test_duty_serial_output_that_cannot_open_says_so(tmp_path: Path) -> None:
@@ -220,3 +224,48 @@ def test_duty_serial_output_that_cannot_open_says_so(tmp_path: Path) -> None:
     out = DutySerialOutput(f"duty-serial:{tmp_path / 'no-such-port'}")
     with pytest.raises(LinkError, match="servo controller"):
         asyncio.run(out.start())
+
+
+@pytest.mark.timeout(90)
+def test_run_with_gps_from_the_real_gpsd(tmp_path: Path, serial_pty: tuple[int, str]) -> None:
+    """``gpsnav run --gps gpsd --output duty-serial``: a parked receiver's log replayed by
+    gpsfake into a private gpsd; gpsnav holds neutral (too slow for a course) and releases
+    at exit."""
+    from tests.test_gpsd import GPSD, GPSFAKE, NMEA_DIR, Gpsfake
+
+    if GPSFAKE is None or GPSD is None:
+        pytest.skip("gpsd / gpsfake not installed (Debian: gpsd gpsd-clients)")
+    master, slave = serial_pty
+    gpsd = Gpsfake(NMEA_DIR / "sirfstarv-nmea.log", cycle_s=0.02)
+    mission = tmp_path / "north.csv"
+    mission.write_text("lat,lon\n44.075,-121.3143\n", encoding="utf-8")  # 680 m north
+    out = tmp_path / "run.json"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "gpsnav.cli", "run", "--mission", str(mission),
+         "--gps", f"gpsd:127.0.0.1:{gpsd.port}", "--output", f"duty-serial:{slave}",
+         "--json", str(out)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    run = Run.__new__(Run)  # only its frame reader
+    run.master, run.frames, run._buf, run.raw = master, [], b"", []
+    try:
+        deadline = time.monotonic() + 60
+        while count(run.frames, TYPE_STEER, 127) < 5:
+            assert time.monotonic() < deadline and proc.poll() is None, run.frames[-5:]
+            run.read()
+            time.sleep(0.01)  # polling interval, not synchronisation
+        n = len(run.frames)
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=10) == 0, proc.stderr.read() if proc.stderr else ""
+        for _ in range(3):
+            run.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        gpsd.stop()
+    assert {v for _, t, v in run.frames[:n] if t == TYPE_STEER} == {127}
+    assert count(run.frames[n:], TYPE_RELEASE) == 5
+    summary = json.loads(out.read_text())
+    assert summary["gpsd_counts"]["fix"] >= 5
+    assert any("too slow" in e["reason"] for e in summary["events"])
