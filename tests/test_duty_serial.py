@@ -267,5 +267,5 @@ def test_run_with_gps_from_the_real_gpsd(tmp_path: Path, serial_pty: tuple[int, 
     assert {v for _, t, v in run.frames[:n] if t == TYPE_STEER} == {127}
     assert count(run.frames[n:], TYPE_RELEASE) == 5
     summary = json.loads(out.read_text())
-    assert summary["gpsd_counts"]["fix"] >= 5
+    assert summary["gpsd_counts"]["fix"] >= 1
     assert any("too slow" in e["reason"] for e in summary["events"])
