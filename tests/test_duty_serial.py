@@ -269,3 +269,39 @@ def test_run_with_gps_from_the_real_gpsd(tmp_path: Path, serial_pty: tuple[int, 
     summary = json.loads(out.read_text())
     assert summary["gpsd_counts"]["fix"] >= 1
     assert any("too slow" in e["reason"] for e in summary["events"])
+
+
+def test_duty_serial_output_survives_the_port_going_away(tmp_path: Path) -> None:
+    """The adapter unplugged (the pty's other end closed): the write fails, the output is
+    down and counts it, nothing raises; it keeps trying to reopen until closed."""
+    import asyncio
+
+    from gpsnav.link.output import RELEASE, Command
+
+    master, slave = pty.openpty()
+    tty.setraw(slave)
+    path = os.ttyname(slave)
+    states: list[tuple[bool, str]] = []
+
+    async def go() -> DutySerialOutput:
+        out = DutySerialOutput(
+            f"duty-serial:{path}", on_state=lambda up, why: states.append((up, why)),
+            reconnect_min_s=0.05, reconnect_max_s=0.1,
+        )  # fmt: skip
+        await out.start()
+        assert out.send(Command(107))
+        assert decode_frames(os.read(master, 64)) == [(TYPE_STEER, 107)]
+        os.close(master)
+        os.close(slave)
+        for _ in range(3):  # the first write after the drop fails: then it is down
+            out.send(Command(107))
+        assert not out.up
+        assert not out.send(RELEASE)
+        await asyncio.sleep(0.3)  # let the reopen attempts run (and fail: the pty is gone)
+        out.close()
+        return out
+
+    out = asyncio.run(go())
+    assert out.counts["frames"] == 1 and out.counts["dropped"] >= 2
+    assert [up for up, _ in states][:2] == [True, False]
+    assert "closed" in states[-1][1] or not states[-1][0]
