@@ -606,3 +606,69 @@ def test_concurrent_interval_requests_get_their_own_answers() -> None:
             peer.close()
 
     run(main())
+
+
+def test_command_takes_only_the_ack_of_its_target() -> None:
+    """COMMAND_ACK names only the command: the same command's ack from another system is not
+    the answer, and the command is resent until the target's own ack comes."""
+
+    async def main() -> None:
+        link, peer = await open_pair("udpin")
+
+        def autopilot(msg: Any) -> None:
+            if msg.get_type() == "COMMAND_LONG":
+                mav = peer.conn.mav
+                mav.srcSystem = 7  # another vehicle on the link refuses the same command
+                mav.command_ack_send(msg.command, mavlink2.MAV_RESULT_DENIED, 0, 0, 255, 190)
+                mav.srcSystem = VEHICLE[0]
+                if msg.confirmation == 1:  # the target answers only the resent command
+                    mav.command_ack_send(msg.command, mavlink2.MAV_RESULT_ACCEPTED, 0, 0, 255, 190)
+
+        peer.handlers.append(autopilot)
+        try:
+            peer.beat()
+            await link.wait_heartbeat(timeout_s=3.0)
+            arm = mavlink2.MAV_CMD_COMPONENT_ARM_DISARM
+            result = await link.command(arm, (1.0,), ack_timeout_s=0.5, attempts=2)
+            assert result == mavlink2.MAV_RESULT_ACCEPTED
+            cmds = [m for m in peer.received if m.get_type() == "COMMAND_LONG"]
+            assert [(m.command, m.confirmation, m.param1) for m in cmds] == [
+                (arm, 0, 1),
+                (arm, 1, 1),
+            ]
+        finally:
+            link.close()
+            peer.close()
+
+    run(main())
+
+
+def test_read_params_asks_together_and_again_only_for_the_missing() -> None:
+    async def main() -> None:
+        link, peer = await open_pair("udpin")
+        values = {"SYSID_MYGCS": 255.0, "RCMAP_ROLL": 1.0, "RCMAP_YAW": 4.0}
+        asked: list[str] = []
+
+        def autopilot(msg: Any) -> None:
+            if msg.get_type() == "PARAM_REQUEST_READ":
+                asked.append(msg.param_id)
+                if msg.param_id == "RCMAP_YAW" and asked.count("RCMAP_YAW") == 1:
+                    return  # the first request for this one is lost
+                if msg.param_id in values:
+                    value = values[msg.param_id]
+                    peer.conn.mav.param_value_send(msg.param_id.encode(), value, 9, 900, 1)
+
+        peer.handlers.append(autopilot)
+        try:
+            peer.beat()
+            await link.wait_heartbeat(timeout_s=3.0)
+            got = await link.read_params([*values, "NO_SUCH_PARAM"], timeout_s=1.5, attempts=3)
+            assert got == {**values, "NO_SUCH_PARAM": None}
+            assert asked[:4] == [*values, "NO_SUCH_PARAM"]  # all four asked at once
+            assert asked.count("RCMAP_YAW") >= 2
+            assert asked.count("NO_SUCH_PARAM") == 3  # asked once per attempt, no more
+        finally:
+            link.close()
+            peer.close()
+
+    run(main())

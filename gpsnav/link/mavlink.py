@@ -16,18 +16,13 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import hashlib
 import logging
-import math
 import os
-import re
 import socket
 import struct
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from pathlib import Path
 from types import TracebackType
 from typing import Any, Literal, TypeAlias
 
@@ -38,6 +33,19 @@ from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
 from gpsnav.config import Config  # noqa: E402
+from gpsnav.link import params  # noqa: E402
+from gpsnav.link.commands import (  # noqa: E402
+    COMMAND_ACK_TIMEOUT_S,
+    COMMAND_ATTEMPTS,
+    STREAM_OF_MESSAGE,
+    Commands,
+)
+from gpsnav.link.heartbeat import (  # noqa: E402
+    NON_VEHICLE_TYPES,
+    Heartbeat,
+    not_vehicle_reason,
+)
+from gpsnav.link.params import PARAM_TIMEOUT_S  # noqa: E402
 from gpsnav.link.reconnect import (  # noqa: E402
     RECONNECT_MAX_S,
     RECONNECT_MIN_S,
@@ -45,6 +53,7 @@ from gpsnav.link.reconnect import (  # noqa: E402
     OnState,
     Reconnecting,
 )
+from gpsnav.link.signing import setup_signing, signing_key_from_arg  # noqa: E402
 from gpsnav.link.tlog import TlogWriter  # noqa: E402
 from gpsnav.pwm.override import OVERRIDE_CHANNELS  # noqa: E402
 
@@ -53,15 +62,25 @@ mavutil.set_dialect(DIALECT)  # mavutil's default here is "all"; ArduPilot speak
 
 log = logging.getLogger(__name__)
 
+__all__ = [
+    "COMMAND_ACK_TIMEOUT_S",
+    "NON_VEHICLE_TYPES",
+    "PARAM_TIMEOUT_S",
+    "STREAM_OF_MESSAGE",
+    "Heartbeat",
+    "LinkError",
+    "LinkTimeout",
+    "MavlinkLink",
+    "mavlink2",
+    "mavutil",
+    "signing_key_from_arg",
+]
+
 Message: TypeAlias = Any
 """A pymavlink ``MAVLink_message`` (pymavlink ships no type information)."""
 OnMessage = Callable[[Message, float], None]
 HEARTBEAT_RATE_HZ = 1.0
 """Our own HEARTBEAT rate (Hz): lets a udpout peer learn our address; 0 disables it."""
-COMMAND_ACK_TIMEOUT_S = 1.0
-"""Wait (s) for one COMMAND_ACK before the command is resent."""
-PARAM_TIMEOUT_S = 3.0
-"""Total wait (s) for a PARAM_VALUE, over all attempts."""
 OUT_BUFFER_MAX_BYTES = 16 * 1024
 """Bytes a stream link may queue while the peer is not reading; more are dropped (counted)."""
 READ_CHUNK_BYTES = 65536
@@ -69,80 +88,11 @@ READ_CHUNK_BYTES = 65536
 DATAGRAMS_PER_WAKEUP = 64
 """Most UDP datagrams read in one wakeup before the loop gets to run other callbacks."""
 
-NON_VEHICLE_TYPES = frozenset(
-    {
-        mavlink2.MAV_TYPE_GCS,
-        mavlink2.MAV_TYPE_ONBOARD_CONTROLLER,
-        mavlink2.MAV_TYPE_GIMBAL,
-        mavlink2.MAV_TYPE_ADSB,
-    }
-)
-"""Heartbeat types that are not the vehicle (ground stations, companions, gimbals, ADS-B)."""
-
-STREAM_OF_MESSAGE = {
-    mavlink2.MAVLINK_MSG_ID_SYS_STATUS: mavlink2.MAV_DATA_STREAM_EXTENDED_STATUS,
-    mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT: mavlink2.MAV_DATA_STREAM_EXTENDED_STATUS,
-    mavlink2.MAVLINK_MSG_ID_RC_CHANNELS: mavlink2.MAV_DATA_STREAM_RC_CHANNELS,
-    mavlink2.MAVLINK_MSG_ID_RC_CHANNELS_RAW: mavlink2.MAV_DATA_STREAM_RC_CHANNELS,
-    mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: mavlink2.MAV_DATA_STREAM_RC_CHANNELS,
-    mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: mavlink2.MAV_DATA_STREAM_POSITION,
-    mavlink2.MAVLINK_MSG_ID_ATTITUDE: mavlink2.MAV_DATA_STREAM_EXTRA1,
-    mavlink2.MAVLINK_MSG_ID_VFR_HUD: mavlink2.MAV_DATA_STREAM_EXTRA2,
-}
-"""REQUEST_DATA_STREAM group that carries a message in ArduPilot (others: MAV_DATA_STREAM_ALL)."""
-
 _OVERRIDE_FIELDS = tuple(f"chan{i}_raw" for i in range(1, OVERRIDE_CHANNELS + 1))
-_SIGNING_EPOCH_S = 1420070400  # signing timestamps count 10 µs units from 2015-01-01 UTC
-_HEX_KEY = re.compile(r"[0-9a-fA-F]{64}")
 
 
 class LinkTimeout(LinkError):
     """Nothing answered within the given time."""
-
-
-@dataclass(frozen=True, slots=True)
-class Heartbeat:
-    """Who the vehicle is, from its HEARTBEAT: ids, MAV_TYPE, MAV_AUTOPILOT and mode fields."""
-
-    system: int
-    component: int
-    mav_type: int
-    autopilot: int
-    base_mode: int
-    custom_mode: int
-
-
-def signing_key_from_arg(text: str) -> bytes:
-    """32-byte signing key from 64 hex digits, ``@FILE`` (hex text or 32 raw bytes) or a passphrase.
-
-    A passphrase is hashed with SHA-256, as MAVProxy's ``signing setup PASSPHRASE`` does, so the
-    same words give the same key in both.
-    """
-    if text.startswith("@"):
-        path = Path(text[1:])
-        try:
-            data = path.read_bytes()
-        except OSError as e:
-            raise ValueError(f"cannot read signing key file {path}: {e.strerror}") from e
-        stripped = data.strip()
-        if _HEX_KEY.fullmatch(stripped.decode("ascii", errors="replace")):
-            return bytes.fromhex(stripped.decode("ascii"))
-        if len(data) == 32:
-            return data
-        raise ValueError(
-            f"signing key file {path}: expected 64 hex digits or 32 raw bytes,"
-            f" got {len(data)} bytes"
-        )
-    if _HEX_KEY.fullmatch(text):
-        return bytes.fromhex(text)
-    if not text:
-        raise ValueError("empty signing key")
-    return hashlib.sha256(text.encode("utf-8")).digest()
-
-
-def _allow_unsigned(mav: Any, msg_id: int) -> bool:
-    """pymavlink hook when signing is on but unsigned input is allowed: accept everything."""
-    return True
 
 
 class MavlinkLink(Reconnecting):
@@ -208,9 +158,8 @@ class MavlinkLink(Reconnecting):
         self._waiters: dict[str, list[tuple[Callable[[Message], bool] | None, asyncio.Future]]] = {}
         self._heartbeat_handle: asyncio.Handle | None = None
         self._closing = False
-        # COMMAND_ACK names only the command, not its parameters: one SET_MESSAGE_INTERVAL
-        # at a time, so an ack cannot answer the wrong request
-        self._interval_lock = asyncio.Lock()
+        self.commands = Commands(self)
+        """COMMAND_LONG with ack and retry on this link (``command`` resolves the target)."""
         self._override = mavlink2.MAVLink_rc_channels_override_message(
             0, 0, *([0] * OVERRIDE_CHANNELS)
         )
@@ -349,13 +298,12 @@ class MavlinkLink(Reconnecting):
         mav.robust_parsing = True  # junk and bad CRCs come back as BAD_DATA, never raise
         conn.mav = mav
         if self._signing_key is not None:
-            now = int((time.time() - _SIGNING_EPOCH_S) * 100_000)
-            conn.setup_signing(
+            setup_signing(
+                conn,
                 self._signing_key,
-                sign_outgoing=True,
-                allow_unsigned_callback=None if self._require_signed else _allow_unsigned,
-                initial_timestamp=max(now, self._sign_timestamp + 1),
+                require_signed=self._require_signed,
                 link_id=self._signing_link_id,
+                after_timestamp=self._sign_timestamp,
             )
         self._mav = mav
 
@@ -583,12 +531,12 @@ class MavlinkLink(Reconnecting):
         msg_type: str,
         predicate: Callable[[Message], bool] | None = None,
         timeout_s: float = 1.0,
-        send: Message | None = None,
+        send: Message | Sequence[Message] | None = None,
     ) -> Message | None:
         """Next ``msg_type`` message passing ``predicate`` within ``timeout_s`` (None if none).
 
-        ``send`` is sent after the waiter is in place, so a fast answer cannot be missed. The
-        ``on_message`` callback keeps receiving everything meanwhile.
+        ``send`` (one message or a list) is sent after the waiter is in place, so a fast answer
+        cannot be missed. The ``on_message`` callback keeps receiving everything meanwhile.
         """
         loop = asyncio.get_running_loop()
         fut: asyncio.Future[Message] = loop.create_future()
@@ -596,7 +544,8 @@ class MavlinkLink(Reconnecting):
         self._waiters.setdefault(msg_type, []).append(entry)
         try:
             if send is not None:
-                self.send(send)
+                for msg in send if isinstance(send, list | tuple) else (send,):
+                    self.send(msg)
             return await asyncio.wait_for(fut, timeout_s)
         except asyncio.TimeoutError:
             return None
@@ -612,18 +561,13 @@ class MavlinkLink(Reconnecting):
         Sets ``self.vehicle``, the default target of later requests. Raises LinkTimeout.
         """
         ignored = Counter[str]()
+        own = (self.source_system, self.source_component)
 
         def is_vehicle(msg: Message) -> bool:
-            src = (msg.get_srcSystem(), msg.get_srcComponent())
-            if src == (self.source_system, self.source_component):
-                ignored["our own"] += 1
-            elif msg.type in NON_VEHICLE_TYPES or msg.autopilot == mavlink2.MAV_AUTOPILOT_INVALID:
-                ignored[f"{src[0]}/{src[1]} (type {msg.type})"] += 1
-            elif system is not None and src[0] != system:
-                ignored[f"{src[0]}/{src[1]} (not system {system})"] += 1
-            else:
-                return True
-            return False
+            reason = not_vehicle_reason(msg, own, system)
+            if reason is not None:
+                ignored[reason] += 1
+            return reason is None
 
         msg = await self.wait_message("HEARTBEAT", is_vehicle, timeout_s)
         if msg is None:
@@ -635,14 +579,7 @@ class MavlinkLink(Reconnecting):
                 f" {self._rejected_total()} rejected; heartbeats ignored: {seen})."
                 " Check the connection string and that the autopilot sends to this address."
             )
-        self.vehicle = Heartbeat(
-            system=msg.get_srcSystem(),
-            component=msg.get_srcComponent(),
-            mav_type=msg.type,
-            autopilot=msg.autopilot,
-            base_mode=msg.base_mode,
-            custom_mode=msg.custom_mode,
-        )
+        self.vehicle = Heartbeat.of(msg)
         return self.vehicle
 
     def _rejected_total(self) -> int:
@@ -660,6 +597,23 @@ class MavlinkLink(Reconnecting):
             target_component = vehicle.component if on_vehicle else mavlink2.MAV_COMP_ID_AUTOPILOT1  # type: ignore[union-attr]
         return target_system, target_component
 
+    async def command(
+        self,
+        command: int,
+        params: Sequence[float] = (),
+        *,
+        target_system: int | None = None,
+        target_component: int | None = None,
+        ack_timeout_s: float = COMMAND_ACK_TIMEOUT_S,
+        attempts: int = COMMAND_ATTEMPTS,
+    ) -> int | None:
+        """COMMAND_LONG with ack and retry (``Commands.command_long``): the MAV_RESULT, None
+        when no ack came. The target defaults to the vehicle of ``wait_heartbeat``."""
+        target = self._target(target_system, target_component)
+        return await self.commands.command_long(
+            target, command, params, ack_timeout_s=ack_timeout_s, attempts=attempts
+        )
+
     async def request_message_interval(
         self,
         msg_id: int,
@@ -668,40 +622,28 @@ class MavlinkLink(Reconnecting):
         target_system: int | None = None,
         target_component: int | None = None,
         ack_timeout_s: float = COMMAND_ACK_TIMEOUT_S,
-        attempts: int = 2,
+        attempts: int = COMMAND_ATTEMPTS,
     ) -> Literal["interval", "data_stream"]:
-        """Ask for ``msg_id`` at ``rate_hz`` (0 stops it) with SET_MESSAGE_INTERVAL.
-
-        Returns "interval" when the vehicle acknowledged it; when the ack says no or never
-        comes, falls back to REQUEST_DATA_STREAM for the group that carries the message
-        (which has no ack) and returns "data_stream".
-        """
-        ts, tc = self._target(target_system, target_component)
-        mav = mavlink2
-        # interval in µs: 1e6 / rate; -1 disables the message (MAV_CMD_SET_MESSAGE_INTERVAL)
-        interval_us = 1e6 / rate_hz if rate_hz > 0 else -1.0
-
-        def is_ack(msg: Message) -> bool:
-            return msg.command == mav.MAV_CMD_SET_MESSAGE_INTERVAL and msg.get_srcSystem() == ts
-
-        command = mav.MAV_CMD_SET_MESSAGE_INTERVAL
-        async with self._interval_lock:
-            for attempt in range(attempts):
-                params = (msg_id, interval_us, 0, 0, 0, 0, 0)
-                cmd = mav.MAVLink_command_long_message(ts, tc, command, attempt, *params)
-                ack = await self.wait_message("COMMAND_ACK", is_ack, ack_timeout_s, send=cmd)
-                if ack is None:
-                    continue
-                if ack.result == mav.MAV_RESULT_ACCEPTED:
-                    return "interval"
-                log.info("SET_MESSAGE_INTERVAL %d refused (MAV_RESULT %d)", msg_id, ack.result)
-                break
-        stream_id = STREAM_OF_MESSAGE.get(msg_id, mav.MAV_DATA_STREAM_ALL)
-        rate = max(1, math.ceil(rate_hz)) if rate_hz > 0 else 0
-        self.send(
-            mav.MAVLink_request_data_stream_message(ts, tc, stream_id, rate, 1 if rate else 0)
+        """Ask for ``msg_id`` at ``rate_hz`` (0 stops it): SET_MESSAGE_INTERVAL, falling back to
+        REQUEST_DATA_STREAM (``Commands.message_interval``)."""
+        target = self._target(target_system, target_component)
+        return await self.commands.message_interval(
+            target, msg_id, rate_hz, ack_timeout_s=ack_timeout_s, attempts=attempts
         )
-        return "data_stream"
+
+    async def read_params(
+        self,
+        names: Sequence[str],
+        timeout_s: float = PARAM_TIMEOUT_S,
+        *,
+        target_system: int | None = None,
+        target_component: int | None = None,
+        attempts: int = params.PARAM_ATTEMPTS,
+    ) -> dict[str, float | None]:
+        """Values of parameters ``names``, asked together (``params.read_params``); None for
+        each the vehicle never answered within ``timeout_s``."""
+        target = self._target(target_system, target_component)
+        return await params.read_params(self, target, names, timeout_s, attempts)
 
     async def read_param(
         self,
@@ -710,20 +652,15 @@ class MavlinkLink(Reconnecting):
         *,
         target_system: int | None = None,
         target_component: int | None = None,
-        attempts: int = 3,
+        attempts: int = params.PARAM_ATTEMPTS,
     ) -> float | None:
         """Value of parameter ``name`` via PARAM_REQUEST_READ, asked up to ``attempts`` times
         within ``timeout_s`` in all; None when the vehicle never answers."""
-        ts, tc = self._target(target_system, target_component)
-        request = mavlink2.MAVLink_param_request_read_message(ts, tc, name.encode("ascii"), -1)
-
-        def is_param(msg: Message) -> bool:
-            return msg.param_id == name and msg.get_srcSystem() == ts
-
-        for _ in range(attempts):
-            msg = await self.wait_message(
-                "PARAM_VALUE", is_param, timeout_s / attempts, send=request
-            )
-            if msg is not None:
-                return float(msg.param_value)
-        return None
+        values = await self.read_params(
+            [name],
+            timeout_s,
+            target_system=target_system,
+            target_component=target_component,
+            attempts=attempts,
+        )
+        return values[name]

@@ -22,6 +22,7 @@ from gpsnav.config import Config
 from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.fix import Fix
 from gpsnav.link.gps import fix_from_gps_raw_int
+from gpsnav.link.heartbeat import is_vehicle_heartbeat
 from gpsnav.link.mavlink import MavlinkLink, signing_key_from_arg
 from gpsnav.link.output import DutySerialOutput, RcOverrideOutput, SteeringOutput
 from gpsnav.service.clock import Clock, MonotonicClock
@@ -368,7 +369,7 @@ class Service:
         if self._stop.is_set():
             return  # stopping: nothing more is steered, the release is the last word
         if self.target is None:
-            if not _is_vehicle_heartbeat(msg):
+            if not is_vehicle_heartbeat(msg):
                 return
             # adopt the vehicle at its first heartbeat, so its first fix is answered too
             self.target = (msg.get_srcSystem(), msg.get_srcComponent())
@@ -525,14 +526,3 @@ class Service:
         if self.clock_ratio is not None and self.clock_ratio.ratio is not None:
             out["vehicle_clock_ratio"] = round(self.clock_ratio.ratio, 3)
         return out
-
-
-def _is_vehicle_heartbeat(msg: Any) -> bool:
-    """A HEARTBEAT from an autopilot (not a GCS, companion computer or other peripheral)."""
-    from gpsnav.link.mavlink import NON_VEHICLE_TYPES, mavlink2
-
-    return (
-        msg.get_type() == "HEARTBEAT"
-        and msg.type not in NON_VEHICLE_TYPES
-        and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
-    )

@@ -10,7 +10,6 @@ commands over a MavlinkLink.
 
 from __future__ import annotations
 
-import asyncio
 import logging
 from collections import deque
 from collections.abc import Mapping
@@ -232,8 +231,7 @@ def switch_refusal(config: Config, mav_type: int, params: Params) -> str | None:
 
 async def read_params(link: MavlinkLink, names: list[str]) -> dict[str, float | None]:
     """Read ``names`` together (PARAM_REQUEST_READ); None for each one not answered."""
-    values = await asyncio.gather(*(link.read_param(n, PARAM_READ_TIMEOUT_S) for n in names))
-    return dict(zip(names, values, strict=True))
+    return await link.read_params(names, PARAM_READ_TIMEOUT_S)
 
 
 async def read_outputs(
@@ -378,33 +376,20 @@ async def mode_and_arm(
     return base_mode, custom_mode
 
 
-async def command(
-    link: MavlinkLink, target: tuple[int, int], cmd: int, params: tuple[float, ...]
-) -> int | None:
-    """Send COMMAND_LONG ``cmd`` (twice at most) and return its MAV_RESULT (None: no ack)."""
-    p = params + (0.0,) * (7 - len(params))
-
-    def is_ack(msg: object) -> bool:
-        return getattr(msg, "command", None) == cmd
-
-    for attempt in range(2):
-        msg = mavlink2.MAVLink_command_long_message(target[0], target[1], cmd, attempt, *p)
-        ack = await link.wait_message("COMMAND_ACK", is_ack, COMMAND_TIMEOUT_S, send=msg)
-        if ack is not None:
-            return int(ack.result)
-    return None
-
-
 async def set_mode(link: MavlinkLink, target: tuple[int, int], custom_mode: int) -> bool:
     """MAV_CMD_DO_SET_MODE with a custom mode; True when the vehicle accepted it."""
     flag = float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
-    result = await command(link, target, mavlink2.MAV_CMD_DO_SET_MODE, (flag, custom_mode))
+    result = await link.commands.command_long(
+        target, mavlink2.MAV_CMD_DO_SET_MODE, (flag, custom_mode), ack_timeout_s=COMMAND_TIMEOUT_S
+    )
     return result == mavlink2.MAV_RESULT_ACCEPTED
 
 
 async def arm(link: MavlinkLink, target: tuple[int, int]) -> int | None:
     """MAV_CMD_COMPONENT_ARM_DISARM (arm); the MAV_RESULT, None without an answer."""
-    return await command(link, target, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,))
+    return await link.commands.command_long(
+        target, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,), ack_timeout_s=COMMAND_TIMEOUT_S
+    )
 
 
 # --- the vehicle's clock against the wall ---------------------------------------------------
