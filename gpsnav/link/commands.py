@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any, Literal
 from gpsnav.link.heartbeat import mavlink2
 
 if TYPE_CHECKING:
-    from gpsnav.link.mavlink import MavlinkLink
+    from gpsnav.link.transport import MavlinkTransport
 
 log = logging.getLogger(__name__)
 
@@ -40,7 +40,7 @@ class Commands:
     request: one request per command id runs at a time, so an ack cannot answer the wrong one.
     """
 
-    def __init__(self, link: MavlinkLink) -> None:
+    def __init__(self, link: MavlinkTransport) -> None:
         self._link = link
         self._locks: dict[int, asyncio.Lock] = {}
 

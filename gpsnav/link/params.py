@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 from gpsnav.link.heartbeat import mavlink2
 
 if TYPE_CHECKING:
-    from gpsnav.link.mavlink import MavlinkLink
+    from gpsnav.link.transport import MavlinkTransport
 
 PARAM_TIMEOUT_S = 3.0
 """Total wait (s) for the PARAM_VALUEs, over all attempts."""
@@ -19,7 +19,7 @@ PARAM_ATTEMPTS = 3
 
 
 async def read_params(
-    link: MavlinkLink,
+    link: MavlinkTransport,
     target: tuple[int, int],
     names: Sequence[str],
     timeout_s: float = PARAM_TIMEOUT_S,
