@@ -1,4 +1,17 @@
 """The bundled fake MAVLink vehicle: a kinematic model (model.py) behind an ArduPilot-like
-endpoint (vehicle.py). It never imports the navigator: tests that shared code paths with it
-would prove nothing.
+endpoint (vehicle.py and the parts it puts together: see its docstring).
+
+Independence rule. The vehicle stands in for the autopilot that gpsnav is tested against, so it
+must not share gpsnav's logic: a test in which the two shared code paths would prove nothing.
+It may import from gpsnav only these pure leaves, which load nothing else of gpsnav:
+
+- ``gpsnav.guidance.geodesy`` — distances, bearings, destination points, angle wrapping;
+- ``gpsnav.pwm.servo`` (and ``gpsnav.pwm.duty``, which it uses) — the µs ↔ deflection
+  arithmetic of a servo channel, as ArduPilot's SERVOn_MIN/TRIM/MAX/REVERSED define it.
+
+It never imports the guidance law (``gpsnav.guidance.law``), the service (``gpsnav.service``),
+the link (``gpsnav.link``), the CLI (``gpsnav.cli``) or the simulator driver (``gpsnav.sim``).
+The package ``__init__`` files of gpsnav re-export nothing, so importing a leaf loads only the
+leaf. tests/test_vehicle_independence.py imports the vehicle in a fresh interpreter and fails
+if any forbidden module was loaded.
 """

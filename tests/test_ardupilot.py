@@ -17,7 +17,8 @@ from conftest import free_port, until
 
 from fake_vehicle.vehicle import FakeVehicle, Snapshot, VehicleConfig
 from gpsnav.config import Config, ConfigError
-from gpsnav.guidance import Mission, Waypoint, destination, distance_m
+from gpsnav.guidance.geodesy import destination, distance_m
+from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.fix import Fix
 from gpsnav.link.mavlink import mavlink2
 from gpsnav.pwm.servo import ServoChannel

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from fake_vehicle.mcu import FIRMWARE_DIR, McuUnavailable, Pulse, SimMcu, build_firmware
-from gpsnav.pwm import ServoChannel
 from gpsnav.pwm.frame import crc7, decode_frames, release_frame, steer_frame
+from gpsnav.pwm.servo import ServoChannel
 
 FRAME_S = 0.020
 TOLERANCE_US = 2.0

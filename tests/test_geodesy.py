@@ -8,17 +8,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gpsnav.guidance import (
+from gpsnav.guidance.geodesy import (
+    EARTH_RADIUS_M,
     bearing_deg,
     ddmm_to_degrees,
     destination,
     distance_m,
     enu_offset_m,
     heading_error_deg,
+    reach_box_deg,
     wrap180,
     wrap360,
 )
-from gpsnav.guidance.geodesy import EARTH_RADIUS_M, reach_box_deg
 
 DET = settings(derandomize=True, max_examples=300, deadline=None)
 angles = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)

@@ -4,18 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from gpsnav.guidance import (
-    GuidanceLaw,
-    GuidanceParams,
-    Waypoint,
-    destination,
-    distance_m,
-    in_reach_box,
-    in_reach_circle,
-    passed_waypoint,
-)
-from gpsnav.guidance.geodesy import reach_box_deg, wrap360
-from gpsnav.pwm import NEUTRAL_BYTE
+from gpsnav.guidance.geodesy import destination, distance_m, reach_box_deg, wrap360
+from gpsnav.guidance.law import GuidanceLaw, GuidanceParams
+from gpsnav.guidance.mission import Waypoint
+from gpsnav.guidance.reach import in_reach_box, in_reach_circle, passed_waypoint
+from gpsnav.pwm.duty import NEUTRAL_BYTE
 
 HOME = (15.5, 32.53)  # Khartoum, the paper's test area
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from gpsnav.config import Config
-from gpsnav.guidance import Mission, Waypoint, destination
+from gpsnav.guidance.geodesy import destination
+from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
 from gpsnav.service.navigator import Navigator

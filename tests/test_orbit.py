@@ -5,8 +5,9 @@ from __future__ import annotations
 import pytest
 
 from gpsnav.config import Config
-from gpsnav.guidance import GuidanceParams, Mission, Waypoint, destination
-from gpsnav.guidance.geodesy import wrap360
+from gpsnav.guidance.geodesy import destination, wrap360
+from gpsnav.guidance.law import GuidanceParams
+from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
 from gpsnav.link.fix import Fix
 from gpsnav.service.navigator import Navigator

@@ -12,7 +12,7 @@ from gpsnav.link.output import (
     RcOverrideOutput,
     manual_control_axes,
 )
-from gpsnav.pwm import UNCHANGED_US
+from gpsnav.pwm.override import UNCHANGED_US
 from gpsnav.pwm.servo import ServoChannel, byte_to_deflection
 
 

@@ -13,7 +13,8 @@ from pathlib import Path
 import pytest
 
 from gpsnav.config import Config
-from gpsnav.guidance import Mission, Waypoint, destination
+from gpsnav.guidance.geodesy import destination
+from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.nmea import iter_fixes
 from gpsnav.service import runner
 from gpsnav.service.clock import MonotonicClock, VehicleClock

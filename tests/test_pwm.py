@@ -6,15 +6,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gpsnav.pwm import (
-    DEFAULT_GAIN,
-    NEUTRAL_BYTE,
-    ServoChannel,
-    duty_byte,
-    manual_override,
-    pic_timer_reload,
-    pulse_width_counts,
-)
+from gpsnav.pwm.duty import DEFAULT_GAIN, NEUTRAL_BYTE, duty_byte
+from gpsnav.pwm.override import manual_override
+from gpsnav.pwm.pic import pic_timer_reload, pulse_width_counts
+from gpsnav.pwm.servo import ServoChannel
 
 DET = settings(derandomize=True, max_examples=300, deadline=None)
 errors = st.floats(min_value=-360.0, max_value=360.0, allow_nan=False)
@@ -136,7 +131,7 @@ def test_byte_to_us_monotonic(ch: ServoChannel, b: int) -> None:
 
 
 def test_override_values_follow_spec_section_3() -> None:
-    from gpsnav.pwm import UNCHANGED_US, override_values, release_value
+    from gpsnav.pwm.override import UNCHANGED_US, override_values, release_value
 
     v = override_values({1: 1563})
     assert len(v) == 18

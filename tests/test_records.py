@@ -7,7 +7,7 @@ import random
 
 import pytest
 
-from gpsnav.guidance import destination
+from gpsnav.guidance.geodesy import destination
 from gpsnav.service.records import LATENCY_BIN_S, LATENCY_BINS, LatencyHistogram, RunRecord
 
 

@@ -10,13 +10,15 @@ from itertools import pairwise
 import pytest
 
 from fake_vehicle.model import PROFILES, VehicleModel, Wind
-from gpsnav.guidance import GuidanceParams, Waypoint, destination, distance_m
 from gpsnav.guidance.dubins import dubins_length_m, dubins_mission_optimum_m
-from gpsnav.guidance.geodesy import enu_offset_m
+from gpsnav.guidance.geodesy import destination, distance_m, enu_offset_m
+from gpsnav.guidance.law import GuidanceParams
+from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.reach import cross_track_m
 from gpsnav.guidance.track import TrackLaw, TrackParams
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
-from gpsnav.pwm import NEUTRAL_BYTE, ServoChannel
+from gpsnav.pwm.duty import NEUTRAL_BYTE
+from gpsnav.pwm.servo import ServoChannel
 
 HOME = (15.5, 32.53)
 SERVO = ServoChannel()
