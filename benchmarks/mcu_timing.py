@@ -18,8 +18,8 @@ from pathlib import Path
 
 from benchmarks._stats import emit
 from fake_vehicle.mcu import McuUnavailable, SimMcu, build_firmware
-from gpsnav.pwm import ServoChannel
 from gpsnav.pwm.frame import steer_frame
+from gpsnav.pwm.servo import ServoChannel
 
 PHASES = 200
 """Pilot phases sampled for the latency: 0.1 ms apart over one 20 ms frame."""

@@ -7,7 +7,9 @@ It may import from gpsnav only these pure leaves, which load nothing else of gps
 
 - ``gpsnav.guidance.geodesy`` — distances, bearings, destination points, angle wrapping;
 - ``gpsnav.pwm.servo`` (and ``gpsnav.pwm.duty``, which it uses) — the µs ↔ deflection
-  arithmetic of a servo channel, as ArduPilot's SERVOn_MIN/TRIM/MAX/REVERSED define it.
+  arithmetic of a servo channel, as ArduPilot's SERVOn_MIN/TRIM/MAX/REVERSED define it;
+- ``gpsnav.pwm.frame`` — the duty-serial frame format, only to count the frames ``mcu.py``
+  passes on (the firmware on the simulated chip decodes them and makes the pulse that steers).
 
 It never imports the guidance law (``gpsnav.guidance.law``), the service (``gpsnav.service``),
 the link (``gpsnav.link``), the CLI (``gpsnav.cli``) or the simulator driver (``gpsnav.sim``).

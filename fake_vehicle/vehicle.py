@@ -21,6 +21,7 @@ file               job
 ``commands.py``    COMMAND_LONG/INT, SET_MODE, REQUEST_DATA_STREAM, mission protocol
 ``model.py``       the physics and the GPS receiver model
 ``links.py``       the byte transports (UDP, TCP, pty)
+``mcu.py``         the firmware on a simulated chip (duty-serial input instead of overrides)
 =================  ==========================================================================
 
 Time, speed-up and the lock-step rule: ``scheduling.py``. Faults: ``faults.py``.

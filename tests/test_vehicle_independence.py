@@ -22,12 +22,13 @@ ALLOWED_GPSNAV = {
     "gpsnav.guidance.geodesy",
     "gpsnav.pwm",
     "gpsnav.pwm.duty",
+    "gpsnav.pwm.frame",
     "gpsnav.pwm.servo",
 }
 
 _PROBE = """
 import json, sys
-import fake_vehicle.vehicle, fake_vehicle.__main__
+import fake_vehicle.vehicle, fake_vehicle.__main__, fake_vehicle.mcu
 print(json.dumps(sorted(m for m in sys.modules if m == "gpsnav" or m.startswith("gpsnav."))))
 """
 
