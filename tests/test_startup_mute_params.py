@@ -21,7 +21,8 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from gpsnav.config import Config
-from gpsnav.guidance import Mission, Waypoint, destination
+from gpsnav.guidance.geodesy import destination
+from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.service.runner import Service
 
 HOME = (15.5, 32.53)
