@@ -15,7 +15,6 @@ import importlib
 import importlib.resources
 import logging
 import re
-import socket
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -123,12 +122,6 @@ class SimPacing:
         self.vehicle_clock.owe_answer(owed)
 
 
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 class _Progress:
     """A progress line every PROGRESS_EVERY_S simulated seconds and at each waypoint."""
 
@@ -170,8 +163,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     far = None if config.allow_far_start else mission.far_start(lat, lon, config.far_start_m)
     if far is not None:
         raise ValueError(f"{mission_path.name}: {far}")
-    port = _free_udp_port()
-    cmd = [sys.executable, "-m", "fake_vehicle", "--out", f"udpout:127.0.0.1:{port}",
+    cmd = [sys.executable, "-m", "fake_vehicle",
            f"--home={lat},{lon},{alt},{hdg}",  # "=": a negative latitude is not an option
            "--profile", args.profile,
            "--seed", str(args.seed)]  # fmt: skip
@@ -196,16 +188,20 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         from gpsnav.link.mavlink import signing_key_from_arg
 
         cmd += ["--signing-key", signing_key_from_arg(config.signing_key).hex()]
-    config = replace(config, connect=f"udpin:127.0.0.1:{port}")
+    # the service binds a port the OS chooses; the vehicle is told it once it is bound
+    config = replace(config, connect="udpin:127.0.0.1:0")
     clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
     procs: list[asyncio.subprocess.Process] = []
     outputs: list[DutySerialOutput] = []
 
     async def start_vehicle() -> str | None:
         # the service's socket is bound by now, so the vehicle's first fix is heard
-        log.info("starting the fake vehicle: %s", " ".join(cmd))
+        bound = service.link.local_address if service.link is not None else None
+        assert bound is not None, "the service's udpin link is bound before this hook"
+        argv = [*cmd, "--out", f"udpout:127.0.0.1:{bound[1]}"]
+        log.info("starting the fake vehicle: %s", " ".join(argv))
         proc = await asyncio.create_subprocess_exec(
-            *cmd, stdout=asyncio.subprocess.PIPE, stdin=asyncio.subprocess.DEVNULL
+            *argv, stdout=asyncio.subprocess.PIPE, stdin=asyncio.subprocess.DEVNULL
         )
         procs.append(proc)
         # the NMEA pty exists once the vehicle runs: the service reads it
