@@ -13,7 +13,7 @@ from dataclasses import replace
 from typing import Any
 
 import pytest
-from conftest import free_port, until
+from helpers import until
 
 from fake_vehicle.vehicle import FakeVehicle, Snapshot, VehicleConfig
 from gpsnav.config import Config, ConfigError
@@ -75,28 +75,37 @@ def fly(
 
     ``vehicle``: VehicleConfig changes; ``params``: set on the vehicle before it starts;
     ``config``: Config changes. Returns (summary, service, the stopped vehicle)."""
-    port = free_port()
-    vcfg = VehicleConfig(
-        outs=(f"udpout:127.0.0.1:{port}",),
-        home_lat_deg=HOME[0],
-        home_lon_deg=HOME[1],
-        lockstep=lockstep,
-        speedup=LOCKSTEP_SPEEDUP if lockstep else 10.0,
-        seed=3,
-    )
-    fake = FakeVehicle(replace(vcfg, **(vehicle or {})))
-    cfg = replace(Config(connect=f"udpin:127.0.0.1:{port}", heartbeat_timeout_s=5.0), **config)
+    cfg = replace(Config(connect="udpin:127.0.0.1:0", heartbeat_timeout_s=5.0), **config)
     pacing = SimPacing(VehicleClock(idle_speedup=LOCKSTEP_SPEEDUP)) if lockstep else None
     service = Service(cfg, route, pacing=pacing, start=route.home)
-
-    async def start_vehicle() -> None:
-        for name, value in (params or {}).items():
-            assert fake.set_param(name, value), name
-        fake.start()
+    made: list[FakeVehicle] = []  # the vehicle, made once the service's port is bound
 
     async def main() -> dict[str, Any]:
+        ready = asyncio.Event()
+
+        async def start_vehicle() -> None:
+            assert service.link is not None and service.link.local_address is not None
+            vcfg = VehicleConfig(
+                outs=(f"udpout:127.0.0.1:{service.link.local_address[1]}",),
+                home_lat_deg=HOME[0],
+                home_lon_deg=HOME[1],
+                lockstep=lockstep,
+                speedup=LOCKSTEP_SPEEDUP if lockstep else 10.0,
+                seed=3,
+            )
+            fake = FakeVehicle(replace(vcfg, **(vehicle or {})))
+            made.append(fake)
+            for name, value in (params or {}).items():
+                assert fake.set_param(name, value), name
+            fake.start()
+            ready.set()
+
         task = asyncio.ensure_future(service.run(start_vehicle))
-        watchers = {asyncio.ensure_future(scenario(service, fake))} if scenario else set()
+        started = asyncio.ensure_future(ready.wait())
+        await asyncio.wait({task, started}, return_when=asyncio.FIRST_COMPLETED)
+        started.cancel()
+        assert made, "the service ended before the vehicle was started"
+        watchers = {asyncio.ensure_future(scenario(service, made[0]))} if scenario else set()
         done, _ = await asyncio.wait(
             {task, *watchers}, timeout=wall_limit_s, return_when=asyncio.FIRST_COMPLETED
         )
@@ -114,8 +123,9 @@ def fly(
     try:
         summary = asyncio.run(main())
     finally:
-        fake.stop()
-    return summary, service, fake
+        for fake in made:
+            fake.stop()
+    return summary, service, made[0]
 
 
 async def moving(fake: FakeVehicle, speed_mps: float = 3.0) -> Snapshot:

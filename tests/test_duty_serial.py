@@ -18,13 +18,13 @@ from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
 import pytest
+from helpers import free_port
 
 from fake_vehicle.mcu import McuUnavailable, SimMcu, build_firmware
 from fake_vehicle.nmea_out import rmc_sentence
 from gpsnav.config import Config, ConfigError
 from gpsnav.link.output import DutySerialOutput, parse_duty_serial
 from gpsnav.pwm.frame import TYPE_RELEASE, TYPE_STEER, decode_frames
-from tests.conftest import free_port
 
 HOME = (15.5, 32.53)
 T0 = datetime(2026, 12, 16, 12, 0, tzinfo=timezone.utc)

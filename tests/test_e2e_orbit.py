@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from test_e2e_sim import HOME, gpsnav_cmd, run_sim
+from helpers import HOME, gpsnav_cmd, run_sim
 
 from gpsnav.guidance.geodesy import destination
 

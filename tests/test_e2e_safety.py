@@ -8,110 +8,33 @@ SIGTERM is tested on a ``gpsnav run`` subprocess against a real-time vehicle.
 
 from __future__ import annotations
 
-import asyncio
 import os
 import signal
 import subprocess
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import VehicleLink, free_port, recv_until, wait_until
-from test_e2e_sim import HOME, gpsnav_cmd, offsets, write_wpl
+from helpers import (
+    HOME,
+    PILOT_STEER_US,
+    STEER_CH,
+    TRIM_US,
+    Flight,
+    VehicleLink,
+    fly,
+    gpsnav_cmd,
+    recv_until,
+    short_mission,
+    wait_until,
+)
 
-from fake_vehicle.vehicle import FakeVehicle, FaultSpec, VehicleConfig
+from fake_vehicle.vehicle import FakeVehicle, FaultSpec
 from gpsnav.config import Config
-from gpsnav.guidance.mission import Waypoint
-from gpsnav.link.missions import load_mission
-from gpsnav.service.clock import VehicleClock
 from gpsnav.service.runner import Service
-from gpsnav.sim import SimPacing
-
-PILOT_STEER_US = 1600
-"""The pilot's steering stick (µs): off trim, so "released" and "neutral" differ on the servo."""
-TRIM_US = 1500
-STEER_CH = 1
-
-
-@dataclass
-class Sample:
-    """What the service and the vehicle had at one fix the service handled."""
-
-    time_s: float
-    state: str
-    override_us: int | None
-    """The vehicle's live override on the steering channel (None = the pilot has it)."""
-    servo_us: int
-
-
-@dataclass
-class Flight:
-    summary: dict[str, Any]
-    samples: list[Sample] = field(default_factory=list)
-    vehicle: FakeVehicle | None = None
-    service: Service | None = None
-
-    def between(self, t0_s: float, t1_s: float) -> list[Sample]:
-        return [s for s in self.samples if t0_s <= s.time_s < t1_s]
-
-
-def short_mission(tmp_path: Path) -> Path:
-    """Two legs from the Khartoum home, about 50 s for the rover."""
-    return write_wpl(tmp_path / "short.waypoints", offsets(HOME, (0.0, 250.0), (90.0, 150.0)))
-
-
-def fly(
-    tmp_path: Path,
-    *,
-    vehicle: dict[str, Any] | None = None,
-    config: dict[str, Any] | None = None,
-    at_fix: Callable[[Service, FakeVehicle, float], None] | None = None,
-    time_limit_s: float = 200.0,
-    wall_timeout_s: float = 30.0,
-) -> Flight:
-    """Fly the short mission in lock-step; ``at_fix(service, vehicle, now_s)`` runs at every fix."""
-    port = free_port()
-    mission = load_mission(short_mission(tmp_path))
-    vcfg = VehicleConfig(
-        outs=(f"udpout:127.0.0.1:{port}",),
-        home_lat_deg=HOME[0],
-        home_lon_deg=HOME[1],
-        seed=2,
-        lockstep=True,
-    )
-    fake = FakeVehicle(replace(vcfg, **(vehicle or {})))
-    fake.set_rc(STEER_CH, PILOT_STEER_US)
-    cfg = replace(Config(), connect=f"udpin:127.0.0.1:{port}", **(config or {}))
-    clock = VehicleClock(idle_speedup=50.0)
-    flight = Flight(summary={}, vehicle=fake)
-
-    def progress(service: Service, now_s: float) -> None:
-        snap = fake.snapshot()
-        ov = snap.overrides.get(STEER_CH)
-        flight.samples.append(
-            Sample(now_s, service.nav.state, ov[0] if ov else None, snap.servo_us[STEER_CH])
-        )
-        if at_fix is not None:
-            at_fix(service, fake, now_s)
-        if now_s > time_limit_s:
-            service.stop("test time limit")
-
-    service = Service(
-        cfg, mission, pacing=SimPacing(clock), start=Waypoint(*HOME), progress=progress
-    )
-    flight.service = service
-
-    async def start_vehicle() -> None:
-        fake.start()
-
-    try:
-        flight.summary = asyncio.run(asyncio.wait_for(service.run(start_vehicle), wall_timeout_s))
-    finally:
-        fake.stop()
-    return flight
 
 
 def transitions(summary: dict[str, Any]) -> list[tuple[float, str, str]]:
@@ -289,25 +212,26 @@ def test_link_lost_stops_sending_and_resumes(tmp_path: Path) -> None:
 def test_sigterm_releases_the_override(
     tmp_path: Path, vehicle_factory: Callable[..., VehicleLink]
 ) -> None:
-    port = free_port()
     mission = short_mission(tmp_path)
+    # a real-time vehicle (×2) whose overrides never lapse: only a release frees the servo; it
+    # listens on a port the OS chose and gpsnav sends to it (its heartbeat makes it a peer)
+    link = vehicle_factory(
+        outs=["udpin:127.0.0.1:0"],
+        speedup=2.0,
+        rc_override_time_s=-1.0,
+        home_lat_deg=HOME[0],
+        home_lon_deg=HOME[1],
+    )
+    link.vehicle.set_rc(STEER_CH, PILOT_STEER_US)
+    vehicle = link.vehicle
+    port = vehicle.mavlink_addresses[1].rsplit(":", 1)[1]
     proc = subprocess.Popen(
-        gpsnav_cmd("run", "--connect", f"udpin:127.0.0.1:{port}", "--mission", str(mission),
+        gpsnav_cmd("run", "--connect", f"udpout:127.0.0.1:{port}", "--mission", str(mission),
                    "--json", str(tmp_path / "run.json")),
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
         env={**os.environ, "MAVLINK20": "1"},
     )  # fmt: skip
     try:
-        # a real-time vehicle (×2) whose overrides never lapse: only a release frees the servo
-        link = vehicle_factory(
-            outs=[f"udpout:127.0.0.1:{port}"],
-            speedup=2.0,
-            rc_override_time_s=-1.0,
-            home_lat_deg=HOME[0],
-            home_lon_deg=HOME[1],
-        )
-        link.vehicle.set_rc(STEER_CH, PILOT_STEER_US)
-        vehicle = link.vehicle
 
         def steered() -> bool:
             ov = vehicle.snapshot().overrides.get(STEER_CH)

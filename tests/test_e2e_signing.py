@@ -8,6 +8,7 @@ with exit status 2 and its line number.
 
 from __future__ import annotations
 
+import csv
 import os
 import re
 import subprocess
@@ -15,9 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from helpers import Flight, assert_completes, fly, gpsnav_cmd, run_sim
 from pymavlink import mavutil
-from test_e2e_safety import Flight, fly
-from test_e2e_sim import assert_completes, gpsnav_cmd, run_sim
 
 from fake_vehicle.vehicle import FakeVehicle
 from gpsnav.cli import main
@@ -47,10 +47,13 @@ class Spoofer:
     def __init__(self) -> None:
         self.conn: Any = None
         self.sent = 0
+        self.positions: set[tuple[str, str]] = set()
+        """Every spoofed (lat, lon) as the telemetry CSV writes a fix's (7 decimals)."""
 
     def __call__(self, service: Service, vehicle: FakeVehicle, now_s: float) -> None:
         if self.conn is None:
-            port = service.config.connect.rsplit(":", 1)[1]
+            assert service.link is not None and service.link.local_address is not None
+            port = service.link.local_address[1]
             self.conn = mavutil.mavlink_connection(
                 f"udpout:127.0.0.1:{port}", source_system=1, source_component=1
             )
@@ -58,11 +61,12 @@ class Spoofer:
         if fix is None or now_s < 5.0:
             return
         lat, lon = destination(fix.lat_deg, fix.lon_deg, 90.0, SPOOF_OFFSET_M)
+        lat_e7, lon_e7 = round(lat * 1e7), round(lon * 1e7)
+        self.positions.add((f"{lat_e7 * 1e-7:.7f}", f"{lon_e7 * 1e-7:.7f}"))
         for _ in range(2):
             self.conn.mav.gps_raw_int_send(
-                round(now_s * 1e6), 3, round(lat * 1e7), round(lon * 1e7), 380_000,
-                80, 65535, 800, 9000, 12,
-            )  # fmt: skip
+                round(now_s * 1e6), 3, lat_e7, lon_e7, 380_000, 80, 65535, 800, 9000, 12
+            )
             self.sent += 1
 
     def close(self) -> None:
@@ -70,14 +74,24 @@ class Spoofer:
             self.conn.close()
 
 
-def signed_flight(tmp_path: Path, require_signed: bool, spoof: Spoofer | None) -> Flight:
+def signed_flight(
+    tmp_path: Path, require_signed: bool, spoof: Spoofer | None, telemetry: Path | None = None
+) -> Flight:
     key = bytes.fromhex(KEY_HEX)
-    config = {"signing_key": KEY_HEX, "require_signed": require_signed}
+    config: dict[str, Any] = {"signing_key": KEY_HEX, "require_signed": require_signed}
+    if telemetry is not None:
+        config["telemetry_csv"] = str(telemetry)
     try:
         return fly(tmp_path, vehicle={"signing_key": key}, config=config, at_fix=spoof)
     finally:
         if spoof is not None:
             spoof.close()
+
+
+def navigated_on(telemetry: Path) -> set[tuple[str, str]]:
+    """Every (lat, lon) the navigator took a fix at, from its telemetry CSV."""
+    with telemetry.open(newline="", encoding="utf-8") as f:
+        return {(row["lat_deg"], row["lon_deg"]) for row in csv.DictReader(f)}
 
 
 def track(f: Flight) -> tuple[Any, ...]:
@@ -89,8 +103,10 @@ def track(f: Flight) -> tuple[Any, ...]:
 def test_unsigned_spoofed_gps_is_ignored_with_require_signed(tmp_path: Path) -> None:
     baseline = signed_flight(tmp_path, require_signed=True, spoof=None)
     spoof = Spoofer()
-    spoofed = signed_flight(tmp_path, require_signed=True, spoof=spoof)
+    telemetry = tmp_path / "spoofed.csv"
+    spoofed = signed_flight(tmp_path, require_signed=True, spoof=spoof, telemetry=telemetry)
     assert spoof.sent > 100
+    assert not navigated_on(telemetry) & spoof.positions
     assert spoofed.service is not None and spoofed.service.link is not None
     counts = spoofed.service.link.counts
     assert counts["unsigned"] >= spoof.sent - 2, counts  # (the last ones may still be in flight)
@@ -101,11 +117,15 @@ def test_unsigned_spoofed_gps_is_ignored_with_require_signed(tmp_path: Path) -> 
 
 @pytest.mark.timeout(60)
 def test_without_require_signed_the_spoof_would_be_taken(tmp_path: Path) -> None:
-    # the control of the test above: the same spoof, accepted, does move the navigator
-    baseline = signed_flight(tmp_path, require_signed=False, spoof=None)
-    spoofed = signed_flight(tmp_path, require_signed=False, spoof=Spoofer())
-    assert spoofed.summary["fixes"] > baseline.summary["fixes"] + 100
-    assert track(spoofed) != track(baseline)
+    # the control of the test above: the same spoof, accepted, reaches the navigator (how
+    # many spoofed fixes it takes depends on when they arrive, so only that it takes them)
+    spoof = Spoofer()
+    telemetry = tmp_path / "spoofed.csv"
+    spoofed = signed_flight(tmp_path, require_signed=False, spoof=spoof, telemetry=telemetry)
+    assert spoof.sent > 100
+    assert spoofed.service is not None and spoofed.service.link is not None
+    assert spoofed.service.link.counts["unsigned"] == 0  # nothing was refused
+    assert navigated_on(telemetry) & spoof.positions  # fixes 400 m east of the vehicle
 
 
 # --- mission formats ----------------------------------------------------------------------

@@ -14,11 +14,11 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from helpers import free_port, until
 
 from gpsnav.link.fix import KNOT_MPS, Fix
 from gpsnav.link.gpsd import GpsdSource, fix_from_tpv, parse_gpsd
 from gpsnav.link.nmea import iter_fixes
-from tests.conftest import free_port, until
 
 NMEA_DIR = Path(__file__).parent / "data" / "nmea"
 SBIN_PATH = os.pathsep.join(

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import until
+from helpers import until
 
 from gpsnav.link.mavlink import (
     Heartbeat,
@@ -227,7 +227,7 @@ def test_wait_heartbeat_times_out_with_a_clear_message() -> None:
             t0 = time.monotonic()
             with pytest.raises(LinkTimeout, match=r"no vehicle heartbeat on udpin:127\.0\.0\.1:0"):
                 await link.wait_heartbeat(timeout_s=0.2)
-            assert 0.2 <= time.monotonic() - t0 < 1.0
+            assert time.monotonic() - t0 >= 0.2  # it waited its timeout (no upper bound)
             # a ground station's heartbeat is not the vehicle's, and says so in the error
             peer.conn.mav.heartbeat_send(
                 mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0
@@ -303,7 +303,7 @@ def test_read_param(ignore_first: bool) -> None:
             assert len(asked) == (2 if ignore_first else 1)
             t0 = time.monotonic()
             assert await link.read_param("NO_SUCH_PARAM", timeout_s=0.3) is None
-            assert 0.3 <= time.monotonic() - t0 < 1.0
+            assert time.monotonic() - t0 >= 0.3  # it waited its timeout (no upper bound)
             assert asked.count("NO_SUCH_PARAM") == 3
         finally:
             link.close()

@@ -11,7 +11,7 @@ from collections.abc import Awaitable
 from pathlib import Path
 
 import pytest
-from conftest import until
+from helpers import until
 
 from gpsnav.link.fix import Fix
 from gpsnav.link.mavlink import LinkError

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import math
-import socket
 import time
 from collections.abc import Callable
 from typing import Any
 
 import pytest
-from conftest import VehicleLink, free_port, recv, recv_until, wait_until
+from helpers import VehicleLink, collect, msg_time_s, recv, recv_until, wait_until
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
@@ -34,20 +33,6 @@ def drive(link: VehicleLink, channels: tuple[int, ...], msg_type: str,
         if msg is not None and predicate(msg):
             return msg
     raise AssertionError(f"no {msg_type} satisfying the condition within {timeout_s} s")
-
-
-def collect(conn: Any, msg_type: str, until_s: float, timeout_s: float = 5.0) -> list[Any]:
-    """Every ``msg_type`` (a type with time_usec or time_boot_ms) until vehicle time until_s."""
-    out: list[Any] = []
-    recv_until(conn, msg_type, lambda m: out.append(m) or msg_time_s(m) >= until_s, timeout_s)
-    return out
-
-
-def msg_time_s(msg: Any) -> float:
-    """Vehicle boot time (s) a message carries."""
-    if hasattr(msg, "time_usec"):
-        return float(msg.time_usec) / 1e6
-    return float(msg.time_boot_ms) / 1e3
 
 
 def test_heartbeat_says_ardupilot_rover_armed_in_manual(vehicle_link: VehicleLink) -> None:
@@ -329,10 +314,11 @@ def test_mission_protocol_answers(vehicle_link: VehicleLink) -> None:
 
 
 def test_tcp_server_output_with_a_tcp_client() -> None:
-    port = free_port(socket.SOCK_STREAM)
-    cfg = VehicleConfig(outs=(f"tcpin:127.0.0.1:{port}",), speedup=20.0)
+    cfg = VehicleConfig(outs=("tcpin:127.0.0.1:0",), speedup=20.0)  # the OS picks the port
     with FakeVehicle(cfg) as v:
-        assert v.mavlink_addresses == [f"tcpin:127.0.0.1:{port}"]
+        (address,) = v.mavlink_addresses
+        port = int(address.rsplit(":", 1)[1])
+        assert address == f"tcpin:127.0.0.1:{port}" and port > 0
         client = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255)
         try:
             assert recv(client, "HEARTBEAT").autopilot == mav2.MAV_AUTOPILOT_ARDUPILOTMEGA

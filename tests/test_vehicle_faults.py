@@ -7,9 +7,8 @@ from collections.abc import Callable
 from typing import Any
 
 import pytest
-from conftest import VehicleLink, recv, recv_until, wait_until
+from helpers import VehicleLink, collect, msg_time_s, recv, recv_until, wait_until
 from pymavlink.dialects.v20 import ardupilotmega as mav2
-from test_vehicle import collect, msg_time_s
 
 from fake_vehicle.model import GpsConfig
 from fake_vehicle.vehicle import FAULT_CODES, FaultSpec, parse_fault
