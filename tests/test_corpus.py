@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
-from test_e2e_sim import run_sim
+from helpers import run_sim
 
 from gpsnav.cli import main
 from gpsnav.guidance.geodesy import destination

@@ -16,7 +16,7 @@ import time
 from typing import Any
 
 import pytest
-from conftest import free_port
+from helpers import free_port
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
