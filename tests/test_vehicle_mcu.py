@@ -10,10 +10,10 @@ import tty
 from collections.abc import Callable
 
 import pytest
+from helpers import VehicleLink, wait_until
 
 from fake_vehicle.mcu import missing_tools
 from gpsnav.pwm.frame import release_frame, steer_frame
-from tests.conftest import VehicleLink, wait_until
 
 why = missing_tools()
 pytestmark = pytest.mark.skipif(why is not None, reason=f"simulated MCU unavailable: {why}")
