@@ -14,14 +14,17 @@ from hypothesis import strategies as st
 
 from gpsnav.link.fix import KNOT_MPS, Fix
 from gpsnav.link.nmea import (
+    MAX_SPEED_MPS,
     ChecksumError,
     EmptyPositionError,
     ImpossibleCoordinateError,
+    ImpossibleSpeedError,
     MalformedFieldError,
     MalformedSentenceError,
     MissingChecksumError,
     NmeaError,
     NotRmcError,
+    NotTextError,
     parse_rmc,
 )
 
@@ -217,6 +220,22 @@ def error_cases() -> list[tuple[str, str, type[NmeaError]]]:
         ("time letters", derive(LEA4S, 1, "17a504"), MalformedFieldError),
         ("date 31 Feb", derive(LEA4S, 9, "310206"), MalformedFieldError),
         ("date short", derive(LEA4S, 9, "11126"), MalformedFieldError),
+        # issue 10: what the stream reader refused and parse_rmc took
+        ("a line feed inside", derive(LEA4S, 10, "\n"), NotTextError),
+        ("a NUL inside", derive(LEA4S, 10, "\x00"), NotTextError),
+        ("non-ASCII inside", derive(LEA4S, 10, "é"), NotTextError),
+        ("a '$' inside", derive(LEA4S, 10, "$"), MalformedSentenceError),
+        ("lower-case talker", derive(LEA4S, 0, "gpRMC"), MalformedSentenceError),
+        ("speed 10^35 knots", derive(LEA4S, 7, "1" + "0" * 35), ImpossibleSpeedError),
+        ("speed 1001 knots", derive(LEA4S, 7, "1001"), ImpossibleSpeedError),
+        ("speed of 309 digits (inf)", derive(LEA4S, 7, "1" + "0" * 309), MalformedFieldError),
+        ("course of 309 digits (inf)", derive(LEA4S, 8, "9" * 309), MalformedFieldError),
+        ("minutes 99.99… rounding to 4900", derive(LEA4S, 3, "4899.9999999999999"),
+         ImpossibleCoordinateError),
+        ("time 24:00:00", derive(LEA4S, 1, "240000"), MalformedFieldError),
+        ("time 24:00:00 without a date", derive(derive(LEA4S, 9, ""), 1, "240000"),
+         MalformedFieldError),
+        ("second 60 not at 23:59", derive(LEA4S, 1, "175560"), MalformedFieldError),
     ]  # fmt: skip
 
 
@@ -235,6 +254,7 @@ def test_reasons_are_distinct_and_fields_are_named() -> None:
     classes: list[type[NmeaError]] = [
         MalformedSentenceError, ChecksumError, MissingChecksumError, NotRmcError,
         MalformedFieldError, ImpossibleCoordinateError, EmptyPositionError,
+        ImpossibleSpeedError, NotTextError,
     ]  # fmt: skip
     assert len({c.reason for c in classes}) == len(classes)
     assert issubclass(MissingChecksumError, ChecksumError)
@@ -275,3 +295,32 @@ def test_checksummed_field_soup_gives_a_sane_fix_or_an_nmea_error(
     assert fix.course_deg is None or 0.0 <= fix.course_deg < 360.0
     assert fix.speed_mps >= 0.0 and math.isfinite(fix.speed_mps)
     assert fix.time is None or fix.time.tzinfo is timezone.utc
+
+
+def test_a_leap_second_is_a_good_fix_at_the_last_microsecond_of_the_minute() -> None:
+    leap = derive(LEA4S, 1, "235960.00")  # lea-4s line at a leap second (23:59:60 UTC)
+    fix = parse_rmc(leap)
+    assert fix.valid and fix.time == utc(2006, 12, 11, 23, 59, 59, 999_999)
+    assert parse_rmc(derive(derive(LEA4S, 9, ""), 1, "235960")).time is None  # no date
+
+
+def test_minutes_are_read_from_the_digits_not_after_float_rounding() -> None:
+    # 59.99999999999999 minutes: float("4759.99999999999999") is 4760.0 ("60 minutes")
+    fix = parse_rmc(derive(LEA4S, 3, "4759.99999999999999"))
+    assert fix.valid and fix.lat_deg == pytest.approx(48.0, abs=1e-12)
+
+
+def test_the_fastest_speed_taken_is_1000_knots() -> None:
+    assert parse_rmc(derive(LEA4S, 7, "1000")).speed_mps == pytest.approx(MAX_SPEED_MPS)
+
+
+def test_parse_rmc_and_the_stream_reader_agree_on_every_reject() -> None:
+    from gpsnav.link.nmea import NmeaStreamReader
+
+    for name, line, error in error_cases():
+        reader = NmeaStreamReader()
+        fixes = reader.feed(line.encode("utf-8", "surrogateescape") + b"\r\n") + reader.flush()
+        assert fixes == [], name
+        short = len(line) + 2 <= reader.max_line_bytes + 2
+        if short and "\n" not in line and "$" not in line[1:] and line.startswith("$"):
+            assert set(reader.counts) == {error.reason}, name

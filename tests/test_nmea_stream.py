@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from gpsnav.link.fix import Fix
 from gpsnav.link.nmea import (
     NMEA_MAX_SENTENCE_BYTES,
+    READER_MAX_SENTENCE_BYTES,
     NmeaError,
     NmeaStreamReader,
     iter_fixes,
@@ -54,7 +55,7 @@ def run(
 def assert_adds_up(reader: NmeaStreamReader) -> None:
     assert sum(reader.counts.values()) == reader.lines
     assert all(n > 0 for n in reader.counts.values())
-    assert reader.buffered_bytes <= NMEA_MAX_SENTENCE_BYTES
+    assert reader.buffered_bytes <= READER_MAX_SENTENCE_BYTES
 
 
 def line_by_line(data: bytes) -> list[Fix]:
@@ -62,7 +63,7 @@ def line_by_line(data: bytes) -> list[Fix]:
     fixes = []
     for line in data.splitlines():
         k = line.rfind(b"$")
-        if k < 0 or len(line) - k > NMEA_MAX_SENTENCE_BYTES - 2:
+        if k < 0 or len(line) - k > READER_MAX_SENTENCE_BYTES - 2:
             continue
         try:
             fixes.append(parse_rmc(line[k:].decode("ascii")))
@@ -106,7 +107,8 @@ EXPECTED = {
     "meinberg-gps164.log": (70, 20, {"no-checksum": 1}),  # "$GPRMC." in a comment line
     "st-teseo-liv4f.log": (12, 0, {}),  # every RMC starts "$$GNRMC"
     "ublox-zed-f9r.log": (30, 0, {}),  # RMC right after UBX binary on the same line
-    "nmea-fuzzy-cases.log": (0, 0, {"too-long": 28}),  # Trimble: 86-89 bytes
+    "nmea-fuzzy-cases.log": (14, 0, {}),  # Trimble RTK: 86-89 bytes, over NMEA's 82
+    "ublox-f9p-hpnmea.log": (9, 0, {}),  # u-blox F9P high-precision mode: 7 decimals
 }
 
 
@@ -134,9 +136,16 @@ def test_galileo_talker_and_cr_cr_lf_endings() -> None:
     assert galileo in fixes
 
 
-def test_longer_sentences_when_allowed() -> None:
-    fixes, reader = run(read("nmea-fuzzy-cases.log"), max_sentence_bytes=100)
-    assert reader.counts["fix"] == 14 and len(fixes) == 14
+def test_rtk_sentences_over_82_bytes_are_taken_by_default_and_a_runaway_line_is_not() -> None:
+    data = read("nmea-fuzzy-cases.log")  # Trimble RTK: every RMC is 86-89 bytes
+    fixes, reader = run(data)
+    assert reader.counts["fix"] == 14 and len(fixes) == 14 and "too-long" not in reader.counts
+    assert fixes[0].lat_deg == pytest.approx(41 + 34.49821229 / 60)
+    strict, reader = run(data, max_sentence_bytes=NMEA_MAX_SENTENCE_BYTES)  # NMEA 0183's 82
+    assert strict == [] and reader.counts["too-long"] == 28
+    runaway = b"$GPRMC," + b"1" * 200 + b"\r\n"
+    _, reader = run(runaway + data)
+    assert reader.counts["too-long"] == 1 and reader.counts["fix"] == 14
 
 
 @pytest.mark.parametrize("ending", [b"\r\n", b"\n", b"\r", b"\r\r\n"])
@@ -161,7 +170,7 @@ def test_buffer_stays_bounded_on_endless_garbage() -> None:
     for _ in range(200):
         junk = bytes(rng.choice(b"$ABCxyz,*\x00\xff") for _ in range(997))
         assert reader.feed(junk) == []
-        assert reader.buffered_bytes <= NMEA_MAX_SENTENCE_BYTES
+        assert reader.buffered_bytes <= READER_MAX_SENTENCE_BYTES
     line = b"$GPRMC,102127.000,A,5129.0623,N,00632.2911,E,0.33,30.68,210211,,,A*51\r\n"
     assert reader.feed(line) == [parse_rmc(line.decode())]
     assert reader.lines == 1 and reader.resyncs == 1 and reader.counts == Counter(fix=1)

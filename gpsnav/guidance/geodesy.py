@@ -7,6 +7,7 @@ the paper's (SUST JECS vol. 16 no. 3, 2015); ``SPEC §n`` points at ``shared/SPE
 from __future__ import annotations
 
 import math
+import re
 from typing import Literal
 
 EARTH_RADIUS_M = 6_371_008.8
@@ -16,6 +17,11 @@ BearingMethod = Literal["great-circle", "equirect", "paper"]
 BEARING_METHODS: tuple[BearingMethod, ...] = ("great-circle", "equirect", "paper")
 
 _HEMISPHERE_SIGN = {"N": 1.0, "E": 1.0, "S": -1.0, "W": -1.0}
+
+
+_DDMM = re.compile(r"\s*(\d*?)(\d{1,2}(?:\.\d*)?)\s*\Z", re.ASCII)
+"""``(D)DDMM.MMMM`` as text: the degrees, then the last two digits before the point and the
+decimals (minutes)."""
 
 
 def ddmm_to_degrees(value: str | float, hemisphere: str) -> float:
@@ -28,14 +34,18 @@ def ddmm_to_degrees(value: str | float, hemisphere: str) -> float:
     sign = _HEMISPHERE_SIGN.get(hemisphere.strip().upper() if isinstance(hemisphere, str) else "")
     if sign is None:
         raise ValueError(f"bad hemisphere {hemisphere!r}: expected N, S, E or W")
-    try:
-        raw = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"not a number: {value!r}") from None
-    if not math.isfinite(raw) or raw < 0.0:
-        raise ValueError(f"not a DDMM.MMMM value: {value!r}")
-    degrees = math.floor(raw / 100.0)
-    minutes = raw - 100.0 * degrees
+    digits = _DDMM.match(value) if isinstance(value, str) else None
+    if digits is not None:  # the digits decide: float rounding may carry 59.99… to 60
+        degrees, minutes = float(digits[1] or 0), float(digits[2])
+    else:
+        try:
+            raw = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"not a number: {value!r}") from None
+        if not math.isfinite(raw) or raw < 0.0:
+            raise ValueError(f"not a DDMM.MMMM value: {value!r}")
+        degrees = math.floor(raw / 100.0)
+        minutes = raw - 100.0 * degrees
     if minutes >= 60.0:
         raise ValueError(f"minutes {minutes:g} >= 60 in {value!r}")
     limit = 90.0 if hemisphere.strip().upper() in "NS" else 180.0

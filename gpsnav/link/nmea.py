@@ -13,13 +13,17 @@ is an ``NmeaError`` subclass whose ``reason`` is its counter key in ``NmeaStream
 - ``MalformedFieldError`` "bad-field": a field that is not what RMC says (``.field``
   names it); its subclass ``ImpossibleCoordinateError`` "impossible-coordinate": minutes
   ≥ 60, latitude > 90° or longitude > 180°.
+- ``ImpossibleSpeedError`` "impossible-speed": a speed no receiver reports (over 1000 kn).
 - ``EmptyPositionError`` "empty-position": a latitude, longitude or hemisphere is empty.
+- ``NotTextError`` "binary": a character that is not printable ASCII inside the sentence
+  (a line feed, NUL, non-ASCII), as the stream reader counts it.
 """
 
 from __future__ import annotations
 
 import collections
 import functools
+import math
 import re
 from collections.abc import Iterable, Iterator
 from datetime import datetime, timezone
@@ -33,6 +37,15 @@ from gpsnav.link.fix import KNOT_MPS, Fix
 NMEA_MAX_SENTENCE_BYTES = 82
 """Longest NMEA 0183 sentence (bytes), counting the ``$`` and the CR LF."""
 
+READER_MAX_SENTENCE_BYTES = 102
+"""The reader's default bound (bytes with CR LF): gpsd's NMEA_MAX. RTK receivers (u-blox F9P
+high-precision mode, Trimble) send RMC of 86–90 bytes, over NMEA 0183's 82; the bound still
+stops a runaway line (a receiver at the wrong baud rate, binary without line ends)."""
+
+MAX_SPEED_MPS = 1000.0 * KNOT_MPS
+"""Fastest speed (m/s) a fix may report: 1000 knots, the export-control (COCOM) limit above
+which GPS receivers stop giving fixes; far beyond any vehicle gpsnav steers."""
+
 VALID_MODES = frozenset("ADFPR")
 """RMC mode indicators (NMEA 2.3 field 12) of a measured position: A autonomous, D differential,
 F float RTK, P precise, R RTK fixed. E (dead reckoning), M (manual input) and S (simulator)
@@ -43,6 +56,7 @@ RMC_MODES = VALID_MODES | frozenset("EMNS")
 
 _NUMBER = re.compile(r"(?:\d+(?:\.\d*)?|\.\d+)\Z", re.ASCII)
 _TIME = re.compile(r"(\d\d)(\d\d)(\d\d)(\.\d+)?\Z", re.ASCII)
+_TALKER = re.compile(r"\$[A-Z]{2}RMC", re.ASCII)
 _DATE = re.compile(r"(\d\d)(\d\d)(\d\d)\Z", re.ASCII)
 _TEXT = bytes(range(32, 127))
 """Printable ASCII, the only bytes a sentence may hold between ``$`` and CR LF."""
@@ -95,6 +109,18 @@ class ImpossibleCoordinateError(MalformedFieldError):
     reason = "impossible-coordinate"
 
 
+class ImpossibleSpeedError(MalformedFieldError):
+    """A speed over MAX_SPEED_MPS (1000 knots): no receiver reports one."""
+
+    reason = "impossible-speed"
+
+
+class NotTextError(NmeaError):
+    """A character that is not printable ASCII inside the sentence (LF, NUL, non-ASCII)."""
+
+    reason = "binary"
+
+
 class EmptyPositionError(NmeaError):
     """A position field is empty; pynmea2 would turn that into 0.0 ("Null Island")."""
 
@@ -104,7 +130,9 @@ class EmptyPositionError(NmeaError):
 def parse_rmc(sentence: str) -> Fix:
     """One RMC sentence of any talker (``$GPRMC``, ``$GNRMC``, ``$BDRMC``…) → Fix.
 
-    The checksum is required; leading and trailing white space (CR LF) is ignored.
+    The checksum is required; leading and trailing white space (CR LF) is ignored; anything
+    the stream reader refuses is refused here too (a character that is not printable ASCII,
+    a ``$`` inside, a talker that is not two capital letters).
     ``valid`` is status A and a mode indicator, when sent, in ``VALID_MODES`` and a position
     other than exactly 0,0 (the zeros some receivers send without a fix); the NMEA 4.1
     navigational status is ignored. An empty speed is 0 m/s, an empty course None.
@@ -113,6 +141,10 @@ def parse_rmc(sentence: str) -> Fix:
     text = sentence.strip()
     if not text.startswith("$"):
         raise MalformedSentenceError(f"does not start with '$': {sentence[:20]!r}")
+    if not (text.isascii() and text.isprintable()):
+        raise NotTextError(f"a character that is not printable ASCII in {text[:20]!r}…")
+    if "$" in text[1:]:
+        raise MalformedSentenceError("a '$' inside: two sentences run together")
     if text[3:6] != "RMC" or text[1:2] == "P":
         raise NotRmcError(f"not an RMC sentence: {text[:6]!r}")
     return _rmc_fix(text)
@@ -120,6 +152,8 @@ def parse_rmc(sentence: str) -> Fix:
 
 def _rmc_fix(text: str) -> Fix:
     """``$ttRMC,…*HH`` (already framed and typed) → Fix, or an NmeaError."""
+    if _TALKER.match(text) is None:
+        raise MalformedSentenceError(f"talker {text[1:3]!r} is not two capital letters")
     if "*" not in text:
         raise MissingChecksumError("no '*HH' checksum")
     try:
@@ -143,6 +177,8 @@ def _rmc_fix(text: str) -> Fix:
     lat_deg = _coordinate("latitude", f[2], f[3], ("N", "S"))
     lon_deg = _coordinate("longitude", f[4], f[5], ("E", "W"))
     speed_mps = _number("speed", f[6]) * KNOT_MPS if f[6] else 0.0
+    if speed_mps > MAX_SPEED_MPS:
+        raise ImpossibleSpeedError("speed", f[6], "over 1000 knots: no receiver reports it")
     course_deg = None
     if f[7]:
         course_deg = _number("course", f[7])
@@ -165,7 +201,10 @@ def _number(field: str, value: str) -> float:
     """An unsigned decimal RMC field → float; MalformedFieldError for anything else."""
     if _NUMBER.match(value) is None:
         raise MalformedFieldError(field, value, "not an unsigned decimal number")
-    return float(value)
+    number = float(value)
+    if not math.isfinite(number):
+        raise MalformedFieldError(field, value, "too large to be a number")
+    return number
 
 
 def _coordinate(field: str, value: str, hemisphere: str, hemispheres: tuple[str, str]) -> float:
@@ -181,19 +220,28 @@ def _coordinate(field: str, value: str, hemisphere: str, hemispheres: tuple[str,
 
 
 def _utc(time_s: str, date_s: str) -> datetime | None:
-    """RMC ``hhmmss[.ss]`` and ``ddmmyy`` → aware UTC datetime; None when either is empty."""
+    """RMC ``hhmmss[.ss]`` and ``ddmmyy`` → aware UTC datetime; None when either is empty.
+
+    The time is checked with or without a date: hours 0..23, minutes 0..59, seconds 0..59,
+    and 60 at 23:59 (a leap second), given as 23:59:59.999999 (datetime has no second 60).
+    """
     t = _TIME.match(time_s)
     if time_s and t is None:
         raise MalformedFieldError("time", time_s, "not hhmmss[.ss]")
     ymd = _date(date_s) if date_s else None
-    if t is None or ymd is None:
+    if t is None:
         return None
-    hour, minute, second, fraction = t.groups()
+    hour, minute, second = (int(x) for x in t.groups()[:3])
+    fraction = t.group(4)
+    leap = second == 60 and (hour, minute) == (23, 59)
+    if hour > 23 or minute > 59 or (second > 59 and not leap):
+        raise MalformedFieldError("time", time_s, "not a time of day (23:59:60 at most)")
+    if ymd is None:
+        return None
     micro = min(round(float(fraction) * 1e6), 999_999) if fraction else 0
-    try:
-        return datetime(*ymd, int(hour), int(minute), int(second), micro, timezone.utc)
-    except ValueError as exc:
-        raise MalformedFieldError("time", time_s, str(exc)) from None
+    if leap:
+        second, micro = 59, 999_999
+    return datetime(*ymd, hour, minute, second, micro, timezone.utc)
 
 
 @functools.lru_cache(maxsize=16)
@@ -229,7 +277,7 @@ class NmeaStreamReader:
     the bytes, before any checksum), or an ``NmeaError.reason``. It never raises on input.
     """
 
-    def __init__(self, max_sentence_bytes: int = NMEA_MAX_SENTENCE_BYTES) -> None:
+    def __init__(self, max_sentence_bytes: int = READER_MAX_SENTENCE_BYTES) -> None:
         self.max_line_bytes = max_sentence_bytes - 2  # the line without its CR LF
         self.counts: collections.Counter[str] = collections.Counter()
         self.lines = 0
