@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from gpsnav.guidance.law import GuidanceParams
+from gpsnav.guidance.track import TrackParams
 from gpsnav.pwm.override import MANUAL_THRESHOLD_US, OVERRIDE_CHANNELS, VALID_PULSE_US
 from gpsnav.pwm.servo import ServoChannel
 from gpsnav.tunable import check_ranges, tunable
@@ -160,9 +161,19 @@ class Config:
     """With ``arm``: keep asking while the pre-arm checks refuse, for this long (s)."""
 
     # --- the law ----------------------------------------------------------------------
+    law: str = tunable(
+        "paper", help="guidance law: the paper's (steer at the waypoint), or track (L1 on a "
+        "path through every waypoint, gpsnav.guidance.track)", choices=("paper", "track"),
+        flag="--law", group="track law (--law track)",
+    )  # fmt: skip
+    """Which law steers: "paper" (gpsnav.guidance.law) or "track" (gpsnav.guidance.track)."""
     guidance: GuidanceParams = tunable(
         default_factory=GuidanceParams, help="the law's knobs",
         no_flag="a table: [guidance] in --config; each of its fields has its own flag",
+    )  # fmt: skip
+    track: TrackParams = tunable(
+        default_factory=TrackParams, help="the track law's own knobs (reach, limit: guidance)",
+        no_flag="a table: [track] in --config; its main fields have their own flags",
     )  # fmt: skip
 
     # --- service timing and failsafes (seconds of the service's clock) ----------------
@@ -297,7 +308,11 @@ class Config:
         )
 
 
-_NESTED: dict[str, type] = {"guidance": GuidanceParams, "servo": ServoChannel}
+_NESTED: dict[str, type] = {
+    "guidance": GuidanceParams,
+    "track": TrackParams,
+    "servo": ServoChannel,
+}
 
 
 def _build(cls: type, table: dict[str, Any], where: str) -> Any:

@@ -287,3 +287,17 @@ def test_turn_radius_estimate_ignores_straight_flight_and_gaps() -> None:
         course += math.degrees(8.0 * 0.2 / 20.0)
         est.update(t, course % 360.0, 8.0, NEUTRAL_BYTE - 20)
     assert est.radius_m == pytest.approx(20.0, rel=0.03)
+
+
+def test_skip_target_moves_on_from_where_the_vehicle_is() -> None:
+    # the navigator's orbit guard gives a waypoint up: the next leg starts here
+    a = Waypoint(*destination(*HOME, 0.0, 300.0))
+    b = Waypoint(*destination(*HOME, 90.0, 300.0))
+    law = TrackLaw([a, b], start=Waypoint(*HOME))
+    law.update(*HOME, 0.0, 8.0, 0.0)
+    here = destination(*HOME, 0.0, 50.0)
+    assert law.skip_target(*here) == 0
+    assert law.index == 1 and law.leg_start == here and law.reached == []
+    step = law.update(*here, 0.0, 8.0, 0.2)
+    assert step.wp_index == 1 and step.status == "steer"
+    assert law.origin == HOME

@@ -75,6 +75,7 @@ from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.reach import in_reach_box
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.pwm.duty import NEUTRAL_BYTE, duty_byte
+from gpsnav.tunable import check_ranges, tunable
 
 TURN_RADIUS_PRIOR_M: dict[int, float] = {10: 27.0, 1: 61.0, 11: 21.0}
 """Prior turn radius (m) at the ±20 limit by MAV_TYPE (10 rover, 1 fixed wing, 11 boat):
@@ -90,65 +91,108 @@ _SAMPLE_M = 2.0
 """Spacing (m) of the points of a plan kept for plots."""
 
 
+GROUP = "track law (--law track)"
+"""--help section of the track law's flags."""
+_IN_CONFIG = "a [track] key in --config"
+
+
 @dataclass(frozen=True)
 class TrackParams:
-    """The track law's own knobs, with units and defaults (reach, limit, min speed and the
-    ±180° threshold are the paper's, in GuidanceParams)."""
+    """The track law's own knobs, with units, defaults and ranges (the ``[track]`` table);
+    reach radius, limit, min speed and the ±180° threshold are the paper's (GuidanceParams)."""
 
-    period_s: float | None = None
+    period_s: float | None = tunable(
+        None, help="L1 period T: the tracking loop's natural period", units="s", min=0,
+        min_open=True, flag="--l1-period", metavar="S", group=GROUP,
+        default_text="the period whose L1 distance is the turn radius",
+    )  # fmt: skip
     """L1 period T (s): the tracking loop's natural period (its frequency is 2π / T).
     None = T = π · r / (ζ · V), the period whose L1 distance is the turn radius r."""
-    damping: float = 0.75
-    """L1 damping ratio ζ (ArduPilot NAVL1_DAMPING's default); 0.6 … 1.0."""
-    turn_radius_m: float | None = None
+    damping: float = tunable(
+        0.75, help="L1 damping ratio ζ (ArduPilot NAVL1_DAMPING)", min=0.1, max=2.0,
+        flag="--l1-damping", metavar="ZETA", group=GROUP,
+    )  # fmt: skip
+    """L1 damping ratio ζ (ArduPilot NAVL1_DAMPING's default); 0.6 … 1.0 usual."""
+    turn_radius_m: float | None = tunable(
+        None, help="prior turn radius at the deflection limit (measured online from it)",
+        units="m", min=0, min_open=True, flag="--turn-radius", metavar="M", group=GROUP,
+        default_text="by vehicle type: rover 27, plane 61, boat 21 m",
+    )  # fmt: skip
     """Prior turn radius (m) at the deflection limit; None = by vehicle type
     (TURN_RADIUS_PRIOR_M). The law measures it online from the vehicle's own turns."""
-    estimate_radius: bool = True
+    estimate_radius: bool = tunable(
+        True, help="measure the turn radius online", flag="--no-estimate-radius", group=GROUP,
+    )  # fmt: skip
     """Measure the turn radius online (gpsnav.guidance.turn_radius); False = keep the prior."""
-    radius_margin: float = 0.05
-    """Arcs are planned at (1 + margin) · r, so the law keeps authority to correct on them."""
-    cut_corners: bool = False
+    cut_corners: bool = tunable(
+        False, help="start each turn early (ArduPilot's AUTO); the waypoint counts as cut",
+        flag="--cut-corners", group=GROUP,
+    )  # fmt: skip
     """Start each turn early and roll out on the next leg (the waypoint counts as "cut")."""
-    line_min_r: float = 6.0
+    radius_margin: float = tunable(
+        0.05, help="arcs are planned this much wider than the turn radius", min=0, max=1,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """Arcs are planned at (1 + margin) · r, so the law keeps authority to correct on them."""
+    line_min_r: float = tunable(
+        6.0, help="legs of at least this many planning radii hold their line", min=0,
+        min_open=True, no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """Legs of at least this many planning radii hold their leg line; shorter are one Dubins."""
-    line_join_r: float = 3.0
+    line_join_r: float = tunable(
+        3.0, help="a held line is left at most this many planning radii before W_k", min=0,
+        min_open=True, no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """A held line is left at most this many planning radii (and half the leg) before W_k."""
-    join_slack_r: float = 0.05
+    join_slack_r: float = tunable(
+        0.05, help="join the line where the path is within this (× r) of the shortest", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """Join the line at the first point whose path is within this (× r_p) of the shortest."""
-    capture_deg: float = 45.0
+    capture_deg: float = tunable(
+        45.0, help="largest angle at which the track is approached", units="deg", min=0,
+        max=90, min_open=True, no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """Largest angle (deg) at which the track is approached from far away (Nu1's clamp)."""
-    position_tau_s: float = 4.0
+    position_tau_s: float = tunable(
+        4.0, help="time constant of the velocity-aided position filter (0 = raw fixes)",
+        units="s", min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """Time constant (s) of the velocity-aided position filter; 0 = raw fixes."""
-    lead_s: float = 0.2
+    lead_s: float = tunable(
+        0.2, help="lead of the position and course: GPS latency plus servo lag", units="s",
+        min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """The position is led by this (s): GPS latency plus the servo's lag."""
-    max_misses: int = 2
+    max_misses: int = tunable(
+        2, help="loops back to a missed waypoint before it counts as passed", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """Replans of one waypoint before it counts as "passed"."""
-    replan_m: float = 1.5
+    replan_m: float = tunable(
+        1.5, help="further than this from the path, plan again from where the vehicle is",
+        units="m", min=0, min_open=True, no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """Further than this (m) from the path, it is planned again from where the vehicle is."""
-    max_replans: int = 3
+    max_replans: int = tunable(
+        3, help="such replans per waypoint", min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """Such replans per waypoint (then the path is followed back as it is)."""
-    final_s: float = 0.0
-    """Every path into a waypoint ends with this much (s at the current speed) of straight,
-    where the law has authority both ways (on an arc at the margin it has little outwards)."""
-    dead_band_steps: float = 1.0
+    final_s: float = tunable(
+        0.0, help="each path into a waypoint ends with this much straight", units="s", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """Every path into a waypoint ends with this much (s at the current speed) of straight.
+    0: measured, a straight costs more (loops on points inside the turn circle) than it helps."""
+    dead_band_steps: float = tunable(
+        1.0, help="rudder neutral below this |byte offset|", units="steps", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
     """|commanded byte offset| below this (byte steps) keeps the rudder neutral: GPS noise
     left after the filter no longer flips the rudder on a straight (0.5 = rounding only)."""
 
     def __post_init__(self) -> None:
-        if self.period_s is not None and not self.period_s > 0.0:
-            raise ValueError(f"L1 period must be > 0 s, got {self.period_s}")
-        if not 0.1 <= self.damping <= 2.0:
-            raise ValueError(f"L1 damping must be in 0.1 … 2, got {self.damping}")
-        if self.turn_radius_m is not None and not self.turn_radius_m > 0.0:
-            raise ValueError(f"turn radius must be > 0 m, got {self.turn_radius_m}")
-        if not 0.0 <= self.radius_margin <= 1.0:
-            raise ValueError(f"radius margin must be in 0 … 1, got {self.radius_margin}")
-        if not 0.0 < self.capture_deg <= 90.0:
-            raise ValueError(f"capture angle must be in (0, 90] deg, got {self.capture_deg}")
-        if self.position_tau_s < 0.0 or self.lead_s < 0.0 or self.max_misses < 0:
-            raise ValueError("position_tau_s, lead_s and max_misses must be >= 0")
-        if self.line_min_r <= 0.0 or self.line_join_r <= 0.0 or self.join_slack_r < 0.0:
-            raise ValueError("line_min_r, line_join_r must be > 0 and join_slack_r >= 0")
+        check_ranges(self)
 
 
 @dataclass
@@ -208,6 +252,8 @@ class TrackLaw:
         self._leg_start: tuple[float, float] | None = (
             (start.lat_deg, start.lon_deg) if start is not None else None
         )
+        self.origin: tuple[float, float] | None = None
+        """Where the first fix was (lat_deg, lon_deg); None before it."""
         self.xtrack_m: float | None = None
         """Cross-track (m, + = right) from the planned path at the last steering fix."""
         self._plan: _Plan | None = None
@@ -235,6 +281,11 @@ class TrackLaw:
         return self._leg_start
 
     @property
+    def radius_estimate(self) -> TurnRadiusEstimate:
+        """The online estimate (samples, turning measured)."""
+        return self._radius
+
+    @property
     def turn_radius_m(self) -> float:
         """The turn radius (m) at the deflection limit the law uses now (prior or measured)."""
         return self._radius.radius_m
@@ -243,6 +294,16 @@ class TrackLaw:
         """The vehicle's MAV_TYPE is known: its prior radius, unless one was configured."""
         if self.track.turn_radius_m is None and self._radius.samples == 0:
             self._radius = self._estimator(TURN_RADIUS_PRIOR_M.get(mav_type, self.turn_radius_m))
+
+    def skip_target(self, lat_deg: float, lon_deg: float) -> int:
+        """Give up the active waypoint unreached (the navigator's orbit guard): the next leg
+        starts where the vehicle is (deg). Returns the index given up."""
+        index = self.index
+        self._leg_start = (lat_deg, lon_deg)
+        self._plan = self._resume = None
+        self._misses = self._replans = 0
+        self.index += 1
+        return index
 
     def update(
         self,
@@ -254,6 +315,8 @@ class TrackLaw:
     ) -> Step:
         """One fix (deg, deg, deg or None, m/s, s) → the step: target, L1 angle, duty byte."""
         p, t = self.params, self.track
+        if self.origin is None:
+            self.origin = (lat_deg, lon_deg)
         if self._leg_start is None:
             self._leg_start = (lat_deg, lon_deg)
         lat, lon = self._filter(lat_deg, lon_deg, course_deg, speed_mps, time_s)

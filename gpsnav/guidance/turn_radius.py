@@ -15,8 +15,9 @@ a ratio of sums with the prior as pseudo-data worth ``prior_weight_deg`` of turn
 
     b̂ = (A0 + Σ sign(x̄ᵢ) Δψᵢ) / (A0 / b0 + Σ Δsᵢ · |x̄ᵢ|),   A0 = prior weight (rad),
 
-so the estimate starts at the prior and is dominated by the vehicle after a turn or two;
-it is used once ``min_turned_deg`` of turning has been measured (before, the prior).
+so the estimate starts at the prior and is dominated by the vehicle after a turn or two.
+(Holding the prior until some turning is measured was tried: the law then commands an arc
+the vehicle does not fly, its corrections move the byte, and the lagged samples are worse.)
 GPS course noise averages out in Σ Δψ (no sample is selected by its Δψ).
 
 Pure: numbers in, numbers out. State: the last fix, the last commands, the two sums.
@@ -44,7 +45,6 @@ class TurnRadiusEstimate:
         min_speed_mps: float = 1.5,
         steady_fixes: int = 3,
         max_gap_s: float = 1.0,
-        min_turned_deg: float = 45.0,
     ) -> None:
         if not (math.isfinite(prior_m) and prior_m > 0.0) or limit <= 0:
             raise ValueError(f"prior radius must be > 0 m and limit > 0, got {prior_m}, {limit}")
@@ -53,7 +53,6 @@ class TurnRadiusEstimate:
         self.min_fraction = min_fraction
         self.min_speed_mps = min_speed_mps
         self.max_gap_s = max_gap_s
-        self.min_turned_deg = min_turned_deg
         a0 = math.radians(prior_weight_deg)
         b0 = 1.0 / (prior_m * limit)  # curvature per byte step (1/m)
         self._angle_rad = a0  # Σ sign(x) Δψ, with the prior's pseudo-angle
@@ -69,11 +68,9 @@ class TurnRadiusEstimate:
     @property
     def radius_m(self) -> float:
         """Current estimate (m) of the turn radius at the deflection limit."""
-        return (
-            self._dist_steps / (self._angle_rad * self.limit)
-            if self._angle_rad > 0
-            else (self.prior_m)
-        )
+        if self._angle_rad <= 0.0:
+            return self.prior_m
+        return self._dist_steps / (self._angle_rad * self.limit)
 
     def update(
         self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None

@@ -15,7 +15,8 @@ this order of precedence:
     waiting     no valid fix yet, or the takeover switch not yet heard: send nothing
     released    the pilot's switch is up, or the fix has been lost for release_after_s
     holding     the fix is lost (or too slow / no course): rudder neutral
-    steering    the paper's law drives the rudder
+    steering    the law (the paper's, or the track law with ``law = "track"``) drives
+                the rudder
 
 Every change of state is logged with its reason. A target circled without getting closer
 (gpsnav.guidance.orbit) is given up, logged and listed in ``given_up``: never an endless orbit.
@@ -31,6 +32,7 @@ from gpsnav.config import Config
 from gpsnav.guidance.law import GuidanceLaw, Reached, Step
 from gpsnav.guidance.mission import Mission
 from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
+from gpsnav.guidance.track import TrackLaw
 from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
 from gpsnav.pwm.duty import NEUTRAL_BYTE
@@ -76,7 +78,12 @@ class Navigator:
     ) -> None:
         self.mission = mission
         # the first leg starts at the first fix, not at the file's home (it may be stale)
-        self.law = GuidanceLaw(mission.waypoints, config.guidance)
+        self.law: GuidanceLaw | TrackLaw = (
+            TrackLaw(mission.waypoints, config.guidance, config.track)
+            if config.law == "track"
+            else GuidanceLaw(mission.waypoints, config.guidance)
+        )
+        self._radius_logged_m: float | None = None
         self.orbit = OrbitGuard(OrbitParams(config.orbit_turn_deg, config.orbit_progress_m))
         self.given_up: list[GivenUp] = []
         self._refused: str | None = None  # why the mission may not start, once decided
@@ -142,6 +149,7 @@ class Navigator:
             for r in step.reached:
                 self._log_reached(r)
             step = self._orbit_guard(step, fix, now_s)
+            self._log_turn_radius(now_s)
             self.last_step = step
             duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
             self.steer_byte, self.steer_us = duty, self.servo.byte_to_us(duty)
@@ -331,6 +339,30 @@ class Navigator:
         if turning and c.turn_throttle_pwm_us is not None:
             return c.turn_throttle_pwm_us
         return c.throttle_pwm_us
+
+    @property
+    def turn_radius_m(self) -> float | None:
+        """The track law's turn radius (m) at the deflection limit now; None for the paper's."""
+        return self.law.turn_radius_m if isinstance(self.law, TrackLaw) else None
+
+    def vehicle_type(self, mav_type: int) -> None:
+        """The vehicle's HEARTBEAT type is known: the track law takes its prior turn radius."""
+        if isinstance(self.law, TrackLaw):
+            self.law.set_vehicle_type(mav_type)
+            self._log_turn_radius(None)
+
+    def _log_turn_radius(self, now_s: float | None) -> None:
+        """Log the track law's turn radius when it changes by 2 % or more (measured online)."""
+        if not isinstance(self.law, TrackLaw):
+            return
+        r = self.law.turn_radius_m
+        last = self._radius_logged_m
+        if last is None or abs(r - last) >= 0.02 * last:
+            self._radius_logged_m = r
+            est = self.law.radius_estimate
+            when = "" if now_s is None else f"{now_s:.2f} s: "
+            how = f"measured over {est.turned_deg:.0f}° of turns" if est.samples else "prior"
+            log.info("%sturn radius %.1f m at the deflection limit (%s)", when, r, how)
 
     def _log_reached(self, r: Reached) -> None:
         log.info(

@@ -146,6 +146,8 @@ class RunRecord:
                     "time_s": round(r.time_s, 3),
                     "lat_deg": round(r.lat_deg, 7),
                     "lon_deg": round(r.lon_deg, 7),
+                    # a corner cut (--cut-corners): by how much the waypoint was missed
+                    **({} if r.miss_m is None else {"miss_m": round(r.miss_m, 2)}),
                 }
                 for r in reached
             ],

@@ -244,6 +244,7 @@ class Service:
         )
         out = await read_outputs(self.link, c, vehicle.mav_type, mode)
         self._plane_stick = out.plane_stick
+        self.nav.vehicle_type(vehicle.mav_type)
         self.config = c = replace(
             c, channel=out.channel, servo=out.servo, throttle_channel=out.throttle_channel
         )
@@ -516,6 +517,8 @@ class Service:
         out["skipped"] = [
             {"seq": k.seq, "command": k.command, "reason": k.reason} for k in self.mission.skipped
         ]
+        if self.config.law == "track":  # its turn radius at the end: measured, or the prior
+            out["turn_radius_m"] = round(self.nav.turn_radius_m or 0.0, 2)
         out["stopped_because"] = self._stop_reason or self.nav.reason
         out["events"] = self.events
         if self.nmea_counts:

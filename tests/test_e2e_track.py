@@ -1,0 +1,72 @@
+"""End to end: ``gpsnav sim --law track`` over the real UDP link to the fake vehicle, and
+``--law paper`` still giving the summaries recorded before the track law existed."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+from test_e2e_sim import HOME, SIM_WALL_TIMEOUT_S, gpsnav_cmd, offsets, run_sim, write_wpl
+
+BASELINE = Path(__file__).parent / "data" / "sim_baseline_paper.json"
+
+
+@pytest.mark.parametrize("vehicle", ["rover", "plane"])
+def test_law_paper_gives_the_summary_recorded_before_the_track_law(
+    tmp_path: Path, vehicle: str
+) -> None:
+    recorded = json.loads(BASELINE.read_text(encoding="utf-8"))[vehicle]
+    for args in ([], ["--law", "paper"]):  # the default, and asked for by name
+        summary = run_sim(tmp_path, *recorded["args"], *args)
+        got = {k: summary[k] for k in recorded["summary"]}
+        assert got == recorded["summary"]
+
+
+def test_law_track_flies_the_bundled_mission_through_every_waypoint(tmp_path: Path) -> None:
+    paper = run_sim(tmp_path, name="paper")
+    track = run_sim(tmp_path, "--law", "track", name="track")
+    assert track["all_reached"] is True
+    assert {r["how"] for r in track["reached"]} == {"area"}
+    # it holds the leg lines: far less cross-track than the paper's law, and no longer a path
+    assert track["xtrack_rms_m"] < 0.5 * paper["xtrack_rms_m"]
+    assert track["path_length_m"] < 1.03 * paper["path_length_m"]
+    # the turn radius is measured (the fake rover's: 26.9 m)
+    assert track["turn_radius_m"] == pytest.approx(26.94, rel=0.05)
+    assert "turn_radius_m" not in paper
+
+
+def test_the_measured_turn_radius_is_logged(tmp_path: Path) -> None:
+    proc = subprocess.run(
+        gpsnav_cmd("sim", "--law", "track"),
+        capture_output=True,
+        text=True,
+        timeout=SIM_WALL_TIMEOUT_S,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "turn radius 27.0 m at the deflection limit (prior)" in proc.stderr
+    assert "at the deflection limit (measured over" in proc.stderr
+
+
+def test_cut_corners_reports_the_miss_and_is_shorter(tmp_path: Path) -> None:
+    square = offsets(HOME, (0.0, 270.0), (90.0, 270.0), (180.0, 270.0), (270.0, 270.0))
+    mission = write_wpl(tmp_path / "square.waypoints", square)
+    through = run_sim(tmp_path, "--mission", str(mission), "--law", "track", name="through")
+    cut = run_sim(
+        tmp_path, "--mission", str(mission), "--law", "track", "--cut-corners", name="cut"
+    )
+    assert [r["how"] for r in through["reached"]] == ["area"] * 4
+    assert [r["how"] for r in cut["reached"]] == ["cut", "cut", "cut", "area"]
+    assert all(10.0 < r["miss_m"] < 14.0 for r in cut["reached"][:3])  # r_p (√2 − 1) ≈ 11.7 m
+    assert "miss_m" not in through["reached"][0]
+    assert cut["path_length_m"] < through["path_length_m"] - 30.0
+    assert cut["sim_time_s"] < through["sim_time_s"]
+
+
+def test_law_track_from_the_config_file(tmp_path: Path) -> None:
+    config = tmp_path / "gpsnav.toml"
+    config.write_text('law = "track"\n\n[track]\ncut_corners = true\n', encoding="utf-8")
+    summary = run_sim(tmp_path, "--config", str(config))
+    assert summary["all_reached"] is True
+    assert "cut" in {r["how"] for r in summary["reached"]}
