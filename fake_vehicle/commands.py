@@ -88,17 +88,17 @@ class Commands:
         name = _msg_name(msg_id)
         if name == "GPS_RAW_INT":  # its rate is the receiver's: only on / off
             v.streams.gps_raw_enabled = interval_us != -1
-            return mav2.MAV_RESULT_ACCEPTED
+            return int(mav2.MAV_RESULT_ACCEPTED)
         stream = v.streams.named(name)
         if stream is None:
-            return mav2.MAV_RESULT_DENIED
+            return int(mav2.MAV_RESULT_DENIED)
         if interval_us == 0:
             rate = {**DEFAULT_RATES_HZ, **dict(v.config.rates_hz)}[name]
             interval_s = 1.0 / rate if rate > 0.0 else math.inf
         else:
             interval_s = math.inf if interval_us < 0 else interval_us * 1e-6
         v.streams.set_interval(stream, max(interval_s, v.clock.dt_s))
-        return mav2.MAV_RESULT_ACCEPTED
+        return int(mav2.MAV_RESULT_ACCEPTED)
 
     def _one_shot(self, msg_id: int) -> Callable[[], None] | None:
         """The sender for REQUEST_MESSAGE of msg_id, or None when the vehicle has no such data."""

@@ -24,6 +24,7 @@ def plot_run(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
 
     def en(lat: float, lon: float) -> tuple[float, float]:
         return enu_offset_m(start.lat_deg, start.lon_deg, lat, lon)
@@ -39,7 +40,7 @@ def plot_run(
             [p[0] for p in track], [p[1] for p in track], color="tab:blue", lw=1.2, label="track"
         )
     for i, (e, n) in enumerate(route[1:]):
-        ax.add_patch(plt.Circle((e, n), radius_m, color="tab:red", alpha=0.3))
+        ax.add_patch(Circle((e, n), radius_m, color="tab:red", alpha=0.3))
         ax.plot(e, n, "x", color="tab:red")
         ax.annotate(f"WP{mission.seq(i)}", (e, n), textcoords="offset points", xytext=(5, 5))
     ax.plot(0, 0, "o", color="k", label="start")

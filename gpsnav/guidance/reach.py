@@ -73,7 +73,7 @@ def cross_track_m(
     leg_e, leg_n, leg_len = leg_vector_m(from_lat, from_lon, target_lat, target_lon)
     pos_e, pos_n = enu_offset_m(target_lat, target_lon, lat, lon)
     if leg_len == 0.0:
-        return (pos_e * pos_e + pos_n * pos_n) ** 0.5
+        return float((pos_e * pos_e + pos_n * pos_n) ** 0.5)
     # travel direction u = −leg/|leg|; its right-hand normal is (u_n, −u_e); xtrack = pos · it
     return (pos_n * leg_e - pos_e * leg_n) / leg_len
 

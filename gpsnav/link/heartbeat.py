@@ -11,6 +11,14 @@ os.environ["MAVLINK20"] = "1"
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
+__all__ = [
+    "NON_VEHICLE_TYPES",
+    "Heartbeat",
+    "is_vehicle_heartbeat",
+    "mavlink2",
+    "not_vehicle_reason",
+]
+
 NON_VEHICLE_TYPES = frozenset(
     {
         mavlink2.MAV_TYPE_GCS,

@@ -43,6 +43,21 @@ from gpsnav.link.reconnect import (  # noqa: E402
 from gpsnav.link.signing import setup_signing  # noqa: E402
 from gpsnav.link.tlog import TlogWriter  # noqa: E402
 
+__all__ = [
+    "DATAGRAMS_PER_WAKEUP",
+    "DIALECT",
+    "HEARTBEAT_RATE_HZ",
+    "OUT_BUFFER_MAX_BYTES",
+    "READ_CHUNK_BYTES",
+    "MavlinkTransport",
+    "Message",
+    "OnMessage",
+    "count_rejected",
+    "mavlink2",
+    "mavutil",
+    "open_connection",
+]
+
 DIALECT = "ardupilotmega"
 mavutil.set_dialect(DIALECT)  # mavutil's default here is "all"; ArduPilot speaks this one
 
@@ -172,7 +187,9 @@ class MavlinkTransport(Reconnecting):
         self._listen_fd: int | None = None  # tcpin's listening socket
         self._datagram = False
         self._out = bytearray()  # bytes a stream could not take yet, in order
-        self._waiters: dict[str, list[tuple[Callable[[Message], bool] | None, asyncio.Future]]] = {}
+        self._waiters: dict[
+            str, list[tuple[Callable[[Message], bool] | None, asyncio.Future[Message]]]
+        ] = {}
         self._heartbeat_handle: asyncio.Handle | None = None
         self._closing = False
         self._heartbeat_msg = mavlink2.MAVLink_heartbeat_message(

@@ -382,7 +382,7 @@ async def set_mode(link: MavlinkLink, target: tuple[int, int], custom_mode: int)
     result = await link.commands.command_long(
         target, mavlink2.MAV_CMD_DO_SET_MODE, (flag, custom_mode), ack_timeout_s=COMMAND_TIMEOUT_S
     )
-    return result == mavlink2.MAV_RESULT_ACCEPTED
+    return bool(result == mavlink2.MAV_RESULT_ACCEPTED)
 
 
 async def arm(link: MavlinkLink, target: tuple[int, int]) -> int | None:
