@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 from gpsnav.guidance.geodesy import enu_offset_m
 from gpsnav.guidance.mission import Mission, Waypoint
@@ -17,9 +18,11 @@ def plot_run(
     record: RunRecord,
     radius_m: float,
     title: str | None = None,
+    planned: Sequence[Sequence[tuple[float, float]]] = (),
 ) -> None:
     """Write a PNG: the track over the mission (metres east/north of the start), waypoints
-    with their reach circles (radius_m, m), and the rudder command over time below it."""
+    with their reach circles (radius_m, m), the paths the law planned (``planned``: lists of
+    (lat_deg, lon_deg), dashed; the track law's), and the rudder command over time below."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -33,11 +36,22 @@ def plot_run(
     route = [en(start.lat_deg, start.lon_deg)] + [
         en(w.lat_deg, w.lon_deg) for w in mission.waypoints
     ]
-    ax.plot([p[0] for p in route], [p[1] for p in route], "--", color="0.6", label="legs")
+    ax.plot([p[0] for p in route], [p[1] for p in route], ":", color="0.6", label="legs")
+    for i, plan in enumerate(planned):
+        pts = [en(lat, lon) for lat, lon in plan]
+        ax.plot(
+            [p[0] for p in pts], [p[1] for p in pts], "--", color="tab:orange", lw=1.0,
+            label="planned path" if i == 0 else None, zorder=3,
+        )  # fmt: skip
     track = [en(lat, lon) for _, lat, lon in record.track]
     if track:
         ax.plot(
-            [p[0] for p in track], [p[1] for p in track], color="tab:blue", lw=1.2, label="track"
+            [p[0] for p in track],
+            [p[1] for p in track],
+            color="tab:blue",
+            lw=2.2 if planned else 1.2,
+            alpha=0.6 if planned else 1.0,
+            label="track",
         )
     for i, (e, n) in enumerate(route[1:]):
         ax.add_patch(Circle((e, n), radius_m, color="tab:red", alpha=0.3))

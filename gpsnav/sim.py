@@ -24,6 +24,7 @@ from typing import Any
 
 from gpsnav.config import Config
 from gpsnav.guidance.mission import Mission, Waypoint
+from gpsnav.guidance.track import TrackLaw
 from gpsnav.link.missions import load_mission
 from gpsnav.link.output import DutySerialOutput
 from gpsnav.service.clock import Clock, VehicleClock
@@ -264,7 +265,11 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     if args.plot:
         from gpsnav.plot import plot_run
 
-        plot_run(args.plot, mission, start, service.record, service.config.guidance.reach_radius_m)
+        law = service.nav.law
+        plot_run(
+            args.plot, mission, start, service.record, service.config.guidance.reach_radius_m,
+            planned=law.plans if isinstance(law, TrackLaw) else (),
+        )  # fmt: skip
     if args.gpx:
         _write_gpx(args.gpx, service.record.track, mission)
     return summary

@@ -8,7 +8,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from test_e2e_sim import HOME, SIM_WALL_TIMEOUT_S, gpsnav_cmd, offsets, run_sim, write_wpl
+from helpers import HOME, SIM_WALL_TIMEOUT_S, gpsnav_cmd, offsets, run_sim, write_wpl
 
 BASELINE = Path(__file__).parent / "data" / "sim_baseline_paper.json"
 
@@ -70,3 +70,10 @@ def test_law_track_from_the_config_file(tmp_path: Path) -> None:
     summary = run_sim(tmp_path, "--config", str(config))
     assert summary["all_reached"] is True
     assert "cut" in {r["how"] for r in summary["reached"]}
+
+
+def test_plot_shows_the_planned_path(tmp_path: Path) -> None:
+    png = tmp_path / "track.png"
+    run_sim(tmp_path, "--law", "track", "--plot", str(png))
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert png.stat().st_size > 20_000
