@@ -4,38 +4,38 @@ Pure: no I/O, no clocks; the caller advances model time with ``step(dt_s, …)``
 randomness comes from one numpy Generator seeded once, so the same seed and the same calls
 give the same run. Angles in degrees at the interface, radians inside; ENU = east, north.
 
-Equations (units in brackets):
+Equations M1–M7 (named M, for model, so that "eq. n" stays the paper's; units in brackets):
 
-1. Servo input. A pulse p [µs] maps through the channel's min/trim/max to a deflection
+M1. Servo input. A pulse p [µs] maps through the channel's min/trim/max to a deflection
    d_cmd ∈ [−1, 1], above trim = right (``ServoChannel.us_to_deflection``; a reversed channel
    mirrors it). The servo follows with a first-order lag, dd/dt = (d_cmd − d) / τ_servo
    [1/s], integrated exactly: d(t + h) = d_cmd + (d − d_cmd) · exp(−h / τ_servo).
-2. Throttle (ArduPilot MANUAL, rover and boat). With trim T, max M, min m and dead zone
+M2. Throttle (ArduPilot MANUAL, rover and boat). With trim T, max M, min m and dead zone
    z [µs] (ArduPilot's RC3_DZ, 30): f = 0 for |p − T| ≤ z, f = (p − T − z) / (M − T − z)
    above, f = (p − T + z) / (T − z − m) below (reverse), so f ∈ [−1, 1] is continuous at
    the edge of the dead zone. Target speed v_t = f · v_max [m/s]. The plane is not
-   throttle-driven: v_t = v_cruise. Speed lag dv/dt = (v_t − v) / τ_speed, exact as in 1.
-3. Turn rate ω [rad/s]. Bicycle model (rover, boat): ω = v / L · tan(δ), δ = d · δ_max, so
+   throttle-driven: v_t = v_cruise. Speed lag dv/dt = (v_t − v) / τ_speed, exact as in M1.
+M3. Turn rate ω [rad/s]. Bicycle model (rover, boat): ω = v / L · tan(δ), δ = d · δ_max, so
    the steady radius r = L / tan δ [m] does not depend on speed (rear-axle reference
    point; v < 0 reverses and turns the other way, as a car does). Coordinated turn
    (plane, rudder only): ω = d · ω_max, radius r = v / ω [m], bank φ = atan(v ω / g).
-4. Wind / current w = (w_e, w_n) [m/s] blowing *from* θ_w: w = −W (sin θ_w, cos θ_w) plus a
+M4. Wind / current w = (w_e, w_n) [m/s] blowing *from* θ_w: w = −W (sin θ_w, cos θ_w) plus a
    gust per axis, a first-order Gauss-Markov process g(t + h) = a g + σ √(1 − a²) N(0, 1),
    a = exp(−h / τ_gust), whose stationary σ is the configured one. Ground velocity
    u = v (sin ψ, cos ψ) + w; course over ground χ = atan2(u_e, u_n). A rover's tyres grip
    the road: wind does not move it (``Profile.wind_applies`` is False), u = v (sin ψ, cos ψ).
-5. Integration. Each step is cut into sub-steps h ≤ ``MAX_SUBSTEP_S``. Over one sub-step the
-   sub-step means of d and v, exact from 1 and 2 (x̄ = x_t + (x − x_t) · τ/h · (1 − e^(−h/τ))),
+M5. Integration. Each step is cut into sub-steps h ≤ ``MAX_SUBSTEP_S``. Over one sub-step the
+   sub-step means of d and v, exact from M1 and M2 (x̄ = x_t + (x − x_t) · τ/h · (1 − e^(−h/τ))),
    give ω; the heading moves by Δψ = ω h and the vehicle along the exact arc of constant ω:
    a chord of length v h · sin(Δψ/2) / (Δψ/2) along ψ + Δψ/2, plus w h. Steady turns and
    straight lines are therefore exact at any step size, and so is the plane's transient
    (ω linear in d); the rover's tan(δ) makes its transients second-order accurate.
-6. Position. The model moves in metres on a local ENU tangent plane around an anchor;
+M6. Position. The model moves in metres on a local ENU tangent plane around an anchor;
    ``geodesy.destination`` turns the offset into latitude and longitude, and the anchor
    moves to the vehicle every ``REANCHOR_M`` so the flat-earth error stays below 1 mm; the
    heading turns then by the meridians' convergence (≈ Δλ · sin φ), so that a vehicle
    flying straight follows a great circle, as it does on the earth.
-7. GPS receiver. A fix at time t reports the state at t − latency (linear interpolation
+M7. GPS receiver. A fix at time t reports the state at t − latency (linear interpolation
    of the step history). Horizontal position error per axis: first-order Gauss-Markov with
    σ = ``noise_m`` and correlation time ``noise_tau_s`` (0, the default, = white: every fix
    independent, harsher than a real receiver, whose error wanders over tens of seconds);
@@ -62,10 +62,10 @@ MAX_SUBSTEP_S = 0.02
 """Longest internal integration step (s): the endpoint's 50 Hz step is one sub-step."""
 
 REANCHOR_M = 200.0
-"""Local-plane radius (m) after which the ENU anchor moves to the vehicle (eq. 6)."""
+"""Local-plane radius (m) after which the ENU anchor moves to the vehicle (eq. M6)."""
 
 THROTTLE_DEAD_ZONE_US = 30
-"""Throttle dead zone either side of trim (µs), ArduPilot's RC3_DZ default (eq. 2)."""
+"""Throttle dead zone either side of trim (µs), ArduPilot's RC3_DZ default (eq. M2)."""
 
 PWM_RANGE_US = (500, 2500)
 """Pulses (µs) a servo can be given; outside it (0 = released, 65535 = unchanged, both
@@ -87,11 +87,11 @@ class Profile:
     max_speed_mps: float
     """Speed (m/s) at full throttle (and in reverse at minimum throttle)."""
     throttle_driven: bool
-    """True: speed follows the throttle channel (eq. 2). False: cruise speed when armed."""
+    """True: speed follows the throttle channel (eq. M2). False: cruise speed when armed."""
     speed_tau_s: float
     """Time constant (s) of the speed's first-order approach to its target."""
     servo_tau_s: float
-    """Time constant (s) of the steering servo's first-order lag (eq. 1)."""
+    """Time constant (s) of the steering servo's first-order lag (eq. M1)."""
     wheelbase_m: float | None = None
     """Bicycle model length L (m): the wheelbase, or a boat's effective pivot length."""
     max_steer_deg: float | None = None
@@ -121,7 +121,7 @@ class Profile:
 
     @property
     def bicycle(self) -> bool:
-        """True when the turn follows the bicycle model (eq. 3), False for a coordinated turn."""
+        """True when the turn follows the bicycle model (eq. M3), False for a coordinated turn."""
         return self.wheelbase_m is not None
 
 
@@ -171,7 +171,7 @@ PROFILES: dict[str, Profile] = {
 
 @dataclass(frozen=True)
 class Wind:
-    """Wind (plane) or current (boat) (eq. 4); a rover ignores it (``wind_applies``)."""
+    """Wind (plane) or current (boat) (eq. M4); a rover ignores it (``wind_applies``)."""
 
     speed_mps: float = 0.0
     """Mean speed (m/s)."""
@@ -189,7 +189,7 @@ class Wind:
 
 @dataclass(frozen=True)
 class GpsConfig:
-    """The receiver (eq. 7). The fix rate is the caller's: it calls ``gps_fix`` at rate_hz."""
+    """The receiver (eq. M7). The fix rate is the caller's: it calls ``gps_fix`` at rate_hz."""
 
     rate_hz: float = 5.0
     latency_s: float = 0.1
@@ -320,7 +320,7 @@ class VehicleModel:
         self._v = speed_mps
         self._d = 0.0
         self._armed = True
-        # wind: mean vector toward from_deg + 180 (eq. 4), gust state per axis
+        # wind: mean vector toward from_deg + 180 (eq. M4), gust state per axis
         from_rad = math.radians(wind.from_deg)
         self._wind_e = -wind.speed_mps * math.sin(from_rad) if profile.wind_applies else 0.0
         self._wind_n = -wind.speed_mps * math.cos(from_rad) if profile.wind_applies else 0.0
@@ -329,7 +329,7 @@ class VehicleModel:
         if self._gusty:  # start from the stationary distribution
             self._gust_e = wind.gust_mps * self._gauss()
             self._gust_n = wind.gust_mps * self._gauss()
-        # bicycle: ω = v · tan(d · δ_max) / L; coordinated: ω = d · ω_max (eq. 3)
+        # bicycle: ω = v · tan(d · δ_max) / L; coordinated: ω = d · ω_max (eq. M3)
         self._inv_l = 1.0 / profile.wheelbase_m if profile.wheelbase_m is not None else 0.0
         self._steer_max_rad = math.radians(profile.max_steer_deg or 0.0)
         self._yaw_max_rad = math.radians(profile.max_yaw_rate_dps or 0.0)
@@ -353,12 +353,12 @@ class VehicleModel:
             self._v = 0.0
 
     def steer_deflection(self, steer_pwm_us: float) -> float:
-        """Steering pulse (µs) → commanded deflection −1 … 1, right positive (eq. 1)."""
+        """Steering pulse (µs) → commanded deflection −1 … 1, right positive (eq. M1)."""
         d = self.steer_servo.us_to_deflection(steer_pwm_us)
         return -d if self.steer_servo.reversed else d
 
     def throttle_fraction(self, throttle_pwm_us: float) -> float:
-        """Throttle pulse (µs) → fraction −1 … 1 of max speed, with the dead zone (eq. 2)."""
+        """Throttle pulse (µs) → fraction −1 … 1 of max speed, with the dead zone (eq. M2)."""
         s = self.throttle_servo
         f = s.us_to_deflection(throttle_pwm_us)
         z = self.throttle_dead_zone_us
@@ -367,7 +367,7 @@ class VehicleModel:
         return -f if s.reversed else f
 
     def throttle_us_for_speed(self, speed_mps: float) -> int:
-        """Throttle pulse (µs) whose target speed is ``speed_mps`` (inverse of eq. 2).
+        """Throttle pulse (µs) whose target speed is ``speed_mps`` (inverse of eq. M2).
 
         The endpoint's default pilot throttle is ``throttle_us_for_speed(cruise_speed_mps)``;
         0 m/s gives trim. For the plane, which ignores its throttle, it is the same formula.
@@ -410,7 +410,7 @@ class VehicleModel:
         we, wn = self._step_wind(dt_s)
         n_sub = max(1, math.ceil(dt_s / MAX_SUBSTEP_S - 1e-9))
         h = dt_s / n_sub
-        # exact first-order decay over h (eqs. 1, 2) and the factor of the mean over h (eq. 5)
+        # exact first-order decay over h (eqs. M1, M2) and the factor of the mean over h (eq. M5)
         ks, kv = math.exp(-h / p.servo_tau_s), math.exp(-h / p.speed_tau_s)
         ks_mean, kv_mean = p.servo_tau_s / h * (1.0 - ks), p.speed_tau_s / h * (1.0 - kv)
         d, v, psi, e, n = self._d, self._v, self._psi, self._east_m, self._north_m
@@ -423,7 +423,7 @@ class VehicleModel:
             v = v_t + (v - v_t) * kv
             omega = self._yaw_rate(v_mean, d_mean)
             half = 0.5 * omega * h  # half the heading change (rad)
-            # chord of the arc (eq. 5): v h · sin(x)/x, x = Δψ/2; series below 1e-4 rad
+            # chord of the arc (eq. M5): v h · sin(x)/x, x = Δψ/2; series below 1e-4 rad
             chord = (
                 v_mean
                 * h
@@ -439,7 +439,7 @@ class VehicleModel:
         if e * e + n * n > REANCHOR_M * REANCHOR_M:
             # move the anchor to the vehicle; a straight line on the plane is the great circle
             # from the old anchor, whose bearing at the new anchor differs by the meridians'
-            # convergence: turn ψ by it, so straight flight stays a great circle (eq. 6)
+            # convergence: turn ψ by it, so straight flight stays a great circle (eq. M6)
             old, bearing = self._anchor, math.degrees(math.atan2(e, n))
             self._anchor = destination(*old, bearing, math.hypot(e, n))
             arrival_deg = bearing_deg(*self._anchor, *old) + 180.0
@@ -454,7 +454,7 @@ class VehicleModel:
         return deflection * self._yaw_max_rad
 
     def _step_wind(self, dt_s: float) -> tuple[float, float]:
-        """Wind (east, north) (m/s) for this step: the mean plus the updated gust (eq. 4)."""
+        """Wind (east, north) (m/s) for this step: the mean plus the updated gust (eq. M4)."""
         if not self._gusty:
             return self._wind_e, self._wind_n
         a = math.exp(-dt_s / self.wind.gust_tau_s)
@@ -507,7 +507,7 @@ class VehicleModel:
         g = self.gps
         t_pos = self._time_s - g.latency_s
         (lat_a, lon_a), e, n, ve, vn = self._sample_at(t_pos)
-        # position error: Gauss-Markov per axis, a = exp(−Δt/τ); τ = 0 → white (eq. 7)
+        # position error: Gauss-Markov per axis, a = exp(−Δt/τ); τ = 0 → white (eq. M7)
         dt = t_pos - self._gps_err_time_s if self._gps_err_time_s is not None else math.inf
         a = math.exp(-dt / g.noise_tau_s) if g.noise_tau_s > 0.0 and dt < math.inf else 0.0
         b = math.sqrt(1.0 - a * a)
@@ -516,7 +516,7 @@ class VehicleModel:
             err[i] = a * err[i] + b * sigma * self._gauss()
         self._gps_err_time_s = t_pos
         lat, lon = self._latlon((lat_a, lon_a), e + err[0], n + err[1])
-        # velocity by Doppler: white noise per axis, σ_u = k · π/180 m/s (eq. 7)
+        # velocity by Doppler: white noise per axis, σ_u = k · π/180 m/s (eq. M7)
         sigma_u = math.radians(g.course_noise_deg_at_1mps)
         ue, un = ve + sigma_u * self._gauss(), vn + sigma_u * self._gauss()
         speed = math.hypot(ue, un)

@@ -25,7 +25,7 @@ SERVO = ServoChannel()
 
 
 def true_radius_m(profile: str, limit: int = 20) -> float:
-    """The model's turn radius (m) at byte 127 − limit, from its own equations (eq. 3):
+    """The model's turn radius (m) at byte 127 − limit, from its own equations (eq. M3):
     bicycle r = L / tan(d δ_max), coordinated turn r = v / (d ω_max)."""
     d = SERVO.us_to_deflection(SERVO.byte_to_us(NEUTRAL_BYTE - limit))
     p = PROFILES[profile]

@@ -1,7 +1,7 @@
 """Geodesy for short-range navigation: NMEA degrees, angle wrapping, bearings, distances.
 
 Pure functions, degrees in and out unless a name says otherwise. Equation numbers are
-the paper's (SUST JECS vol. 16 no. 3, 2015); ``SPEC §n`` points at ``shared/SPEC.md``.
+the paper's (SUST JECS vol. 16 no. 3, 2015); ``SPEC §n`` points at ``docs/SPEC.md``.
 """
 
 from __future__ import annotations
