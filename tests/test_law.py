@@ -7,7 +7,7 @@ import pytest
 from gpsnav.guidance.geodesy import destination, distance_m, reach_box_deg, wrap360
 from gpsnav.guidance.law import GuidanceLaw, GuidanceParams
 from gpsnav.guidance.mission import Waypoint
-from gpsnav.guidance.reach import in_reach_box, in_reach_circle, passed_waypoint
+from gpsnav.guidance.reach import in_reach_box, passed_waypoint
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 
 HOME = (15.5, 32.53)  # Khartoum, the paper's test area
@@ -20,11 +20,13 @@ def wp_at(bearing: float, dist: float, origin: tuple[float, float] = HOME) -> Wa
 
 def test_reach_circle_and_box() -> None:
     t = wp_at(0.0, 100.0)
-    lat, lon = destination(t.lat_deg, t.lon_deg, 45.0, 2.9)
-    assert in_reach_circle(lat, lon, t.lat_deg, t.lon_deg, 3.0)
-    assert not in_reach_circle(
-        *destination(t.lat_deg, t.lon_deg, 45.0, 3.1), t.lat_deg, t.lon_deg, 3.0
-    )
+    # the circle, as the law tests it (haversine distance < R, eq. 4): 2.9 m in, 3.1 m out
+    params = GuidanceParams(reach_radius_m=3.0, reach_by_passing=False)
+    for dist_m, reached in ((2.9, True), (3.1, False)):
+        law = GuidanceLaw([t], params)
+        lat, lon = destination(t.lat_deg, t.lon_deg, 45.0, dist_m)
+        step = law.update(lat, lon, 0.0, 5.0, 0.0)
+        assert [r.how for r in step.reached] == (["area"] if reached else []), dist_m
     # the box: 2.9 m north is inside; on the diagonal 3.5 m away is inside the box (corner)
     # but outside the circle
     x = reach_box_deg(3.0)

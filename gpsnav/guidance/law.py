@@ -13,7 +13,12 @@ One controller, fed one GPS fix after another (the positioning MCU of the paper)
 4. Proportional rudder with deflection limits (eq. 5, SPEC §1.7–1.8): duty = 127 − K · error,
    clamped to 127 ± limit; inside a small dead band the rudder stays neutral.
 
-Pure: numbers in, numbers out; time is only carried into the reach records.
+No I/O and no clock (time is only carried into the reach records), but not stateless: as
+ArduPilot's AP_L1_Control keeps ``_last_Nu`` between updates, ``GuidanceLaw`` keeps the
+active target (``index``), the targets ``reached``, the active leg's start (``leg_start``)
+and vector (``_leg``, ``_prev_leg``), where the first fix was (``origin``) and the turn
+direction chosen near ±180° (``_turn_sign``); the same fixes in the same order give the
+same steps.
 """
 
 from __future__ import annotations
@@ -134,7 +139,7 @@ class Step(NamedTuple):
 
 
 class GuidanceLaw:
-    """The paper's law over a list of targets; ``update`` once per fix."""
+    """The paper's law over a list of targets; ``update`` once per fix (state: module doc)."""
 
     def __init__(
         self,

@@ -9,7 +9,7 @@ perpendicular to the leg (SPEC §2).
 
 from __future__ import annotations
 
-from gpsnav.guidance.geodesy import distance_m, enu_offset_m, reach_box_deg, wrap180
+from gpsnav.guidance.geodesy import enu_offset_m, reach_box_deg, wrap180
 
 
 def in_reach_box(
@@ -22,13 +22,6 @@ def in_reach_box(
     """
     x_deg = reach_box_deg(radius_m)
     return abs(target_lat - lat) < x_deg and abs(wrap180(target_lon - lon)) < x_deg
-
-
-def in_reach_circle(
-    lat: float, lon: float, target_lat: float, target_lon: float, radius_m: float
-) -> bool:
-    """True inside the circle of radius R (m) around the target (haversine distance)."""
-    return distance_m(lat, lon, target_lat, target_lon) < radius_m
 
 
 def leg_vector_m(
