@@ -47,15 +47,18 @@ class ServoChannel:
         right = byte_to_deflection(duty)
         return self.deflection_to_us(-right if self.reversed else right)
 
-    def deflection_to_us(self, right: float) -> int:
-        """Deflection (−1 full left … +1 full right, autopilot sense) → pulse width (µs)."""
-        right = max(-1.0, min(1.0, right))
-        if right >= 0.0:
-            return round(self.trim_us + right * (self.max_us - self.trim_us))
-        return round(self.trim_us + right * (self.trim_us - self.min_us))
+    def deflection_to_us(self, deflection: float) -> int:
+        """Pulse-side deflection (−1 = min_us, 0 = trim, +1 = max_us; clamped) → pulse width
+        (µs). ``reversed`` is not applied here: it maps a direction to a side of trim, which
+        ``byte_to_us`` does before calling this (and ``us_to_byte`` after the inverse)."""
+        deflection = max(-1.0, min(1.0, deflection))
+        if deflection >= 0.0:
+            return round(self.trim_us + deflection * (self.max_us - self.trim_us))
+        return round(self.trim_us + deflection * (self.trim_us - self.min_us))
 
     def us_to_deflection(self, pwm_us: float) -> float:
-        """Pulse width (µs) → deflection in −1 … +1 above trim positive (clamped)."""
+        """Pulse width (µs) → pulse-side deflection −1 … +1, above trim positive (clamped);
+        the inverse of ``deflection_to_us``, ``reversed`` not applied either."""
         if pwm_us >= self.trim_us:
             d = (pwm_us - self.trim_us) / (self.max_us - self.trim_us)
         else:
