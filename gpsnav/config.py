@@ -48,6 +48,10 @@ DEFAULT_CHANNEL = 1
 """Steering channel when neither the flags nor the vehicle say (ArduPilot's RCMAP_ROLL)."""
 
 
+AUTOPILOT_OUTPUTS = ("auto", "rc-override", "manual-control")
+"""The ``output`` values that steer through the autopilot (gpsnav.link.output)."""
+
+
 class ConfigError(ValueError):
     """A config file or value that cannot be used; the message names the file and key."""
 
@@ -85,13 +89,15 @@ class Config:
     """``mavlink`` (GPS_RAW_INT) or ``gpsd``, ``gpsd:HOST``, ``gpsd:HOST:PORT`` (TCP 2947);
     ``nmea`` set wins over ``mavlink``."""
     output: str = tunable(
-        "rc-override", help="rc-override (the autopilot), or duty-serial:DEVICE[,BAUD]: the "
-        "servo controller of firmware/, no autopilot", flag="--output", metavar="OUT",
-        group="output", commands=("run",),
+        "auto", help="auto (what the autopilot takes), rc-override, manual-control (PX4), or "
+        "duty-serial:DEVICE[,BAUD]: the servo controller of firmware/, no autopilot",
+        flag="--output", metavar="OUT", group="output", commands=("run",),
     )  # fmt: skip
-    """Where the steering goes: RC_CHANNELS_OVERRIDE to the autopilot, or the paper's serial
-    line to the servo controller (``duty-serial:/dev/ttyUSB0[,57600]``; GPS from ``nmea`` or
-    ``gps = "gpsd…"``, no MAVLink at all)."""
+    """Where the steering goes: ``auto`` (RC_CHANNELS_OVERRIDE to ArduPilot; to PX4 what its
+    COM_RC_IN_MODE and RC map take), ``rc-override``, ``manual-control`` (MAVLink
+    MANUAL_CONTROL, PX4 only), or the paper's serial line to the servo controller
+    (``duty-serial:/dev/ttyUSB0[,57600]``; GPS from ``nmea`` or ``gps = "gpsd…"``, no MAVLink
+    at all)."""
     source_system: int = tunable(
         255, help="our MAVLink system id", min=1, max=255, flag="--sysid", group="output",
     )  # fmt: skip
@@ -148,10 +154,10 @@ class Config:
     )  # fmt: skip
     """|Heading error| (deg) at or above which ``turn_throttle_pwm_us`` is sent."""
     set_mode: str | None = tunable(
-        None, help="set this ArduPilot mode at start (MANUAL)", flag="--mode",
+        None, help="set this ArduPilot or PX4 mode at start (MANUAL)", flag="--mode",
         metavar="NAME", group="output", default_text="leave the mode alone",
     )  # fmt: skip
-    """ArduPilot mode (e.g. MANUAL) to set at start; None = leave the vehicle's mode alone."""
+    """Mode (ArduPilot's or PX4's name, e.g. MANUAL) to set at start; None = leave it alone."""
     arm: bool = tunable(False, help="arm the vehicle at start", flag="--arm", group="output")
     """Arm the vehicle at start (opt-in: bench tests and dry runs)."""
     arm_timeout_s: float = tunable(
@@ -274,10 +280,11 @@ class Config:
             raise ConfigError(f"gps = {self.gps!r}: mavlink or gpsd[:HOST[:PORT]]")
         if self.nmea and self.gps != "mavlink":
             raise ConfigError("nmea and gpsd are two GPS sources: choose one")
-        if self.output != "rc-override":
+        if self.output not in AUTOPILOT_OUTPUTS:
             if not self.output.startswith("duty-serial:"):
                 raise ConfigError(
-                    f"output = {self.output!r}: rc-override or duty-serial:DEVICE[,BAUD]"
+                    f"output = {self.output!r}: {', '.join(AUTOPILOT_OUTPUTS)} or "
+                    "duty-serial:DEVICE[,BAUD]"
                 )
             if not self.external_gps:
                 raise ConfigError("output duty-serial has no autopilot: GPS from nmea or gpsd")

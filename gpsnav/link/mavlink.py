@@ -186,7 +186,8 @@ class MavlinkLink(MavlinkTransport):
         """Values of parameters ``names``, asked together (``gpsnav.link.params``); None for
         each the vehicle never answered within ``timeout_s``."""
         target = self._target(target_system, target_component)
-        return await read_param_values(self, target, names, timeout_s, attempts)
+        px4 = self.vehicle is not None and self.vehicle.autopilot == mavlink2.MAV_AUTOPILOT_PX4
+        return await read_param_values(self, target, names, timeout_s, attempts, bytewise=px4)
 
     async def read_param(
         self,

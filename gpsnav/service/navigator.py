@@ -328,9 +328,7 @@ class Navigator:
         return values
 
     def _drive_command(self) -> Values:
-        c = self.config
-        throttle = self.throttle_us if c.throttle_channel is not None else None
-        return Command(self.steer_byte, throttle)
+        return Command(self.steer_byte, self.throttle_us)
 
     def _throttle_for(self, step: Step) -> int | None:
         """Cruise throttle (µs), or the turn throttle while |heading error| ≥ turn_error_deg."""

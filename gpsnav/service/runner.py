@@ -23,8 +23,15 @@ from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.fix import Fix
 from gpsnav.link.gps import fix_from_gps_raw_int
 from gpsnav.link.heartbeat import is_vehicle_heartbeat
-from gpsnav.link.mavlink import MavlinkLink, signing_key_from_arg
-from gpsnav.link.output import DutySerialOutput, RcOverrideOutput, SteeringOutput
+from gpsnav.link.mavlink import MavlinkLink, mavlink2, signing_key_from_arg
+from gpsnav.link.output import (
+    Command,
+    DutySerialOutput,
+    ManualControlOutput,
+    RcOverrideOutput,
+    SteeringOutput,
+)
+from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.service.clock import Clock, MonotonicClock
 from gpsnav.service.navigator import Navigator, Transition, Values
 from gpsnav.service.pacing import Pacing, RealTime
@@ -46,6 +53,8 @@ RC_CHANNELS_ID = 65
 ARM_RETRY_S = 1.0
 """With --arm: wall seconds between arming attempts while the pre-arm checks refuse."""
 ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
+NEUTRAL_THROTTLE_US = 1500
+"""PX4's centred throttle stick (RC3_TRIM, MANUAL_CONTROL z 500) before gpsnav drives."""
 GPS_REQUEST_RATE_HZ = 5.0
 """GPS_RAW_INT rate asked of the autopilot (Hz): a typical receiver's update rate."""
 
@@ -107,6 +116,8 @@ class Service:
         self._telemetry: TelemetryCsv | None = None
         self._telemetry_file: IO[str] | None = None
         self._arming: asyncio.Task[None] | None = None
+        self._neutral: asyncio.Task[None] | None = None
+        """PX4: the centred stick sent from configuration until the navigator drives."""
         self._streams: asyncio.Task[None] | None = None
         self._plane_stick: str | None = None  # the plane's stick gpsnav chose at start
         self._stop = asyncio.Event()
@@ -212,7 +223,7 @@ class Service:
         try:
             await self._stop.wait()
         finally:
-            for task in (ticker, self._arming, self._streams):
+            for task in (ticker, self._arming, self._streams, self._neutral):
                 if task is not None:
                     task.cancel()
                     with contextlib.suppress(asyncio.CancelledError):
@@ -242,7 +253,7 @@ class Service:
         mode = (
             c.set_mode.upper() if c.set_mode else mode_name(vehicle.mav_type, vehicle.custom_mode)
         )
-        out = await read_outputs(self.link, c, vehicle.mav_type, mode)
+        out = await read_outputs(self.link, c, vehicle.mav_type, mode, vehicle.autopilot)
         self._plane_stick = out.plane_stick
         self.nav.vehicle_type(vehicle.mav_type)
         self.config = c = replace(
@@ -250,11 +261,20 @@ class Service:
         )
         self.nav.set_outputs(c)
         assert c.channel is not None and c.servo is not None
-        self.output = self._given_output or RcOverrideOutput(
-            self.link, self.target, c.channel, c.servo, c.throttle_channel
-        )
+        if self._given_output is not None:
+            self.output = self._given_output
+        elif out.kind == "manual-control":
+            self.output = ManualControlOutput(self.link, self.target[0])
+        else:
+            self.output = RcOverrideOutput(
+                self.link, self.target, c.channel, c.servo, c.throttle_channel
+            )
         if isinstance(self.output, DutySerialOutput):
             self._serial_out = self.output
+        if vehicle.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and (c.arm or c.set_mode):
+            # PX4 arms and enters a stick mode only while it has stick input: a centred
+            # stick until the navigator first drives
+            self._neutral = asyncio.create_task(self._neutral_stick())
         kind = (vehicle.mav_type, vehicle.autopilot)
         self._vehicle_modes = await mode_and_arm(
             self.link, c, self.target, kind, self._vehicle_modes
@@ -294,6 +314,15 @@ class Service:
                 log.info("vehicle armed (--arm)")
                 return
         log.warning("not armed after %g s of asking: arm it from a ground station", timeout_s)
+
+    async def _neutral_stick(self) -> None:
+        """Centred stick, throttle at 1500 µs (PX4: zero thrust), at the refresh rate."""
+        assert self.output is not None
+        centred = Command(NEUTRAL_BYTE, NEUTRAL_THROTTLE_US)
+        while True:
+            if self.output.send(centred):
+                self._ever_sent = True  # an RC override is released at exit
+            await asyncio.sleep(self.config.refresh_period_s)
 
     def _start_navigating(self, fix: Fix, now: float, arrival_s: float) -> None:
         """Hand the navigator its first fix, with the vehicle's state as of then."""
@@ -346,6 +375,8 @@ class Service:
     async def _release_and_close(self, nmea: Any) -> None:
         """Hand every driven channel back (several times), then close everything."""
         link = self.link
+        if self._neutral is not None:
+            self._neutral.cancel()
         if self.output is not None and self._ever_sent:
             values = self.nav.release_values()
             for i in range(self.config.release_repeats):
@@ -469,6 +500,9 @@ class Service:
     def _send(self, values: Values | None) -> None:
         if values is None or self.output is None:
             return
+        if self._neutral is not None:  # the navigator drives from now on
+            self._neutral.cancel()
+            self._neutral = None
         if self.output.send(values):
             self.record.overrides_sent += 1
             self._ever_sent = True

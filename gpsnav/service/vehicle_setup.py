@@ -4,8 +4,9 @@ Pure decisions: which RC channels to drive and their µs limits (from ArduPilot'
 ``RCMAP_*`` and ``RCn_*`` parameters, else from the HEARTBEAT's MAV_TYPE), whether the
 vehicle's mode and arming let RC steer it (HEARTBEAT ``base_mode`` / ``custom_mode``), what
 the ground-station id parameters say, and how fast the vehicle's clock runs against the
-wall (SITL ``--speedup``). Two small coroutines send the opt-in ``--mode`` / ``--arm``
-commands over a MavlinkLink.
+wall (SITL ``--speedup``). A PX4 (autopilot 12) is asked its own parameters instead and may
+be steered by MANUAL_CONTROL (gpsnav.service.px4). Two small coroutines send the opt-in
+``--mode`` / ``--arm`` commands over a MavlinkLink.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from gpsnav.config import DEFAULT_CHANNEL, Config, ConfigError
 from gpsnav.link.mavlink import MavlinkLink, mavlink2, mavutil
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
+from gpsnav.service import px4
 
 log = logging.getLogger("gpsnav.service")
 
@@ -67,6 +69,10 @@ PLANE_RUDDER_MODES = frozenset({"MANUAL"})
 STABILIZE …) the roll stick commands a bank angle or rate, and banking turns it."""
 COMMAND_TIMEOUT_S = 2.0
 """Wait (s) for the COMMAND_ACK of --mode / --arm, per attempt."""
+PX4_MODE_WAIT_S = 1.5
+"""Wait (s) for a PX4 heartbeat in the mode just set (PX4 sends them at 1 Hz)."""
+PX4_MODE_ATTEMPTS = 3
+"""Times the PX4 mode is asked again while its heartbeat does not show it."""
 
 
 # --- channels ------------------------------------------------------------------------------
@@ -84,6 +90,8 @@ class Outputs:
     plane_stick: str | None = None
     """For a plane whose channel gpsnav chose: "roll" or "rudder", the stick it steers with
     (a mode that turns on the other one is no mode gpsnav steers in); None otherwise."""
+    kind: str = "rc-override"
+    """The steering output: rc-override or manual-control (gpsnav.link.output)."""
 
 
 def plane_stick(mode: str | None) -> str:
@@ -165,6 +173,8 @@ def choose_outputs(
     (and for a plane the ``mode`` it is to be steered in)."""
     notes: list[str] = []
     warnings: list[str] = []
+    if config.output == "manual-control":
+        raise ConfigError("output manual-control: PX4 only (this is not a PX4 autopilot)")
     channel, why = steering_channel(config, mav_type, params, mode)
     notes.append(why)
     if config.servo is not None:
@@ -235,11 +245,17 @@ async def read_params(link: MavlinkLink, names: list[str]) -> dict[str, float | 
 
 
 async def read_outputs(
-    link: MavlinkLink, config: Config, mav_type: int, mode: str | None = None
+    link: MavlinkLink,
+    config: Config,
+    mav_type: int,
+    mode: str | None = None,
+    autopilot: int = mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA,
 ) -> Outputs:
     """Read the GCS id, RC map, mode channel and channel limits from the vehicle, all at once
     (the limits of ArduPilot's default channels with them); choose and log the outputs. A
     second read only follows when the RC map names other channels than the defaults."""
+    if autopilot == mavlink2.MAV_AUTOPILOT_PX4:
+        return await read_px4_outputs(link, config, mav_type)
     family = vehicle_family(mav_type)
     mode_ch = MODE_CHANNEL_PARAMS.get(family or "")
     extra = [mode_ch] if mode_ch is not None and config.switch_channel is not None else []
@@ -269,6 +285,54 @@ async def read_outputs(
     for warning in outputs.warnings:
         log.warning(warning)
     return outputs
+
+
+async def read_px4_outputs(link: MavlinkLink, config: Config, mav_type: int) -> Outputs:
+    """Read PX4's stick-input parameters; choose RC override or MANUAL_CONTROL and log why.
+    Raises ConfigError naming the parameter to set when PX4 would ignore both."""
+    params = await read_params(link, list(px4.START_PARAMS))
+    out = choose_px4_outputs(config, mav_type, params)
+    if out.kind == "rc-override" and config.servo is None:
+        params.update(await read_params(link, list(px4.rc_limit_params(out.channel))))
+        out = choose_px4_outputs(config, mav_type, params)
+    for note in out.notes:
+        log.info(note)
+    for warning in out.warnings:
+        log.warning(warning)
+    return out
+
+
+def choose_px4_outputs(config: Config, mav_type: int, params: Params) -> Outputs:
+    """Outputs for a PX4 with ``params`` (pure): the output PX4 takes, its channels, why."""
+    throttle = config.throttle_pwm_us is not None
+    choice = px4.choose_output(config.output, params, throttle)
+    if choice.kind is None:
+        raise ConfigError(choice.notes[0])
+    notes = list(choice.notes)
+    warnings: list[str] = []
+    if choice.kind == "manual-control":
+        notes.append(
+            "MANUAL_CONTROL: the duty byte's deflection on y (roll), throttle µs on z "
+            "(1500 µs = z 500); the PWM column is the stick as µs of a 1000/1500/2000 channel"
+        )
+        notes.append(px4.release_note(params))
+        channel, servo, thr = DEFAULT_CHANNEL, px4.STICK_SERVO, None
+    else:
+        assert choice.channel is not None
+        channel = config.channel or choice.channel
+        why = "given" if config.channel else "PX4 turns rover and plane by the roll stick"
+        notes.append(f"steering channel {channel}: {why} (RC_MAP_ROLL)")
+        servo = config.servo or px4.channel_limits(channel, params) or ServoChannel()
+        notes.append(f"steering limits {servo.min_us}/{servo.trim_us}/{servo.max_us} µs")
+        thr = config.throttle_channel or choice.throttle_channel
+    if not throttle and vehicle_family(mav_type) == "rover":
+        notes.append(
+            "no throttle configured: a PX4 rover's stick throttle is then centred (stopped); "
+            "add --throttle-pwm 1900 (1500 = stop, 2000 = full ahead)"
+        )
+    if vehicle_family(mav_type) is None:
+        warnings.append(f"MAV_TYPE {mav_type} is not a rover, boat or plane")
+    return Outputs(channel, servo, thr, tuple(notes), tuple(warnings), choice.kind)
 
 
 def gcs_id_warnings(values: Params, source_system: int) -> list[str]:
@@ -320,6 +384,8 @@ def steer_block(
     if not base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED:
         return "vehicle disarmed (arm it, or give --arm)"
     family = vehicle_family(mav_type)
+    if autopilot == mavlink2.MAV_AUTOPILOT_PX4 and family is not None:
+        return px4.steer_block(family, custom_mode)
     if autopilot != mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA or family is None:
         return None
     name = mode_name(mav_type, custom_mode)
@@ -348,14 +414,22 @@ async def mode_and_arm(
     mav_type, autopilot = vehicle
     base_mode, custom_mode = modes
     if config.set_mode is not None:
-        if autopilot != mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA:
+        mode_params: tuple[float, ...]
+        if autopilot == mavlink2.MAV_AUTOPILOT_PX4:
+            main, sub = px4.mode_numbers(config.set_mode)
+            number, mode_params = px4.custom_mode(main, sub), (float(main), float(sub))
+        elif autopilot == mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA:
+            number = mode_number(mav_type, config.set_mode)
+            mode_params = (float(number),)
+        else:
             raise ValueError(
-                f"--mode {config.set_mode}: ArduPilot modes only (autopilot {autopilot})"
+                f"--mode {config.set_mode}: ArduPilot and PX4 modes only (autopilot {autopilot})"
             )
-        number = mode_number(mav_type, config.set_mode)
         if number == custom_mode:
             log.info("the vehicle is already in %s", config.set_mode.upper())
-        elif await set_mode(link, target, number):
+        elif await set_mode(link, target, mode_params):
+            if autopilot == mavlink2.MAV_AUTOPILOT_PX4:
+                await px4_mode_taken(link, target, mode_params, number)
             log.info("mode set to %s (--mode)", config.set_mode.upper())
             custom_mode = number
         else:
@@ -376,11 +450,30 @@ async def mode_and_arm(
     return base_mode, custom_mode
 
 
-async def set_mode(link: MavlinkLink, target: tuple[int, int], custom_mode: int) -> bool:
-    """MAV_CMD_DO_SET_MODE with a custom mode; True when the vehicle accepted it."""
+async def px4_mode_taken(
+    link: MavlinkLink, target: tuple[int, int], mode_params: tuple[float, ...], number: int
+) -> None:
+    """Until a heartbeat shows mode ``number``, ask again: PX4 acknowledges a mode while a
+    failsafe (e.g. manual control lost, before our stick arrived) still holds it elsewhere."""
+
+    def in_mode(msg: object) -> bool:
+        return getattr(msg, "custom_mode", None) == number and (
+            getattr(msg, "get_srcSystem", lambda: None)() == target[0]
+        )
+
+    for _ in range(PX4_MODE_ATTEMPTS):
+        if await link.wait_message("HEARTBEAT", in_mode, PX4_MODE_WAIT_S) is not None:
+            return
+        await set_mode(link, target, mode_params)
+    log.warning("PX4 acknowledged the mode but its heartbeat does not show it yet")
+
+
+async def set_mode(link: MavlinkLink, target: tuple[int, int], custom: tuple[float, ...]) -> bool:
+    """MAV_CMD_DO_SET_MODE with a custom mode (ArduPilot: its number; PX4: main, sub mode);
+    True when the vehicle accepted it."""
     flag = float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
     result = await link.commands.command_long(
-        target, mavlink2.MAV_CMD_DO_SET_MODE, (flag, custom_mode), ack_timeout_s=COMMAND_TIMEOUT_S
+        target, mavlink2.MAV_CMD_DO_SET_MODE, (flag, *custom), ack_timeout_s=COMMAND_TIMEOUT_S
     )
     return bool(result == mavlink2.MAV_RESULT_ACCEPTED)
 

@@ -1,0 +1,477 @@
+"""Real PX4 SITL (SIH, its built-in physics) for the tests: start one, watch it, run gpsnav.
+
+    from px4_sitl import Px4, needs_px4
+
+    @needs_px4
+    def test_x(tmp_path):
+        with Px4(ROVER, tmp_path, home=(15.5, 32.53)) as px4:   # instance N chosen free, locked
+            obs = px4.observer()                  # pymavlink on PX4's ground-station link
+            run = px4.gpsnav("--mission", M, "--mode", "MANUAL", "--arm")  # offboard link
+            summary = run.wait(120)
+
+The build is found in ``$GPSNAV_PX4_DIR``, else ``$GPSNAV_SHARED/px4``, else
+``<repo>/../shared/px4``; without it ``needs_px4`` skips with a one-line reason. Instance N
+(0..9) has PX4's ground-station link on UDP 18570+N and its offboard link on 14580+N,
+sending to 14540+N (above 9 every instance sends to 14549, so only 0..9 are used). N is taken
+under a lock file in the system temp dir with its ports checked free, so parallel runs never
+collide. gpsnav listens on 14540+N (udpin); the observer speaks first to 18570+N (udpout), so
+PX4 answers it there rather than on the shared 14550. Every wait has a timeout and waits for
+a message or a line, never for time; everything started is killed at exit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any
+
+os.environ["MAVLINK20"] = "1"
+
+import pytest  # noqa: E402
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+PX4_DIR_ENV = "GPSNAV_PX4_DIR"
+ROVER = 10045
+"""SIH airframe: Ackermann rover."""
+AIRPLANE = 10041
+"""SIH airframe: fixed-wing airplane."""
+INSTANCES = range(0, 10)
+START_TIMEOUT_S = 30.0
+"""Wall seconds for PX4 to boot and send its first heartbeat (about 2 s unloaded)."""
+OBSERVER_SYSID = 250
+OBSERVER_COMPID = 191
+
+
+def px4_dir() -> Path:
+    """Where the PX4 build is: $GPSNAV_PX4_DIR, $GPSNAV_SHARED/px4, or ../shared/px4."""
+    explicit = os.environ.get(PX4_DIR_ENV)
+    if explicit:
+        return Path(explicit).resolve()
+    shared = os.environ.get("GPSNAV_SHARED") or REPO.parent / "shared"
+    return (Path(shared) / "px4").resolve()
+
+
+def skip_reason() -> str | None:
+    """Why PX4 SIH cannot run here (one line), or None when it can."""
+    if not os.access(px4_dir() / "run-sih", os.X_OK) or not (px4_dir() / "px4").exists():
+        return f"no PX4 SITL build in {px4_dir()} (set {PX4_DIR_ENV} or GPSNAV_SHARED)"
+    return None
+
+
+needs_px4 = pytest.mark.skipif(skip_reason() is not None, reason=skip_reason() or "")
+"""Skip a test (with the reason) when the PX4 build is absent."""
+
+
+def ports(instance: int) -> dict[str, int]:
+    """PX4's UDP ports for instance N (etc/init.d-posix/px4-rc.mavlink)."""
+    return {"gcs": 18570 + instance, "offboard": 14580 + instance, "companion": 14540 + instance}
+
+
+def _udp_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind(("0.0.0.0", port))
+        except OSError:
+            return False
+    return True
+
+
+@contextlib.contextmanager
+def instance_lock() -> Iterator[int]:
+    """A PX4 instance number whose ports are free, held under a lock file until exit."""
+    for n in INSTANCES:
+        f = (Path(tempfile.gettempdir()) / f"gpsnav-px4-{n}.lock").open("w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        if not all(_udp_free(p) for p in ports(n).values()):
+            f.close()
+            continue
+        try:
+            yield n
+        finally:
+            f.close()
+        return
+    raise RuntimeError(f"no free PX4 instance in {INSTANCES}")
+
+
+class LineLog:
+    """A child's output, copied to a file and kept in memory so a test can wait for a line."""
+
+    def __init__(self, stream: IO[bytes], path: Path) -> None:
+        self.lines: list[str] = []
+        self._cond = threading.Condition()
+        self._done = False
+        self._thread = threading.Thread(target=self._pump, args=(stream, path), daemon=True)
+        self._thread.start()
+
+    def _pump(self, stream: IO[bytes], path: Path) -> None:
+        with path.open("w", encoding="utf-8") as out:
+            for raw in stream:
+                line = raw.decode("utf-8", "replace").rstrip("\n")
+                out.write(line + "\n")
+                out.flush()
+                with self._cond:
+                    self.lines.append(line)
+                    self._cond.notify_all()
+        with self._cond:
+            self._done = True
+            self._cond.notify_all()
+
+    def wait_for(self, text: str, timeout_s: float) -> str:
+        """The first line containing ``text``; AssertionError with the tail when none comes."""
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            i = 0
+            while True:
+                for line in self.lines[i:]:
+                    if text in line:
+                        return line
+                i = len(self.lines)
+                left = deadline - time.monotonic()
+                if left <= 0 or self._done:
+                    tail = "\n".join(self.lines[-20:])
+                    raise AssertionError(f"no line with {text!r} in {timeout_s} s:\n{tail}")
+                self._cond.wait(left)
+
+    def text(self) -> str:
+        with self._cond:
+            return "\n".join(self.lines)
+
+
+def px4_mode(custom_mode: int) -> tuple[int, int]:
+    """(main, sub) of a PX4 custom_mode."""
+    return (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+
+
+MANUAL, ALTCTL, AUTO = 1, 2, 4
+AUTO_TAKEOFF, AUTO_LOITER = 2, 3
+
+
+class Observer:
+    """An independent ground station on PX4's GCS link: a thread reads everything, tests wait
+    for a message passing a predicate. It sends heartbeats but never a stick or an override."""
+
+    def __init__(self, port: int, target_system: int) -> None:
+        self.conn = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{port}",
+            source_system=OBSERVER_SYSID,
+            source_component=OBSERVER_COMPID,
+        )
+        self.conn.mav.robust_parsing = True
+        self.target = (target_system, 1)
+        self._cond = threading.Condition()
+        self._seq = 0
+        self._history: dict[str, list[tuple[int, float, Any]]] = {}
+        self._closed = False
+        self._thread = threading.Thread(target=self._read, daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        last_hb = 0.0
+        while not self._closed:
+            now = time.monotonic()
+            if now - last_hb >= 0.5:  # PX4 answers on this link once it has heard us
+                self.conn.mav.heartbeat_send(mav2.MAV_TYPE_GCS, mav2.MAV_AUTOPILOT_INVALID, 0, 0, 4)
+                last_hb = now
+            try:
+                msg = self.conn.recv_match(blocking=True, timeout=0.1)
+            except (OSError, ValueError):
+                continue
+            if msg is None or msg.get_type() == "BAD_DATA":
+                continue
+            if msg.get_srcSystem() != self.target[0]:
+                continue
+            with self._cond:
+                self._seq += 1
+                self._history.setdefault(msg.get_type(), []).append((self._seq, now, msg))
+                self._cond.notify_all()
+
+    def close(self) -> None:
+        self._closed = True
+        self._thread.join(2)
+        with contextlib.suppress(Exception):
+            self.conn.close()
+
+    def mark(self) -> int:
+        """A point in the stream: ``wait(..., since=mark)`` only sees later messages."""
+        with self._cond:
+            return self._seq
+
+    def history(self, msg_type: str, since: int = 0) -> list[tuple[float, Any]]:
+        """(arrival wall s, message) of every ``msg_type`` after ``since``."""
+        with self._cond:
+            return [(t, m) for s, t, m in self._history.get(msg_type, ()) if s > since]
+
+    def wait(
+        self,
+        msg_type: str,
+        predicate: Callable[[Any], Any] | None = None,
+        timeout_s: float = 10.0,
+        since: int | None = None,
+        what: str = "",
+    ) -> Any:
+        """First ``msg_type`` after ``since`` (default: from now on) passing ``predicate``."""
+        start = self.mark() if since is None else since
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while True:
+                for s, _, m in self._history.get(msg_type, ()):
+                    if s > start and (predicate is None or predicate(m)):
+                        return m
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    kept = self._history.get(msg_type)
+                    raise AssertionError(
+                        f"no {msg_type} {what} within {timeout_s} s "
+                        f"(last: {kept[-1][2] if kept else None}; "
+                        f"status: {self.statustext()[-5:]})"
+                    )
+                self._cond.wait(min(left, 0.5))
+
+    def statustext(self) -> list[str]:
+        return [m.text for _, _, m in self._history.get("STATUSTEXT", ())]
+
+    def heartbeat(self, predicate: Callable[[Any], Any], timeout_s: float, what: str) -> Any:
+        """The vehicle's next HEARTBEAT passing ``predicate``."""
+        return self.wait("HEARTBEAT", predicate, timeout_s, what=what)
+
+    def command(self, cmd: int, *params: float, timeout_s: float = 5.0) -> int | None:
+        """COMMAND_LONG ``cmd``; its MAV_RESULT, or None when no COMMAND_ACK came."""
+        p = (list(params) + [0.0] * 7)[:7]
+        since = self.mark()
+        self.conn.mav.command_long_send(*self.target, cmd, 0, *p)
+        try:
+            ack = self.wait("COMMAND_ACK", lambda m: m.command == cmd, timeout_s, since)
+        except AssertionError:
+            return None
+        return int(ack.result)
+
+    def ready(self, timeout_s: float = 60.0) -> None:
+        """Until PX4's pre-arm checks pass (SYS_STATUS). PX4 takes a mode and an arming a few
+        seconds earlier, but an airplane's takeoff latched then veers off the runway."""
+        prearm = mav2.MAV_SYS_STATUS_PREARM_CHECK
+        self.wait("SYS_STATUS", lambda m: m.onboard_control_sensors_health & prearm,
+                  timeout_s, since=0, what="with the pre-arm checks passed")  # fmt: skip
+
+    def set_mode(self, main: int, sub: int = 0, timeout_s: float = 10.0) -> None:
+        """MAV_CMD_DO_SET_MODE to PX4 (main, sub); waits for a heartbeat in it."""
+        result = self.command(mav2.MAV_CMD_DO_SET_MODE, 1, main, sub)
+        assert result == mav2.MAV_RESULT_ACCEPTED, f"mode {main}.{sub} refused: {result}"
+        self.heartbeat(lambda m: px4_mode(m.custom_mode) == (main, sub), timeout_s, "in mode")
+
+    def arm(self, timeout_s: float = 30.0) -> None:
+        """Arm, asking again after each refusal until ``timeout_s``; waits until armed."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            since = self.mark()
+            if self.command(mav2.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav2.MAV_RESULT_ACCEPTED:
+                self.heartbeat(lambda m: m.base_mode & 128, 10, "armed")
+                return
+            with contextlib.suppress(AssertionError):  # next try at the next heartbeat
+                self.wait("HEARTBEAT", None, 2, since)
+        raise AssertionError(f"not armed in {timeout_s} s: {self.statustext()[-5:]}")
+
+    def positions(self, since: int = 0) -> list[tuple[float, float, float]]:
+        """(lat, lon, relative altitude m) of every GLOBAL_POSITION_INT after ``since``."""
+        return [
+            (m.lat * 1e-7, m.lon * 1e-7, m.relative_alt * 1e-3)
+            for _, m in self.history("GLOBAL_POSITION_INT", since)
+        ]
+
+
+class GpsnavRun:
+    """``gpsnav run`` as its own process; its log and ``--json`` summary in the scratch dir."""
+
+    def __init__(self, args: Sequence[str], workdir: Path, name: str = "gpsnav") -> None:
+        self.json_path = workdir / f"{name}.json"
+        exe = Path(sys.executable).with_name("gpsnav")
+        cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "gpsnav.cli"]
+        self.argv = [*cmd, "run", *args, "--json", str(self.json_path)]
+        self.proc = subprocess.Popen(
+            self.argv,
+            cwd=workdir,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+        assert self.proc.stdout is not None
+        self.log = LineLog(self.proc.stdout, workdir / f"{name}.log")
+
+    def wait(self, timeout_s: float) -> dict[str, Any]:
+        """Wait for it to exit by itself with 0; returns its summary."""
+        try:
+            rc = self.proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self.stop()
+            raise AssertionError(
+                f"gpsnav still running after {timeout_s} s:\n{self.log.text()[-3000:]}"
+            ) from None
+        return self._summary(rc)
+
+    def terminate(self, timeout_s: float = 10.0) -> dict[str, Any]:
+        """SIGTERM; it must release, write its summary and exit 0."""
+        self.proc.send_signal(signal.SIGTERM)
+        return self._summary(self.proc.wait(timeout_s))
+
+    def stop(self) -> None:
+        """Make sure it is gone (SIGTERM, then SIGKILL)."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+
+    def _summary(self, rc: int) -> dict[str, Any]:
+        self.log._thread.join(5)
+        assert rc == 0, f"gpsnav exited {rc}:\n{self.log.text()[-3000:]}"
+        return dict(json.loads(self.json_path.read_text()))
+
+
+class Px4:
+    """One PX4 SIH process with its own instance number and scratch directory."""
+
+    def __init__(
+        self,
+        airframe: int,
+        workdir: Path,
+        home: tuple[float, float],
+        params: dict[str, float] | None = None,
+    ) -> None:
+        self.airframe = airframe
+        self.workdir = Path(workdir)
+        self.home = home
+        self.params = {"SIH_LOC_LAT0": home[0], "SIH_LOC_LON0": home[1], **(params or {})}
+        self.instance = -1
+        self.ports: dict[str, int] = {}
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.log: LineLog | None = None
+        self._stack = contextlib.ExitStack()
+        self._runs: list[GpsnavRun] = []
+        self._observers: list[Observer] = []
+
+    def __enter__(self) -> Px4:
+        self.instance = self._stack.enter_context(instance_lock())
+        self.ports = ports(self.instance)
+        try:
+            self.start()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    @property
+    def sysid(self) -> int:
+        """PX4 SITL's MAV_SYS_ID: instance + 1."""
+        return self.instance + 1
+
+    def argv(self) -> list[str]:
+        """The command line, as the README shows it."""
+        px4_params = [f"PX4_PARAM_{k}={v}" for k, v in self.params.items()]
+        return [str(px4_dir() / "run-sih"), str(self.airframe), str(self.workdir), *px4_params]
+
+    def start(self) -> None:
+        """Start PX4 and wait until its start-up script has finished."""
+        env = {**os.environ, "PX4_INSTANCE": str(self.instance)}
+        self.proc = subprocess.Popen(
+            self.argv(),
+            cwd=self.workdir,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+        assert self.proc.stdout is not None
+        self.log = LineLog(self.proc.stdout, self.workdir / "px4.log")
+        self.log.wait_for("Startup script returned", START_TIMEOUT_S)
+
+    def close(self) -> None:
+        """Stop every gpsnav run and observer started here, then PX4; release the instance."""
+        for run in self._runs:
+            run.stop()
+        for obs in self._observers:
+            obs.close()
+        proc = self.proc
+        if proc is not None and proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        with contextlib.suppress(OSError):
+            Path(tempfile.gettempdir(), f"px4-sock-{self.instance}").unlink()
+        self._stack.close()
+
+    def url(self) -> str:
+        """gpsnav's connection string: listen where PX4's offboard link sends."""
+        return f"udpin:127.0.0.1:{self.ports['companion']}"
+
+    def observer(self) -> Observer:
+        """An observer on the GCS link, once the vehicle's heartbeat arrives there."""
+        obs = Observer(self.ports["gcs"], self.sysid)
+        self._observers.append(obs)
+        obs.heartbeat(lambda m: True, START_TIMEOUT_S, "from the vehicle")
+        return obs
+
+    def gpsnav(self, *args: str, name: str = "gpsnav") -> GpsnavRun:
+        """Start ``gpsnav run --connect udpin:…`` with ``args``; stopped at close()."""
+        run = GpsnavRun(["--connect", self.url(), *args], self.workdir, name)
+        self._runs.append(run)
+        return run
+
+
+def distance_m(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Great-circle distance (m) between two (lat, lon) in degrees (haversine)."""
+    r = 6371008.8
+    p1, p2 = math.radians(a[0]), math.radians(b[0])
+    dp, dl = p2 - p1, math.radians(b[1] - a[1])
+    h = math.sin(dp / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2) ** 2
+    return 2 * r * math.asin(math.sqrt(h))
+
+
+def closest_approach_m(
+    track: Sequence[tuple[float, float, float]], point: tuple[float, float]
+) -> float:
+    """The closest the track came to ``point`` (m), between samples too (linear)."""
+    best = math.inf
+    for (la0, lo0, _), (la1, lo1, _) in zip(track, track[1:], strict=False):
+        for k in range(5):  # 5 sub-points per sample gap (10 Hz samples: 0.02 s each)
+            f = k / 5
+            best = min(best, distance_m((la0 + f * (la1 - la0), lo0 + f * (lo1 - lo0)), point))
+    if track:
+        best = min(best, distance_m(track[-1][:2], point))
+    return best
+
+
+def path_length_m(track: Sequence[tuple[float, float, float]]) -> float:
+    """Length (m) of the track's ground path."""
+    return sum(distance_m(a[:2], b[:2]) for a, b in zip(track, track[1:], strict=False))
