@@ -23,26 +23,24 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
-import json
 import math
 import os
-import signal
 import socket
 import subprocess
-import sys
 import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any
+from typing import Any
 
 os.environ["MAVLINK20"] = "1"
 
 import pytest  # noqa: E402
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
+from sitl import GpsnavRun, LineLog  # noqa: E402  (eng9's ArduPilot harness: the common parts)
 
 REPO = Path(__file__).resolve().parents[1]
 PX4_DIR_ENV = "GPSNAV_PX4_DIR"
@@ -110,50 +108,6 @@ def instance_lock() -> Iterator[int]:
             f.close()
         return
     raise RuntimeError(f"no free PX4 instance in {INSTANCES}")
-
-
-class LineLog:
-    """A child's output, copied to a file and kept in memory so a test can wait for a line."""
-
-    def __init__(self, stream: IO[bytes], path: Path) -> None:
-        self.lines: list[str] = []
-        self._cond = threading.Condition()
-        self._done = False
-        self._thread = threading.Thread(target=self._pump, args=(stream, path), daemon=True)
-        self._thread.start()
-
-    def _pump(self, stream: IO[bytes], path: Path) -> None:
-        with path.open("w", encoding="utf-8") as out:
-            for raw in stream:
-                line = raw.decode("utf-8", "replace").rstrip("\n")
-                out.write(line + "\n")
-                out.flush()
-                with self._cond:
-                    self.lines.append(line)
-                    self._cond.notify_all()
-        with self._cond:
-            self._done = True
-            self._cond.notify_all()
-
-    def wait_for(self, text: str, timeout_s: float) -> str:
-        """The first line containing ``text``; AssertionError with the tail when none comes."""
-        deadline = time.monotonic() + timeout_s
-        with self._cond:
-            i = 0
-            while True:
-                for line in self.lines[i:]:
-                    if text in line:
-                        return line
-                i = len(self.lines)
-                left = deadline - time.monotonic()
-                if left <= 0 or self._done:
-                    tail = "\n".join(self.lines[-20:])
-                    raise AssertionError(f"no line with {text!r} in {timeout_s} s:\n{tail}")
-                self._cond.wait(left)
-
-    def text(self) -> str:
-        with self._cond:
-            return "\n".join(self.lines)
 
 
 def px4_mode(custom_mode: int) -> tuple[int, int]:
@@ -295,56 +249,6 @@ class Observer:
             (m.lat * 1e-7, m.lon * 1e-7, m.relative_alt * 1e-3)
             for _, m in self.history("GLOBAL_POSITION_INT", since)
         ]
-
-
-class GpsnavRun:
-    """``gpsnav run`` as its own process; its log and ``--json`` summary in the scratch dir."""
-
-    def __init__(self, args: Sequence[str], workdir: Path, name: str = "gpsnav") -> None:
-        self.json_path = workdir / f"{name}.json"
-        exe = Path(sys.executable).with_name("gpsnav")
-        cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "gpsnav.cli"]
-        self.argv = [*cmd, "run", *args, "--json", str(self.json_path)]
-        self.proc = subprocess.Popen(
-            self.argv,
-            cwd=workdir,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
-        assert self.proc.stdout is not None
-        self.log = LineLog(self.proc.stdout, workdir / f"{name}.log")
-
-    def wait(self, timeout_s: float) -> dict[str, Any]:
-        """Wait for it to exit by itself with 0; returns its summary."""
-        try:
-            rc = self.proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            self.stop()
-            raise AssertionError(
-                f"gpsnav still running after {timeout_s} s:\n{self.log.text()[-3000:]}"
-            ) from None
-        return self._summary(rc)
-
-    def terminate(self, timeout_s: float = 10.0) -> dict[str, Any]:
-        """SIGTERM; it must release, write its summary and exit 0."""
-        self.proc.send_signal(signal.SIGTERM)
-        return self._summary(self.proc.wait(timeout_s))
-
-    def stop(self) -> None:
-        """Make sure it is gone (SIGTERM, then SIGKILL)."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-
-    def _summary(self, rc: int) -> dict[str, Any]:
-        self.log._thread.join(5)
-        assert rc == 0, f"gpsnav exited {rc}:\n{self.log.text()[-3000:]}"
-        return dict(json.loads(self.json_path.read_text()))
 
 
 class Px4:

@@ -324,8 +324,9 @@ def test_mode_and_arming_decoded_per_vehicle_type() -> None:
     assert "mode HOLD" in (steer_block(ROVER, ARDUPILOT, ARMED, mode_number(ROVER, "HOLD")) or "")
     assert steer_block(PLANE, ARDUPILOT, ARMED, fbwa) is None
     assert "mode AUTO" in (steer_block(PLANE, ARDUPILOT, ARMED, mode_number(PLANE, "AUTO")) or "")
-    px4 = mavlink2.MAV_AUTOPILOT_PX4
-    assert steer_block(ROVER, px4, ARMED, 12345) is None  # other autopilots: arming only
+    generic = mavlink2.MAV_AUTOPILOT_GENERIC
+    assert steer_block(ROVER, generic, ARMED, 12345) is None  # other autopilots: arming only
+    # (PX4's modes are decoded too: tests/test_px4.py)
     with pytest.raises(ValueError, match="not a mode"):
         mode_number(ROVER, "FBWA")
 

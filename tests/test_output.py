@@ -58,3 +58,23 @@ def test_manual_control_release_sends_nothing() -> None:
     link = MavlinkLink("udpin:127.0.0.1:0")
     assert ManualControlOutput(link, 1).send(RELEASE) is False
     assert link.counts["sent"] == 0
+
+
+def test_manual_control_goes_over_a_real_socket_to_the_target() -> None:
+    """A pymavlink receiver on UDP gets MANUAL_CONTROL with the axes and the target system."""
+    import asyncio
+
+    from pymavlink import mavutil
+
+    rx = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=7)
+    port = rx.port.getsockname()[1]
+
+    async def send() -> None:
+        async with MavlinkLink(f"udpout:127.0.0.1:{port}", heartbeat_rate_hz=0) as link:
+            assert ManualControlOutput(link, 7).send(Command(107, 1800))
+
+    asyncio.run(send())
+    msg = rx.recv_match(type="MANUAL_CONTROL", blocking=True, timeout=5)
+    rx.close()
+    assert msg is not None
+    assert (msg.target, msg.x, msg.y, msg.z, msg.r) == (7, 0, 157, 800, 0)

@@ -117,7 +117,8 @@ def test_rover_drives_a_mission_by_manual_control_and_is_handed_back(tmp_path: P
         obs.heartbeat(in_mode(MANUAL), 20, "back in MANUAL")
         again.log.wait_for("→ steering", 20)
         stopped = obs.mark()
-        summary2 = again.terminate()
+        summary2 = again.stop()
+        assert again.proc.returncode == 0 and summary2 is not None
         assert summary2["stopped_because"] == "signal SIGTERM"
         handed_back(obs, stopped, (MANUAL, 0))
 
@@ -150,7 +151,9 @@ def test_airplane_takes_off_then_flies_a_mission_in_altctl(tmp_path: Path) -> No
         obs.heartbeat(in_mode(ALTCTL), 20, "back in ALTCTL")
         again.log.wait_for("→ steering", 20)
         stopped = obs.mark()
-        assert again.terminate()["stopped_because"] == "signal SIGTERM"
+        summary2 = again.stop()
+        assert again.proc.returncode == 0 and summary2 is not None
+        assert summary2["stopped_because"] == "signal SIGTERM"
         handed_back(obs, stopped, (ALTCTL, 0))
 
 

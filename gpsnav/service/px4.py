@@ -81,13 +81,13 @@ RCL_ACTIONS = {0: "none", 1: "Hold", 2: "Return", 3: "Land", 5: "Terminate", 6: 
 
 
 def mode_name(custom_mode: int) -> str:
-    """PX4's name of ``custom_mode``: MANUAL, ALTCTL, AUTO.LOITER, … or ``mode M.S``."""
+    """PX4's name of ``custom_mode``: MANUAL, ALTCTL, AUTO.LOITER, … or ``MAIN.SUB``."""
     main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
     if main == MAIN_AUTO and sub in AUTO_SUB_MODES:
         return f"AUTO.{AUTO_SUB_MODES[sub]}"
     if main in MAIN_MODES and (main != MAIN_AUTO):
         return MAIN_MODES[main]
-    return f"mode {main}.{sub}"
+    return f"{main}.{sub}"
 
 
 def mode_numbers(name: str) -> tuple[int, int]:
