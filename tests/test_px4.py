@@ -7,7 +7,7 @@ import struct
 import pytest
 
 from gpsnav.config import Config, ConfigError
-from gpsnav.link.mavlink import param_value
+from gpsnav.link.params import param_value
 from gpsnav.service import px4
 from gpsnav.service.vehicle_setup import choose_px4_outputs, steer_block
 

@@ -29,7 +29,7 @@ from px4_sitl import (
     px4_mode,
 )
 
-from gpsnav.guidance import destination
+from gpsnav.guidance.geodesy import destination
 
 pytestmark = [pytest.mark.sitl, needs_px4]
 

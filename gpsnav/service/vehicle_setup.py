@@ -332,7 +332,7 @@ def choose_px4_outputs(config: Config, mav_type: int, params: Params) -> Outputs
         )
     if vehicle_family(mav_type) is None:
         warnings.append(f"MAV_TYPE {mav_type} is not a rover, boat or plane")
-    return Outputs(channel, servo, thr, tuple(notes), tuple(warnings), choice.kind)
+    return Outputs(channel, servo, thr, tuple(notes), tuple(warnings), kind=choice.kind)
 
 
 def gcs_id_warnings(values: Params, source_system: int) -> list[str]:
