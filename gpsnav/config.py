@@ -33,8 +33,9 @@ from typing import Any
 
 from gpsnav.guidance.law import GuidanceParams
 from gpsnav.guidance.track import TrackParams
-from gpsnav.pwm.override import MANUAL_THRESHOLD_US, OVERRIDE_CHANNELS, VALID_PULSE_US
+from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
+from gpsnav.pwm.takeover import MANUAL_THRESHOLD_US, VALID_PULSE_US
 from gpsnav.tunable import check_ranges, tunable
 
 if sys.version_info >= (3, 11):

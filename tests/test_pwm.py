@@ -7,9 +7,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gpsnav.pwm.duty import DEFAULT_GAIN, NEUTRAL_BYTE, duty_byte
-from gpsnav.pwm.override import manual_override
 from gpsnav.pwm.pic import pic_timer_reload, pulse_width_counts
 from gpsnav.pwm.servo import ServoChannel
+from gpsnav.pwm.takeover import pilot_has_taken_over
 
 DET = settings(derandomize=True, max_examples=300, deadline=None)
 errors = st.floats(min_value=-360.0, max_value=360.0, allow_nan=False)
@@ -65,14 +65,14 @@ def test_pulse_width_counts_paper_number() -> None:
     assert pulse_width_counts(2.0e-3, 20e6) == 10000
 
 
-def test_manual_override() -> None:
-    assert manual_override(1501)
-    assert manual_override(2000)
-    assert not manual_override(1500)  # "longer than 1.5 ms"
-    assert not manual_override(1000)
-    assert not manual_override(0)  # no receiver
-    assert not manual_override(65535)  # channel unused
-    assert manual_override(1700, threshold_us=1600)
+def test_pilot_takeover_switch() -> None:
+    assert pilot_has_taken_over(1501)
+    assert pilot_has_taken_over(2000)
+    assert not pilot_has_taken_over(1500)  # "longer than 1.5 ms"
+    assert not pilot_has_taken_over(1000)
+    assert not pilot_has_taken_over(0)  # no receiver
+    assert not pilot_has_taken_over(65535)  # channel unused
+    assert pilot_has_taken_over(1700, threshold_us=1600)
 
 
 def test_byte_to_us_default_channel() -> None:

@@ -1,23 +1,9 @@
-"""Manual override detection: the pilot's switch channel pulse (µs) (SPEC §1.10)."""
+"""RC_CHANNELS_OVERRIDE values: the channels we drive (µs), hand back, or leave unchanged (SPEC §3).
+
+(The pilot's takeover switch, the paper's "manual override", is gpsnav.pwm.takeover.)
+"""
 
 from __future__ import annotations
-
-MANUAL_THRESHOLD_US = 1500
-"""The paper's controlling MCU treats a pulse longer than 1.5 ms as "manual"."""
-
-VALID_PULSE_US = (800, 2200)
-"""Pulse widths outside this range (µs) are no signal (0 or 65535 in RC_CHANNELS)."""
-
-
-def manual_override(pwm_us: int, threshold_us: int = MANUAL_THRESHOLD_US) -> bool:
-    """True when the pilot's switch pulse (µs) is longer than the threshold (µs).
-
-    A value outside VALID_PULSE_US (0 = no receiver, 65535 = channel unused) is not a
-    switch position and does not count as a takeover.
-    """
-    lo, hi = VALID_PULSE_US
-    return lo <= pwm_us <= hi and pwm_us > threshold_us
-
 
 OVERRIDE_CHANNELS = 18
 """RC_CHANNELS_OVERRIDE carries channels 1–8 (MAVLink 1) and 9–18 (MAVLink 2 extensions)."""

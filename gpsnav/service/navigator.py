@@ -27,6 +27,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 from gpsnav.config import Config
 from gpsnav.guidance.law import GuidanceLaw, Reached, Step
@@ -36,12 +37,14 @@ from gpsnav.guidance.track import TrackLaw
 from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
 from gpsnav.pwm.duty import NEUTRAL_BYTE
-from gpsnav.pwm.override import manual_override
+from gpsnav.pwm.takeover import pilot_has_taken_over
 
 log = logging.getLogger("gpsnav.service")
 
 Values = Command
 """What the navigator asks of the steering output (gpsnav.link.output)."""
+NavState = Literal["done", "link-lost", "standby", "waiting", "released", "holding", "steering"]
+"""The navigator's states, in the precedence order of the module doc."""
 
 
 @dataclass(frozen=True)
@@ -49,8 +52,8 @@ class Transition:
     """One change of state: when (s, service clock), from, to, and why."""
 
     time_s: float
-    old: str
-    new: str
+    old: NavState
+    new: NavState
     reason: str
 
 
@@ -87,7 +90,7 @@ class Navigator:
         self.orbit = OrbitGuard(OrbitParams(config.orbit_turn_deg, config.orbit_progress_m))
         self.given_up: list[GivenUp] = []
         self._refused: str | None = None  # why the mission may not start, once decided
-        self.state = "link-lost"
+        self.state: NavState = "link-lost"
         self.reason = "no heartbeat yet"
         self.transitions: list[Transition] = []
         self.last_step: Step | None = None
@@ -163,7 +166,7 @@ class Navigator:
         The switch counts once it has been seen low: one that reads high from the start (a
         mode channel, a switch left up) is no takeover, gpsnav stands by until the pilot
         moves it low, which hands over."""
-        manual = manual_override(switch_us, self.config.switch_threshold_us)
+        manual = pilot_has_taken_over(switch_us, self.config.switch_threshold_us)
         self._switch_heard = True
         if not manual:
             self._switch_seen_low = True
@@ -251,7 +254,7 @@ class Navigator:
             self._log_reached(r)
         return step
 
-    def _derive(self, now_s: float) -> tuple[str, str]:
+    def _derive(self, now_s: float) -> tuple[NavState, str]:
         c = self.config
         if self._refused is not None:
             return "done", self._refused

@@ -5,13 +5,16 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass, field
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 from gpsnav.guidance.geodesy import distance_m
 from gpsnav.guidance.law import Reached, Step
 from gpsnav.guidance.reach import cross_track_m
 from gpsnav.link.fix import Fix
 from gpsnav.pwm.duty import NEUTRAL_BYTE
+
+if TYPE_CHECKING:
+    from gpsnav.service.navigator import NavState
 
 TELEMETRY_FIELDS = (
     "time_s", "lat_deg", "lon_deg", "course_deg", "speed_mps", "target_deg", "error_deg",
@@ -26,7 +29,7 @@ class TelemetryCsv:
         self._writer = csv.writer(stream)
         self._writer.writerow(TELEMETRY_FIELDS)
 
-    def row(self, time_s: float, fix: Fix, step: Step | None, pwm_us: int, state: str) -> None:
+    def row(self, time_s: float, fix: Fix, step: Step | None, pwm_us: int, state: NavState) -> None:
         """Write a row; fields the step does not have are left empty."""
 
         def num(x: float | None, digits: int) -> str:
