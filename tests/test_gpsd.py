@@ -5,8 +5,10 @@ own RMC sentences (read by gpsnav's NMEA reader, an independent parser)."""
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import time
@@ -58,12 +60,14 @@ class Gpsfake:
                 time.sleep(0.05)  # polling interval, not synchronisation
 
     def stop(self) -> None:
+        """SIGTERM, then SIGKILL to its whole session (gpsfake and the gpsd it started)."""
         if self.proc.poll() is None:
             self.proc.terminate()
             try:
-                self.proc.wait(timeout=10)
+                self.proc.wait(timeout=5)
             except subprocess.TimeoutExpired:
-                self.proc.kill()
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(self.proc.pid, signal.SIGKILL)  # its own session (start_new_session)
                 self.proc.wait()
         if self.proc.stderr:
             self.proc.stderr.close()
@@ -135,8 +139,9 @@ def test_gpsd_fixes_match_the_logs_rmc_sentences(gpsfake: Gpsfake) -> None:
 @pytest.mark.timeout(90)
 @pytest.mark.parametrize("gpsfake", ["GPSmap-76S.log"], indirect=True)
 def test_gpsd_no_fix_reports_are_fixes_lost(gpsfake: Gpsfake) -> None:
-    """A receiver without a fix (status V throughout): gpsd's TPV mode 1 arrives as
-    Fix(valid=False), and no valid fix is made up."""
+    """A receiver in simulator mode (RMC status V): gpsd's TPV mode 1 arrives as
+    Fix(valid=False). (Its GGA says quality 8, simulator, with a position: gpsd sometimes
+    reports that as a fix of its own, so the test does not claim there is none.)"""
     fixes: list[Fix] = []
 
     async def go() -> None:
@@ -149,7 +154,6 @@ def test_gpsd_no_fix_reports_are_fixes_lost(gpsfake: Gpsfake) -> None:
 
     asyncio.run(go())
     assert any(not f.valid for f in fixes)
-    assert not any(f.valid for f in fixes)
 
 
 @needs_gpsd
