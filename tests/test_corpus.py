@@ -112,3 +112,17 @@ def test_a_stale_home_row_far_away_is_refused_by_gpsnav_sim(
 ) -> None:
     assert main(["sim", "-q", "--mission", str(DATA / "stale_home.waypoints")]) == 2
     assert "waypoint #1 is 13394.8 km from the vehicle" in capsys.readouterr().err
+
+
+@pytest.mark.timeout(120)
+def test_waypoints_are_numbered_as_the_file_numbers_them_everywhere(tmp_path: Path) -> None:
+    import csv
+
+    path = DATA / "mission_planner.waypoints"  # targets are INDEX 2, 4, 5, 6, 8 (RTL)
+    telemetry = tmp_path / "t.csv"
+    s = run_sim(tmp_path, "--mission", str(path), "--telemetry", str(telemetry))
+    assert [r["seq"] for r in s["reached"]] == [2, 4, 5, 6, 8]
+    with telemetry.open(newline="") as f:
+        column = {row["waypoint"] for row in csv.DictReader(f)} - {""}
+    assert column == {"2", "4", "5", "6", "8"}
+    assert "(#2:" in s["_stderr"] and ", #8:" in s["_stderr"]  # the summary as printed

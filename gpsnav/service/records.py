@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import IO, TYPE_CHECKING, Any
 
@@ -25,9 +26,11 @@ TELEMETRY_FIELDS = (
 class TelemetryCsv:
     """One row per fix: what the navigator saw and what it commanded."""
 
-    def __init__(self, stream: IO[str]) -> None:
+    def __init__(self, stream: IO[str], seq: Callable[[int], int] | None = None) -> None:
+        """``seq`` numbers the ``waypoint`` column as the file does (Mission.seq)."""
         self._writer = csv.writer(stream)
         self._writer.writerow(TELEMETRY_FIELDS)
+        self._seq = seq or (lambda index: index)
 
     def row(self, time_s: float, fix: Fix, step: Step | None, pwm_us: int, state: NavState) -> None:
         """Write a row; fields the step does not have are left empty."""
@@ -40,7 +43,7 @@ class TelemetryCsv:
             num(fix.course_deg, 2), f"{fix.speed_mps:.2f}",
             num(step.target_deg if step else None, 2), num(step.error_deg if step else None, 2),
             step.duty if step else NEUTRAL_BYTE, pwm_us,
-            "" if step is None or step.wp_index is None else step.wp_index,
+            "" if step is None or step.wp_index is None else self._seq(step.wp_index),
             num(step.dist_m if step else None, 1), state,
         ))  # fmt: skip
 

@@ -203,7 +203,7 @@ class Service:
         if path:
             # open for the whole run; closed in _release_and_close
             self._telemetry_file = Path(path).open("w", newline="", encoding="utf-8")  # noqa: SIM115
-            self._telemetry = TelemetryCsv(self._telemetry_file)
+            self._telemetry = TelemetryCsv(self._telemetry_file, self.mission.seq)
 
     async def _open_gps(self) -> Any:
         """The NMEA or gpsd source when the config names one (None: GPS_RAW_INT)."""
