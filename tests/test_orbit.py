@@ -54,11 +54,13 @@ def test_weaving_and_unknown_courses_are_not_turns() -> None:
         OrbitParams(max_turn_deg=180.0)
 
 
-def test_the_navigator_gives_up_a_circled_target_and_moves_on() -> None:
-    # a target the reaching rules never mark: circled at 20 m (radius 3 m, no passing)
+@pytest.mark.parametrize("law", ["paper", "track"])
+def test_the_navigator_gives_up_a_circled_target_and_moves_on(law: str) -> None:
+    # a target the reaching rules never mark: circled at 20 m (radius 3 m, no passing);
+    # the guard is the navigator's, so every law gets it
     nxt = Waypoint(*destination(*HOME, 0.0, 500.0))
     mission = Mission((Waypoint(*HOME, seq=4), nxt), name="orbit")
-    cfg = Config(guidance=GuidanceParams(reach_by_passing=False))
+    cfg = Config(law=law, guidance=GuidanceParams(reach_by_passing=False))
     nav = Navigator(cfg, mission)
     nav.on_heartbeat(0.0)
     for k, (lat, lon, course) in enumerate(circle(1.6)):

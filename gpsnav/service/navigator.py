@@ -30,6 +30,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from gpsnav.config import Config
+from gpsnav.guidance.geodesy import distance_m
 from gpsnav.guidance.law import GuidanceLaw, Reached, Step
 from gpsnav.guidance.mission import Mission
 from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
@@ -232,12 +233,15 @@ class Navigator:
 
     def _orbit_guard(self, step: Step, fix: Fix, now_s: float) -> Step:
         """Give up the active target when the vehicle circles it without getting closer."""
-        if step.wp_index is None or step.dist_m is None:
+        if step.wp_index is None:
             return step
+        # the straight distance to the target, whatever the law's dist_m means (path to go)
+        wp = self.mission.waypoints[step.wp_index]
+        dist_m = distance_m(fix.lat_deg, fix.lon_deg, wp.lat_deg, wp.lon_deg)
         course = fix.course_deg if step.status in ("steer", "dead-band") else None
-        if not self.orbit.update(step.wp_index, step.dist_m, course):
+        if not self.orbit.update(step.wp_index, dist_m, course):
             return step
-        g = GivenUp(step.wp_index, now_s, fix.lat_deg, fix.lon_deg, step.dist_m)
+        g = GivenUp(step.wp_index, now_s, fix.lat_deg, fix.lon_deg, dist_m)
         self.given_up.append(g)
         self.law.skip_target(fix.lat_deg, fix.lon_deg)
         self.orbit.reset()
