@@ -9,10 +9,10 @@ from pathlib import Path
 
 import gpxpy
 import pytest
+from helpers import run_sim
 
 from fake_vehicle.mcu import missing_tools
 from gpsnav.guidance.geodesy import distance_m
-from tests.test_e2e_sim import run_sim
 
 why = missing_tools()
 pytestmark = pytest.mark.skipif(why is not None, reason=f"simulated MCU unavailable: {why}")
