@@ -16,7 +16,6 @@ import time
 from typing import Any
 
 import pytest
-from helpers import free_port
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
@@ -31,11 +30,9 @@ HOME = (15.5, 32.53)
 class MuteVehicle(threading.Thread):
     """An ArduPilot Rover's heartbeat and GPS that answers commands but no PARAM_REQUEST_READ."""
 
-    def __init__(self, port: int) -> None:
+    def __init__(self) -> None:
         super().__init__(daemon=True)
-        self.conn = mavutil.mavlink_connection(
-            f"udpout:127.0.0.1:{port}", source_system=1, source_component=1
-        )
+        self.conn: Any = None  # opened by _start() once the service has bound its port
         self.heard: list[tuple[float, Any]] = []  # (perf_counter s, message) from gpsnav
         self.first_sent_s: float | None = None
         self.stop = threading.Event()
@@ -72,13 +69,12 @@ class MuteVehicle(threading.Thread):
 def test_no_parameter_answers_steer_on_defaults_after_one_round_of_asking(
     caplog: pytest.LogCaptureFixture,
 ) -> None:
-    port = free_port()
     mission = Mission((Waypoint(*destination(*HOME, 90.0, 300.0)),), home=Waypoint(*HOME))
-    service = Service(Config(connect=f"udpin:127.0.0.1:{port}", heartbeat_timeout_s=10), mission)
-    vehicle = MuteVehicle(port)
+    service = Service(Config(connect="udpin:127.0.0.1:0", heartbeat_timeout_s=10), mission)
+    vehicle = MuteVehicle()
 
     async def run() -> None:
-        task = asyncio.create_task(service.run(on_listening=_start(vehicle)))
+        task = asyncio.create_task(service.run(on_listening=_start(vehicle, service)))
         deadline = time.monotonic() + 30
         while not any(m.get_type() == "RC_CHANNELS_OVERRIDE" for _, m in vehicle.heard):
             assert time.monotonic() < deadline, "no override"
@@ -112,8 +108,13 @@ def test_no_parameter_answers_steer_on_defaults_after_one_round_of_asking(
     print(json.dumps({"first_override_after_first_message_s": round(start_s, 3)}))
 
 
-def _start(vehicle: MuteVehicle) -> Any:
+def _start(vehicle: MuteVehicle, service: Service) -> Any:
     async def on_listening() -> None:
+        # the service bound port 0: the vehicle sends to the port it got
+        assert service.link is not None and service.link.local_address is not None
+        vehicle.conn = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{service.link.local_address[1]}", source_system=1, source_component=1
+        )
         vehicle.start()
 
     return on_listening
