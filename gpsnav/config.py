@@ -204,6 +204,14 @@ class Config:
         min=0, min_open=True, flag="--link-timeout", metavar="S", group="safety",
     )  # fmt: skip
     """No heartbeat for this long (s) = link lost: stop sending until it returns."""
+    fix_max_speed_mps: float = tunable(
+        100.0, help="a fix implying (or reporting) a faster move than this is implausible: "
+        "counted, logged, never steered on", units="m/s", min=0, min_open=True,
+        flag="--fix-max-speed", metavar="MPS", group="safety",
+    )  # fmt: skip
+    """Fastest credible ground speed (m/s): a fix further from the last good one than this
+    speed allows (plus receiver noise), or reporting more, is refused (gpsnav.guidance.
+    plausibility)."""
     switch_channel: int | None = tunable(
         None, help="pilot's takeover switch channel", min=1, max=OVERRIDE_CHANNELS,
         flag="--switch-channel", metavar="N", group="safety",

@@ -130,3 +130,27 @@ def test_mission_complete_releases() -> None:
     out = nav.on_fix(Fix(m.lat_deg, m.lon_deg, 90.0, 8.0, None, True), 0.0)
     assert nav.done and out == RELEASE
     assert [t.new for t in nav.transitions][-1] == "done"
+
+
+def test_an_impossible_jump_is_counted_and_never_steered_on() -> None:
+    nav = started()
+    good = nav.on_fix(fix(), 0.0)
+    assert good == Command(107)
+    far = Fix(HOME[0], 0.0, 0.0, 8.0, None, True)  # lon ≈ 0: SITL at the antimeridian
+    assert nav.on_fix(far, 0.2) == good  # the last command, not one steered on the jump
+    assert nav.gate.rejected == 1 and nav.state == "steering"
+    assert nav.on_fix(fix(), 0.4) == good  # the next good fix goes on
+    fast = Fix(HOME[0], HOME[1], 0.0, 250.0, None, True)  # an impossible speed
+    nav.on_fix(fast, 0.6)
+    assert nav.gate.rejected == 2
+
+
+def test_the_gate_believes_a_consistent_new_position() -> None:
+    from gpsnav.guidance.plausibility import CONFIRM_FIXES, FixGate, Seen
+
+    gate = FixGate(100.0)
+    assert gate.check(Seen(15.5, 32.53, 0.0), 5.0) is None
+    moved = [Seen(15.6, 32.53, 0.2 * i) for i in range(1, CONFIRM_FIXES + 1)]  # 11 km away
+    verdicts = [gate.check(s, 5.0) for s in moved]
+    assert all(v is not None and "m from the last good fix" in v for v in verdicts[:-1])
+    assert verdicts[-1] is None and gate.rejected == CONFIRM_FIXES - 1

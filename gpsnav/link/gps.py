@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from datetime import datetime, timezone
 from typing import Any
 
 from gpsnav.link.fix import Fix
@@ -11,6 +12,10 @@ UNKNOWN_U16 = 65535
 
 MIN_STEERING_FIX_TYPE = 2
 """GPS_FIX_TYPE_2D_FIX: below it (0 no GPS, 1 no fix) the position is not a measurement."""
+
+
+GPS_EPOCH_MIN_US = 1_000_000_000 * 1_000_000
+"""A GPS_RAW_INT time_usec at or above this (2001-09-09 UTC in µs) is UNIX time."""
 
 
 def fix_from_gps_raw_int(msg: Any) -> Fix:
@@ -30,4 +35,8 @@ def fix_from_gps_raw_int(msg: Any) -> Fix:
     )
     course = None if msg.cog == UNKNOWN_U16 else msg.cog * 0.01
     speed = 0.0 if msg.vel == UNKNOWN_U16 else msg.vel * 0.01
-    return Fix(lat_deg, lon_deg, course, speed, None, valid)
+    # ArduPilot's time_usec is UNIX time (µs) once the GPS has a time; else boot time / 0
+    when = None
+    if msg.time_usec >= GPS_EPOCH_MIN_US:
+        when = datetime.fromtimestamp(msg.time_usec * 1e-6, timezone.utc)
+    return Fix(lat_deg, lon_deg, course, speed, when, valid)

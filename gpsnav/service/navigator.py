@@ -34,6 +34,7 @@ from gpsnav.guidance.geodesy import distance_m
 from gpsnav.guidance.law import GuidanceLaw, Reached, Step
 from gpsnav.guidance.mission import Mission
 from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
+from gpsnav.guidance.plausibility import FixGate, Seen
 from gpsnav.guidance.track import TrackLaw
 from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
@@ -94,6 +95,8 @@ class Navigator:
         self.state: NavState = "link-lost"
         self.reason = "no heartbeat yet"
         self.transitions: list[Transition] = []
+        self.gate = FixGate(config.fix_max_speed_mps)
+        """Refuses fixes the vehicle could not have reached (``gate.rejected`` counts them)."""
         self.last_step: Step | None = None
         self.refresh_period_s = config.refresh_period_s
         """Seconds (service clock) between refreshes; the service scales it for fast SITL."""
@@ -141,6 +144,15 @@ class Navigator:
         if not fix.valid:
             if self._fix_lost_s is None and self._last_fix_s is not None:
                 self._fix_lost_s, self._fix_lost_why = now_s, "fix lost (receiver reports no fix)"
+            return self._update(now_s, answer=True)
+        # the source's own time stamp when it has one: a SITL's simulated time runs faster
+        t_s = fix.time.timestamp() if fix.time is not None else now_s
+        why = self.gate.check(Seen(fix.lat_deg, fix.lon_deg, t_s), fix.speed_mps)
+        if why is not None:
+            log.warning(
+                "%.2f s: implausible fix %.7f, %.7f ignored (%d so far): %s",
+                now_s, fix.lat_deg, fix.lon_deg, self.gate.rejected, why,
+            )  # fmt: skip
             return self._update(now_s, answer=True)
         self._last_fix_s = now_s
         self._fix_lost_s = None

@@ -548,6 +548,7 @@ class Service:
             for g in self.nav.given_up
         ]  # fmt: skip
         out["orbits"] = len(self.nav.given_up)
+        out["implausible_fixes"] = self.nav.gate.rejected
         out["skipped"] = [
             {"seq": k.seq, "command": k.command, "reason": k.reason} for k in self.mission.skipped
         ]
