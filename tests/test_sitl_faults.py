@@ -12,7 +12,7 @@ from sitl import Observer, Sitl, needs_sitl
 from test_sitl_pilot import driving, released
 from test_sitl_rover import README_ROVER, WATCH
 
-from gpsnav.guidance import distance_m
+from gpsnav.guidance.geodesy import distance_m
 
 ANTIMERIDIAN_HOME = "15.5,179.997,10,90"
 """Home 320 m west of ±180°, the rover facing east."""
