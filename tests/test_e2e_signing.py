@@ -27,8 +27,9 @@ from gpsnav.service.runner import Service
 KEY_HEX = "42" * 32
 """A 32-byte MAVLink 2 signing key, as 64 hex digits."""
 MISSIONS = Path(__file__).parent / "data" / "missions"
-SPOOF_OFFSET_M = 400.0
-"""How far east of the true position the spoofed fixes claim the vehicle is (m)."""
+SPOOF_OFFSET_M = 8.0
+"""How far east of the true position the spoofed fixes claim the vehicle is (m): close enough
+that the fix plausibility gate (gpsnav.guidance.plausibility) cannot tell; only signing can."""
 
 
 # --- signing ------------------------------------------------------------------------------
