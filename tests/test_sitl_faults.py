@@ -8,9 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from sitl import Observer, Sitl, needs_sitl
-from test_sitl_pilot import driving, released
-from test_sitl_rover import README_ROVER, WATCH
+from sitl import README_ROVER, WATCH, Observer, Sitl, driving, needs_sitl, released
 
 from gpsnav.guidance.geodesy import distance_m
 

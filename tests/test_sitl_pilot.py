@@ -7,32 +7,21 @@ the override, with the vehicle's own time stamp).
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
-from typing import Any
 
 import pytest
-from sitl import Observer, Sitl, needs_sitl
-from test_sitl_rover import README_ROVER
+from sitl import README_ROVER, Observer, Sitl, driving, needs_sitl, released
 
-CRUISE_US = (1600, 1650)
-"""The throttle gpsnav sends in the README example (turn, cruise): the override is on."""
 SLOT_US = (1165, 1295, 1425, 1555, 1685, 1815)
 """An RC pulse in each of ArduPilot's six mode-switch slots (MODE1 … MODE6)."""
 HOLD = 4
 """Rover's HOLD mode number."""
-REFRESH_S = 0.1
-"""gpsnav's override refresh period at the default --rate 10 (s)."""
+RATE_HZ = 10.0
+"""gpsnav's --rate (default): its override refresh and its RC_CHANNELS request (Hz)."""
 OBSERVER_RC_HZ = 20.0
-
-
-def driving(m: Any) -> bool:
-    """RC_CHANNELS shows gpsnav's throttle override."""
-    return m.chan3_raw in CRUISE_US
-
-
-def released(m: Any) -> bool:
-    """RC_CHANNELS shows the pilot's own steering and throttle (centred)."""
-    return m.chan1_raw == 1500 and m.chan3_raw == 1500
+PILOT_SPEEDUP = 5.0
+"""This test's SITL speedup: a few ms of wall-clock latency stay a few tens of vehicle ms."""
 
 
 def hold_slot(obs: Observer) -> int:
@@ -58,7 +47,7 @@ def test_a_takeover_switch_on_the_mode_channel_is_refused(tmp_path: Path) -> Non
 @pytest.mark.timeout(200)
 @needs_sitl("ardurover")
 def test_the_pilots_switch_and_mode_switch_take_over_and_hand_back(tmp_path: Path) -> None:
-    with Sitl("ardurover", "rover", tmp_path) as sitl:
+    with Sitl("ardurover", "rover", tmp_path, speed=PILOT_SPEEDUP) as sitl:
         # ch5 reads 1800 µs from SITL's start: a switch high before it was ever seen low
         run = sitl.gpsnav(*README_ROVER, "--switch-channel", "5")
         obs = sitl.observer()
@@ -79,8 +68,11 @@ def test_the_pilots_switch_and_mode_switch_take_over_and_hand_back(tmp_path: Pat
         up = obs.wait("RC_CHANNELS", lambda m: m.chan5_raw == 1800, 10, since)
         back = obs.wait("RC_CHANNELS", released, 10, since, what="released")
         # gpsnav sees the switch in its own RC_CHANNELS (at --rate, vehicle time) and releases
-        # at once: within one refresh period, plus the observer's own sampling period
-        assert back.time_boot_ms - up.time_boot_ms <= 1000 * (REFRESH_S + 1 / OBSERVER_RC_HZ)
+        # at once, not at its next refresh: within one period of its RC_CHANNELS and one
+        # refresh period, sampled at the observer's rate (vehicle ms; RC_OVERRIDE_TIME is 3000)
+        lag_ms = back.time_boot_ms - up.time_boot_ms
+        print(json.dumps({"switch_to_release_vehicle_ms": lag_ms}))
+        assert lag_ms <= 1000 * (2 / RATE_HZ + 1 / OBSERVER_RC_HZ)
         sitl.pilot(5, 1000)
         obs.wait("RC_CHANNELS", driving, 30, what="gpsnav resumed after the switch")
 

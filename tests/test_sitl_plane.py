@@ -12,8 +12,15 @@ import json
 from pathlib import Path
 
 import pytest
-from sitl import REPO, Sitl, driven_window, mission_numbers, needs_sitl, track
-from test_sitl_rover import assert_released_at_once
+from sitl import (
+    REPO,
+    Sitl,
+    assert_released_at_once,
+    driven_window,
+    mission_numbers,
+    needs_sitl,
+    track,
+)
 
 from gpsnav.link.missions import load_mission
 

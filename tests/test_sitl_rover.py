@@ -11,24 +11,22 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from sitl import REPO, Observer, Sitl, driven_window, mission_numbers, needs_sitl, track
+from sitl import (
+    MISSION,
+    PILOT_US,
+    REACH_RADIUS_M,
+    README_ROVER,
+    WATCH,
+    Observer,
+    Sitl,
+    assert_released_at_once,
+    driven_window,
+    mission_numbers,
+    needs_sitl,
+    track,
+)
 
 from gpsnav.link.missions import load_mission
-
-MISSION = REPO / "gpsnav" / "data" / "khartoum.waypoints"
-README_ROVER = (
-    "--mission", str(MISSION), "--mode", "MANUAL", "--arm",
-    "--throttle-pwm", "1650", "--turn-throttle-pwm", "1600",
-)  # fmt: skip
-"""The README's Rover SITL example's flags after --connect (telemetry and JSON aside)."""
-REACH_RADIUS_M = 3.0
-"""gpsnav's default reach radius."""
-RC_OVERRIDE_TIME_MS = 3000
-"""ArduPilot's RC_OVERRIDE_TIME default, in the vehicle's milliseconds."""
-PILOT_US = {1: 1500, 3: 1500}
-"""The pilot's steering and throttle in SITL (sticks centred): what a release returns to."""
-WATCH = {"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0}
-"""What the observer watches (Hz of vehicle time)."""
 
 
 def assert_mission_flown(summary: dict[str, Any], obs: Observer) -> dict[str, Any]:
@@ -46,22 +44,6 @@ def assert_mission_flown(summary: dict[str, Any], obs: Observer) -> dict[str, An
         assert miss_m <= limit_m, (r, numbers)
     print(json.dumps({"gpsnav": numbers}))
     return numbers
-
-
-def assert_released_at_once(obs: Observer, pilot_us: dict[int, int]) -> None:
-    """Once gpsnav has gone, RC_CHANNELS is back to the pilot's values, and it went back well
-    before the override would have lapsed by itself (RC_OVERRIDE_TIME of vehicle time)."""
-    obs.wait("RC_CHANNELS", None, 10)  # one more, sent after gpsnav exited
-    rows = [m for _, m in obs.history("RC_CHANNELS")]
-
-    def pilots(m: Any) -> bool:
-        return all(getattr(m, f"chan{c}_raw") == us for c, us in pilot_us.items())
-
-    driven = [i for i, m in enumerate(rows) if not pilots(m)]
-    assert driven, "the observer never saw the override"
-    assert pilots(rows[-1]), rows[-1]
-    last, back = rows[driven[-1]], rows[driven[-1] + 1]
-    assert back.time_boot_ms - last.time_boot_ms < RC_OVERRIDE_TIME_MS / 3, (back, last)
 
 
 def fly_readme_example(tmp_path: Path, model: str) -> tuple[dict[str, Any], Observer]:
