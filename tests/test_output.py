@@ -78,3 +78,11 @@ def test_manual_control_goes_over_a_real_socket_to_the_target() -> None:
     rx.close()
     assert msg is not None
     assert (msg.target, msg.x, msg.y, msg.z, msg.r) == (7, 0, 157, 800, 0)
+
+
+def test_override_holds_channels_and_releases_them_too() -> None:
+    link = MavlinkLink("udpin:127.0.0.1:0")
+    rc = RcOverrideOutput(link, (1, 1), 1, ServoChannel(), 3, hold={2: 1500, 4: 1500})
+    out = rc.values(Command(127, 1900))
+    assert out[:5] == (1500, 1500, 1900, 1500, UNCHANGED_US)
+    assert rc.values(RELEASE)[:5] == (0, 0, 0, 0, UNCHANGED_US)

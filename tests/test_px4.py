@@ -67,6 +67,7 @@ def test_out_of_the_box_px4_takes_manual_control() -> None:
 def test_px4_set_up_for_rc_takes_the_override_on_rc_map_roll() -> None:
     out = choose_px4_outputs(Config(throttle_pwm_us=1700), PLANE, RC_SET_UP)
     assert (out.kind, out.channel, out.throttle_channel) == ("rc-override", 1, 3)
+    assert out.hold == ()  # no other stick mapped here
     assert (out.servo.min_us, out.servo.max_us, out.servo.reversed) == (1000, 2000, True)
 
 
@@ -87,3 +88,9 @@ def test_when_px4_would_ignore_the_output_the_error_names_the_parameter(
 def test_manual_control_release_note_reads_the_failsafe() -> None:
     note = px4.release_note({"COM_RC_LOSS_T": 0.5, "NAV_RCL_ACT": 2, "COM_FAIL_ACT_T": 5.0})
     assert "0.5 s" in note and "5 s" in note and "Return" in note
+
+
+def test_rc_override_to_px4_holds_its_other_sticks_centred() -> None:
+    params = {**RC_SET_UP, "RC_MAP_PITCH": 2, "RC_MAP_YAW": 4}
+    out = choose_px4_outputs(Config(), ROVER, params)
+    assert out.kind == "rc-override" and dict(out.hold) == {2: 1500, 4: 1500, 3: 1500}

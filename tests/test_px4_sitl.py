@@ -168,3 +168,28 @@ def test_neither_output_works_says_which_parameter_to_set(tmp_path: Path) -> Non
         log = run.log.text()
         assert "set COM_RC_IN_MODE = 1" in log and "RC_MAP_ROLL" in log, log
         assert "armed" not in log  # nothing was sent that PX4 would ignore
+
+
+RC_SET_UP = {"COM_RC_IN_MODE": 0, "RC_CHAN_CNT": 4, "RC_MAP_ROLL": 1, "RC_MAP_PITCH": 2,
+             "RC_MAP_THROTTLE": 3, "RC_MAP_YAW": 4}  # fmt: skip
+"""A PX4 set up for RC (as after an RC calibration): it then steers by RC_CHANNELS_OVERRIDE."""
+
+
+@pytest.mark.timeout(240)
+def test_rover_set_up_for_rc_is_driven_by_rc_override(tmp_path: Path) -> None:
+    csv, points = mission(tmp_path, [(45, 30), (180, 25)])
+    with Px4(ROVER, tmp_path, HOME, RC_SET_UP) as px4:
+        obs = px4.observer()
+        since = obs.mark()
+        run = px4.gpsnav("--mission", str(csv), "--mode", "MANUAL", "--arm",
+                         "--throttle-pwm", "2000", "--turn-throttle-pwm", "1800")  # fmt: skip
+        # the override is PX4's RC input: the observer sees gpsnav's pulses in RC_CHANNELS
+        obs.wait("RC_CHANNELS", lambda m: m.chancount >= 4 and m.chan3_raw == 2000, 30,
+                 what="with gpsnav's throttle")  # fmt: skip
+        summary = run.wait(120)
+        end = obs.mark()
+        handed_back(obs, end, (MANUAL, 0))
+        assert "output RC_CHANNELS_OVERRIDE" in run.log.text()
+        assert summary["all_reached"], run.log.text()[-2000:]
+        out = report("rover-rc", summary, points, obs.positions(since), tmp_path)
+        assert out["worst_miss_m"] <= ROVER_RADIUS_M, out

@@ -21,6 +21,7 @@ import asyncio
 import contextlib
 import os
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -69,7 +70,11 @@ class SteeringOutput(Protocol):
 
 
 class RcOverrideOutput:
-    """RC_CHANNELS_OVERRIDE on the steering channel (byte → µs by ``servo``) and throttle."""
+    """RC_CHANNELS_OVERRIDE on the steering channel (byte → µs by ``servo``) and throttle.
+
+    ``hold`` (channel → µs) is sent with every drive and released with it: PX4 takes an
+    override as its whole RC frame, so its other stick channels must be centred, never
+    "unchanged" (it then refuses to arm: too few channels)."""
 
     name = "rc-override"
 
@@ -80,20 +85,22 @@ class RcOverrideOutput:
         channel: int,
         servo: ServoChannel,
         throttle_channel: int | None = None,
+        hold: Mapping[int, int] | None = None,
     ) -> None:
         self.link = link
         self.target = target
         self.channel = channel
         self.servo = servo
         self.throttle_channel = throttle_channel
+        self.hold = dict(hold or {})
         driven = (channel,) + ((throttle_channel,) if throttle_channel is not None else ())
-        self._release = override_values(release=driven)
+        self._release = override_values(release=tuple(dict.fromkeys((*driven, *self.hold))))
 
     def values(self, command: Command) -> tuple[int, ...]:
         """The 18 RC_CHANNELS_OVERRIDE values of ``command`` (every other channel unchanged)."""
         if command.steer_byte is None:
             return self._release
-        pwm = {self.channel: self.servo.byte_to_us(command.steer_byte)}
+        pwm = {**self.hold, self.channel: self.servo.byte_to_us(command.steer_byte)}
         if self.throttle_channel is not None and command.throttle_us is not None:
             pwm[self.throttle_channel] = command.throttle_us
         return override_values(pwm)

@@ -68,6 +68,8 @@ START_PARAMS = (
     "COM_RC_IN_MODE",
     "RC_CHAN_CNT",
     "RC_MAP_ROLL",
+    "RC_MAP_PITCH",
+    "RC_MAP_YAW",
     "RC_MAP_THROTTLE",
     "COM_RC_LOSS_T",
     "NAV_RCL_ACT",
@@ -76,6 +78,8 @@ START_PARAMS = (
 """What gpsnav reads of a PX4 at start (none of ArduPilot's names)."""
 STICK_SERVO = ServoChannel(1000, 1500, 2000)
 """A notional channel for MANUAL_CONTROL's telemetry µs (PX4's RCn defaults)."""
+RC_CENTRE_US = 1500
+"""The other sticks' µs in an RC override to PX4 (RCn_TRIM's default; throttle 1500 = 0)."""
 RCL_ACTIONS = {0: "none", 1: "Hold", 2: "Return", 3: "Land", 5: "Terminate", 6: "Disarm"}
 """NAV_RCL_ACT: what PX4 does once manual control is lost."""
 
@@ -149,6 +153,8 @@ class Px4Output:
     channel: int | None
     throttle_channel: int | None
     notes: tuple[str, ...]
+    hold: tuple[tuple[int, int], ...] = ()
+    """RC override: (channel, µs) of the other mapped sticks, held centred."""
 
 
 def rc_mapped(params: Params) -> tuple[int | None, int | None]:
@@ -187,12 +193,19 @@ def choose_output(requested: str, params: Params, throttle: bool) -> Px4Output:
     fix_mc = "set COM_RC_IN_MODE = 1 (or 2, 3)"
     if requested == "rc-override" or (requested == "auto" and rc_ok):
         if rc_ok:
-            return Px4Output(
-                "rc-override",
-                roll,
-                thr if throttle else None,
-                (f"output RC_CHANNELS_OVERRIDE: PX4 steers by its RC input ({rc_why})",),
+            centred = [_int(params, n) for n in ("RC_MAP_PITCH", "RC_MAP_YAW")]
+            if not throttle:
+                centred.append(thr)
+            hold = tuple(
+                (ch, RC_CENTRE_US)
+                for ch in dict.fromkeys(centred)
+                if ch is not None and 1 <= ch <= OVERRIDE_CHANNELS and ch != roll
             )
+            note = f"output RC_CHANNELS_OVERRIDE: PX4 steers by its RC input ({rc_why})"
+            if hold:
+                held = ", ".join(str(ch) for ch, _ in hold)
+                note += f"; channels {held} held at {RC_CENTRE_US} µs (PX4 needs every stick)"
+            return Px4Output("rc-override", roll, thr if throttle else None, (note,), hold)
         return Px4Output(
             None, None, None, (f"PX4 ignores RC_CHANNELS_OVERRIDE here ({rc_why}): {fix_rc}",)
         )

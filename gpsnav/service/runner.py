@@ -267,7 +267,7 @@ class Service:
             self.output = ManualControlOutput(self.link, self.target[0])
         else:
             self.output = RcOverrideOutput(
-                self.link, self.target, c.channel, c.servo, c.throttle_channel
+                self.link, self.target, c.channel, c.servo, c.throttle_channel, dict(out.hold)
             )
         if isinstance(self.output, DutySerialOutput):
             self._serial_out = self.output

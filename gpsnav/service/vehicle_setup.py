@@ -92,6 +92,8 @@ class Outputs:
     (a mode that turns on the other one is no mode gpsnav steers in); None otherwise."""
     kind: str = "rc-override"
     """The steering output: rc-override or manual-control (gpsnav.link.output)."""
+    hold: tuple[tuple[int, int], ...] = ()
+    """RC override to PX4: (channel, µs) of the other sticks, held centred."""
 
 
 def plane_stick(mode: str | None) -> str:
@@ -332,7 +334,9 @@ def choose_px4_outputs(config: Config, mav_type: int, params: Params) -> Outputs
         )
     if vehicle_family(mav_type) is None:
         warnings.append(f"MAV_TYPE {mav_type} is not a rover, boat or plane")
-    return Outputs(channel, servo, thr, tuple(notes), tuple(warnings), kind=choice.kind)
+    return Outputs(
+        channel, servo, thr, tuple(notes), tuple(warnings), kind=choice.kind, hold=choice.hold
+    )
 
 
 def gcs_id_warnings(values: Params, source_system: int) -> list[str]:
