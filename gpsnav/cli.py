@@ -371,7 +371,7 @@ def _run(args: argparse.Namespace, config: Config) -> int:
     summary = asyncio.run(Service(config, mission).run())
     _write_json(args.json, summary)
     log.info("summary: %s", json.dumps({k: v for k, v in summary.items() if k != "events"}))
-    return 0
+    return 2 if str(summary.get("stopped_because", "")).startswith("refused") else 0
 
 
 if __name__ == "__main__":

@@ -3,10 +3,12 @@ a first waypoint far from the vehicle refused."""
 
 from __future__ import annotations
 
+import json
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from helpers import HOME, gpsnav_cmd, run_sim
+from helpers import HOME, VehicleLink, gpsnav_cmd, run_sim
 
 from gpsnav.guidance.geodesy import destination
 
@@ -65,3 +67,28 @@ def test_a_first_waypoint_far_from_the_vehicle_is_refused_unless_told(tmp_path: 
         "--time-limit", "3", expect_rc=1,
     )  # fmt: skip
     assert s["stopped_because"].startswith("time limit")
+
+
+def test_gpsnav_run_refuses_a_far_first_waypoint_and_never_steers(
+    tmp_path: Path, vehicle_factory: Callable[..., VehicleLink]
+) -> None:
+    # the vehicle at HOME, waypoint 1 80 km away: refused at the first fix, exit 2
+    import subprocess
+
+    far = destination(*HOME, 45.0, 80_000.0)
+    csv = tmp_path / "far.csv"
+    csv.write_text(f"lat,lon\n{far[0]:.7f},{far[1]:.7f}\n", encoding="utf-8")
+    link = vehicle_factory(
+        outs=["udpin:127.0.0.1:0"], speedup=2.0, home_lat_deg=HOME[0], home_lon_deg=HOME[1]
+    )
+    port = link.vehicle.mavlink_addresses[1].rsplit(":", 1)[1]
+    out = tmp_path / "run.json"
+    proc = subprocess.run(
+        gpsnav_cmd("run", "--connect", f"udpout:127.0.0.1:{port}", "--mission", str(csv),
+                   "--json", str(out)),
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    s = json.loads(out.read_text())
+    assert s["stopped_because"].startswith("refused: waypoint #1 is 80.0 km from the vehicle")
+    assert s["reached"] == [] and link.vehicle.snapshot().overrides == {}
