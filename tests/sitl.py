@@ -257,23 +257,30 @@ class Observer:
 
     def wait(
         self,
-        msg_type: str,
+        msg_type: str | tuple[str, ...],
         predicate: Callable[[Any], Any] | None = None,
         timeout_s: float = 10.0,
         since: int | None = None,
         what: str = "",
     ) -> Any:
-        """First ``msg_type`` after ``since`` (default: from now on) passing ``predicate``."""
+        """First ``msg_type`` (or any of several) after ``since`` (default: from now on)
+        passing ``predicate``."""
+        types = (msg_type,) if isinstance(msg_type, str) else msg_type
         start = self.mark() if since is None else since
         deadline = time.monotonic() + timeout_s
         with self._cond:
             while True:
-                for s, _, m in self._history.get(msg_type, ()):
-                    if s > start and (predicate is None or predicate(m)):
-                        return m
+                found = [
+                    (s, m)
+                    for t in types
+                    for s, _, m in self._history.get(t, ())
+                    if s > start and (predicate is None or predicate(m))
+                ]
+                if found:
+                    return min(found, key=lambda sm: sm[0])[1]
                 left = deadline - time.monotonic()
                 if left <= 0:
-                    last = self._history.get(msg_type)
+                    last = self._history.get(types[0])
                     raise AssertionError(
                         f"no {msg_type} {what} within {timeout_s} s"
                         f" (last: {last[-1][2] if last else None})"
@@ -353,7 +360,9 @@ class Observer:
         result = self.command(
             mav2.MAV_CMD_DO_SET_MODE, mav2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number
         )
-        assert result == mav2.MAV_RESULT_ACCEPTED, f"mode {name} refused: {result}"
+        assert result == mav2.MAV_RESULT_ACCEPTED, (
+            f"mode {name} refused: {result}: {self.statustext()[-4:]}"
+        )
         self.heartbeat(lambda m: m.custom_mode == number, timeout_s, f"in mode {name}")
 
     def arm(self, timeout_s: float = 60.0) -> None:

@@ -1,0 +1,155 @@
+"""gpsnav against ArduPilot's own AUTO mode, on the same missions in the same SITL.
+
+For each vehicle (Rover, boat, Plane) two fresh SITL runs: gpsnav flies the mission the SITL
+tests fly (the README's Rover example; the plane loop in CRUISE after TAKEOFF), then the same
+mission is uploaded (MISSION_ITEM_INT) and flown in AUTO. An independent observer records
+the track (GLOBAL_POSITION_INT); both are scored alike (tests/sitl.py ``mission_numbers``):
+waypoints reached, each waypoint's closest approach and the worst, path ÷ legs (from home
+through every waypoint) and the vehicle time. Prints one JSON object per run and a table.
+
+    GPSNAV_SITL_DIR=…/sitl python -m benchmarks.sitl_auto      # about 3 minutes
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tests"))
+
+from sitl import (  # noqa: E402
+    MISSION,
+    PILOT_US,
+    README_ROVER,
+    Observer,
+    Sitl,
+    driven_window,
+    mission_numbers,
+    skip_reason,
+    track,
+)
+
+from gpsnav.link.mavlink import mavlink2 as mav2  # noqa: E402
+from gpsnav.link.missions import load_mission  # noqa: E402
+
+PLANE_MISSION = REPO / "tests" / "data" / "sitl" / "plane_loop.waypoints"
+PLANE_ALT_M = 50.0
+WATCH = {"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0}
+RUN_TIMEOUT_S = 300.0
+
+
+def waypoints(path: Path) -> tuple[list[tuple[float, float]], tuple[float, float]]:
+    """The mission's waypoints and home (deg)."""
+    m = load_mission(str(path))
+    assert m.home is not None
+    return [(w.lat_deg, w.lon_deg) for w in m.waypoints], (m.home.lat_deg, m.home.lon_deg)
+
+
+def upload(obs: Observer, points: list[tuple[float, float]], alt_m: float) -> None:
+    """Upload a home item and NAV_WAYPOINTs (MISSION_COUNT, answer MISSION_REQUEST[_INT])."""
+    items = [points[0], *points]  # item 0 is home (ArduPilot overwrites it)
+    since = obs.mark()
+    obs.conn.mav.mission_count_send(*obs.target, len(items), 0)
+    for seq in range(len(items)):
+        obs.wait(("MISSION_REQUEST_INT", "MISSION_REQUEST"), lambda m, s=seq: m.seq == s, 10, since)
+        lat, lon = items[seq]
+        obs.conn.mav.mission_item_int_send(
+            *obs.target, seq, mav2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+            mav2.MAV_CMD_NAV_WAYPOINT, 0, 1, 0, 0, 0, 0,
+            int(lat * 1e7), int(lon * 1e7), alt_m,
+        )  # fmt: skip
+    ack = obs.wait("MISSION_ACK", None, 10, since)
+    assert ack.type == mav2.MAV_MISSION_ACCEPTED, ack
+
+
+def take_off(obs: Observer, mode: str) -> None:
+    """FBWA, arm, TAKEOFF to TKOFF_ALT, then ``mode``."""
+    obs.set_mode("FBWA")
+    obs.arm()
+    obs.set_mode("TAKEOFF")
+    obs.wait("VFR_HUD", lambda m: m.alt >= 381 + 40, 60)
+    obs.set_mode(mode)
+
+
+def fly_auto(obs: Observer, points: list[tuple[float, float]]) -> tuple[float, float, int]:
+    """AUTO through the uploaded mission: (start s, end s) of vehicle time, items reached."""
+    since = obs.mark()
+    for _ in range(30):  # refused until the EKF uses the GPS (a few s after arming)
+        try:
+            obs.set_mode("AUTO")
+            break
+        except AssertionError:
+            obs.wait("HEARTBEAT", None, 5)
+    start = obs.wait("GLOBAL_POSITION_INT", None, 10, since).time_boot_ms * 1e-3
+    last = len(points)
+    obs.wait("MISSION_ITEM_REACHED", lambda m: m.seq == last, RUN_TIMEOUT_S, since)
+    end = obs.wait("GLOBAL_POSITION_INT", None, 10).time_boot_ms * 1e-3
+    reached = {m.seq for _, m in obs.history("MISSION_ITEM_REACHED", since)}
+    return start, end, len(reached & set(range(1, last + 1)))
+
+
+def run(vehicle: str, how: str, workdir: Path) -> dict[str, Any]:
+    """One run: ``vehicle`` rover|motorboat|plane, ``how`` gpsnav|auto."""
+    binary = "arduplane" if vehicle == "plane" else "ardurover"
+    path = PLANE_MISSION if vehicle == "plane" else MISSION
+    points, home = waypoints(path)
+    with Sitl(binary, vehicle, workdir) as sitl:
+        if vehicle == "plane":
+            obs = sitl.observer(serial=0)
+            obs.streams(WATCH)
+            take_off(obs, "CRUISE" if how == "gpsnav" else "FBWA")
+        if how == "gpsnav":
+            args = ["--mission", str(path)] if vehicle == "plane" else list(README_ROVER)
+            nav = sitl.gpsnav(*args, serial=1 if vehicle == "plane" else 0)
+            if vehicle != "plane":
+                obs = sitl.observer()
+                obs.streams(WATCH)
+            summary = nav.wait(RUN_TIMEOUT_S)
+            pilot = {1: 1500} if vehicle == "plane" else PILOT_US
+            window = driven_window(obs, pilot)
+            reached = len(summary["reached"])
+        else:
+            if vehicle != "plane":
+                obs = sitl.observer(serial=0)
+                obs.streams(WATCH)
+                obs.set_mode("MANUAL")
+                obs.arm()
+            upload(obs, points, PLANE_ALT_M if vehicle == "plane" else 0.0)
+            *window_, reached = fly_auto(obs, points)
+            window = (window_[0], window_[1])
+        numbers = mission_numbers(track(obs, window), points, home)
+    return {"vehicle": vehicle, "how": how, "reached": f"{reached}/{len(points)}", **numbers}
+
+
+def main() -> int:
+    """Every vehicle, gpsnav then AUTO; JSON lines and a markdown table."""
+    for binary in ("ardurover", "arduplane"):
+        reason = skip_reason(binary)
+        if reason:
+            print(json.dumps({"skipped": reason}))
+            return 0
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="gpsnav-sitl-auto-") as tmp:
+        for vehicle in ("rover", "motorboat", "plane"):
+            for how in ("gpsnav", "auto"):
+                workdir = Path(tmp) / f"{vehicle}-{how}"
+                workdir.mkdir()
+                row = run(vehicle, how, workdir)
+                print(json.dumps(row), flush=True)
+                rows.append(row)
+    print("| vehicle | who | reached | worst miss (m) | path ÷ legs | vehicle time (s) |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        print(
+            f"| {r['vehicle']} | {r['how']} | {r['reached']} | {r['worst_miss_m']} |"
+            f" {r['path_over_legs']} | {r['time_s']} |"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
