@@ -232,6 +232,8 @@ def _setup_logging(args: argparse.Namespace) -> None:
         datefmt="%H:%M:%S",
         stream=sys.stderr,
     )
+    if args.verbose < 2:  # pymavlink logs every packet with a bad signature at INFO
+        logging.getLogger("pymavlink").setLevel(logging.WARNING)
 
 
 def _write_json(path: str | None, summary: dict[str, Any]) -> None:

@@ -29,7 +29,7 @@ from gpsnav.link.heartbeat import NON_VEHICLE_TYPES, Heartbeat, not_vehicle_reas
 from gpsnav.link.params import PARAM_ATTEMPTS, PARAM_TIMEOUT_S
 from gpsnav.link.params import read_params as read_param_values
 from gpsnav.link.reconnect import LinkError
-from gpsnav.link.signing import signing_key_from_arg
+from gpsnav.link.signing import signing_advice, signing_key_from_arg
 from gpsnav.link.transport import (
     DIALECT,
     HEARTBEAT_RATE_HZ,
@@ -120,7 +120,12 @@ class MavlinkLink(MavlinkTransport):
                 f" (link {'up' if self.up else 'down'}: {self.state_reason};"
                 f" {self.counts['received']} messages received,"
                 f" {self._rejected_total()} rejected; heartbeats ignored: {seen})."
-                " Check the connection string and that the autopilot sends to this address."
+                + (
+                    f" {advice}."
+                    if (advice := signing_advice(self.counts, self._signing_key is not None))
+                    else " Check the connection string and that the autopilot sends to this"
+                    " address."
+                )
             )
         self.vehicle = Heartbeat.of(msg)
         return self.vehicle

@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import re
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -62,3 +63,24 @@ def setup_signing(
         initial_timestamp=max(now, after_timestamp + 1),
         link_id=link_id,
     )
+
+
+def signing_advice(counts: Mapping[str, int], have_key: bool) -> str | None:
+    """What to tell the user when the vehicle signs and we cannot talk to it (None: fine).
+
+    ``counts`` are a link's: ``signed_no_key`` (signed packets read without a key of ours),
+    ``bad_signature`` (packets signed with another key), ``signed_ok`` (with ours)."""
+    if not have_key and counts.get("signed_no_key", 0):
+        return (
+            f"the vehicle signs its packets (MAVLink 2 signing; {counts['signed_no_key']} "
+            "signed so far) and gpsnav has no key: ArduPilot ignores unsigned packets on "
+            "every link but its first, so nothing gpsnav sends is taken here; pass "
+            "--signing-key with the key set on the vehicle (SETUP_SIGNING), 64 hex digits, "
+            "@FILE or the passphrase"
+        )
+    if have_key and counts.get("bad_signature", 0) and not counts.get("signed_ok", 0):
+        return (
+            f"{counts['bad_signature']} packets from the vehicle are signed with another key "
+            "and none with ours: --signing-key is not the vehicle's key"
+        )
+    return None

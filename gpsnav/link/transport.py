@@ -413,6 +413,14 @@ class MavlinkTransport(Reconnecting):
             count_rejected(self.counts, msg)
             return
         self.counts["received"] += 1
+        data = msg.get_msgbuf()
+        if data[0] == 253 and data[2] & mavlink2.MAVLINK_IFLAG_SIGNED:
+            if self._signing_key is None:
+                self.counts["signed_no_key"] += 1  # the vehicle signs: it ignores us unsigned
+            elif msg.get_signed():
+                self.counts["signed_ok"] += 1
+            else:  # taken as unsigned (no --require-signed), but signed with another key
+                self.counts["bad_signature"] += 1
         if self._tlog is not None:
             self._tlog.write(msg.get_msgbuf())
         if self.on_message is not None:

@@ -31,6 +31,7 @@ from gpsnav.link.output import (
     RcOverrideOutput,
     SteeringOutput,
 )
+from gpsnav.link.signing import signing_advice
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.service.clock import Clock, MonotonicClock
 from gpsnav.service.navigator import Navigator, Transition, Values
@@ -254,6 +255,9 @@ class Service:
             c.set_mode.upper() if c.set_mode else mode_name(vehicle.mav_type, vehicle.custom_mode)
         )
         out = await read_outputs(self.link, c, vehicle.mav_type, mode, vehicle.autopilot)
+        advice = signing_advice(self.link.counts, c.signing_key is not None)
+        if advice is not None:
+            log.warning(advice)
         self._plane_stick = out.plane_stick
         self.nav.vehicle_type(vehicle.mav_type)
         self.config = c = replace(
