@@ -353,17 +353,25 @@ class Observer:
                 return m
         return None
 
-    def set_mode(self, name: str, timeout_s: float = 10.0) -> None:
-        """Switch to mode ``name`` and wait for a heartbeat showing it."""
+    def set_mode(self, name: str, timeout_s: float = 10.0, attempts: int = 3) -> None:
+        """Switch to mode ``name`` and wait for a heartbeat showing it. Asked again when a
+        heartbeat still shows another mode: at boot the pilot's mode switch (its first RC
+        frame) may override the command."""
         hb = self.heartbeat(lambda m: True, 10, "any")
         number = {v: k for k, v in mavutil.mode_mapping_bynumber(hb.type).items()}[name]
-        result = self.command(
-            mav2.MAV_CMD_DO_SET_MODE, mav2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number
-        )
-        assert result == mav2.MAV_RESULT_ACCEPTED, (
-            f"mode {name} refused: {result}: {self.statustext()[-4:]}"
-        )
-        self.heartbeat(lambda m: m.custom_mode == number, timeout_s, f"in mode {name}")
+        for attempt in range(attempts):
+            result = self.command(
+                mav2.MAV_CMD_DO_SET_MODE, mav2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number
+            )
+            assert result == mav2.MAV_RESULT_ACCEPTED, (
+                f"mode {name} refused: {result}: {self.statustext()[-4:]}"
+            )
+            try:
+                self.heartbeat(lambda m: m.custom_mode == number, timeout_s, f"in mode {name}")
+                return
+            except AssertionError:
+                if attempt == attempts - 1:
+                    raise
 
     def arm(self, timeout_s: float = 60.0) -> None:
         """Arm as soon as the pre-arm checks pass (asked again each refusal); wait until armed."""
