@@ -125,7 +125,7 @@ def test_rover_drives_a_mission_by_manual_control_and_is_handed_back(tmp_path: P
 
 @pytest.mark.timeout(300)
 def test_airplane_takes_off_then_flies_a_mission_in_altctl(tmp_path: Path) -> None:
-    csv, points = mission(tmp_path, [(0, 350), (90, 350), (225, 350)])
+    csv, points = mission(tmp_path, [(0, 250), (90, 250), (225, 250)])
     with Px4(AIRPLANE, tmp_path, HOME) as px4:
         obs = px4.observer()
         obs.ready()

@@ -381,7 +381,9 @@ class Service:
         link = self.link
         if self._neutral is not None:
             self._neutral.cancel()
-        if self.output is not None and self._ever_sent:
+        if isinstance(self.output, ManualControlOutput):
+            log.info("manual-control released: no more MANUAL_CONTROL (PX4's stick-loss failsafe)")
+        elif self.output is not None and self._ever_sent:
             values = self.nav.release_values()
             for i in range(self.config.release_repeats):
                 if i:
