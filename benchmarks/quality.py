@@ -47,7 +47,9 @@ from gpsnav.pwm.servo import ServoChannel
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = REPO / "docs"
-SEEDS = (1, 2, 3)
+SEEDS = (1,)
+"""One seed: 7 engineers share 2 cores (a seed's spread was < 1 % of path in the last
+3-seed report); the closed-loop tests fly more seeds of the track law."""
 QUICK_SEEDS = (1,)
 WORKERS = 2
 DEFAULT_DEAD_BAND_DEG = 2.0
@@ -55,7 +57,14 @@ DEFAULT_DEAD_BAND_DEG = 2.0
 report then moved the default to 5°); kept so that the matrix and its rule stay comparable."""
 GAINS = (0.25, 0.5, 1.0, 2.0)
 """Byte steps per degree around DEFAULT_GAIN = 0.5."""
-DEAD_BANDS_DEG = (0.0, 2.0, 5.0)
+DEAD_BANDS_DEG = (2.0, 5.0)
+GAIN_SEEDS = (1,)
+"""The paper's gain × dead-band block flies one seed (it chose the defaults; 48 runs)."""
+LAWS = ("paper", "track")
+ALL_PROFILES = ("rover", "plane", "boat")
+STRAIGHT_MIN_R = 3.0
+"""A leg is a straight leg when its longest run within SETTLE_BAND_M of the leg line is at
+least this many turn radii long; its cross-track RMS is taken over that run."""
 WIND_FRACTION = 0.3
 """Crosswind speed as a fraction of the vehicle's cruise speed."""
 WIND_FROM_DEG = 270.0
@@ -180,17 +189,27 @@ class RunSpec:
     gain: float = DEFAULT_GAIN
     dead_band_deg: float = DEFAULT_DEAD_BAND_DEG
     seed: int = 1
+    law: str = "paper"
+    """"paper" or "track" (gpsnav sim --law)."""
+    cut: bool = False
+    """The track law with --cut-corners."""
 
     @property
     def config(self) -> tuple[Any, ...]:
         """Everything but the seed: the group the seeds are aggregated over."""
-        return (self.mission, self.profile, self.wind, self.bearing, self.gain, self.dead_band_deg)
+        return (self.mission, self.profile, self.wind, self.bearing, self.gain,
+                self.dead_band_deg, self.law, self.cut)  # fmt: skip
 
     @property
     def label(self) -> str:
         wind = " wind" if self.wind else ""
-        return (f"{self.mission}/{self.profile}{wind} {self.bearing} K={self.gain:g} "
+        law = f" {self.law}" + (" cut" if self.cut else "")
+        return (f"{self.mission}/{self.profile}{wind}{law} {self.bearing} K={self.gain:g} "
                 f"db={self.dead_band_deg:g} seed {self.seed}")  # fmt: skip
+
+
+CONFIG_KEYS = ("mission", "profile", "wind", "bearing", "gain", "dead_band_deg", "law", "cut")
+"""The names of RunSpec.config's items."""
 
 
 def design(quick: bool) -> dict[str, list[RunSpec]]:
@@ -199,14 +218,23 @@ def design(quick: bool) -> dict[str, list[RunSpec]]:
     profiles = ("rover", "plane")
     blocks: dict[str, list[RunSpec]] = defaultdict(list)
     for m in MISSIONS:
+        for p in ALL_PROFILES:
+            for law in LAWS:
+                blocks["baseline"] += [RunSpec(m, p, law=law, seed=s) for s in seeds]
+    for m in ("square", "north70") if not quick else ("square",):
         for p in profiles:
-            blocks["baseline"] += [RunSpec(m, p, seed=s) for s in seeds]
-    bearing_missions = ("north70", "antimeridian", "south", "square")
+            blocks["cut"] += [RunSpec(m, p, law="track", cut=True, seed=s) for s in seeds]
+    for m in ("straight", "square") if not quick else ("square",):
+        for p in ("plane", "boat"):
+            for law in LAWS:
+                for w in (False, True):
+                    blocks["drift"] += [RunSpec(m, p, wind=w, law=law, seed=s) for s in seeds]
+    bearing_missions = ("north70", "antimeridian")
     for m in bearing_missions:
         for p in profiles:
             for b in ("great-circle", "equirect", "paper"):
                 blocks["bearing"] += [RunSpec(m, p, bearing=b, seed=s) for s in seeds]
-    wind_missions = ("straight", "square", "zigzag", "uturn") if not quick else ("square",)
+    wind_missions = ("square", "zigzag") if not quick else ("square",)
     for m in wind_missions:
         for p in profiles:
             for w in (False, True):
@@ -218,7 +246,7 @@ def design(quick: bool) -> dict[str, list[RunSpec]]:
             for k in gains:
                 for db in bands:
                     blocks["gain"] += [
-                        RunSpec(m, p, gain=k, dead_band_deg=db, seed=s) for s in seeds
+                        RunSpec(m, p, gain=k, dead_band_deg=db, seed=s) for s in GAIN_SEEDS
                     ]
     return dict(blocks)
 
@@ -232,8 +260,10 @@ def gpsnav_cmd() -> list[str]:
     return [str(script)] if script.exists() else [sys.executable, "-m", "gpsnav.cli"]
 
 
-def fly(spec: RunSpec, workdir: Path, plot: Path | None = None) -> dict[str, Any]:
-    """Fly one run and return its metrics (or its error)."""
+def fly(
+    spec: RunSpec, workdir: Path, plot: Path | None = None, keep: list[Any] | None = None
+) -> dict[str, Any]:
+    """Fly one run and return its metrics (or its error); ``keep`` gets the true track."""
     radius_m = turn_radius_m(spec.profile)
     start, wps = MISSIONS[spec.mission].build(radius_m)
     run_dir = Path(tempfile.mkdtemp(prefix="run-", dir=workdir))
@@ -251,6 +281,8 @@ def fly(spec: RunSpec, workdir: Path, plot: Path | None = None) -> dict[str, Any
     ]  # fmt: skip
     if spec.profile == "plane":
         cmd += ["--channel", str(PLANE_RUDDER_CHANNEL)]
+    if spec.law != "paper":
+        cmd += ["--law", spec.law] + (["--cut-corners"] if spec.cut else [])
     if spec.wind:
         cmd += ["--wind", f"{WIND_FRACTION * prof.cruise_speed_mps:g}@{WIND_FROM_DEG:g}"]
     if plot is not None:
@@ -266,6 +298,8 @@ def fly(spec: RunSpec, workdir: Path, plot: Path | None = None) -> dict[str, Any
     rows = read_telemetry(run_dir / "telemetry.csv")
     track = read_gpx_track(run_dir / "track.gpx")
     out.update(metrics(spec, radius_m, start, wps, summary, rows, track))
+    if keep is not None:
+        keep.extend(track)
     return out
 
 
@@ -350,6 +384,16 @@ def leg_metrics(
             crossed = True
             over = max(over, -first_side * x)
     leg_len = distance_m(*leg_from, *leg_to)
+    # the straight part: the longest run of the track within SETTLE_BAND_M of the line
+    best: tuple[int, int] = (0, 0)
+    i0 = 0
+    for i, x in enumerate([*xt, math.inf]):
+        if not abs(x) < SETTLE_BAND_M:
+            if i - i0 > best[1] - best[0]:
+                best = (i0, i)
+            i0 = i + 1
+    run = xt[best[0] : best[1]]
+    run_m = sum(distance_m(*a, *b) for a, b in pairwise(seg[best[0] : best[1]]))
     last_out = max((i for i, x in enumerate(xt) if abs(x) > SETTLE_BAND_M), default=None)
     if last_out is None:
         settling: float | None = 0.0
@@ -366,6 +410,10 @@ def leg_metrics(
         "swing_out_m": round(swing, 2),
         "overshoot_m": round(over, 2),
         "settling_m": None if settling is None else round(max(0.0, settling), 1),
+        "straight_m": round(run_m, 1),
+        "straight_xt_rms_m": round(math.sqrt(sum(x * x for x in run) / len(run)), 3)
+        if run
+        else None,
     }
 
 
@@ -389,6 +437,20 @@ def heading_settling_m(
     lat, lon = float(rows[last_out]["lat_deg"]), float(rows[last_out]["lon_deg"])
     along = distance_m(*leg_from, *leg_to) + along_track_m(*leg_from, *leg_to, lat, lon)
     return round(max(0.0, along), 1)
+
+
+def closest_m(point: tuple[float, float], track: list[tuple[float, float]]) -> float:
+    """Closest approach (m) of a track (lat, lon) to a point, on the chords between samples."""
+    from gpsnav.guidance.geodesy import enu_offset_m
+
+    pts = [enu_offset_m(*point, *p) for p in track]
+    best = math.hypot(*pts[0])
+    for (ae, an), (be, bn) in pairwise(pts):
+        de, dn = be - ae, bn - an
+        span = de * de + dn * dn
+        f = 0.0 if span == 0.0 else max(0.0, min(1.0, -(ae * de + an * dn) / span))
+        best = min(best, math.hypot(ae + f * de, an + f * dn))
+    return best
 
 
 def _reversals(duties: Iterable[int]) -> int:
@@ -425,8 +487,9 @@ def metrics(
         seg = segments[k] if k < len(segments) else []
         leg_rows = [r for r in steering if _fix_leg(r, n) == k]
         m = leg_metrics(points[k], points[k + 1], seg) if len(seg) > 1 else {}
-        if seg:  # closest approach of the true track to the waypoint (a "passed" can miss it)
-            m["miss_m"] = round(min(distance_m(*points[k + 1], *p) for p in seg), 2)
+        if seg:  # closest approach of the true track to the waypoint (a "passed" can miss it),
+            # between its 5 Hz samples too (a plane moves 3 m a sample)
+            m["miss_m"] = round(closest_m(points[k + 1], seg), 2)
         m["heading_settling_m"] = heading_settling_m(points[k], points[k + 1], leg_rows)
         duties = [int(r["duty"]) for r in leg_rows]
         reached = next((r for r in summary["reached"] if r["index"] == k), None)
@@ -443,6 +506,12 @@ def metrics(
         legs.append(m)
     duties = [int(r["duty"]) for r in steering]
     path_m = summary["path_length_m"]
+    straight = [
+        leg["straight_xt_rms_m"]
+        for leg in legs
+        if leg.get("straight_xt_rms_m") is not None
+        and leg.get("straight_m", 0.0) >= STRAIGHT_MIN_R * radius_m
+    ]
     complete = bool(summary["all_reached"])
     return {
         "radius_m": round(radius_m, 2),
@@ -469,6 +538,14 @@ def metrics(
         "overshoot_max_m": max((leg.get("overshoot_m", 0.0) for leg in legs), default=0.0),
         "swing_out_max_m": max((leg.get("swing_out_m", 0.0) for leg in legs), default=0.0),
         "miss_max_m": max((leg.get("miss_m", 0.0) for leg in legs), default=0.0),
+        "passed": sum(r["how"] == "passed" for r in summary["reached"]),
+        "straight_legs": len(straight),
+        "straight_xt_rms_max_m": max(straight) if straight else None,
+        "reversals_leg_max": max((leg["reversals"] for leg in legs), default=0),
+        "radius_est_m": summary.get("turn_radius_m"),
+        "radius_err": round(summary["turn_radius_m"] / radius_m - 1.0, 4)
+        if summary.get("turn_radius_m")
+        else None,
         "legs": legs,
     }
 
@@ -489,7 +566,8 @@ def _spread(values: Iterable[float | None]) -> float | None:
 AGG_FIELDS = ("gc_ratio", "dubins_ratio", "dubins_opt_ratio", "sim_time_s", "xtrack_rms_m",
               "xtrack_max_m", "swing_out_max_m", "overshoot_max_m", "miss_max_m",
               "reversals_per_km",
-              "limit_frac")  # fmt: skip
+              "limit_frac", "straight_xt_rms_max_m", "reversals_leg_max", "passed",
+              "radius_err")  # fmt: skip
 
 
 def aggregate(runs: list[dict[str, Any]]) -> dict[tuple[Any, ...], dict[str, Any]]:
@@ -518,9 +596,10 @@ def _fmt(x: float | None, digits: int = 3) -> str:
 
 
 def _row(cfg: tuple[Any, ...], a: dict[str, Any], keys: Sequence[str]) -> str:
-    mission, profile, wind, bearing, gain, db = cfg
+    mission, profile, wind, bearing, gain, db, law, cut = cfg
     cells = {"mission": mission, "profile": profile, "wind": "30 %" if wind else "calm",
-             "bearing": bearing, "gain": f"{gain:g}", "db": f"{db:g}"}  # fmt: skip
+             "bearing": bearing, "gain": f"{gain:g}", "db": f"{db:g}",
+             "law": law + (" cut" if cut else "")}  # fmt: skip
     head = [cells[k] for k in keys]
     body = [
         f"{a['complete']}/{a['runs']}",
@@ -535,12 +614,15 @@ def _row(cfg: tuple[Any, ...], a: dict[str, Any], keys: Sequence[str]) -> str:
         _fmt(a["miss_max_m"], 1),
         _fmt(a["reversals_per_km"], 1),
         _fmt(None if a["limit_frac"] is None else 100 * a["limit_frac"], 0),
+        _fmt(a["straight_xt_rms_max_m"], 2),
+        _fmt(a["reversals_leg_max"], 1),
     ]
     return "| " + " | ".join(head + body) + " |"
 
 
 _COLS = ("done", "path/GC", "path/Dubins", "path/Dubins opt", "time s", "xt rms m",
-         "xt max m", "swing m", "oversh. m", "miss m", "rev/km", "limit %")  # fmt: skip
+         "xt max m", "swing m", "oversh. m", "miss m", "rev/km", "limit %",
+         "straight xt m", "rev/leg")  # fmt: skip
 
 
 def table(
@@ -548,7 +630,7 @@ def table(
 ) -> str:
     """A markdown table of aggregated configurations, with the factor columns ``keys``."""
     names = {"mission": "mission", "profile": "profile", "wind": "wind", "bearing": "bearing",
-             "gain": "K", "db": "dead band °"}  # fmt: skip
+             "gain": "K", "db": "dead band °", "law": "law"}  # fmt: skip
     header = [names[k] for k in keys] + list(_COLS)
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     seen = set()
@@ -564,8 +646,9 @@ def choose_defaults(agg: dict[tuple[Any, ...], dict[str, Any]]) -> dict[str, Any
     profiles, among the settings that complete every run and reverse the rudder no more
     often than the current default (no oscillation)."""
     by_setting: dict[tuple[float, float], list[dict[str, Any]]] = defaultdict(list)
-    for (mission, _profile, wind, bearing, gain, db), a in agg.items():
-        if mission in ("square", "zigzag") and not wind and bearing == "great-circle":
+    for (mission, _profile, wind, bearing, gain, db, law, _cut), a in agg.items():
+        if (mission in ("square", "zigzag") and not wind and bearing == "great-circle"
+                and law == "paper"):  # fmt: skip
             by_setting[(gain, db)].append(a)
     scores = {}
     for setting, group in by_setting.items():
@@ -595,6 +678,83 @@ def choose_defaults(agg: dict[tuple[Any, ...], dict[str, Any]]) -> dict[str, Any
     }
 
 
+GOALS = (
+    ("reached inside R, 0 passed (runs)", "inside", None),
+    ("path ÷ Dubins opt, worst mission (≤ 1.02)", "opt", 1.02),
+    ("straight-leg cross-track RMS, worst leg (≤ 1 m)", "xt", 1.0),
+    ("rudder reversals per leg, worst leg (≤ 2)", "rev", 2.0),
+    ("overshoot past the leg line, worst (≤ 2 m)", "over", 2.0),
+    ("30 % crosswind / current: straight-leg xt RMS (≤ 2 m)", "drift", 2.0),
+    ("turn-radius estimate at the end, worst |error| (≤ 5 %)", "radius", 0.05),
+)
+"""Issue 12's goals: (what, key, bound); the track law must meet each, calm unless said."""
+
+
+def goal_values(
+    runs: list[dict[str, Any]], blocks: dict[str, list[RunSpec]]
+) -> dict[tuple[str, str], dict[str, Any]]:
+    """(law, profile) → the value of each goal's key over the baseline (calm) and drift runs."""
+    calm = {s.config for s in blocks.get("baseline", [])}
+    out: dict[tuple[str, str], dict[str, Any]] = {}
+    ok = [r for r in runs if "error" not in r]
+    for law in LAWS:
+        for prof in ALL_PROFILES:
+            mine = [r for r in ok if r["spec"]["law"] == law and r["spec"]["profile"] == prof
+                    and not r["spec"]["cut"]]  # fmt: skip
+            base = [r for r in mine if RunSpec(**r["spec"]).config in calm]
+            if not base:
+                continue
+            inside = sum(r["complete"] and r["passed"] == 0 and r["miss_max_m"] <= 3.0
+                         for r in base)  # fmt: skip
+            by_mission: dict[str, list[float]] = defaultdict(list)
+            for r in base:
+                if r.get("dubins_opt_ratio"):
+                    by_mission[r["spec"]["mission"]].append(r["dubins_opt_ratio"])
+            worst = max(by_mission, key=lambda m: statistics.fmean(by_mission[m]), default=None)
+            drift = [r["straight_xt_rms_max_m"] for r in mine if r["spec"]["wind"]
+                     and r.get("straight_xt_rms_max_m") is not None]  # fmt: skip
+            radius = [abs(r["radius_err"]) for r in base if r.get("radius_err") is not None]
+            out[(law, prof)] = {
+                "inside": f"{inside}/{len(base)}",
+                "opt": None if worst is None else statistics.fmean(by_mission[worst]),
+                "opt_worst": worst,
+                "xt": max((r["straight_xt_rms_max_m"] for r in base
+                           if r.get("straight_xt_rms_max_m") is not None), default=None),
+                "rev": max(r["reversals_leg_max"] for r in base),
+                "over": max(r["overshoot_max_m"] for r in base),
+                "drift": max(drift) if drift else None,
+                "radius": max(radius) if radius else None,
+            }  # fmt: skip
+    return out
+
+
+def goals_table(values: dict[tuple[str, str], dict[str, Any]]) -> str:
+    """Markdown: a row per goal, a column per law × profile; the track law's cells marked."""
+    cols = [c for c in ((law, p) for law in LAWS for p in ALL_PROFILES) if c in values]
+    head = "| goal | " + " | ".join(f"{law} {p}" for law, p in cols) + " |"
+    lines = [head, "|" + "---|" * (len(cols) + 1)]
+    for what, key, bound in GOALS:
+        cells = []
+        for col in cols:
+            v = values[col][key]
+            if v is None:
+                cells.append("–")
+                continue
+            if key == "inside":
+                n, total = v.split("/")
+                text, met = v, n == total
+            elif key == "radius":
+                text, met = f"{100 * v:.1f} %", v <= (bound or 0)
+            elif key == "opt":
+                text, met = f"{v:.3f} ({values[col]['opt_worst']})", v <= (bound or 0)
+            else:
+                text, met = (f"{v:.2f}" if key != "rev" else f"{v:g}"), v <= (bound or 0)
+            mark = (" ✓" if met else " ✗") if col[0] == "track" else ""
+            cells.append(text + mark)
+        lines.append(f"| {what} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 BEGIN, END = "<!-- generated by benchmarks/quality.py: begin -->", "<!-- generated: end -->"
 
 
@@ -612,12 +772,26 @@ def report_tables(blocks: dict[str, list[RunSpec]], agg: dict[tuple[Any, ...], d
         f": {meta['runs']} runs ({meta['errors']} errors), seeds {meta['seeds']}, "
         f"{meta['workers']} workers, {meta['wall_s']:.0f} s wall. Turn radius at the "
         f"deflection limit: rover {meta['radius_m']['rover']:.1f} m, plane "
-        f"{meta['radius_m']['plane']:.1f} m. Means over seeds; `done` = runs that reached "
+        f"{meta['radius_m']['plane']:.1f} m, boat {meta['radius_m']['boat']:.1f} m. Means over "
+        "seeds (the gain block: seed 1); `done` = runs that reached "
         "every waypoint; ratios only over completed runs; `swing` = largest excursion to the "
         "outside of a turn, `oversh.` = largest excursion past the leg line after it; "
         "`limit %` = share of steering fixes at the deflection limit (duty 107 or 147).",
-        "### Baseline (calm, great-circle, K = 0.5, dead band 2°)",
-        table(agg, cfgs("baseline"), ("mission", "profile")),
+        "### Issue 12's goals: the paper's law and the track law (calm, unless said)",
+        goals_table(meta["goals"]),
+        "✓ / ✗: the track law meets the goal or not. `straight xt` = cross-track RMS of the "
+        "true track over a leg's longest run within 3 m of its line, legs where that run is at "
+        f"least {STRAIGHT_MIN_R:g} turn radii (a straight leg after its first settling); "
+        "`rev/leg` = rudder reversals on the worst leg; the radius error is the track law's "
+        "estimate at the end of the run against the model's true radius (the 5 % after two "
+        "turns is tests/test_track.py).",
+        "### Baseline (calm, great-circle, K = 0.5, dead band 2°), both laws",
+        table(agg, cfgs("baseline"), ("mission", "profile", "law")),
+        "### Cut corners (track law, --cut-corners; waypoints count as `cut`)",
+        table(agg, cfgs("cut"), ("mission", "profile", "law")),
+        f"### Crosswind (plane) and current (boat): {WIND_FRACTION:.0%} of cruise from "
+        f"{WIND_FROM_DEG:g}°, both laws",
+        table(agg, sorted(set(cfgs("drift"))), ("mission", "profile", "wind", "law")),
         "### Bearing method × latitude",
         table(agg, sorted(set(cfgs("bearing"))), ("mission", "profile", "bearing")),
         f"### Wind: {WIND_FRACTION:.0%} of cruise speed from {WIND_FROM_DEG:g}° × profile",
@@ -699,7 +873,61 @@ def fly_matrix(
             shown = png.relative_to(REPO) if png.is_relative_to(REPO) else png
             plots[name] = {"png": str(shown),
                            "spec": r["spec"], "dubins_ratio": r["dubins_ratio"]}  # fmt: skip
+        for name, mission, profile, wind in COMPARE_PLOTS:  # both laws on one plot
+            tracks: dict[str, list[tuple[float, float]]] = {}
+            for law in LAWS:
+                tracks[law] = []
+                fly(RunSpec(mission, profile, wind=wind, law=law), work, keep=tracks[law])
+            png = img / f"quality_{name}.png"
+            plot_compare(png, RunSpec(mission, profile, wind=wind), tracks)
+            shown = png.relative_to(REPO) if png.is_relative_to(REPO) else png
+            plots[name] = {"png": str(shown), "mission": mission, "profile": profile,
+                           "wind": wind}  # fmt: skip
     return runs, plots, wall_s, agg, defaults
+
+
+COMPARE_PLOTS = (("zigzag", "zigzag", "rover", False), ("square_wind", "square", "plane", True))
+"""(png name, mission, profile, wind): flown by both laws, seed 1, drawn on one plot."""
+
+
+def plot_compare(png: Path, spec: RunSpec, tracks: dict[str, list[tuple[float, float]]]) -> None:
+    """Both laws' true tracks over the mission's legs and reach circles (m east/north)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
+
+    from gpsnav.guidance.geodesy import enu_offset_m
+
+    start, wps = MISSIONS[spec.mission].build(turn_radius_m(spec.profile))
+
+    def en(p: tuple[float, float]) -> tuple[float, float]:
+        return enu_offset_m(start[0], start[1], p[0], p[1])
+
+    fig, ax = plt.subplots(figsize=(8, 8))
+    route = [en(start[:2]), *(en(w) for w in wps)]
+    ax.plot(*zip(*route, strict=True), ":", color="0.5", label="legs")
+    colours = {"paper": "tab:red", "track": "tab:blue"}
+    for law, track in tracks.items():
+        if track:
+            ax.plot(*zip(*(en(p) for p in track), strict=True), color=colours[law], lw=1.3,
+                    label=f"{law} law")  # fmt: skip
+    for i, (e, n) in enumerate(route[1:]):
+        ax.add_patch(Circle((e, n), 3.0, color="tab:green", alpha=0.4))
+        ax.annotate(f"WP{i + 1}", (e, n), textcoords="offset points", xytext=(5, 5))
+    ax.plot(0, 0, "o", color="k", label="start")
+    wind = (f", {WIND_FRACTION:.0%} crosswind from {WIND_FROM_DEG:g}°" if spec.wind
+            else ", calm")  # fmt: skip
+    ax.set_title(f"{spec.mission} ({MISSIONS[spec.mission].what}), {spec.profile}{wind}")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    fig.tight_layout()
+    fig.savefig(png, dpi=100)
+    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -707,11 +935,24 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.quality", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="one seed, a smaller design")
     ap.add_argument("--workers", type=int, default=WORKERS)
-    ap.add_argument("--json", default=str(DOCS / "quality.json"), metavar="OUT")
-    ap.add_argument("--report", default=str(DOCS / "quality.md"), metavar="MD")
-    ap.add_argument("--img", default=str(DOCS / "img"), metavar="DIR")
+    ap.add_argument("--json", metavar="OUT", help="default: docs/quality.json (--quick: see --out)")
+    ap.add_argument("--report", metavar="MD", help="default: docs/quality.md (--quick: --out)")
+    ap.add_argument("--img", metavar="DIR", help="default: docs/img (--quick: --out/img)")
+    ap.add_argument(
+        "--out", metavar="DIR", default=str(Path(tempfile.gettempdir()) / "gpsnav-quality-quick"),
+        help="where a --quick run writes (default %(default)s): never over the committed docs",
+    )  # fmt: skip
     ap.add_argument("--from-json", metavar="JSON", help="no flying: redo the report from it")
     args = ap.parse_args(argv)
+    where = Path(args.out) if args.quick else DOCS
+    if args.quick:
+        where.mkdir(parents=True, exist_ok=True)
+        report = where / "quality.md"
+        if not report.exists() and (DOCS / "quality.md").exists():  # the prose, to fill in
+            report.write_text((DOCS / "quality.md").read_text(encoding="utf-8"), "utf-8")
+    args.json = args.json or str(where / "quality.json")
+    args.report = args.report or str(where / "quality.md")
+    args.img = args.img or str(where / "img")
     blocks = design(args.quick)
     specs = list(dict.fromkeys(s for b in blocks.values() for s in b))  # unique, in order
     if args.from_json:  # rebuild the report from a previous run's numbers
@@ -721,7 +962,7 @@ def main(argv: list[str] | None = None) -> int:
         defaults = choose_defaults(agg)
     else:
         runs, plots, wall_s, agg, defaults = fly_matrix(specs, args.workers, Path(args.img))
-    meta = {
+    meta: dict[str, Any] = {
         "date": time.strftime("%Y-%m-%d"),
         "quick": args.quick,
         "runs": len(runs),
@@ -730,22 +971,18 @@ def main(argv: list[str] | None = None) -> int:
         "workers": args.workers,
         "wall_s": round(wall_s, 1),
         "cpus": os.cpu_count(),
-        "radius_m": {p: round(turn_radius_m(p), 2) for p in ("rover", "plane")},
+        "radius_m": {p: round(turn_radius_m(p), 2) for p in ALL_PROFILES},
         "missions": {k: asdict(v) for k, v in MISSIONS.items()},
         "wind": {"fraction_of_cruise": WIND_FRACTION, "from_deg": WIND_FROM_DEG},
     }
+    values = goal_values(runs, blocks)
+    meta["goals"] = values
     result = {
-        "meta": meta,
+        "meta": {**meta, "goals": {f"{k[0]} {k[1]}": v for k, v in values.items()}},
         "blocks": {k: [s.label for s in v] for k, v in blocks.items()},
         "aggregate": [
             {
-                "config": dict(
-                    zip(
-                        ("mission", "profile", "wind", "bearing", "gain", "dead_band_deg"),
-                        cfg,
-                        strict=True,
-                    )
-                ),
+                "config": dict(zip(CONFIG_KEYS, cfg, strict=True)),
                 **a,
             }
             for cfg, a in agg.items()

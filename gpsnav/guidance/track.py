@@ -155,10 +155,18 @@ class TrackParams:
     )  # fmt: skip
     """Largest angle (deg) at which the track is approached from far away (Nu1's clamp)."""
     position_tau_s: float = tunable(
-        4.0, help="time constant of the velocity-aided position filter (0 = raw fixes)",
+        8.0, help="time constant of the velocity-aided position filter (0 = raw fixes)",
         units="s", min=0, no_flag=_IN_CONFIG,
     )  # fmt: skip
     """Time constant (s) of the velocity-aided position filter; 0 = raw fixes."""
+    course_tau_m2ps: float = tunable(
+        8.0, help="the GPS course is filtered with τ = this / speed² (its noise is k / speed)",
+        units="m²/s", min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """Course filter τ = course_tau_m2ps / V² (s): 2 s for the 2 m/s boat, whose Doppler
+    course is noisiest (σ ≈ 1° a fix), 0.13 s for the rover, nothing for the plane; the
+    filter predicts with the curvature last commanded, so a steady turn is not lagged.
+    (τ ∝ 1 / V lagged the rover enough to miss tight waypoints.) 0 = raw courses."""
     lead_s: float = tunable(
         0.2, help="lead of the position and course: GPS latency plus servo lag", units="s",
         min=0, no_flag=_IN_CONFIG,
@@ -185,7 +193,7 @@ class TrackParams:
     """Every path into a waypoint ends with this much (s at the current speed) of straight.
     0: measured, a straight costs more (loops on points inside the turn circle) than it helps."""
     dead_band_steps: float = tunable(
-        1.0, help="rudder neutral below this |byte offset|", units="steps", min=0,
+        0.5, help="rudder neutral below this |byte offset|", units="steps", min=0,
         no_flag=_IN_CONFIG,
     )  # fmt: skip
     """|commanded byte offset| below this (byte steps) keeps the rudder neutral: GPS noise
@@ -260,6 +268,8 @@ class TrackLaw:
         self._resume: tuple[float, float, float] | None = None  # next plan starts here
         self._misses = 0
         self._replans = 0
+        self._course: tuple[float, float] | None = None  # filtered (time_s, course_deg)
+        self._last_r_p: float | None = None  # the planning radius (m) of the last plan
         self._final_m = 0.0  # straight (m) into each waypoint of the plan being made
         self._speed_mps = 0.0  # the last ground speed (m/s)
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
@@ -322,6 +332,7 @@ class TrackLaw:
         lat, lon = self._filter(lat_deg, lon_deg, course_deg, speed_mps, time_s)
         steerable = course_deg is not None and speed_mps >= p.min_speed_mps
         self._speed_mps = speed_mps
+        course_deg = self._filter_course(course_deg, speed_mps, time_s)
         lead = lat, lon
         lead_deg = course_deg
         if course_deg is not None:  # on the arc the last byte commands, lead_s ahead
@@ -426,6 +437,25 @@ class TrackLaw:
         flat, flon = self._shift(pred_lat, pred_lon, a * de, a * dn)
         self._pos = (time_s, flat, flon, course_deg, speed_mps)
         return flat, flon
+
+    def _filter_course(
+        self, course_deg: float | None, speed_mps: float, time_s: float
+    ) -> float | None:
+        """First-order filter of the course, τ = course_tau_m2ps / V², predicted on the arc
+        the last byte commands (see ``course_tau_m2ps``)."""
+        last = self._course
+        self._course = None if course_deg is None else (time_s, course_deg)
+        c = self.track.course_tau_m2ps
+        if course_deg is None or last is None or c <= 0.0 or speed_mps <= 0.0:
+            return course_deg
+        dt = time_s - last[0]
+        if not 0.0 < dt <= 1.0:
+            return course_deg
+        pred = last[1] + math.degrees(self._last_kappa * speed_mps * dt)
+        a = min(1.0, dt * speed_mps * speed_mps / c)
+        out = wrap360(pred + a * wrap180(course_deg - pred))
+        self._course = (time_s, out)
+        return out
 
     @staticmethod
     def _shift(lat: float, lon: float, de_m: float, dn_m: float) -> tuple[float, float]:
@@ -568,7 +598,23 @@ class TrackLaw:
     # --- planning --------------------------------------------------------------------------
 
     def _make_plan(self, lat: float, lon: float, course_deg: float) -> _Plan:
-        """The path from this pose to the active waypoint (see module doc, 1)."""
+        """The path from this pose to the active waypoint (see module doc, 1), at the planning
+        radius of now and, if it is still flyable, at the one the last plan used (its arrival
+        course was chosen for that radius): the shorter. A measured radius a few % off the
+        last one can otherwise turn a tight path it chose into a loop."""
+        r_p = (1.0 + self.track.radius_margin) * self.turn_radius_m
+        plan = self._plan_at(lat, lon, course_deg, r_p)
+        last = self._last_r_p
+        if last is not None and last != r_p and last >= self.turn_radius_m:
+            other = self._plan_at(lat, lon, course_deg, last)
+            if path_length_m(other.segments) < path_length_m(plan.segments):
+                plan, r_p = other, last
+        self._last_r_p = r_p
+        self.plans.append(self._sampled(plan))
+        return plan
+
+    def _plan_at(self, lat: float, lon: float, course_deg: float, r_p: float) -> _Plan:
+        """The path from this pose to the active waypoint with arcs of r_p (m)."""
         t = self.track
         self._final_m = t.final_s * max(self._speed_mps, self.params.min_speed_mps)
         k = self.index
@@ -578,7 +624,6 @@ class TrackLaw:
         def en(point: tuple[float, float]) -> tuple[float, float]:
             return enu_offset_m(anchor[0], anchor[1], point[0], point[1])
 
-        r_p = (1.0 + t.radius_margin) * self.turn_radius_m
         p0 = en((lat, lon))
         assert self._leg_start is not None
         prev = en(self._leg_start)
@@ -603,6 +648,8 @@ class TrackLaw:
                 leave_m = d_cut
                 cut_miss = r_p * (1.0 / math.cos(math.radians(turn) / 2.0) - 1.0)
             if cut_miss is None:
+                # (one step ahead: two steps was measured worse on points inside the turn
+                # circle, 1.39 × opt against 1.035, as each step re-plans the next anyway)
                 psi, leave_m = self._corner(p0, course_deg, hold, c_k, a_k, nxt, c_next, r_p)
                 leave_m = leave_m if hold else 0.0
         segments: list[Segment] = []
@@ -614,9 +661,7 @@ class TrackLaw:
             else:
                 segments = _into(p0, course_deg, psi, r_p, self._final_m)
             cut_miss = None
-        plan = _Plan(anchor, segments, cut_miss)
-        self.plans.append(self._sampled(plan))
-        return plan
+        return _Plan(anchor, segments, cut_miss)
 
     def _corner(
         self,
