@@ -61,8 +61,9 @@ class VehicleConfig:
     """SYSID_MYGCS / MAV_GCS_SYSID: the only system whose overrides are accepted."""
     rc_override_time_s: float = 3.0
     """RC_OVERRIDE_TIME (s of vehicle time): < 0 never lapses, 0 disables overrides."""
-    switch_channel: int = 8
-    """The pilot's takeover switch channel (reported in RC_CHANNELS)."""
+    switch_channel: int = 7
+    """The pilot's takeover switch channel (reported in RC_CHANNELS). Channel 8 is the mode
+    switch (MODE_CH / FLTMODE_CH 8, at 1800 µs = slot 6, MANUAL), as in ArduPilot SITL."""
     switch_us: int = 1000
     """Its start position (µs): ≤ 1500 auto, > 1500 = the pilot has taken over."""
     signing_key: bytes | None = None

@@ -25,6 +25,24 @@ _GCS_NAMES = ("SYSID_MYGCS", "MAV_GCS_SYSID")
 """One value under both names (ArduPilot renamed SYSID_MYGCS)."""
 
 
+MODE_SWITCH_CHANNEL = 8
+"""MODE_CH (Rover) / FLTMODE_CH (Plane): ArduPilot's default mode-switch channel."""
+ROVER_MODE_SLOTS = (0, 0, 11, 10, 2, 0)
+"""Rover SITL's MODE1…MODE6: MANUAL, MANUAL, RTL, AUTO, 2, MANUAL."""
+PLANE_MODE_SLOTS = (10, 11, 12, 5, 2, 0)
+"""Plane SITL's FLTMODE1…6: AUTO, RTL, LOITER, FBWA, STABILIZE, MANUAL."""
+PILOT_START_US = {5: 1800, 6: 1000, 7: 1000, 8: 1800}
+"""ArduPilot SITL's RC input at start, beyond the centred sticks (µs by channel)."""
+
+
+def mode_slot(pwm_us: int) -> int:
+    """ArduPilot's mode-switch slot (1..6) of a pulse (µs)."""
+    for slot, upper_us in enumerate((1230, 1360, 1490, 1620, 1749), 1):
+        if pwm_us <= upper_us:
+            return slot
+    return 6
+
+
 def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int]]:
     """Name → (value, MAV_PARAM_TYPE), in index order; ArduPilot's names and types."""
     g = cfg.gps
@@ -43,6 +61,12 @@ def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int
         "RCMAP_THROTTLE": (3, i8),
         "RCMAP_YAW": (4, i8),
     }
+    # the pilot's mode switch, with ArduPilot SITL's defaults (measured on 4.7.0-dev)
+    prefix = "FLTMODE" if cfg.profile == "plane" else "MODE"
+    params[f"{prefix}_CH"] = (MODE_SWITCH_CHANNEL, i8)
+    slots = PLANE_MODE_SLOTS if cfg.profile == "plane" else ROVER_MODE_SLOTS
+    for slot, number in enumerate(slots, 1):
+        params[f"{prefix}{slot}"] = (number, i8)
     for kind in ("RC", "SERVO"):
         for n in range(1, NUM_PARAM_CHANNELS + 1):
             params[f"{kind}{n}_MIN"] = (1100, i16)

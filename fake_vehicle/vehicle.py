@@ -51,7 +51,12 @@ from fake_vehicle.links import Endpoint, Peer, open_endpoint  # noqa: E402
 from fake_vehicle.mcu import FRAME_S as MCU_FRAME_S  # noqa: E402
 from fake_vehicle.mcu import McuUnavailable, PtyServoController  # noqa: E402
 from fake_vehicle.model import PROFILES, GpsFix, State, VehicleModel  # noqa: E402
-from fake_vehicle.parameters import ParamTable, initial_params  # noqa: E402
+from fake_vehicle.parameters import (  # noqa: E402
+    PILOT_START_US,
+    ParamTable,
+    initial_params,
+    mode_slot,
+)
 from fake_vehicle.rc import (  # noqa: E402
     NUM_PARAM_CHANNELS,
     NUM_RC,
@@ -175,6 +180,8 @@ class FakeVehicle:
             if cfg.pilot_throttle_us is not None
             else self.model.throttle_us_for_speed(self.profile.cruise_speed_mps)
         )
+        for channel, us in PILOT_START_US.items():  # as SITL's RC input starts
+            self.rc.pilot_us[channel - 1] = us
         self.rc.pilot_us[cfg.switch_channel - 1] = cfg.switch_us
         self._model_armed = True
         self.telemetry = Telemetry(self)
@@ -276,8 +283,16 @@ class FakeVehicle:
         if not 1 <= channel <= NUM_RC:
             raise ValueError(f"RC channel {channel} outside 1..{NUM_RC}")
         with self._lock:
+            before = self.rc.pilot_us[channel - 1]
             self.rc.pilot_us[channel - 1] = int(pwm_us)
             self.rc.invalidate()
+            prefix = "FLTMODE" if self.config.profile == "plane" else "MODE"
+            if channel == int(self.params[f"{prefix}_CH"]):  # the pilot's mode switch
+                slot = mode_slot(int(pwm_us))
+                if slot != mode_slot(before):  # ArduPilot acts on a change of position
+                    number = int(self.params[f"{prefix}{slot}"])
+                    if number in self.modes:
+                        self.custom_mode = number
 
     def set_switch(self, pwm_us: int) -> None:
         """Flip the takeover switch channel: > 1500 µs = the pilot takes over."""

@@ -211,7 +211,7 @@ def test_throttle_is_released_on_each_failsafe(failsafe: str) -> None:
     summary, service, fake = fly(
         scenario, route=mission((90.0, 2000.0)),
         vehicle={"pilot_throttle_us": PARKED_US, "lockstep_timeout_s": 0.05},  # no answers now
-        throttle_channel=3, throttle_pwm_us=CRUISE_US, switch_channel=8,
+        throttle_channel=3, throttle_pwm_us=CRUISE_US, switch_channel=7,
     )  # fmt: skip
     assert after[0].overrides == {} or failsafe == "silence"  # silent: steering lapses too
     assert 3 not in after[0].overrides
@@ -304,6 +304,13 @@ def test_gcs_id_under_both_names() -> None:
 
 
 # --- mode and arming -------------------------------------------------------------------------
+
+
+@pytest.mark.timeout(60)
+def test_the_old_default_switch_8_is_refused_on_the_fake_vehicle_as_on_sitl() -> None:
+    # the fake vehicle's ch8 is the mode switch at 1800 µs, as SITL's: the mistake
+    with pytest.raises(ConfigError, match=r"mode switch \(MODE_CH = 8\)"):
+        fly(switch_channel=8)
 
 
 def test_a_takeover_switch_on_the_mode_channel_is_refused() -> None:

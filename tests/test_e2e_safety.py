@@ -146,7 +146,7 @@ def switch_schedule(
 @pytest.mark.timeout(60)
 def test_manual_takeover_releases_and_resumes(tmp_path: Path) -> None:
     up_s, down_s = 15.0, 20.0
-    f = fly(tmp_path, config={"switch_channel": 8}, at_fix=switch_schedule(up_s, down_s))
+    f = fly(tmp_path, config={"switch_channel": 7}, at_fix=switch_schedule(up_s, down_s))
     s = f.summary
     assert s["all_reached"] is True, transitions(s)
     rel = first_to(s, "released", up_s)
@@ -168,7 +168,7 @@ def test_manual_takeover_with_no_resume_stops_for_good(tmp_path: Path) -> None:
     up_s = 15.0
     f = fly(
         tmp_path,
-        config={"resume": False, "switch_channel": 8},
+        config={"resume": False, "switch_channel": 7},
         at_fix=switch_schedule(up_s, 20.0),
     )
     s = f.summary

@@ -250,9 +250,10 @@ def test_set_message_interval_and_request_data_stream_change_rates(
 def test_rc_channels_report_the_pilot_and_the_switch(vehicle_link: VehicleLink) -> None:
     rc = recv(vehicle_link.client, "RC_CHANNELS")
     cruise = vehicle_link.vehicle.snapshot().rc_in_us[3]
-    assert (rc.chan1_raw, rc.chan3_raw, rc.chan8_raw) == (1500, cruise, 1000) and cruise > 1530
+    assert (rc.chan1_raw, rc.chan3_raw, rc.chan7_raw) == (1500, cruise, 1000) and cruise > 1530
+    assert (rc.chan5_raw, rc.chan6_raw, rc.chan8_raw) == (1800, 1000, 1800)  # as SITL starts
     vehicle_link.vehicle.set_switch(1900)
-    recv(vehicle_link.client, "RC_CHANNELS", chan8_raw=1900)
+    recv(vehicle_link.client, "RC_CHANNELS", chan7_raw=1900)
 
 
 def test_arming_and_modes(vehicle_factory: Factory) -> None:
@@ -348,3 +349,17 @@ def test_signing_signs_everything_and_accepts_only_signed_commands(
     ignored = v.snapshot().counters["overrides_ignored"]
     link.override(1600)
     wait_until(lambda: v.snapshot().counters["overrides_ignored"] > ignored, 2.0, "bad key")
+
+
+def test_the_mode_switch_is_channel_8_as_on_sitl() -> None:
+    """MODE_CH 8 with SITL's slots: ch8 at 1800 µs is slot 6, MANUAL; moving it changes mode."""
+    from fake_vehicle.vehicle import FakeVehicle, VehicleConfig
+
+    v = FakeVehicle(VehicleConfig(outs=("udpout:127.0.0.1:9",)))
+    assert v.params["MODE_CH"] == 8 and v.params["MODE6"] == 0 and v.mode_name == "MANUAL"
+    v.set_rc(8, 1425)  # slot 3: RTL
+    assert v.mode_name == "RTL"
+    v.set_rc(8, 1815)  # back to slot 6
+    assert v.mode_name == "MANUAL"
+    plane = FakeVehicle(VehicleConfig(outs=("udpout:127.0.0.1:9",), profile="plane"))
+    assert plane.params["FLTMODE_CH"] == 8 and plane.params["FLTMODE4"] == 5

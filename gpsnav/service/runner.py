@@ -379,6 +379,11 @@ class Service:
     async def _release_and_close(self, nmea: Any) -> None:
         """Hand every driven channel back (several times), then close everything."""
         link = self.link
+        for task in (self._arming, self._streams):  # a start-up refused half-way leaves them
+            if task is not None and not task.done():
+                task.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await task
         if self._neutral is not None:
             self._neutral.cancel()
         if isinstance(self.output, ManualControlOutput):
