@@ -170,6 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     a("--gcs-sysid", type=int, default=d.gcs_sysid, help="SYSID_MYGCS (default %(default)s)")
     a("--rc-override-time", type=float, default=d.rc_override_time_s, metavar="S")
     a("--switch-channel", type=int, default=d.switch_channel)
+    a("--rc-in", type=int, metavar="PORT", help="UDP port of the pilot's RC input (as SITL's)")
     a(
         "--signing-key",
         type=_key,
@@ -219,6 +220,7 @@ def config_from_args(args: argparse.Namespace) -> VehicleConfig:
         gcs_sysid=args.gcs_sysid,
         rc_override_time_s=args.rc_override_time,
         switch_channel=args.switch_channel,
+        rc_in_port=args.rc_in,
         signing_key=args.signing_key,
         faults=tuple(args.fault),
     )

@@ -66,6 +66,10 @@ class VehicleConfig:
     switch (MODE_CH / FLTMODE_CH 8, at 1800 µs = slot 6, MANUAL), as in ArduPilot SITL."""
     switch_us: int = 1000
     """Its start position (µs): ≤ 1500 auto, > 1500 = the pilot has taken over."""
+    rc_in_port: int | None = None
+    """UDP port on 127.0.0.1 for the pilot's RC input, as SITL's (5501 + 10·instance): a
+    datagram of 8 or 16 little-endian uint16 µs, channel 1 first, held until the next; 0 =
+    any free port (``FakeVehicle.rc_in_port``); None = none."""
     signing_key: bytes | None = None
     """32-byte MAVLink 2 signing key: sign everything, accept only signed commands."""
     faults: tuple[FaultSpec, ...] = ()

@@ -34,6 +34,8 @@ import math
 import os
 import select
 import signal
+import socket
+import struct
 import threading
 from collections.abc import Callable
 from datetime import datetime, timezone
@@ -115,6 +117,7 @@ _COUNTERS = (
     "packets_corrupted",
     "messages_received",
     "bad_packets_received",
+    "rc_in_bad",
     "received_while_silent",
     "overrides_accepted",
     "overrides_ignored",
@@ -143,6 +146,13 @@ class FakeVehicle:
         self._thread: threading.Thread | None = None
         self._wake_r, self._wake_w = os.pipe()
         os.set_blocking(self._wake_r, False)
+        self._rc_in: socket.socket | None = None
+        if cfg.rc_in_port is not None:  # the pilot's transmitter, as SITL's RC input socket
+            self._rc_in = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self._rc_in.bind(("127.0.0.1", cfg.rc_in_port))
+            self._rc_in.setblocking(False)
+        self.rc_in_port = self._rc_in.getsockname()[1] if self._rc_in is not None else None
+        """The bound UDP port of the pilot's RC input (None without one)."""
         self.counters: dict[str, int] = dict.fromkeys(_COUNTERS, 0)
         self.model = VehicleModel(
             self.profile,
@@ -264,6 +274,10 @@ class FakeVehicle:
             with contextlib.suppress(OSError):
                 os.close(fd)
         self._wake_r = self._wake_w = -1
+        rc_in = getattr(self, "_rc_in", None)
+        if rc_in is not None:
+            rc_in.close()
+            self._rc_in = None
 
     def __enter__(self) -> FakeVehicle:
         return self.start()
@@ -398,6 +412,9 @@ class FakeVehicle:
         owners = {fd: ep for ep in self.wire.endpoints + self.nmea_eps for fd in ep.fds()}
         mcu = self.mcu
         extra = [self._wake_r] if mcu is None else [self._wake_r, mcu.master]
+        rc_in = self._rc_in
+        if rc_in is not None:
+            extra.append(rc_in.fileno())
         try:
             ready, _, _ = select.select([*extra, *owners], [], [], max(0.0, timeout_s))
         except (OSError, ValueError):  # closed under us by stop()
@@ -407,6 +424,9 @@ class FakeVehicle:
             if fd == self._wake_r:
                 with contextlib.suppress(OSError):
                     os.read(self._wake_r, 64)
+                continue
+            if rc_in is not None and fd == rc_in.fileno():
+                self._on_rc_datagram(rc_in)
                 continue
             if mcu is not None and fd == mcu.master:
                 with self._lock:
@@ -422,6 +442,18 @@ class FakeVehicle:
                 for data, peer in received:
                     self._receive(data, peer)
                 self.wire.flush()
+
+    def _on_rc_datagram(self, sock: socket.socket) -> None:
+        """The pilot's RC input: 8 or 16 little-endian uint16 µs (others are ignored)."""
+        try:
+            data = sock.recv(64)
+        except (BlockingIOError, InterruptedError):
+            return
+        if len(data) not in (16, 32):
+            self.counters["rc_in_bad"] += 1
+            return
+        for channel, us in enumerate(struct.unpack(f"<{len(data) // 2}H", data), 1):
+            self.set_rc(channel, us)
 
     def _step(self) -> None:
         """One physics step of dt, then the faults, streams and GPS fix due at the new time."""

@@ -363,3 +363,21 @@ def test_the_mode_switch_is_channel_8_as_on_sitl() -> None:
     assert v.mode_name == "MANUAL"
     plane = FakeVehicle(VehicleConfig(outs=("udpout:127.0.0.1:9",), profile="plane"))
     assert plane.params["FLTMODE_CH"] == 8 and plane.params["FLTMODE4"] == 5
+
+
+def test_the_pilots_rc_input_comes_through_a_udp_socket_as_on_sitl() -> None:
+    """8 little-endian uint16 µs to the RC input port set the sticks, ch8 the mode."""
+    import socket
+    import struct
+
+    from helpers import wait_until
+
+    from fake_vehicle.vehicle import FakeVehicle, VehicleConfig
+
+    with FakeVehicle(VehicleConfig(outs=("udpout:127.0.0.1:9",), rc_in_port=0)) as v:
+        assert v.rc_in_port
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as pilot:
+            values = (1500, 1500, 1500, 1500, 1800, 1000, 1900, 1425)
+            pilot.sendto(struct.pack("<8H", *values), ("127.0.0.1", v.rc_in_port))
+            wait_until(lambda: v.mode_name == "RTL", 5.0, "ch8 in slot 3 (RTL)")
+            assert v.rc.pilot_us[6] == 1900  # the takeover switch, ch7
