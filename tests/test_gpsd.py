@@ -35,20 +35,27 @@ needs_gpsd = pytest.mark.skipif(
 
 
 class Gpsfake:
-    """gpsfake feeding ``log`` (once, one sentence every ``cycle_s``) to a gpsd on ``port``."""
+    """gpsfake feeding ``log`` (once, one sentence every ``cycle_s``) to a gpsd on ``port``.
+
+    gpsfake writes the log as soon as gpsd is up, watched or not, and gpsd throws away what
+    comes before a client watches (a loaded machine lost the whole log that way). So the
+    feed is gated: gpsfake runs single-stepped (``-i``, one stdin line per sentence) and
+    ``feed()`` opens the gate once the test's client is watching."""
 
     def __init__(self, log: Path, cycle_s: float = 0.01) -> None:
         self.port = free_port(socket.SOCK_STREAM)
+        self.sentences = len(log.read_bytes().splitlines())  # an upper bound
         assert GPSFAKE is not None
         self.proc = subprocess.Popen(
-            [GPSFAKE, "-1", "-q", "-c", str(cycle_s), "-P", str(self.port), str(log)],
+            [GPSFAKE, "-1", "-q", "-i", "-c", str(cycle_s), "-P", str(self.port), str(log)],
+            stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
             env=dict(os.environ, PATH=SBIN_PATH),
             start_new_session=True,
         )
         deadline = time.monotonic() + 20.0
-        while True:  # gpsd is up when its port accepts; gpsfake feeds once a client watches
+        while True:  # gpsd is up when its port accepts
             try:
                 socket.create_connection(("127.0.0.1", self.port), timeout=0.5).close()
                 break
@@ -59,8 +66,22 @@ class Gpsfake:
                     pytest.fail(f"gpsfake did not start a gpsd on {self.port}: {err}")
                 time.sleep(0.05)  # polling interval, not synchronisation
 
+    async def feed(self, source: GpsdSource, reports_before: int = 0) -> None:
+        """Once ``source`` is watching (this gpsd answered it with VERSION, DEVICES and WATCH
+        reports, after ``reports_before`` from an earlier gpsd: the device is open), let
+        gpsfake write the whole log."""
+        await until(
+            lambda: source.counts["reports"] >= reports_before + 3, 20.0, "gpsd's WATCH answer"
+        )
+        assert self.proc.stdin is not None
+        self.proc.stdin.write(b"\n" * self.sentences)
+        self.proc.stdin.flush()
+
     def stop(self) -> None:
         """SIGTERM, then SIGKILL to its whole session (gpsfake and the gpsd it started)."""
+        if self.proc.stdin:
+            with contextlib.suppress(BrokenPipeError):
+                self.proc.stdin.close()  # a gpsfake waiting at its prompt exits
         if self.proc.poll() is None:
             self.proc.terminate()
             try:
@@ -86,13 +107,14 @@ def rmc_fixes(log: Path) -> list[Fix]:
 
 
 async def receive(
-    port: int, until_time: object, timeout_s: float = 60.0
+    gpsfake: Gpsfake, until_time: object, timeout_s: float = 60.0
 ) -> tuple[list[Fix], GpsdSource]:
-    """Every fix from gpsd on ``port`` until one with ``until_time`` arrived."""
+    """Every fix from ``gpsfake``'s gpsd until one with ``until_time`` arrived."""
     fixes: list[Fix] = []
-    source = GpsdSource(f"gpsd:127.0.0.1:{port}", lambda fix, _s: fixes.append(fix))
+    source = GpsdSource(f"gpsd:127.0.0.1:{gpsfake.port}", lambda fix, _s: fixes.append(fix))
     await source.start()
     try:
+        await gpsfake.feed(source)
         await until(
             lambda: any(f.time == until_time for f in fixes),
             timeout_s,
@@ -115,7 +137,7 @@ def test_gpsd_fixes_match_the_logs_rmc_sentences(gpsfake: Gpsfake) -> None:
     expected = rmc_fixes(log)
     assert len(expected) > 20, log
     # gpsd closes a cycle at the next one's first sentence: the log's last may stay open
-    fixes, source = asyncio.run(receive(gpsfake.port, expected[-2].time))
+    fixes, source = asyncio.run(receive(gpsfake, expected[-2].time))
     by_time = {f.time: f for f in fixes if f.valid}
     matched = [i for i, rmc in enumerate(expected) if rmc.time in by_time]
     # gpsd loses the first sentences while it finds the receiver's speed and protocol;
@@ -148,6 +170,7 @@ def test_gpsd_no_fix_reports_are_fixes_lost(gpsfake: Gpsfake) -> None:
         source = GpsdSource(f"gpsd:127.0.0.1:{gpsfake.port}", lambda f, _s: fixes.append(f))
         await source.start()
         try:
+            await gpsfake.feed(source)
             await until(lambda: any(not f.valid for f in fixes), 30.0, "a no-fix report")
         finally:
             source.close()
@@ -174,13 +197,16 @@ def test_gpsd_source_reconnects_when_gpsd_restarts() -> None:
         )
         await source.start()
         try:
+            await first.feed(source)
             await until(lambda: len(fixes) >= 3, 30.0, "fixes before the restart")
             first.stop()
             await until(lambda: not source.up, 10.0, "the drop to be noticed")
             second = Gpsfake(log, cycle_s=0.02)  # a new gpsd, on another free port…
             try:
+                reports = source.counts["reports"]
                 source._port = second.port  # …where the restarted daemon listens
                 n = len(fixes)
+                await second.feed(source, reports)
                 await until(lambda: len(fixes) > n + 3, 30.0, "fixes after the restart")
             finally:
                 second.stop()
