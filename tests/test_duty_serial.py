@@ -249,6 +249,10 @@ def test_run_with_gps_from_the_real_gpsd(tmp_path: Path, serial_pty: tuple[int, 
     run = Run.__new__(Run)  # only its frame reader
     run.master, run.frames, run._buf, run.raw = master, [], b"", []
     try:
+        assert proc.stderr is not None
+        while "GPS up: connected to gpsd" not in (line := proc.stderr.readline()):
+            assert line, "gpsnav exited before it connected to gpsd"
+        gpsd.open_gate()  # gpsnav watches: gpsfake may feed the log now
         deadline = time.monotonic() + 60
         while count(run.frames, TYPE_STEER, 127) < 5:
             assert time.monotonic() < deadline and proc.poll() is None, run.frames[-5:]

@@ -73,6 +73,10 @@ class Gpsfake:
         await until(
             lambda: source.counts["reports"] >= reports_before + 3, 20.0, "gpsd's WATCH answer"
         )
+        self.open_gate()
+
+    def open_gate(self) -> None:
+        """Let gpsfake write the whole log (a client must be watching by now)."""
         assert self.proc.stdin is not None
         self.proc.stdin.write(b"\n" * self.sentences)
         self.proc.stdin.flush()
