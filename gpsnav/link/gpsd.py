@@ -133,13 +133,6 @@ class GpsdSource(Reconnecting):
         self._detach()
         self._set_state(False, "closed")
 
-    async def __aenter__(self) -> GpsdSource:
-        await self.start()
-        return self
-
-    async def __aexit__(self, *exc: object) -> None:
-        self.close()
-
     async def _open(self) -> None:
         loop = self._loop
         assert loop is not None

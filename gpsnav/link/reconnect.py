@@ -7,6 +7,7 @@ import logging
 import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from typing import TypeVar
 
 log = logging.getLogger("gpsnav.link")
 
@@ -19,6 +20,9 @@ RECONNECT_MAX_S = 5.0
 """Longest wait (s) between two reopen attempts."""
 
 
+_R = TypeVar("_R", bound="Reconnecting")
+
+
 class LinkError(Exception):
     """The link cannot be opened, or a request on it failed."""
 
@@ -26,8 +30,9 @@ class LinkError(Exception):
 class Reconnecting(ABC):
     """``up`` / ``state_reason`` with an ``on_state`` callback, and reopen after a drop.
 
-    A subclass sets the attributes in ``_init_reconnect`` and implements ``_open`` (raises
-    LinkError), ``_detach`` (forgets the broken connection) and ``_count_reconnect``.
+    A subclass sets the attributes in ``_init_reconnect`` and implements ``start``, ``close``,
+    ``_open`` (raises LinkError), ``_detach`` (forgets the broken connection) and
+    ``_count_reconnect``; ``async with`` starts and closes it.
     """
 
     up: bool
@@ -43,6 +48,21 @@ class Reconnecting(ABC):
         self._reconnect_min_s = min_s
         self._reconnect_max_s = max_s
         self._reconnect_task: asyncio.Task[None] | None = None
+
+    @abstractmethod
+    async def start(self) -> None:
+        """Open the link; LinkError when this first opening fails (later drops reopen)."""
+
+    @abstractmethod
+    def close(self) -> None:
+        """Close the link for good (no reopening)."""
+
+    async def __aenter__(self: _R) -> _R:
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        self.close()
 
     @abstractmethod
     async def _open(self) -> None:

@@ -124,13 +124,6 @@ class NmeaSource(Reconnecting):
         self._set_state(False, "closed")
         self.finished.set()
 
-    async def __aenter__(self) -> NmeaSource:
-        await self.start()
-        return self
-
-    async def __aexit__(self, *exc: object) -> None:
-        self.close()
-
     # ---- open / drop / reopen ---------------------------------------------------------------
 
     async def _open(self) -> None:

@@ -23,8 +23,7 @@ import struct
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from types import TracebackType
-from typing import Any, TypeAlias, TypeVar
+from typing import Any, TypeAlias
 
 # MAVLink 2 framing (signing, RC channels 9-18): must be set before mavutil is imported.
 os.environ["MAVLINK20"] = "1"
@@ -75,8 +74,6 @@ READ_CHUNK_BYTES = 65536
 """Most bytes taken from a stream in one read: far more than a wakeup's worth of MAVLink."""
 DATAGRAMS_PER_WAKEUP = 64
 """Most UDP datagrams read in one wakeup before the loop gets to run other callbacks."""
-
-_T = TypeVar("_T", bound="MavlinkTransport")
 
 
 def open_connection(url: str, baud: int, source_system: int, source_component: int) -> Any:
@@ -236,18 +233,6 @@ class MavlinkTransport(Reconnecting):
         if self._tlog is not None:
             self._tlog.close()
             self._tlog = None
-
-    async def __aenter__(self: _T) -> _T:
-        await self.start()
-        return self
-
-    async def __aexit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     @property
     def local_address(self) -> tuple[str, int] | None:
