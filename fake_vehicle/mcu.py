@@ -67,6 +67,17 @@ class Pulse:
     width_us: float
 
 
+def _edge(rise_cycle: int | None, fields: list[str], pulses: list[Pulse]) -> int | None:
+    """One edge ``CYCLE LEVEL`` of a pin: a fall after a rise appends the pulse to
+    ``pulses``; the rise cycle still open afterwards (None when there is none)."""
+    cycle, level = int(fields[0]), int(fields[1])
+    if level:
+        return cycle
+    if rise_cycle is not None:
+        pulses.append(Pulse(rise_cycle / F_CPU_HZ, (cycle - rise_cycle) * 1e6 / F_CPU_HZ))
+    return None
+
+
 class SimMcu:
     """One simulated chip running ``elf``, driven through the harness program (a pipe)."""
 
@@ -124,21 +135,9 @@ class SimMcu:
                 raise RuntimeError("the simulated MCU exited")
             kind, *fields = line.split()
             if kind == "E":
-                cycle, level = int(fields[0]), int(fields[1])
-                if level:
-                    self._rise_cycle = cycle
-                elif self._rise_cycle is not None:
-                    width_us = (cycle - self._rise_cycle) * 1e6 / F_CPU_HZ
-                    done.append(Pulse(self._rise_cycle / F_CPU_HZ, width_us))
-                    self._rise_cycle = None
+                self._rise_cycle = _edge(self._rise_cycle, fields, done)
             elif kind == "I":
-                cycle, level = int(fields[0]), int(fields[1])
-                if level:
-                    self._pilot_rise_cycle = cycle
-                elif self._pilot_rise_cycle is not None:
-                    width_us = (cycle - self._pilot_rise_cycle) * 1e6 / F_CPU_HZ
-                    self.pilot_pulses.append(Pulse(self._pilot_rise_cycle / F_CPU_HZ, width_us))
-                    self._pilot_rise_cycle = None
+                self._pilot_rise_cycle = _edge(self._pilot_rise_cycle, fields, self.pilot_pulses)
             elif kind == "T":
                 self.cycle = int(fields[0])
                 break

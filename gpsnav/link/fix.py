@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
 
@@ -25,3 +26,7 @@ class Fix:
     speed_mps: float
     time: datetime | None
     valid: bool
+
+
+OnFix = Callable[[Fix, float], None]
+"""``on_fix(fix, arrival_s)``: what a GPS source calls with each fix (arrival on its clock)."""

@@ -21,7 +21,7 @@ from collections.abc import Callable
 from datetime import datetime
 from typing import Any
 
-from gpsnav.link.fix import Fix
+from gpsnav.link.fix import Fix, OnFix
 from gpsnav.link.reconnect import (
     RECONNECT_MAX_S,
     RECONNECT_MIN_S,
@@ -32,7 +32,6 @@ from gpsnav.link.reconnect import (
 
 log = logging.getLogger(__name__)
 
-OnFix = Callable[[Fix, float], None]
 
 GPSD_HOST = "127.0.0.1"
 GPSD_PORT = 2947

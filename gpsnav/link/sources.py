@@ -22,7 +22,7 @@ from typing import Any, Literal
 import serial
 
 from gpsnav.config import Config
-from gpsnav.link.fix import Fix
+from gpsnav.link.fix import Fix, OnFix
 from gpsnav.link.nmea import NmeaStreamReader
 from gpsnav.link.reconnect import (
     RECONNECT_MAX_S,
@@ -34,7 +34,6 @@ from gpsnav.link.reconnect import (
 
 log = logging.getLogger(__name__)
 
-OnFix = Callable[[Fix, float], None]
 SourceKind = Literal["serial", "udp", "tcp", "file"]
 
 READ_CHUNK_BYTES = 4096
