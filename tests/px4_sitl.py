@@ -28,9 +28,8 @@ import os
 import socket
 import subprocess
 import tempfile
-import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -38,9 +37,10 @@ from typing import Any
 os.environ["MAVLINK20"] = "1"
 
 import pytest  # noqa: E402
+import sitl  # noqa: E402  (the ArduPilot harness: the common parts)
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
-from sitl import GpsnavRun, LineLog  # noqa: E402  (eng9's ArduPilot harness: the common parts)
+from sitl import GpsnavRun, LineLog  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 PX4_DIR_ENV = "GPSNAV_PX4_DIR"
@@ -119,104 +119,29 @@ MANUAL, ALTCTL, AUTO = 1, 2, 4
 AUTO_TAKEOFF, AUTO_LOITER = 2, 3
 
 
-class Observer:
-    """An independent ground station on PX4's GCS link: a thread reads everything, tests wait
-    for a message passing a predicate. It sends heartbeats but never a stick or an override."""
+class Observer(sitl.Observer):
+    """An independent ground station on PX4's GCS link (sitl.Observer on UDP): it sends
+    heartbeats, since PX4 answers a link only once it has heard it, but never a stick or an
+    override, and keeps only its vehicle's messages."""
 
     def __init__(self, port: int, target_system: int) -> None:
-        self.conn = mavutil.mavlink_connection(
+        conn = mavutil.mavlink_connection(
             f"udpout:127.0.0.1:{port}",
             source_system=OBSERVER_SYSID,
             source_component=OBSERVER_COMPID,
         )
-        self.conn.mav.robust_parsing = True
-        self.target = (target_system, 1)
-        self._cond = threading.Condition()
-        self._seq = 0
-        self._history: dict[str, list[tuple[int, float, Any]]] = {}
-        self._closed = False
-        self._thread = threading.Thread(target=self._read, daemon=True)
-        self._thread.start()
+        conn.mav.robust_parsing = True
+        self._last_hb_s = 0.0
+        self._start(conn, (target_system, 1))
 
-    def _read(self) -> None:
-        last_hb = 0.0
-        while not self._closed:
-            now = time.monotonic()
-            if now - last_hb >= 0.5:  # PX4 answers on this link once it has heard us
-                self.conn.mav.heartbeat_send(mav2.MAV_TYPE_GCS, mav2.MAV_AUTOPILOT_INVALID, 0, 0, 4)
-                last_hb = now
-            try:
-                msg = self.conn.recv_match(blocking=True, timeout=0.1)
-            except (OSError, ValueError):
-                continue
-            if msg is None or msg.get_type() == "BAD_DATA":
-                continue
-            if msg.get_srcSystem() != self.target[0]:
-                continue
-            with self._cond:
-                self._seq += 1
-                self._history.setdefault(msg.get_type(), []).append((self._seq, now, msg))
-                self._cond.notify_all()
+    def _tick(self) -> None:
+        now = time.monotonic()
+        if now - self._last_hb_s >= 0.5:
+            self.conn.mav.heartbeat_send(mav2.MAV_TYPE_GCS, mav2.MAV_AUTOPILOT_INVALID, 0, 0, 4)
+            self._last_hb_s = now
 
-    def close(self) -> None:
-        self._closed = True
-        self._thread.join(2)
-        with contextlib.suppress(Exception):
-            self.conn.close()
-
-    def mark(self) -> int:
-        """A point in the stream: ``wait(..., since=mark)`` only sees later messages."""
-        with self._cond:
-            return self._seq
-
-    def history(self, msg_type: str, since: int = 0) -> list[tuple[float, Any]]:
-        """(arrival wall s, message) of every ``msg_type`` after ``since``."""
-        with self._cond:
-            return [(t, m) for s, t, m in self._history.get(msg_type, ()) if s > since]
-
-    def wait(
-        self,
-        msg_type: str,
-        predicate: Callable[[Any], Any] | None = None,
-        timeout_s: float = 10.0,
-        since: int | None = None,
-        what: str = "",
-    ) -> Any:
-        """First ``msg_type`` after ``since`` (default: from now on) passing ``predicate``."""
-        start = self.mark() if since is None else since
-        deadline = time.monotonic() + timeout_s
-        with self._cond:
-            while True:
-                for s, _, m in self._history.get(msg_type, ()):
-                    if s > start and (predicate is None or predicate(m)):
-                        return m
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    kept = self._history.get(msg_type)
-                    raise AssertionError(
-                        f"no {msg_type} {what} within {timeout_s} s "
-                        f"(last: {kept[-1][2] if kept else None}; "
-                        f"status: {self.statustext()[-5:]})"
-                    )
-                self._cond.wait(min(left, 0.5))
-
-    def statustext(self) -> list[str]:
-        return [m.text for _, _, m in self._history.get("STATUSTEXT", ())]
-
-    def heartbeat(self, predicate: Callable[[Any], Any], timeout_s: float, what: str) -> Any:
-        """The vehicle's next HEARTBEAT passing ``predicate``."""
-        return self.wait("HEARTBEAT", predicate, timeout_s, what=what)
-
-    def command(self, cmd: int, *params: float, timeout_s: float = 5.0) -> int | None:
-        """COMMAND_LONG ``cmd``; its MAV_RESULT, or None when no COMMAND_ACK came."""
-        p = (list(params) + [0.0] * 7)[:7]
-        since = self.mark()
-        self.conn.mav.command_long_send(*self.target, cmd, 0, *p)
-        try:
-            ack = self.wait("COMMAND_ACK", lambda m: m.command == cmd, timeout_s, since)
-        except AssertionError:
-            return None
-        return int(ack.result)
+    def _wanted(self, msg: Any) -> bool:
+        return bool(msg.get_srcSystem() == self.target[0])
 
     def ready(self, timeout_s: float = 60.0) -> None:
         """Until PX4's pre-arm checks pass (SYS_STATUS). PX4 takes a mode and an arming a few
@@ -230,18 +155,6 @@ class Observer:
         result = self.command(mav2.MAV_CMD_DO_SET_MODE, 1, main, sub)
         assert result == mav2.MAV_RESULT_ACCEPTED, f"mode {main}.{sub} refused: {result}"
         self.heartbeat(lambda m: px4_mode(m.custom_mode) == (main, sub), timeout_s, "in mode")
-
-    def arm(self, timeout_s: float = 30.0) -> None:
-        """Arm, asking again after each refusal until ``timeout_s``; waits until armed."""
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            since = self.mark()
-            if self.command(mav2.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mav2.MAV_RESULT_ACCEPTED:
-                self.heartbeat(lambda m: m.base_mode & 128, 10, "armed")
-                return
-            with contextlib.suppress(AssertionError):  # next try at the next heartbeat
-                self.wait("HEARTBEAT", None, 2, since)
-        raise AssertionError(f"not armed in {timeout_s} s: {self.statustext()[-5:]}")
 
     def positions(self, since: int = 0) -> list[tuple[float, float, float]]:
         """(lat, lon, relative altitude m) of every GLOBAL_POSITION_INT after ``since``."""

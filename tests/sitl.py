@@ -210,10 +210,15 @@ class Observer:
     """Messages of each type kept for ``history``."""
 
     def __init__(self, port: int, sysid: int = OBSERVER_SYSID, signing_key: bytes | None = None):
-        self.conn = _connect_tcp(port, sysid)
+        conn = _connect_tcp(port, sysid)
         if signing_key is not None:
-            self.conn.setup_signing(signing_key, sign_outgoing=True)
-        self.target = (1, 1)
+            conn.setup_signing(signing_key, sign_outgoing=True)
+        self._start(conn, (1, 1))
+
+    def _start(self, conn: Any, target: tuple[int, int]) -> None:
+        """Read ``conn`` in a thread from now on; commands go to ``target`` (system, comp)."""
+        self.conn = conn
+        self.target = target
         self._cond = threading.Condition()
         self._seq = 0
         self._history: dict[str, deque[tuple[int, float, Any]]] = {}
@@ -221,15 +226,23 @@ class Observer:
         self._thread = threading.Thread(target=self._read, daemon=True)
         self._thread.start()
 
+    def _tick(self) -> None:
+        """Called before each read (nothing here; PX4's observer sends its heartbeat)."""
+
+    def _wanted(self, msg: Any) -> bool:
+        """Whether to keep ``msg`` (all here; PX4's observer keeps only its vehicle's)."""
+        return True
+
     def _read(self) -> None:
         while not self._closed:
+            self._tick()
             try:
-                msg = self.conn.recv_match(blocking=True, timeout=0.2)
+                msg = self.conn.recv_match(blocking=True, timeout=0.1)
             except (OSError, ValueError):
                 if self._closed:
                     return
                 continue
-            if msg is None or msg.get_type() == "BAD_DATA":
+            if msg is None or msg.get_type() == "BAD_DATA" or not self._wanted(msg):
                 continue
             now = time.monotonic()
             with self._cond:
