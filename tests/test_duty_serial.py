@@ -18,6 +18,7 @@ from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
 import pytest
+from gpsd_fake import GPSD, GPSFAKE, NMEA_DIR, Gpsfake
 from helpers import free_port
 
 from fake_vehicle.mcu import McuUnavailable, SimMcu, build_firmware
@@ -231,8 +232,6 @@ def test_run_with_gps_from_the_real_gpsd(tmp_path: Path, serial_pty: tuple[int, 
     """``gpsnav run --gps gpsd --output duty-serial``: a parked receiver's log replayed by
     gpsfake into a private gpsd; gpsnav holds neutral (too slow for a course) and releases
     at exit."""
-    from tests.test_gpsd import GPSD, GPSFAKE, NMEA_DIR, Gpsfake
-
     if GPSFAKE is None or GPSD is None:
         pytest.skip("gpsd / gpsfake not installed (Debian: gpsd gpsd-clients)")
     master, slave = serial_pty
