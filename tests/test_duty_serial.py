@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 from gpsd_fake import GPSD, GPSFAKE, NMEA_DIR, Gpsfake
-from helpers import free_port
+from helpers import free_port, until
 
 from fake_vehicle.mcu import McuUnavailable, SimMcu, build_firmware
 from fake_vehicle.nmea_out import rmc_sentence
@@ -300,7 +300,9 @@ def test_duty_serial_output_survives_the_port_going_away(tmp_path: Path) -> None
             out.send(Command(107))
         assert not out.up
         assert not out.send(RELEASE)
-        await asyncio.sleep(0.3)  # let the reopen attempts run (and fail: the pty is gone)
+        # it tries to reopen, and fails: the pty is gone
+        await until(lambda: "cannot open" in out.state_reason, 10.0, "a failed reopen")
+        assert not out.up and out.counts["reconnects"] == 0
         out.close()
         return out
 
