@@ -77,6 +77,9 @@ HEADING_SETTLED_DEG = 5.0
 """A leg's steering is settled once |heading error| stays at or below this (deg)."""
 APPROACH_M = 20.0
 """Closer than this (m) to its waypoint a fix's heading error is noise, not steering."""
+OVERSHOOT_MIN_R = 2.0
+"""Overshoot is measured on legs of at least this many turn radii: a shorter leg has no line
+the vehicle can converge onto after a turn (it cannot even turn 90° within it)."""
 SIDE_THRESHOLD_M = 0.5
 """Cross-track (m) beyond which the track is counted on one side of the leg line."""
 TIME_LIMIT_FACTOR = 4.0
@@ -123,6 +126,12 @@ class MissionSpec:
     """(course_deg, length in units of the turn radius r) from the previous point."""
     lon_offset_r: float = 0.0
     """Start this many r west of lon_deg (the antimeridian mission starts west of 180°)."""
+
+    @property
+    def turns(self) -> int:
+        """Turns of the mission: course changes over 1° from the start course leg to leg."""
+        courses = [self.start_course_deg, *(c for c, _ in self.legs)]
+        return sum(abs((b - a + 180.0) % 360.0 - 180.0) > 1.0 for a, b in pairwise(courses))
 
     def build(
         self, radius_m: float
@@ -254,6 +263,23 @@ def design(quick: bool) -> dict[str, list[RunSpec]]:
 # -- one run ----------------------------------------------------------------------------
 
 
+def only(blocks: dict[str, list[RunSpec]], filters: Sequence[str]) -> dict[str, list[RunSpec]]:
+    """The blocks' runs whose fields match every ``KEY=V[,V]`` filter (values as text)."""
+    wanted: dict[str, set[str]] = {}
+    for f in filters:
+        key, sep, values = f.partition("=")
+        if not sep or key not in RunSpec.__dataclass_fields__:
+            raise SystemExit(f"--only {f!r}: expected KEY=V[,V] with KEY one of "
+                             f"{', '.join(RunSpec.__dataclass_fields__)}")  # fmt: skip
+        wanted[key] = set(values.split(","))
+
+    def keep(spec: RunSpec) -> bool:
+        return all(str(getattr(spec, k)).lower() in {v.lower() for v in vs}
+                   for k, vs in wanted.items())  # fmt: skip
+
+    return {name: [s for s in runs if keep(s)] for name, runs in blocks.items()}
+
+
 def gpsnav_cmd() -> list[str]:
     """argv prefix of ``gpsnav``: the script beside this interpreter, else ``-m gpsnav.cli``."""
     script = Path(sys.executable).with_name("gpsnav")
@@ -322,26 +348,35 @@ def read_gpx_track(path: Path) -> list[tuple[float, float]]:
 
 
 def _fix_leg(row: dict[str, str], n_wps: int) -> int | None:
-    """Active waypoint index of a telemetry row; n_wps once done; None before the start."""
+    """Active waypoint index of a telemetry row; n_wps once done; None before the start.
+
+    The CSV's waypoint column is the mission file's own number, which ``write_waypoints``
+    gives as index + 1 (row 0 is home)."""
     if row["waypoint"] != "":
-        return int(row["waypoint"])
+        return int(row["waypoint"]) - 1
     return n_wps if row["state"] == "done" else None
 
 
 CUT_SEARCH_M = 10.0
-"""A leg ends at the first local minimum of the true track's distance to the fix where its
-waypoint was reached, once within this distance (m): fix error + latency are a few metres."""
+"""Where waypoint k was reached, the true track is searched this far (m, along the track) on
+either side of the point nearest the reaching fix for its closest approach to the waypoint:
+fix error, latency and the law's lead put the reaching fix a few metres off that approach."""
 
 
 def split_track(
-    rows: list[dict[str, str]], track: list[tuple[float, float]], n_wps: int
+    rows: list[dict[str, str]], track: list[tuple[float, float]], wps: list[tuple[float, float]]
 ) -> list[list[tuple[float, float]]]:
-    """The true track cut into legs where each waypoint was reached.
+    """The true track cut into legs at each waypoint's closest approach.
 
-    The reach is where the telemetry's active waypoint first moves past k; the cut is the
-    true point nearest that fix, searched forward from the previous cut: the first local
-    minimum of the distance once within CUT_SEARCH_M, else the nearest point overall.
+    The reach is where the telemetry's active waypoint first moves past k; the true point
+    nearest that fix is searched forward from the previous cut (the first local minimum of the
+    distance once within CUT_SEARCH_M, else the nearest point overall); the cut is the point
+    of the true track nearest waypoint k within CUT_SEARCH_M of track on either side of it.
+    (Cutting at the point nearest the fix put up to a few metres of the approach into the
+    next leg, or of the departure into this one: the track's crossing of the line there
+    read as overshoot, and the leg's closest approach could fall outside it.)
     """
+    n_wps = len(wps)
     cuts = [0]
     legs_of_rows = [_fix_leg(r, n_wps) for r in rows]
     for k in range(n_wps):
@@ -356,23 +391,48 @@ def split_track(
         else:
             while j + 1 < len(dists) and dists[j + 1] <= dists[j]:
                 j += 1
-        cuts.append(cuts[-1] + j)
+        j += cuts[-1]
+        lo = hi = j
+        walked = 0.0
+        while lo > cuts[-1] and walked < CUT_SEARCH_M:
+            walked += distance_m(*track[lo - 1], *track[lo])
+            lo -= 1
+        walked = 0.0
+        while hi + 1 < len(track) and walked < CUT_SEARCH_M:
+            walked += distance_m(*track[hi], *track[hi + 1])
+            hi += 1
+        cuts.append(min(range(lo, hi + 1), key=lambda m: distance_m(*wps[k], *track[m])))
     cuts.append(len(track) - 1)
     return [track[a : b + 1] for a, b in pairwise(cuts)]
 
 
 def leg_metrics(
-    leg_from: tuple[float, float], leg_to: tuple[float, float], seg: list[tuple[float, float]]
+    leg_from: tuple[float, float],
+    leg_to: tuple[float, float],
+    seg: list[tuple[float, float]],
+    radius_m: float,
 ) -> dict[str, Any]:
     """Geometry of one leg's true track: length, cross-track, swing-out, overshoot, settling.
 
     The track leaves the leg line first on one side (after a turn: the outside of the turn);
-    ``swing_out_m`` is the largest excursion on that side, ``overshoot_m`` the largest on the
-    other side after it has crossed the line (the control overshoot), ``settling_m`` the
-    distance along the leg after which |cross-track| stays below SETTLE_BAND_M (None: never).
+    ``swing_out_m`` is the largest excursion on that side before it first crosses the line;
+    ``overshoot_m`` is the control overshoot of converging onto the line after that turn: the
+    largest excursion on the other side after crossing, in the leg's first half (the second
+    half is the approach to the next waypoint: a path that enters the next turn from its
+    outside crosses the line there by design, as the Dubins optimum does when the turns
+    alternate); None on legs shorter than OVERSHOOT_MIN_R turn radii, which have no line to
+    converge on (a loop through points inside the turn circle crosses it both ways).
+    ``settling_m`` is the distance along the leg after which |cross-track| stays below
+    SETTLE_BAND_M (None: never).
     """
     length = sum(distance_m(*a, *b) for a, b in pairwise(seg))
     xt = [cross_track_m(*leg_from, *leg_to, lat, lon) for lat, lon in seg]
+    leg_len = distance_m(*leg_from, *leg_to)
+    first_half = [
+        x
+        for x, p in zip(xt, seg, strict=True)
+        if leg_len + along_track_m(*leg_from, *leg_to, *p) <= 0.5 * leg_len
+    ]
     first_side = next((math.copysign(1.0, x) for x in xt if abs(x) > SIDE_THRESHOLD_M), 0.0)
     swing = over = 0.0
     crossed = False
@@ -382,7 +442,15 @@ def leg_metrics(
                 swing = max(swing, first_side * x)
         elif -first_side * x > SIDE_THRESHOLD_M:
             crossed = True
-            over = max(over, -first_side * x)
+    # (its side from the first excursion beyond the reach radius: within it, the track can
+    # pass the waypoint on either side)
+    side = next((math.copysign(1.0, x) for x in first_half if abs(x) > SETTLE_BAND_M), 0.0)
+    crossed = False
+    for x in first_half:
+        if -side * x > SIDE_THRESHOLD_M:
+            crossed = True
+        if crossed:
+            over = max(over, -side * x)
     leg_len = distance_m(*leg_from, *leg_to)
     # the straight part: the longest run of the track within SETTLE_BAND_M of the line
     best: tuple[int, int] = (0, 0)
@@ -408,7 +476,7 @@ def leg_metrics(
         "xtrack_rms_m": round(math.sqrt(sum(x * x for x in xt) / len(xt)), 2) if xt else None,
         "xtrack_max_m": round(max(abs(x) for x in xt), 2) if xt else None,
         "swing_out_m": round(swing, 2),
-        "overshoot_m": round(over, 2),
+        "overshoot_m": round(over, 2) if leg_len >= OVERSHOOT_MIN_R * radius_m else None,
         "settling_m": None if settling is None else round(max(0.0, settling), 1),
         "straight_m": round(run_m, 1),
         "straight_xt_rms_m": round(math.sqrt(sum(x * x for x in run) / len(run)), 3)
@@ -481,12 +549,12 @@ def metrics(
     at_limit = {NEUTRAL_BYTE - DEFAULT_LIMIT, NEUTRAL_BYTE + DEFAULT_LIMIT}
     steering = [r for r in rows if r["state"] == "steering"]
     legs = []
-    segments = split_track(rows, track, n)
+    segments = split_track(rows, track, wps)
     points = [start[:2], *wps]
     for k in range(n):
         seg = segments[k] if k < len(segments) else []
         leg_rows = [r for r in steering if _fix_leg(r, n) == k]
-        m = leg_metrics(points[k], points[k + 1], seg) if len(seg) > 1 else {}
+        m = leg_metrics(points[k], points[k + 1], seg, radius_m) if len(seg) > 1 else {}
         if seg:  # closest approach of the true track to the waypoint (a "passed" can miss it),
             # between its 5 Hz samples too (a plane moves 3 m a sample)
             m["miss_m"] = round(closest_m(points[k + 1], seg), 2)
@@ -535,7 +603,10 @@ def metrics(
         else None,
         "limit_s": round(sum(d in at_limit for d in duties) / GPS_RATE_HZ, 1),
         "limit_frac": round(sum(d in at_limit for d in duties) / len(duties), 3) if duties else 0,
-        "overshoot_max_m": max((leg.get("overshoot_m", 0.0) for leg in legs), default=0.0),
+        "overshoot_max_m": max(
+            (leg["overshoot_m"] for leg in legs if leg.get("overshoot_m") is not None),
+            default=None,
+        ),
         "swing_out_max_m": max((leg.get("swing_out_m", 0.0) for leg in legs), default=0.0),
         "miss_max_m": max((leg.get("miss_m", 0.0) for leg in legs), default=0.0),
         "passed": sum(r["how"] == "passed" for r in summary["reached"]),
@@ -678,6 +749,8 @@ def choose_defaults(agg: dict[tuple[Any, ...], dict[str, Any]]) -> dict[str, Any
     }
 
 
+RADIUS_GOAL_TURNS = 2
+"""The issue's radius goal holds "after the first two turns": missions with at least two."""
 GOALS = (
     ("reached inside R, 0 passed (runs)", "inside", None),
     ("path ÷ Dubins opt, worst mission (≤ 1.02)", "opt", 1.02),
@@ -685,7 +758,11 @@ GOALS = (
     ("rudder reversals per leg, worst leg (≤ 2)", "rev", 2.0),
     ("overshoot past the leg line, worst (≤ 2 m)", "over", 2.0),
     ("30 % crosswind / current: straight-leg xt RMS (≤ 2 m)", "drift", 2.0),
-    ("turn-radius estimate at the end, worst |error| (≤ 5 %)", "radius", 0.05),
+    (
+        "turn-radius estimate at the end, missions with ≥ 2 turns, worst |error| (≤ 5 %)",
+        "radius",
+        0.05,
+    ),
 )
 """Issue 12's goals: (what, key, bound); the track law must meet each, calm unless said."""
 
@@ -713,7 +790,8 @@ def goal_values(
             worst = max(by_mission, key=lambda m: statistics.fmean(by_mission[m]), default=None)
             drift = [r["straight_xt_rms_max_m"] for r in mine if r["spec"]["wind"]
                      and r.get("straight_xt_rms_max_m") is not None]  # fmt: skip
-            radius = [abs(r["radius_err"]) for r in base if r.get("radius_err") is not None]
+            radius = [abs(r["radius_err"]) for r in base if r.get("radius_err") is not None
+                      and MISSIONS[r["spec"]["mission"]].turns >= RADIUS_GOAL_TURNS]  # fmt: skip
             out[(law, prof)] = {
                 "inside": f"{inside}/{len(base)}",
                 "opt": None if worst is None else statistics.fmean(by_mission[worst]),
@@ -721,7 +799,8 @@ def goal_values(
                 "xt": max((r["straight_xt_rms_max_m"] for r in base
                            if r.get("straight_xt_rms_max_m") is not None), default=None),
                 "rev": max(r["reversals_leg_max"] for r in base),
-                "over": max(r["overshoot_max_m"] for r in base),
+                "over": max((r["overshoot_max_m"] for r in base
+                             if r["overshoot_max_m"] is not None), default=None),
                 "drift": max(drift) if drift else None,
                 "radius": max(radius) if radius else None,
             }  # fmt: skip
@@ -765,7 +844,9 @@ def report_tables(blocks: dict[str, list[RunSpec]], agg: dict[tuple[Any, ...], d
     def cfgs(name: str) -> list[tuple[Any, ...]]:
         return [s.config for s in blocks.get(name, [])]
 
-    quick = " --quick" if meta["quick"] else ""
+    quick = (" --quick" if meta["quick"] else "") + "".join(
+        f" --only {f}" for f in meta.get("only", [])
+    )
     best = defaults["best"]
     parts = [
         f"Generated {meta['date']} by `python -m benchmarks.quality{quick}`"
@@ -775,16 +856,20 @@ def report_tables(blocks: dict[str, list[RunSpec]], agg: dict[tuple[Any, ...], d
         f"{meta['radius_m']['plane']:.1f} m, boat {meta['radius_m']['boat']:.1f} m. Means over "
         "seeds (the gain block: seed 1); `done` = runs that reached "
         "every waypoint; ratios only over completed runs; `swing` = largest excursion to the "
-        "outside of a turn, `oversh.` = largest excursion past the leg line after it; "
+        "outside of a turn, `oversh.` = largest excursion past the leg line after crossing it "
+        "in the leg's first half (converging after a turn); "
         "`limit %` = share of steering fixes at the deflection limit (duty 107 or 147).",
         "### Issue 12's goals: the paper's law and the track law (calm, unless said)",
         goals_table(meta["goals"]),
         "✓ / ✗: the track law meets the goal or not. `straight xt` = cross-track RMS of the "
         "true track over a leg's longest run within 3 m of its line, legs where that run is at "
         f"least {STRAIGHT_MIN_R:g} turn radii (a straight leg after its first settling); "
-        "`rev/leg` = rudder reversals on the worst leg; the radius error is the track law's "
-        "estimate at the end of the run against the model's true radius (the 5 % after two "
-        "turns is tests/test_track.py).",
+        "`rev/leg` = rudder reversals on the worst leg; `overshoot` = the largest excursion "
+        "past a leg line after crossing it while converging onto it after a turn (the leg's "
+        f"first half; legs of at least {OVERSHOOT_MIN_R:g} turn radii); the radius error is "
+        "the track law's estimate at the end of each run on a mission with at least "
+        f'{RADIUS_GOAL_TURNS} turns (the issue\'s "after the first two turns") against the '
+        "model's true radius.",
         "### Baseline (calm, great-circle, K = 0.5, dead band 2°), both laws",
         table(agg, cfgs("baseline"), ("mission", "profile", "law")),
         "### Cut corners (track law, --cut-corners; waypoints count as `cut`)",
@@ -835,7 +920,7 @@ def write_report(text: str, path: Path) -> None:
 
 
 def fly_matrix(
-    specs: list[RunSpec], workers: int, img: Path
+    specs: list[RunSpec], workers: int, img: Path, plot: bool = True
 ) -> tuple[list[dict[str, Any]], dict[str, Any], float, dict[tuple[Any, ...], Any], dict[str, Any]]:
     """Fly every run on ``workers`` threads (each a ``gpsnav sim`` process pair) and plot the
     best and worst: (runs, plots, wall_s, aggregate, defaults)."""
@@ -867,13 +952,13 @@ def fly_matrix(
         )
         img.mkdir(parents=True, exist_ok=True)
         plots = {}
-        for name, r in (("best", ranked[0]), ("worst", ranked[-1])) if ranked else ():
+        for name, r in (("best", ranked[0]), ("worst", ranked[-1])) if ranked and plot else ():
             png = img / f"quality_{name}.png"
             fly(RunSpec(**r["spec"]), work, plot=png)
             shown = png.relative_to(REPO) if png.is_relative_to(REPO) else png
             plots[name] = {"png": str(shown),
                            "spec": r["spec"], "dubins_ratio": r["dubins_ratio"]}  # fmt: skip
-        for name, mission, profile, wind in COMPARE_PLOTS:  # both laws on one plot
+        for name, mission, profile, wind in COMPARE_PLOTS if plot else ():  # both laws
             tracks: dict[str, list[tuple[float, float]]] = {}
             for law in LAWS:
                 tracks[law] = []
@@ -943,9 +1028,15 @@ def main(argv: list[str] | None = None) -> int:
         help="where a --quick run writes (default %(default)s): never over the committed docs",
     )  # fmt: skip
     ap.add_argument("--from-json", metavar="JSON", help="no flying: redo the report from it")
+    ap.add_argument(
+        "--only", metavar="KEY=V[,V]", action="append", default=[],
+        help="fly only the runs whose RunSpec field KEY is one of the values (repeatable, "
+        "e.g. --only law=track --only mission=square,inside); writes like --quick (--out)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
-    where = Path(args.out) if args.quick else DOCS
-    if args.quick:
+    partial = args.quick or bool(args.only)
+    where = Path(args.out) if partial else DOCS
+    if partial:
         where.mkdir(parents=True, exist_ok=True)
         report = where / "quality.md"
         if not report.exists() and (DOCS / "quality.md").exists():  # the prose, to fill in
@@ -953,7 +1044,7 @@ def main(argv: list[str] | None = None) -> int:
     args.json = args.json or str(where / "quality.json")
     args.report = args.report or str(where / "quality.md")
     args.img = args.img or str(where / "img")
-    blocks = design(args.quick)
+    blocks = only(design(args.quick), args.only)
     specs = list(dict.fromkeys(s for b in blocks.values() for s in b))  # unique, in order
     if args.from_json:  # rebuild the report from a previous run's numbers
         old = json.loads(Path(args.from_json).read_text(encoding="utf-8"))
@@ -961,10 +1052,13 @@ def main(argv: list[str] | None = None) -> int:
         agg = aggregate(runs)
         defaults = choose_defaults(agg)
     else:
-        runs, plots, wall_s, agg, defaults = fly_matrix(specs, args.workers, Path(args.img))
+        runs, plots, wall_s, agg, defaults = fly_matrix(
+            specs, args.workers, Path(args.img), plot=not args.only
+        )
     meta: dict[str, Any] = {
         "date": time.strftime("%Y-%m-%d"),
         "quick": args.quick,
+        "only": args.only,
         "runs": len(runs),
         "errors": sum("error" in r for r in runs),
         "seeds": list(QUICK_SEEDS if args.quick else SEEDS),
