@@ -460,6 +460,11 @@ def leg_metrics(
             if i - i0 > best[1] - best[0]:
                 best = (i0, i)
             i0 = i + 1
+    # ... from its first settling on the line to where it last leaves it (the ramps in from
+    # and out to SETTLE_BAND_M are the join after a turn and the departure for the next one)
+    on = [i for i in range(*best) if abs(xt[i]) <= SIDE_THRESHOLD_M]
+    if on:
+        best = (on[0], on[-1] + 1)
     run = xt[best[0] : best[1]]
     run_m = sum(distance_m(*a, *b) for a, b in pairwise(seg[best[0] : best[1]]))
     last_out = max((i for i, x in enumerate(xt) if abs(x) > SETTLE_BAND_M), default=None)

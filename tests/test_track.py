@@ -120,6 +120,27 @@ def test_straight_line_cross_track_converges_and_stays(profile: str) -> None:
     assert rms < 1.0
 
 
+def _reversals(duties: list[int]) -> int:
+    sides = [(d < NEUTRAL_BYTE) - (d > NEUTRAL_BYTE) for d in duties]
+    sides = [x for x in sides if x]
+    return sum(a != b for a, b in pairwise(sides))
+
+
+def test_gps_noise_does_not_flip_the_rudder_on_a_straight() -> None:
+    # the hysteresis (reverse_steps): fewer reversals than with rounding only, the line held
+    leg_to = destination(*HOME, 0.0, 1500.0)
+    runs = {
+        rev: [fly([Waypoint(*leg_to)], "rover", track=TrackParams(reverse_steps=rev), seed=s)
+              for s in (1, 2, 3)]
+        for rev in (TrackParams().dead_band_steps, TrackParams().reverse_steps)
+    }  # fmt: skip
+    rounding, hysteresis = (sum(_reversals(f.duties) for f in fs) for fs in runs.values())
+    assert hysteresis < 0.75 * rounding
+    for f in runs[TrackParams().reverse_steps]:
+        xt = [cross_track_m(*HOME, *leg_to, *p) for p in f.track[100:]]
+        assert math.sqrt(sum(x * x for x in xt) / len(xt)) < 1.0
+
+
 def test_a_waypoint_behind_is_reached_on_the_shortest_turn() -> None:
     behind = Waypoint(*destination(*HOME, 180.0, 200.0))
     flight = fly([behind], "rover")

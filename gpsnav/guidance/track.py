@@ -37,6 +37,8 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
 4. Byte. κ is normalised by the vehicle's maximum curvature κ_max = 1 / r: x = κ · r ∈ (−∞,
    ∞) → byte offset x · limit → duty = 127 − round(x · limit), clamped to 127 ± limit by
    gpsnav.pwm.duty_byte (gain 1 step per step): the same byte and limits as the paper.
+   A command under ``dead_band_steps`` is neutral, and one to the other side of the last
+   byte off neutral is neutral under ``reverse_steps`` (a hysteresis against noise flips).
 5. Reached. A waypoint is reached ("area") when the path's end has been passed and the
    vehicle came inside the reach area (radius R) on the way; if it did not, the path is
    planned again from where the vehicle is (a loop back), at most ``max_misses`` times,
@@ -199,6 +201,15 @@ class TrackParams:
     """|commanded byte offset| below this (byte steps) keeps the rudder neutral: GPS noise
     left after the filter no longer flips the rudder on a straight (0.5 = rounding only)."""
 
+    reverse_steps: float = tunable(
+        1.0, help="a command to the rudder's other side moves it from this |byte offset|",
+        units="steps", min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A command to the other side of the last byte off neutral moves the rudder only from
+    this |offset| (byte steps) on; below, it stays neutral. Measured (fake vehicle, calm,
+    3 seeds): GPS noise left after the filters flipped the rudder on straights; 1.0 halves the
+    reversals per leg (rover straight 12 → 6) at the same cross-track, 1.5 costs cross-track."""
+
     def __post_init__(self) -> None:
         check_ranges(self)
 
@@ -273,6 +284,7 @@ class TrackLaw:
         self._final_m = 0.0  # straight (m) into each waypoint of the plan being made
         self._speed_mps = 0.0  # the last ground speed (m/s)
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
+        self._last_side = 0.0  # side of the last byte off neutral: +1 right, −1 left, 0 none
         self._last_Nu = 0.0  # noqa: N815 - AP_L1's name for the last η (rad), the ±180° guard
         self._pos: tuple[float, float, float, float, float] | None = None
         # filtered fix: (time_s, lat_deg, lon_deg, course_deg, speed_mps)
@@ -375,7 +387,11 @@ class TrackLaw:
         kappa = self._l1_gain(speed_mps) * math.sin(max(-0.5 * math.pi, min(0.5 * math.pi, eta)))
         x = (kappa + kappa_path) * self.turn_radius_m
         steps = max(-1e3, min(1e3, x * p.limit))
-        duty = duty_byte(steps, 1.0, p.limit) if abs(steps) >= t.dead_band_steps else NEUTRAL_BYTE
+        # to move the rudder to the other side takes reverse_steps; to its side, rounding
+        band = t.reverse_steps if steps * self._last_side < 0.0 else t.dead_band_steps
+        duty = duty_byte(steps, 1.0, p.limit) if abs(steps) >= band else NEUTRAL_BYTE
+        if duty != NEUTRAL_BYTE:
+            self._last_side = 1.0 if duty < NEUTRAL_BYTE else -1.0
         self._last_kappa = (NEUTRAL_BYTE - duty) / (p.limit * self.turn_radius_m)
         self._radius_update(time_s, course_deg, speed_mps, duty)
         eta_deg = math.degrees(eta)
