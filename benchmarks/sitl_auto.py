@@ -12,7 +12,9 @@ through every waypoint) and the vehicle time. Prints one JSON object per run and
 
 from __future__ import annotations
 
+import argparse
 import json
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -125,7 +127,116 @@ def run(vehicle: str, how: str, workdir: Path) -> dict[str, Any]:
     return {"vehicle": vehicle, "how": how, "reached": f"{reached}/{len(points)}", **numbers}
 
 
-def main() -> int:
+# --- Rover: gpsnav's two laws against AUTO (eng-rover's part) ---------------------------------
+
+ROVER_SQUARE = REPO / "tests" / "data" / "sitl" / "rover_square.waypoints"
+ROVER_MISSIONS = {"readme": MISSION, "square": ROVER_SQUARE}
+"""The Rover missions: the one the SITL tests fly (legs 207–350 m) and a 120 m square."""
+ROVER_WHO = {
+    "paper": (),
+    "track": ("--law", "track"),
+    "track-cut": ("--law", "track", "--cut-corners"),
+    "auto": None,
+}
+"""Who drives: gpsnav with its flags after the README example's, or ArduPilot's AUTO."""
+
+
+def rover_gpsnav_args(mission: Path, who: str) -> list[str]:
+    """The README's Rover example on ``mission`` with ``who``'s law flags."""
+    flags = ROVER_WHO[who]
+    assert flags is not None
+    assert README_ROVER[0] == "--mission"
+    return ["--mission", str(mission), *README_ROVER[2:], *flags]
+
+
+def run_rover(mission: str, who: str, workdir: Path, model: str = "rover") -> dict[str, Any]:
+    """One Rover run of ``mission`` (ROVER_MISSIONS) by ``who`` (ROVER_WHO): the observer's
+    numbers (mission_numbers), and gpsnav's own summary figures."""
+    path = ROVER_MISSIONS[mission]
+    points, home = waypoints(path)
+    extra: dict[str, Any] = {}
+    with Sitl("ardurover", model, workdir) as sitl:
+        if who == "auto":
+            obs = sitl.observer(serial=0)
+            obs.streams(WATCH)
+            obs.set_mode("MANUAL")
+            obs.arm()
+            upload(obs, points, 0.0)
+            start_s, end_s, reached = fly_auto(obs, points)
+            window = (start_s, end_s)
+        else:
+            args = rover_gpsnav_args(path, who)
+            nav = sitl.gpsnav(*args, "--telemetry", str(workdir / "run.csv"))
+            obs = sitl.observer()
+            obs.streams(WATCH)
+            summary = nav.wait(RUN_TIMEOUT_S)
+            window = driven_window(obs, PILOT_US)
+            reached = sum(1 for r in summary["reached"] if r["how"] != "passed")
+            extra = {
+                "how": [r["how"] for r in summary["reached"]],
+                "turn_radius_m": summary.get("turn_radius_m"),
+            }
+        numbers = mission_numbers(track(obs, window), points, home)
+    return {
+        "mission": mission, "who": who, "reached": f"{reached}/{len(points)}",
+        **numbers, **extra,
+    }  # fmt: skip
+
+
+def rover_table(rows: list[dict[str, Any]]) -> str:
+    """The Rover rows as a markdown table."""
+    out = [
+        "| mission | who | reached | worst miss (m) | path ÷ legs | vehicle time (s) |",
+        "|---|---|---|---|---|---|",
+    ]
+    out += [
+        f"| {r['mission']} | {r['who']} | {r['reached']} | {r['worst_miss_m']} |"
+        f" {r['path_over_legs']} | {r['time_s']} |"
+        for r in rows
+    ]
+    return "\n".join(out)
+
+
+def rover_main(missions: list[str], who: list[str], keep: Path | None) -> int:
+    """Every Rover mission by every driver; JSON lines and a markdown table. ``keep``: copy
+    each run's scratch directory (logs, telemetry CSV) there."""
+    reason = skip_reason("ardurover")
+    if reason:
+        print(json.dumps({"skipped": reason}))
+        return 0
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="gpsnav-sitl-rover-") as tmp:
+        for mission in missions:
+            for w in who:
+                workdir = Path(tmp) / f"{mission}-{w}"
+                workdir.mkdir()
+                try:
+                    row = run_rover(mission, w, workdir)
+                finally:
+                    if keep is not None:
+                        shutil.copytree(workdir, keep / workdir.name, dirs_exist_ok=True)
+                print(json.dumps(row), flush=True)
+                rows.append(row)
+    print(rover_table(rows))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``--rover``: the Rover laws table (rover_main); else every vehicle, gpsnav then AUTO."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rover", action="store_true", help="gpsnav's laws and AUTO on Rover only")
+    ap.add_argument("--mission", action="append", choices=sorted(ROVER_MISSIONS))
+    ap.add_argument("--who", action="append", choices=list(ROVER_WHO))
+    ap.add_argument("--keep", type=Path, help="copy each run's scratch directory here")
+    args = ap.parse_args(argv)
+    if args.rover:
+        return rover_main(
+            args.mission or list(ROVER_MISSIONS), args.who or list(ROVER_WHO), args.keep
+        )
+    return vehicles_main()
+
+
+def vehicles_main() -> int:
     """Every vehicle, gpsnav then AUTO; JSON lines and a markdown table."""
     for binary in ("ardurover", "arduplane"):
         reason = skip_reason(binary)

@@ -26,6 +26,9 @@ class Fix:
     speed_mps: float
     time: datetime | None
     valid: bool
+    stamp_s: float | None = None
+    """The source's own time of the fix (s) on any epoch, for intervals between fixes: an
+    autopilot's boot time (ArduPilot SITL's GPS_RAW_INT), else ``time`` as UNIX seconds."""
 
 
 OnFix = Callable[[Fix, float], None]

@@ -39,4 +39,5 @@ def fix_from_gps_raw_int(msg: Any) -> Fix:
     when = None
     if msg.time_usec >= GPS_EPOCH_MIN_US:
         when = datetime.fromtimestamp(msg.time_usec * 1e-6, timezone.utc)
-    return Fix(lat_deg, lon_deg, course, speed, when, valid)
+    stamp_s = msg.time_usec * 1e-6 if msg.time_usec > 0 else None  # UNIX or boot time
+    return Fix(lat_deg, lon_deg, course, speed, when, valid, stamp_s)

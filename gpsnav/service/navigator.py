@@ -70,6 +70,38 @@ class GivenUp:
     dist_m: float
 
 
+class FixClock:
+    """The laws' time (s): the fixes' own time stamps where the source gives them, counted on
+    from the service clock at the first fix. A SITL's simulated GPS time runs faster than the
+    wall (20× at the tests' speedup) and the track law integrates speed over time (its
+    position filter, its turn-radius estimate): on the wall clock it measured a radius 20×
+    too small. A step is the service clock's instead when a stamp is missing, does not move
+    on or jumps by more than ``max_step_s``; after a repeated stamp (a receiver stamping
+    whole seconds at 5 Hz) stamps are not trusted again."""
+
+    def __init__(self, max_step_s: float = 5.0) -> None:
+        self.max_step_s = max_step_s
+        self._last: tuple[float, float, float | None] | None = None  # law s, service s, stamp
+        self._trusted = True
+
+    def time_s(self, stamp_s: float | None, now_s: float) -> float:
+        """Law time (s) of a fix stamped ``stamp_s`` (s, None: none) arriving at ``now_s``."""
+        last = self._last
+        if last is None:
+            law_s = now_s
+        else:
+            last_law_s, last_now_s, last_stamp_s = last
+            step_s = None
+            if stamp_s is not None and last_stamp_s is not None and self._trusted:
+                step_s = stamp_s - last_stamp_s
+                self._trusted = step_s != 0.0
+            if step_s is None or not 0.0 < step_s <= self.max_step_s:
+                step_s = max(0.0, now_s - last_now_s)
+            law_s = last_law_s + step_s
+        self._last = (law_s, now_s, stamp_s)
+        return law_s
+
+
 class Navigator:
     """Fixes, heartbeats and pilot channels in; override values out (see module doc)."""
 
@@ -97,6 +129,8 @@ class Navigator:
         self.transitions: list[Transition] = []
         self.gate = FixGate(config.fix_max_speed_mps)
         """Refuses fixes the vehicle could not have reached (``gate.rejected`` counts them)."""
+        self.fix_clock = FixClock()
+        """The time the law is given: the fixes' own time stamps (FixClock)."""
         self.last_step: Step | None = None
         self.refresh_period_s = config.refresh_period_s
         """Seconds (service clock) between refreshes; the service scales it for fast SITL."""
@@ -161,10 +195,12 @@ class Navigator:
         elif self._refuse_far_start(fix):
             pass
         elif self._may_steer():
-            step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, now_s)
+            stamp_s = fix.stamp_s if fix.stamp_s is not None or fix.time is None else t_s
+            law_s = self.fix_clock.time_s(stamp_s, now_s)
+            step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, law_s)
             for r in step.reached:
                 self._log_reached(r)
-            step = self._orbit_guard(step, fix, now_s)
+            step = self._orbit_guard(step, fix, now_s, law_s)
             self._log_turn_radius(now_s)
             self.last_step = step
             duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
@@ -243,8 +279,9 @@ class Navigator:
                 log.warning("%s", self._refused)
         return self._refused is not None
 
-    def _orbit_guard(self, step: Step, fix: Fix, now_s: float) -> Step:
-        """Give up the active target when the vehicle circles it without getting closer."""
+    def _orbit_guard(self, step: Step, fix: Fix, now_s: float, law_s: float) -> Step:
+        """Give up the active target when the vehicle circles it without getting closer
+        (``law_s``: the fix's time for the law, FixClock)."""
         if step.wp_index is None:
             return step
         # the straight distance to the target, whatever the law's dist_m means (path to go)
@@ -265,7 +302,7 @@ class Navigator:
             g.dist_m,
         )
         # steer for the next target at once, from this same fix
-        step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, now_s)
+        step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, law_s)
         for r in step.reached:
             self._log_reached(r)
         return step
