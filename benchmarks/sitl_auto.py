@@ -149,13 +149,16 @@ def rover_gpsnav_args(mission: Path, who: str) -> list[str]:
     return ["--mission", str(mission), *README_ROVER[2:], *flags]
 
 
-def run_rover(mission: str, who: str, workdir: Path, model: str = "rover") -> dict[str, Any]:
-    """One Rover run of ``mission`` (ROVER_MISSIONS) by ``who`` (ROVER_WHO): the observer's
-    numbers (mission_numbers), and gpsnav's own summary figures."""
+def run_rover(
+    mission: str, who: str, workdir: Path, model: str = "rover", speed: float | None = None
+) -> dict[str, Any]:
+    """One Rover run of ``mission`` (ROVER_MISSIONS) by ``who`` (ROVER_WHO) at SITL speedup
+    ``speed`` (None: the harness's): the observer's numbers (mission_numbers), and gpsnav's
+    own summary figures."""
     path = ROVER_MISSIONS[mission]
     points, home = waypoints(path)
     extra: dict[str, Any] = {}
-    with Sitl("ardurover", model, workdir) as sitl:
+    with Sitl("ardurover", model, workdir, speed=speed) as sitl:
         if who == "auto":
             obs = sitl.observer(serial=0)
             obs.streams(WATCH)
@@ -173,6 +176,7 @@ def run_rover(mission: str, who: str, workdir: Path, model: str = "rover") -> di
             window = driven_window(obs, PILOT_US)
             reached = sum(1 for r in summary["reached"] if r["how"] != "passed")
             extra = {
+                "lapsed": lapsed(obs, window),
                 "how": [r["how"] for r in summary["reached"]],
                 "turn_radius_m": summary.get("turn_radius_m"),
             }
@@ -181,6 +185,16 @@ def run_rover(mission: str, who: str, workdir: Path, model: str = "rover") -> di
         "mission": mission, "who": who, "reached": f"{reached}/{len(points)}",
         **numbers, **extra,
     }  # fmt: skip
+
+
+def lapsed(obs: Observer, window: tuple[float, float]) -> int:
+    """RC_CHANNELS (10 Hz) within ``window`` showing the pilot's centred throttle: gpsnav's
+    override had lapsed (not refreshed for RC_OVERRIDE_TIME of vehicle time)."""
+    return sum(
+        1
+        for _, m in obs.history("RC_CHANNELS")
+        if window[0] <= m.time_boot_ms * 1e-3 <= window[1] and m.chan3_raw == PILOT_US[3]
+    )
 
 
 def rover_table(rows: list[dict[str, Any]]) -> str:
@@ -197,7 +211,9 @@ def rover_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
-def rover_main(missions: list[str], who: list[str], keep: Path | None) -> int:
+def rover_main(
+    missions: list[str], who: list[str], keep: Path | None, speed: float | None = None
+) -> int:
     """Every Rover mission by every driver; JSON lines and a markdown table. ``keep``: copy
     each run's scratch directory (logs, telemetry CSV) there."""
     reason = skip_reason("ardurover")
@@ -211,7 +227,7 @@ def rover_main(missions: list[str], who: list[str], keep: Path | None) -> int:
                 workdir = Path(tmp) / f"{mission}-{w}"
                 workdir.mkdir()
                 try:
-                    row = run_rover(mission, w, workdir)
+                    row = run_rover(mission, w, workdir, speed=speed)
                 finally:
                     if keep is not None:
                         shutil.copytree(workdir, keep / workdir.name, dirs_exist_ok=True)
@@ -228,11 +244,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mission", action="append", choices=sorted(ROVER_MISSIONS))
     ap.add_argument("--who", action="append", choices=list(ROVER_WHO))
     ap.add_argument("--keep", type=Path, help="copy each run's scratch directory here")
+    ap.add_argument("--speedup", type=float, help="SITL speedup (default: the harness's)")
     args = ap.parse_args(argv)
     if args.rover:
         return rover_main(
-            args.mission or list(ROVER_MISSIONS), args.who or list(ROVER_WHO), args.keep
-        )
+            args.mission or list(ROVER_MISSIONS), args.who or list(ROVER_WHO), args.keep,
+            args.speedup,
+        )  # fmt: skip
     return vehicles_main()
 
 

@@ -12,7 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from fake_vehicle.config import VehicleConfig
 from fake_vehicle.links import Peer
-from fake_vehicle.model import PWM_RANGE_US, Profile
+from fake_vehicle.model import PWM_RANGE_US, THROTTLE_DEAD_ZONE_US, Profile
 from fake_vehicle.rc import NUM_PARAM_CHANNELS
 from fake_vehicle.wire import MavlinkWire
 
@@ -73,6 +73,9 @@ def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int
             params[f"{kind}{n}_TRIM"] = (1500, i16)
             params[f"{kind}{n}_MAX"] = (1900, i16)
             params[f"{kind}{n}_REVERSED"] = (0, i8)
+    for n in range(1, NUM_PARAM_CHANNELS + 1):
+        # the dead zone either side of trim: the model has one on the throttle only (eq. M2)
+        params[f"RC{n}_DZ"] = (THROTTLE_DEAD_ZONE_US if n == 3 else 0, i16)
     profile_numbers = {
         "FAKE_CRUISE_SPD": p.cruise_speed_mps,
         "FAKE_MAX_SPD": p.max_speed_mps,

@@ -16,29 +16,37 @@ from gpsnav.link.gps import fix_from_gps_raw_int
 from gpsnav.service.navigator import FixClock, Navigator
 
 HOME = (15.5, 32.53)
+P, Q = (15.5, 32.53), (15.5001, 32.53)
 
 
 def test_stamps_twenty_times_faster_than_the_service_clock_are_the_law_time() -> None:
     clock = FixClock()
-    times = [clock.time_s(100.0 + 0.2 * i, 5.0 + 0.01 * i) for i in range(6)]
+    times = [clock.time_s(100.0 + 0.2 * i, 5.0 + 0.01 * i, (i, 0)) for i in range(6)]
     assert times[0] == 5.0  # counted on from the service clock at the first fix
     assert [round(b - a, 9) for a, b in itertools.pairwise(times)] == [0.2] * 5
 
 
-def test_a_repeated_stamp_is_never_trusted_again() -> None:
+def test_the_same_sample_again_takes_no_time() -> None:
     clock = FixClock()
-    clock.time_s(10.0, 0.0)
-    assert clock.time_s(10.0, 0.2) == 0.2  # whole-second stamps at 5 Hz: the service clock
-    assert clock.time_s(11.0, 0.4) == 0.4  # and from then on, though this one moved on
+    clock.time_s(10.0, 0.0, P)
+    assert clock.time_s(10.0, 0.01, P) == 0.0  # an autopilot sent its last sample twice
+    assert clock.time_s(10.2, 0.02, Q) == approx(0.2)  # and stamps are still believed
+
+
+def test_one_stamp_on_two_positions_is_never_trusted_again() -> None:
+    clock = FixClock()
+    clock.time_s(10.0, 0.0, P)
+    assert clock.time_s(10.0, 0.2, Q) == 0.2  # whole-second stamps at 5 Hz: the service clock
+    assert clock.time_s(11.0, 0.4, P) == 0.4  # and from then on, though this one moved on
 
 
 def test_a_stamp_that_jumps_back_or_far_steps_by_the_service_clock() -> None:
     clock = FixClock(max_step_s=5.0)
-    clock.time_s(50.0, 0.0)
-    assert clock.time_s(1.0, 0.5) == 0.5  # the autopilot rebooted: boot time restarted
-    assert clock.time_s(1.2, 0.51) == approx(0.7)  # stamps again
-    assert clock.time_s(100.0, 0.52) == approx(0.71)  # a 99 s jump is not believed
-    assert clock.time_s(None, 0.62) == approx(0.81)  # no stamp: the service clock
+    clock.time_s(50.0, 0.0, P)
+    assert clock.time_s(1.0, 0.5, Q) == 0.5  # the autopilot rebooted: boot time restarted
+    assert clock.time_s(1.2, 0.51, P) == approx(0.7)  # stamps again
+    assert clock.time_s(100.0, 0.52, Q) == approx(0.71)  # a 99 s jump is not believed
+    assert clock.time_s(None, 0.62, P) == approx(0.81)  # no stamp: the service clock
 
 
 def test_gps_raw_int_boot_time_is_a_stamp_not_a_utc_time() -> None:

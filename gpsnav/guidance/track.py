@@ -39,6 +39,8 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    gpsnav.pwm.duty_byte (gain 1 step per step): the same byte and limits as the paper.
    A command under ``dead_band_steps`` is neutral, and one to the other side of the last
    byte off neutral is neutral under ``reverse_steps`` (a hysteresis against noise flips).
+   With a steering dead zone of z steps (ArduPilot's RCn_DZ, read from the vehicle: offsets
+   within it do not turn it) the offset is sign(x) · (z + |x| · (limit − z)).
 5. Reached. A waypoint is reached ("area") when the path's end has been passed and the
    vehicle came inside the reach area (radius R) on the way; if it did not, the path is
    planned again from where the vehicle is (a loop back), at most ``max_misses`` times,
@@ -288,6 +290,7 @@ class TrackLaw:
         self._last_Nu = 0.0  # noqa: N815 - AP_L1's name for the last η (rad), the ±180° guard
         self._pos: tuple[float, float, float, float, float] | None = None
         # filtered fix: (time_s, lat_deg, lon_deg, course_deg, speed_mps)
+        self._dead_zone_steps = 0.0  # steering offsets (byte steps) that do not turn it
         self._radius = self._estimator(self.track.turn_radius_m or DEFAULT_TURN_RADIUS_M)
 
     # --- the interface the navigator uses (as GuidanceLaw's) -------------------------------
@@ -316,6 +319,15 @@ class TrackLaw:
         """The vehicle's MAV_TYPE is known: its prior radius, unless one was configured."""
         if self.track.turn_radius_m is None and self._radius.samples == 0:
             self._radius = self._estimator(TURN_RADIUS_PRIOR_M.get(mav_type, self.turn_radius_m))
+
+    def set_dead_zone(self, steps: float) -> None:
+        """The steering's dead zone (byte steps either side of 127; ArduPilot's RCn_DZ, 30 µs
+        = 7.6 steps on SITL's Rover): offsets inside it do not turn the vehicle, so a
+        command starts at its edge (step 4) and the radius is measured beyond it."""
+        zone = max(0.0, min(steps, self.params.limit - 1.0))
+        if zone != self._dead_zone_steps:  # the samples so far were taken on the old model
+            self._dead_zone_steps = zone
+            self._radius = self._estimator(self._radius.prior_m)
 
     def skip_target(self, lat_deg: float, lon_deg: float) -> int:
         """Give up the active waypoint unreached (the navigator's orbit guard): the next leg
@@ -386,13 +398,19 @@ class TrackLaw:
         eta = self._l1_angle(xt_m, lead_deg, path_deg, speed_mps)
         kappa = self._l1_gain(speed_mps) * math.sin(max(-0.5 * math.pi, min(0.5 * math.pi, eta)))
         x = (kappa + kappa_path) * self.turn_radius_m
-        steps = max(-1e3, min(1e3, x * p.limit))
+        zone = self._dead_zone_steps
+        span = p.limit - zone  # the offsets beyond the dead zone, up to the limit
+        steps = max(-1e3, min(1e3, x * span))
         # to move the rudder to the other side takes reverse_steps; to its side, rounding
         band = t.reverse_steps if steps * self._last_side < 0.0 else t.dead_band_steps
-        duty = duty_byte(steps, 1.0, p.limit) if abs(steps) >= band else NEUTRAL_BYTE
+        duty = NEUTRAL_BYTE
+        if abs(steps) >= band:
+            duty = duty_byte(steps + math.copysign(zone, steps), 1.0, p.limit)
         if duty != NEUTRAL_BYTE:
             self._last_side = 1.0 if duty < NEUTRAL_BYTE else -1.0
-        self._last_kappa = (NEUTRAL_BYTE - duty) / (p.limit * self.turn_radius_m)
+        offset = NEUTRAL_BYTE - duty
+        turning = math.copysign(max(0.0, abs(offset) - zone), offset)
+        self._last_kappa = turning / (span * self.turn_radius_m)
         self._radius_update(time_s, course_deg, speed_mps, duty)
         eta_deg = math.degrees(eta)
         status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
@@ -491,7 +509,7 @@ class TrackLaw:
     # --- turn radius ---------------------------------------------------------------------------
 
     def _estimator(self, prior_m: float) -> TurnRadiusEstimate:
-        return TurnRadiusEstimate(prior_m, self.params.limit)
+        return TurnRadiusEstimate(prior_m, self.params.limit, dead_zone_steps=self._dead_zone_steps)
 
     def _radius_update(
         self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None

@@ -45,16 +45,23 @@ class TurnRadiusEstimate:
         min_speed_mps: float = 1.5,
         steady_fixes: int = 3,
         max_gap_s: float = 1.0,
+        dead_zone_steps: float = 0.0,
     ) -> None:
         if not (math.isfinite(prior_m) and prior_m > 0.0) or limit <= 0:
             raise ValueError(f"prior radius must be > 0 m and limit > 0, got {prior_m}, {limit}")
+        if not 0.0 <= dead_zone_steps < limit:
+            raise ValueError(f"dead zone {dead_zone_steps} steps outside 0..{limit}")
         self.limit = limit
+        self.dead_zone_steps = dead_zone_steps
+        """Byte offsets up to this do not turn the vehicle (ArduPilot's RCn_DZ): the model is
+        κ = b · (|x| − dead zone), the radius is at the limit's offset beyond it."""
+        self._span = limit - dead_zone_steps  # the offsets that turn it, up to the limit
         self.prior_m = prior_m
         self.min_fraction = min_fraction
         self.min_speed_mps = min_speed_mps
         self.max_gap_s = max_gap_s
         a0 = math.radians(prior_weight_deg)
-        b0 = 1.0 / (prior_m * limit)  # curvature per byte step (1/m)
+        b0 = 1.0 / (prior_m * self._span)  # curvature per byte step (1/m)
         self._angle_rad = a0  # Σ sign(x) Δψ, with the prior's pseudo-angle
         self._dist_steps = a0 / b0  # Σ Δs · |x| (m · steps), with the prior's
         self._last: tuple[float, float, float] | None = None  # (time_s, course_deg, speed)
@@ -70,7 +77,7 @@ class TurnRadiusEstimate:
         """Current estimate (m) of the turn radius at the deflection limit."""
         if self._angle_rad <= 0.0:
             return self.prior_m
-        return self._dist_steps / (self._angle_rad * self.limit)
+        return self._dist_steps / (self._angle_rad * self._span)
 
     def update(
         self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None
@@ -99,7 +106,8 @@ class TurnRadiusEstimate:
         if len(cmds) < (cmds.maxlen or 1) or max(cmds) - min(cmds) > 1:
             return
         x = sum(cmds) / len(cmds)
-        if abs(x) < self.min_fraction * self.limit:
+        x = math.copysign(max(0.0, abs(x) - self.dead_zone_steps), x)  # the offset that turns
+        if abs(x) < self.min_fraction * self._span:
             return
         dpsi_rad = math.radians(wrap180(course_deg - last[1]))
         ds_m = 0.5 * (speed_mps + last[2]) * (time_s - last[0])

@@ -39,6 +39,7 @@ from gpsnav.guidance.track import TrackLaw
 from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
 from gpsnav.pwm.duty import NEUTRAL_BYTE
+from gpsnav.pwm.servo import BYTE_MAX, ServoChannel
 from gpsnav.pwm.takeover import pilot_has_taken_over
 
 log = logging.getLogger("gpsnav.service")
@@ -75,30 +76,35 @@ class FixClock:
     from the service clock at the first fix. A SITL's simulated GPS time runs faster than the
     wall (20× at the tests' speedup) and the track law integrates speed over time (its
     position filter, its turn-radius estimate): on the wall clock it measured a radius 20×
-    too small. A step is the service clock's instead when a stamp is missing, does not move
-    on or jumps by more than ``max_step_s``; after a repeated stamp (a receiver stamping
-    whole seconds at 5 Hz) stamps are not trusted again."""
+    too small. The same stamp and position again (an autopilot sending its last GPS sample
+    twice) is no time at all. A step is the service clock's instead when a stamp is missing
+    or jumps back or by more than ``max_step_s``; after one stamp on two positions (a
+    receiver stamping whole seconds at 5 Hz) stamps are not trusted again."""
 
     def __init__(self, max_step_s: float = 5.0) -> None:
         self.max_step_s = max_step_s
-        self._last: tuple[float, float, float | None] | None = None  # law s, service s, stamp
+        self._last: tuple[float, float, float | None, tuple[float, float]] | None = None
+        # (law s, service s, stamp s, position)
         self._trusted = True
 
-    def time_s(self, stamp_s: float | None, now_s: float) -> float:
-        """Law time (s) of a fix stamped ``stamp_s`` (s, None: none) arriving at ``now_s``."""
+    def time_s(self, stamp_s: float | None, now_s: float, where: tuple[float, float]) -> float:
+        """Law time (s) of a fix at ``where`` (deg) stamped ``stamp_s`` (s, None: none)
+        arriving at ``now_s`` (s, service clock)."""
         last = self._last
         if last is None:
             law_s = now_s
         else:
-            last_law_s, last_now_s, last_stamp_s = last
+            last_law_s, last_now_s, last_stamp_s, last_where = last
             step_s = None
             if stamp_s is not None and last_stamp_s is not None and self._trusted:
                 step_s = stamp_s - last_stamp_s
-                self._trusted = step_s != 0.0
-            if step_s is None or not 0.0 < step_s <= self.max_step_s:
+                if step_s == 0.0 and where != last_where:
+                    self._trusted = False
+                    step_s = None
+            if step_s is None or not 0.0 <= step_s <= self.max_step_s:
                 step_s = max(0.0, now_s - last_now_s)
             law_s = last_law_s + step_s
-        self._last = (law_s, now_s, stamp_s)
+        self._last = (law_s, now_s, stamp_s, where)
         return law_s
 
 
@@ -196,7 +202,7 @@ class Navigator:
             pass
         elif self._may_steer():
             stamp_s = fix.stamp_s if fix.stamp_s is not None or fix.time is None else t_s
-            law_s = self.fix_clock.time_s(stamp_s, now_s)
+            law_s = self.fix_clock.time_s(stamp_s, now_s, (fix.lat_deg, fix.lon_deg))
             step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, law_s)
             for r in step.reached:
                 self._log_reached(r)
@@ -404,6 +410,15 @@ class Navigator:
         if isinstance(self.law, TrackLaw):
             self.law.set_vehicle_type(mav_type)
             self._log_turn_radius(None)
+
+    def steering_dead_zone(self, dead_zone_us: int, servo: ServoChannel) -> float:
+        """The steering channel's dead zone (µs either side of trim, RCn_DZ) on ``servo``:
+        the track law's commands start at its edge. Returns it in byte steps (0: none)."""
+        if not isinstance(self.law, TrackLaw) or dead_zone_us <= 0:
+            return 0.0
+        us_per_step = (servo.max_us - servo.min_us) / BYTE_MAX  # both sides' mean
+        self.law.set_dead_zone(dead_zone_us / us_per_step)
+        return dead_zone_us / us_per_step
 
     def _log_turn_radius(self, now_s: float | None) -> None:
         """Log the track law's turn radius when it changes by 2 % or more (measured online)."""

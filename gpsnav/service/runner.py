@@ -33,11 +33,13 @@ from gpsnav.link.output import (
 )
 from gpsnav.link.signing import signing_advice
 from gpsnav.pwm.duty import NEUTRAL_BYTE
+from gpsnav.pwm.servo import ServoChannel
 from gpsnav.service.clock import Clock, MonotonicClock
 from gpsnav.service.navigator import Navigator, Transition, Values
 from gpsnav.service.pacing import Pacing, RealTime
 from gpsnav.service.records import RunRecord, TelemetryCsv
 from gpsnav.service.vehicle_setup import (
+    PARAM_READ_TIMEOUT_S,
     ClockRatio,
     arm,
     mode_and_arm,
@@ -120,6 +122,8 @@ class Service:
         self._neutral: asyncio.Task[None] | None = None
         """PX4: the centred stick sent from configuration until the navigator drives."""
         self._streams: asyncio.Task[None] | None = None
+        self._dead_zone: asyncio.Task[None] | None = None
+        """The track law: the steering's dead zone read once the vehicle is armed."""
         self._plane_stick: str | None = None  # the plane's stick gpsnav chose at start
         self._stop = asyncio.Event()
         self._stop_reason = ""
@@ -224,7 +228,7 @@ class Service:
         try:
             await self._stop.wait()
         finally:
-            for task in (ticker, self._arming, self._streams, self._neutral):
+            for task in (ticker, self._arming, self._streams, self._neutral, self._dead_zone):
                 if task is not None:
                     task.cancel()
                     with contextlib.suppress(asyncio.CancelledError):
@@ -275,6 +279,9 @@ class Service:
             )
         if isinstance(self.output, DutySerialOutput):
             self._serial_out = self.output
+        ardupilot = vehicle.autopilot == mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
+        if c.law == "track" and ardupilot and isinstance(self.output, RcOverrideOutput):
+            self._dead_zone = asyncio.create_task(self._read_dead_zone(c.channel, c.servo))
         if vehicle.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and (c.arm or c.set_mode):
             # PX4 arms and enters a stick mode only while it has stick input: a centred
             # stick until the navigator first drives
@@ -318,6 +325,31 @@ class Service:
                 log.info("vehicle armed (--arm)")
                 return
         log.warning("not armed after %g s of asking: arm it from a ground station", timeout_s)
+
+    async def _read_dead_zone(self, channel: int, servo: ServoChannel) -> None:
+        """The steering channel's dead zone RCn_DZ for the track law, read once the vehicle is
+        armed: ArduPilot sets its default (30 µs on Rover) in its first second, and a read at
+        boot (SITL's, at once) gets 0."""
+        assert self.link is not None and self.target is not None
+        target = self.target[0]
+
+        def armed(msg: Any) -> bool:
+            return msg.get_srcSystem() == target and bool(msg.base_mode & ARMED_FLAG)
+
+        if not self._vehicle_modes[0] & ARMED_FLAG:
+            while await self.link.wait_message("HEARTBEAT", armed, 5.0) is None:
+                pass
+        name = f"RC{channel}_DZ"
+        value = (await self.link.read_params([name], PARAM_READ_TIMEOUT_S)).get(name)
+        if value is None:
+            log.info("%s not read: the track law assumes no steering dead zone", name)
+            return
+        steps = self.nav.steering_dead_zone(int(value), servo)
+        if steps:
+            log.info(
+                "steering dead zone ±%d µs (%s) = %.1f byte steps: pulses within it do not "
+                "steer, the track law's commands start at its edge", value, name, steps,
+            )  # fmt: skip
 
     async def _neutral_stick(self) -> None:
         """Centred stick, throttle at 1500 µs (PX4: zero thrust), at the refresh rate."""
@@ -379,7 +411,8 @@ class Service:
     async def _release_and_close(self, nmea: Any) -> None:
         """Hand every driven channel back (several times), then close everything."""
         link = self.link
-        for task in (self._arming, self._streams):  # a start-up refused half-way leaves them
+        # a start-up refused half-way leaves them
+        for task in (self._arming, self._streams, self._dead_zone):
             if task is not None and not task.done():
                 task.cancel()
                 with contextlib.suppress(asyncio.CancelledError):
