@@ -38,14 +38,16 @@ def test_law_track_flies_the_bundled_mission_through_every_waypoint(tmp_path: Pa
 
 
 def test_the_measured_turn_radius_is_logged(tmp_path: Path) -> None:
+    # a prior 22 % off the fake rover's 26.9 m: the measured radius replaces it, logged
+    # (with the right prior, 27.0 m, the estimate stays within the 2 % that is logged)
     proc = subprocess.run(
-        gpsnav_cmd("sim", "--law", "track"),
+        gpsnav_cmd("sim", "--law", "track", "--turn-radius", "33"),
         capture_output=True,
         text=True,
         timeout=SIM_WALL_TIMEOUT_S,
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert "turn radius 27.0 m at the deflection limit (prior)" in proc.stderr
+    assert "turn radius 33.0 m at the deflection limit (prior)" in proc.stderr
     assert "at the deflection limit (measured over" in proc.stderr
 
 

@@ -310,6 +310,29 @@ def test_turn_radius_estimate_ignores_straight_flight_and_gaps() -> None:
     assert est.radius_m == pytest.approx(20.0, rel=0.03)
 
 
+def test_turn_radius_estimate_ignores_turns_too_short_to_measure() -> None:
+    # 10 short corrections at the limit, 2 fixes each, on a course noisy by ±1°: ~9° in all,
+    # too little to tell 20 m from 30 m; the prior stays until min_turned_deg is measured
+    est = TurnRadiusEstimate(30.0, 20)
+    t, course = 0.0, 0.0
+    for k in range(10):
+        for _ in range(3):  # neutral: the commands are not steady at the limit
+            t += 0.2
+            est.update(t, course, 2.0, NEUTRAL_BYTE)
+        for i in range(5):
+            t += 0.2
+            course += math.degrees(2.0 * 0.2 / 20.0)
+            noise = 1.0 if (k + i) % 2 else -1.0
+            est.update(t, (course + noise) % 360.0, 2.0, NEUTRAL_BYTE - 20)
+    assert 0.0 < est.turned_deg < est.min_turned_deg
+    assert est.radius_m == 30.0
+    for _ in range(150):  # then a real turn (170°): measured
+        t += 0.2
+        course += math.degrees(2.0 * 0.2 / 20.0)
+        est.update(t, course % 360.0, 2.0, NEUTRAL_BYTE - 20)
+    assert est.radius_m == pytest.approx(20.0, rel=0.1)
+
+
 def test_skip_target_moves_on_from_where_the_vehicle_is() -> None:
     # the navigator's orbit guard gives a waypoint up: the next leg starts here
     a = Waypoint(*destination(*HOME, 0.0, 300.0))

@@ -356,7 +356,7 @@ class TrackLaw:
         lat, lon = self._filter(lat_deg, lon_deg, course_deg, speed_mps, time_s)
         steerable = course_deg is not None and speed_mps >= p.min_speed_mps
         self._speed_mps = speed_mps
-        course_deg = self._filter_course(course_deg, speed_mps, time_s)
+        raw_deg, course_deg = course_deg, self._filter_course(course_deg, speed_mps, time_s)
         lead = lat, lon
         lead_deg = course_deg
         if course_deg is not None:  # on the arc the last byte commands, lead_s ahead
@@ -367,14 +367,14 @@ class TrackLaw:
         reached = self._advance(lat, lon, time_s, lead)
         if self.done:
             self._last_kappa = 0.0
-            self._radius_update(time_s, course_deg, speed_mps, None)
+            self._radius_update(time_s, raw_deg, speed_mps, None)
             return Step("done", None, None, None, None, 0.0, NEUTRAL_BYTE, reached)
         wp = self.waypoints[self.index]
         target = bearing_deg(lat, lon, wp.lat_deg, wp.lon_deg, p.bearing)
         dist = distance_m(lat, lon, wp.lat_deg, wp.lon_deg)
         if lead_deg is None or not steerable:
             self._last_kappa = 0.0
-            self._radius_update(time_s, course_deg, speed_mps, None)
+            self._radius_update(time_s, raw_deg, speed_mps, None)
             status: StepStatus = "no-course" if course_deg is None else "slow"
             return Step(status, self.index, target, dist, None, 0.0, NEUTRAL_BYTE, reached)
         if self._plan is None or followed is None:
@@ -411,7 +411,7 @@ class TrackLaw:
         offset = NEUTRAL_BYTE - duty
         turning = math.copysign(max(0.0, abs(offset) - zone), offset)
         self._last_kappa = turning / (span * self.turn_radius_m)
-        self._radius_update(time_s, course_deg, speed_mps, duty)
+        self._radius_update(time_s, raw_deg, speed_mps, duty)
         eta_deg = math.degrees(eta)
         status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
         return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
@@ -514,6 +514,9 @@ class TrackLaw:
     def _radius_update(
         self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None
     ) -> None:
+        """One sample for the estimate, on the raw GPS course: the filtered one predicts with
+        the commanded curvature (the estimate itself) and lags at a turn's start, so short
+        turns read wide (the boat's estimate ended 2.7 % high on the square, 0.6 % raw)."""
         if self.track.estimate_radius:
             self._radius.update(time_s, course_deg, speed_mps, duty)
 
