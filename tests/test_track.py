@@ -15,7 +15,7 @@ from gpsnav.guidance.geodesy import destination, distance_m, enu_offset_m
 from gpsnav.guidance.law import GuidanceParams
 from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.reach import cross_track_m
-from gpsnav.guidance.track import TrackLaw, TrackParams
+from gpsnav.guidance.track import ROLL_STICK_RADIUS_PRIOR_M, TrackLaw, TrackParams
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.servo import ServoChannel
@@ -345,3 +345,14 @@ def test_skip_target_moves_on_from_where_the_vehicle_is() -> None:
     step = law.update(*here, 0.0, 8.0, 0.2)
     assert step.wp_index == 1 and step.status == "steer"
     assert law.origin == HOME
+
+
+def test_a_plane_on_the_roll_stick_starts_from_a_banked_turns_prior() -> None:
+    """On the rudder (MANUAL) a plane's prior is the fake's 61 m; on the roll stick (FBWA,
+    FBWB, CRUISE: ±20 of the byte ≈ a 7–10° bank) hundreds of metres (SITL: 390 m)."""
+    wps = [Waypoint(*destination(15.5, 32.53, 0.0, 1000.0))]
+    rudder, roll = TrackLaw(wps), TrackLaw(wps)
+    rudder.set_vehicle_type(1, "rudder")
+    roll.set_vehicle_type(1, "roll")
+    assert rudder.turn_radius_m == pytest.approx(61.0)
+    assert roll.turn_radius_m == pytest.approx(ROLL_STICK_RADIUS_PRIOR_M)

@@ -84,8 +84,20 @@ from gpsnav.tunable import check_ranges, tunable
 TURN_RADIUS_PRIOR_M: dict[int, float] = {10: 27.0, 1: 61.0, 11: 21.0}
 """Prior turn radius (m) at the ±20 limit by MAV_TYPE (10 rover, 1 fixed wing, 11 boat):
 the bundled fake vehicle's (a small car, the paper's rudder-only plane, a survey boat)."""
+ROLL_STICK_RADIUS_PRIOR_M = 300.0
+"""Prior turn radius (m) of a fixed wing steered on the roll stick (ArduPlane FBWA, FBWB,
+CRUISE: the stick commands the bank, ±20 of the byte ≈ 16 % of ROLL_LIMIT_DEG): a 7–10°
+bank at 15–22 m/s turns on 190–400 m; measured on ArduPlane SITL 390 m at 22 m/s."""
 DEFAULT_TURN_RADIUS_M = 27.0
 """Prior (m) until the vehicle's type is known, or for another type: the rover's."""
+L1_MAX_PERIOD_S: dict[int, float] = {1: 20.0}
+"""Longest default L1 period (s) by MAV_TYPE: a fixed wing's is ArduPlane's NAVL1_PERIOD
+default. With no period set, L1 is the turn radius, which for ArduPlane steered on the roll
+stick is ~390 m (a 7° bank at the ±20 limit, 22 m/s): a 75 s period, far slower than the
+plane answers, that missed SITL corners by 5–15 m and looped back; capped, within 1 m."""
+REPLAN_RADIUS_CHANGE = 0.25
+"""A plan whose radius is this far (fraction) from the estimate now is planned again: a
+first plan made with a prior 6× too small chose an arrival course only that radius flies."""
 
 _ARRIVAL_GRID_DEG = 5.0
 """Arrival courses tried (deg apart) for ψ_k, then refined to 1° around the best."""
@@ -120,7 +132,7 @@ class TrackParams:
     turn_radius_m: float | None = tunable(
         None, help="prior turn radius at the deflection limit (measured online from it)",
         units="m", min=0, min_open=True, flag="--turn-radius", metavar="M", group=GROUP,
-        default_text="by vehicle type: rover 27, plane 61, boat 21 m",
+        default_text="by vehicle type: rover 27, plane 61 (300 on the roll stick), boat 21 m",
     )  # fmt: skip
     """Prior turn radius (m) at the deflection limit; None = by vehicle type
     (TURN_RADIUS_PRIOR_M). The law measures it online from the vehicle's own turns."""
@@ -234,6 +246,8 @@ class _Plan:
 
     progress_m: float = 0.0
     """How far along the current segment (m)."""
+    radius_m: float = math.inf
+    """The turn-radius estimate (m) when the plan was made."""
 
     def remaining_m(self) -> float:
         """Length (m) of the path still ahead."""
@@ -292,6 +306,7 @@ class TrackLaw:
         # filtered fix: (time_s, lat_deg, lon_deg, course_deg, speed_mps)
         self._dead_zone_steps = 0.0  # steering offsets (byte steps) that do not turn it
         self._radius = self._estimator(self.track.turn_radius_m or DEFAULT_TURN_RADIUS_M)
+        self._max_period_s: float | None = None  # L1_MAX_PERIOD_S of the vehicle's type
 
     # --- the interface the navigator uses (as GuidanceLaw's) -------------------------------
 
@@ -315,10 +330,15 @@ class TrackLaw:
         """The turn radius (m) at the deflection limit the law uses now (prior or measured)."""
         return self._radius.radius_m
 
-    def set_vehicle_type(self, mav_type: int) -> None:
-        """The vehicle's MAV_TYPE is known: its prior radius, unless one was configured."""
+    def set_vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
+        """The vehicle's MAV_TYPE (and a plane's ``stick``, "roll" or "rudder") is known: its
+        prior radius, unless one was configured."""
         if self.track.turn_radius_m is None and self._radius.samples == 0:
-            self._radius = self._estimator(TURN_RADIUS_PRIOR_M.get(mav_type, self.turn_radius_m))
+            prior = TURN_RADIUS_PRIOR_M.get(mav_type, self.turn_radius_m)
+            if mav_type == 1 and stick == "roll":
+                prior = ROLL_STICK_RADIUS_PRIOR_M
+            self._radius = self._estimator(prior)
+        self._max_period_s = L1_MAX_PERIOD_S.get(mav_type)
 
     def set_dead_zone(self, steps: float) -> None:
         """The steering's dead zone (byte steps either side of 127; ArduPilot's RCn_DZ, 30 µs
@@ -377,6 +397,11 @@ class TrackLaw:
             self._radius_update(time_s, raw_deg, speed_mps, None)
             status: StepStatus = "no-course" if course_deg is None else "slow"
             return Step(status, self.index, target, dist, None, 0.0, NEUTRAL_BYTE, reached)
+        if self._plan is not None and self._radius_moved():  # again, with the radius of now
+            old = self._plan
+            self._plan = self._make_plan(*lead, lead_deg)
+            self._plan.closest_m = old.closest_m
+            followed = self._follow(*lead)
         if self._plan is None or followed is None:
             if self._plan is None:
                 resume, self._resume = self._resume, None
@@ -416,13 +441,24 @@ class TrackLaw:
         status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
         return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
 
+    def _radius_moved(self) -> bool:
+        """The estimate has moved more than REPLAN_RADIUS_CHANGE from the plan's."""
+        plan = self._plan
+        if plan is None or plan.over:
+            return False
+        return abs(self.turn_radius_m / plan.radius_m - 1.0) > REPLAN_RADIUS_CHANGE
+
     # --- L1 --------------------------------------------------------------------------------
 
     def _l1_dist_m(self, speed_mps: float) -> float:
-        """L1 = ζ T V / π (m); with no period set, the turn radius."""
+        """L1 = ζ T V / π (m); with no period set, the turn radius, at most the L1 distance
+        of the vehicle type's longest period (L1_MAX_PERIOD_S)."""
         t = self.track
         if t.period_s is None:
-            return self.turn_radius_m
+            if self._max_period_s is None:
+                return self.turn_radius_m
+            cap_m = t.damping * self._max_period_s * speed_mps / math.pi
+            return max(1.0, min(self.turn_radius_m, cap_m))
         return max(1.0, t.damping * t.period_s * speed_mps / math.pi)
 
     def _l1_gain(self, speed_mps: float) -> float:
@@ -647,6 +683,7 @@ class TrackLaw:
             if path_length_m(other.segments) < path_length_m(plan.segments):
                 plan, r_p = other, last
         self._last_r_p = r_p
+        plan.radius_m = self.turn_radius_m
         self.plans.append(self._sampled(plan))
         return plan
 

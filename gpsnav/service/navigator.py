@@ -405,10 +405,11 @@ class Navigator:
         """The track law's turn radius (m) at the deflection limit now; None for the paper's."""
         return self.law.turn_radius_m if isinstance(self.law, TrackLaw) else None
 
-    def vehicle_type(self, mav_type: int) -> None:
-        """The vehicle's HEARTBEAT type is known: the track law takes its prior turn radius."""
+    def vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
+        """The vehicle's HEARTBEAT type (and a plane's stick, "roll" or "rudder") is known:
+        the track law takes its prior turn radius."""
         if isinstance(self.law, TrackLaw):
-            self.law.set_vehicle_type(mav_type)
+            self.law.set_vehicle_type(mav_type, stick)
             self._log_turn_radius(None)
 
     def steering_dead_zone(self, dead_zone_us: int, servo: ServoChannel) -> float:
