@@ -631,6 +631,15 @@ def driven_window(obs: Observer, pilot_us: dict[int, int]) -> tuple[float, float
     return times[0], times[-1]
 
 
+def last_position_s(obs: Observer, before_wall_s: float) -> float:
+    """Vehicle seconds of the last GLOBAL_POSITION_INT that arrived before ``before_wall_s``
+    (time.monotonic()): the end of a run, even when its last commands were the pilot's µs
+    (a neutral roll stick is 1500 µs, so ``driven_window`` can end early)."""
+    kept = [m for t, m in obs.history("GLOBAL_POSITION_INT") if t <= before_wall_s]
+    assert kept, "the observer saw no position"
+    return float(kept[-1].time_boot_ms) * 1e-3
+
+
 def track(
     obs: Observer, window: tuple[float, float] = (0.0, float("inf"))
 ) -> list[tuple[float, float, float]]:
@@ -646,16 +655,51 @@ def closest_approach_m(
     points: Sequence[tuple[float, float, float]], lat: float, lon: float
 ) -> float:
     """Nearest the track came to (lat, lon), m: the distance to its nearest segment."""
+    return min(_segment_dist_m(points, lat, lon), default=float("inf"))
+
+
+def _segment_dist_m(
+    points: Sequence[tuple[float, float, float]], lat: float, lon: float
+) -> list[float]:
+    """Distance (m) from (lat, lon) to each segment of the track."""
     from gpsnav.guidance.geodesy import enu_offset_m
 
-    best = float("inf")
     xy = [enu_offset_m(lat, lon, p[1], p[2]) for p in points]
+    out = []
     for (ax, ay), (bx, by) in pairwise(xy):
         dx, dy = bx - ax, by - ay
         seg2 = dx * dx + dy * dy
         t = 0.0 if seg2 == 0 else max(0.0, min(1.0, -(ax * dx + ay * dy) / seg2))
-        best = min(best, ((ax + t * dx) ** 2 + (ay + t * dy) ** 2) ** 0.5)
-    return best
+        out.append(((ax + t * dx) ** 2 + (ay + t * dy) ** 2) ** 0.5)
+    return out
+
+
+def ordered_misses_m(
+    points: Sequence[tuple[float, float, float]], waypoints: Sequence[tuple[float, float]]
+) -> list[float]:
+    """Each waypoint's closest approach (m), the visits in mission order: the track's
+    segments j1 ≤ j2 ≤ … with the least sum of distances (a square's first corner flown
+    again at the end is scored twice, each pass on its own)."""
+    dists = [_segment_dist_m(points, lat, lon) for lat, lon in waypoints]
+    best = dists[0]  # least sum of the visits so far, the last one on segment j
+    back: list[list[int]] = []  # the previous visit's segment of each best
+    for d in dists[1:]:
+        cost, arg = [], []
+        run_j = 0
+        for j, dj in enumerate(d):
+            if best[j] < best[run_j]:
+                run_j = j
+            cost.append(best[run_j] + dj)
+            arg.append(run_j)
+        best = cost
+        back.append(arg)
+    j = min(range(len(best)), key=best.__getitem__)
+    chosen = [j]
+    for arg in reversed(back):
+        j = arg[j]
+        chosen.append(j)
+    chosen.reverse()
+    return [d[j] for d, j in zip(dists, chosen, strict=True)]
 
 
 def path_length_m(points: Sequence[tuple[float, float, float]]) -> float:
@@ -669,14 +713,19 @@ def mission_numbers(
     points: Sequence[tuple[float, float, float]],
     waypoints: Sequence[tuple[float, float]],
     home: tuple[float, float],
+    ordered: bool = False,
 ) -> dict[str, Any]:
     """The track against the mission: each waypoint's closest approach (m) and the worst,
-    path length ÷ the legs from home through every waypoint, and the track's vehicle time (s)."""
+    path length ÷ the legs from home through every waypoint, and the track's vehicle time (s).
+    ``ordered``: each approach on the track after the one before (``ordered_misses_m``)."""
     from gpsnav.guidance.geodesy import distance_m
 
     route = [home, *waypoints]
     legs_m = sum(distance_m(*a, *b) for a, b in pairwise(route))
-    misses = [closest_approach_m(points, *wp) for wp in waypoints]
+    if ordered:
+        misses = ordered_misses_m(points, waypoints)
+    else:
+        misses = [closest_approach_m(points, *wp) for wp in waypoints]
     return {
         "misses_m": [round(m, 2) for m in misses],
         "worst_miss_m": round(max(misses), 2),
@@ -731,3 +780,28 @@ def assert_released_at_once(obs: Observer, pilot_us: dict[int, int]) -> None:
     assert pilots(rows[-1]), rows[-1]
     last, back = rows[driven[-1]], rows[driven[-1] + 1]
     assert back.time_boot_ms - last.time_boot_ms < RC_OVERRIDE_TIME_MS / 3, (back, last)
+
+
+# --- the plane: take-off, then a stabilised mode at cruise ------------------------------------
+
+PLANE_CRUISE_THROTTLE_US = 1600
+"""The pilot's throttle stick (µs) at ArduPlane's cruise in FBWB and CRUISE: there the stick
+sets the airspeed demand, AIRSPEED_MIN + stick · (AIRSPEED_MAX − AIRSPEED_MIN) with the stick
+0…1 over RC3 1000…2000; plane.parm's 10 + 0.6 · 20 = 22 m/s is its AIRSPEED_CRUISE, at which
+AUTO flies."""
+PLANE_CLIMB_M = 40.0
+"""Height above home (m) that counts as taken off (TKOFF_ALT is 50 m)."""
+
+
+def take_off_plane(
+    obs: Observer, sitl: Sitl, mode: str, throttle_us: int = PLANE_CRUISE_THROTTLE_US
+) -> None:
+    """FBWA, arm, TAKEOFF until PLANE_CLIMB_M above home, the pilot's throttle stick to
+    ``throttle_us``, then ``mode`` (FBWB, CRUISE, or FBWA before AUTO)."""
+    home_alt_m = float(sitl.home.split(",")[2])
+    obs.set_mode("FBWA")
+    obs.arm()
+    obs.set_mode("TAKEOFF")
+    obs.wait("VFR_HUD", lambda m: m.alt >= home_alt_m + PLANE_CLIMB_M, 60, what="climbed out")
+    sitl.pilot(3, throttle_us)
+    obs.set_mode(mode)

@@ -1,0 +1,63 @@
+"""The track law on real ArduPlane SITL: a 1 km square in FBWB at cruise throttle, every
+corner within 10 m (issue 12's plane goal).
+
+The test's ground station (the observer, SERIAL0) arms the plane in FBWA, takes off in
+TAKEOFF, sets the pilot's throttle stick to cruise (22 m/s, AIRSPEED_CRUISE) and switches to
+FBWB; ``gpsnav run --law track`` on SERIAL1 flies the square (four 90° corners, the first
+flown again at the end) on the roll stick and hands it back. Scored from the observer's own
+track (GLOBAL_POSITION_INT), each corner's pass in mission order. The paper's law and
+ArduPlane's AUTO on the same square: ``python -m benchmarks.sitl_auto --plane-square``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+from sitl import (
+    REPO,
+    Sitl,
+    assert_released_at_once,
+    driven_window,
+    last_position_s,
+    mission_numbers,
+    needs_sitl,
+    take_off_plane,
+    track,
+)
+
+from gpsnav.link.missions import load_mission
+
+SQUARE = REPO / "tests" / "data" / "sitl" / "plane_square.waypoints"
+"""A 1 km square north-east of home, flown clockwise, its first corner again at the end."""
+CORNER_LIMIT_M = 10.0
+"""Issue 12: every corner within this (m) of the observer's track (measured: ≤ 1.4 m)."""
+RADIUS_RANGE_M = (300.0, 500.0)
+"""The turn radius gpsnav measures at the ±20 limit (a ~7° bank at 22 m/s; measured 388–408 m),
+from a prior of 300 m for a plane on the roll stick."""
+
+
+@pytest.mark.timeout(240)
+@needs_sitl("arduplane")
+def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path: Path) -> None:
+    with Sitl("arduplane", "plane", tmp_path) as sitl:
+        obs = sitl.observer(serial=0)
+        obs.streams({"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0})
+        take_off_plane(obs, sitl, "FBWB")
+        run = sitl.gpsnav("--mission", str(SQUARE), "--law", "track", serial=1)
+        summary = run.wait(200)
+        ended = time.monotonic()
+        assert_released_at_once(obs, {1: 1500})
+        assert "roll channel 1: MAV_TYPE 1 in FBWB" in run.log.text()
+        assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
+        assert RADIUS_RANGE_M[0] <= summary["turn_radius_m"] <= RADIUS_RANGE_M[1], summary
+        mission = load_mission(str(SQUARE))
+        assert mission.home is not None
+        wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
+        home = (mission.home.lat_deg, mission.home.lon_deg)
+        window = (driven_window(obs, {1: 1500})[0], last_position_s(obs, ended))
+        numbers = mission_numbers(track(obs, window), wps, home, ordered=True)
+        print(json.dumps({"track": numbers, "turn_radius_m": summary["turn_radius_m"]}))
+        assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
