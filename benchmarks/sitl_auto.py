@@ -8,6 +8,10 @@ waypoints reached, each waypoint's closest approach and the worst, path ÷ legs 
 through every waypoint) and the vehicle time. Prints one JSON object per run and a table.
 
     GPSNAV_SITL_DIR=…/sitl python -m benchmarks.sitl_auto      # about 3 minutes
+
+``--plane-square``: issue 12's plane goal, the 1 km square (tests/data/sitl/plane_square.
+waypoints) flown by gpsnav's track law and the paper's law in FBWB at cruise throttle and by
+ArduPlane's AUTO, each corner's pass scored in mission order (about 2 minutes a repeat).
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import json
 import shutil
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -30,8 +35,10 @@ from sitl import (  # noqa: E402
     Observer,
     Sitl,
     driven_window,
+    last_position_s,
     mission_numbers,
     skip_reason,
+    take_off_plane,
     track,
 )
 
@@ -42,6 +49,8 @@ PLANE_MISSION = REPO / "tests" / "data" / "sitl" / "plane_loop.waypoints"
 PLANE_ALT_M = 50.0
 WATCH = {"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0}
 RUN_TIMEOUT_S = 300.0
+SQUARE_MISSION = REPO / "tests" / "data" / "sitl" / "plane_square.waypoints"
+"""Issue 12's plane goal: a 1 km square (every corner a 90° right turn), flown in FBWB."""
 
 
 def waypoints(path: Path) -> tuple[list[tuple[float, float]], tuple[float, float]]:
@@ -237,20 +246,113 @@ def rover_main(
     return 0
 
 
+# --- Plane: the 1 km square in FBWB, gpsnav's two laws against AUTO (eng-plane's part) ------
+
+PLANE_SQUARE_WHO = ("track", "paper", "auto")
+"""gpsnav --law track, gpsnav --law paper (both FBWB at cruise throttle), ArduPlane's AUTO."""
+CORNER_GOAL_M = 10.0
+"""Issue 12: every corner of the square within this (m)."""
+
+
+def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dict[str, Any]:
+    """The 1 km square on ArduPlane: ``how`` track|paper (gpsnav ``--law``, FBWB at cruise
+    throttle) or auto (ArduPlane's AUTO); scored from the observer's track alike."""
+    points, home = waypoints(SQUARE_MISSION)
+    with Sitl("arduplane", "plane", workdir) as sitl:
+        obs = sitl.observer(serial=0)
+        obs.streams(WATCH)
+        take_off_plane(obs, sitl, "FBWB" if how != "auto" else "FBWA")
+        if how == "auto":  # AUTO flies at AIRSPEED_CRUISE, as FBWB at the cruise throttle stick
+            upload(obs, points, PLANE_ALT_M)
+            *window_, reached = fly_auto(obs, points)
+            window = (window_[0], window_[1])
+            out: dict[str, Any] = {}
+        else:
+            args = ["--mission", str(SQUARE_MISSION), "--law", how, *(extra or [])]
+            args += ["--telemetry", str(workdir / "telemetry.csv")]
+            nav = sitl.gpsnav(*args, serial=1)
+            summary = nav.wait(RUN_TIMEOUT_S)
+            window = (driven_window(obs, {1: 1500})[0], last_position_s(obs, time.monotonic()))
+            reached = len(summary["reached"])
+            out = {"turn_radius_m": summary.get("turn_radius_m")}
+            out["how_reached"] = [r.get("how") for r in summary["reached"]]
+        numbers = mission_numbers(track(obs, window), points, home, ordered=True)
+        hud = [m for _, m in obs.history("VFR_HUD")]
+        out["airspeed_mps"] = round(sum(m.airspeed for m in hud[-20:]) / max(1, len(hud[-20:])), 1)
+    return {
+        "mission": "plane square 1 km",
+        "how": how,
+        "reached": f"{reached}/{len(points)}",
+        **numbers,
+        **out,
+    }
+
+
+def plane_square_table(rows: list[dict[str, Any]]) -> str:
+    """The markdown table of the plane square runs (docs/quality.md's ArduPilot SITL part):
+    the corners are every waypoint but the last (the first corner again, where it ends)."""
+    out = [
+        f"| who | corners within {CORNER_GOAL_M:g} m | worst corner miss (m) |"
+        " corner misses (m) | end miss (m) | path ÷ legs | vehicle time (s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        corners = r["misses_m"][:-1]
+        within = sum(m <= CORNER_GOAL_M for m in corners)
+        out.append(
+            f"| {r['how']} | {within}/{len(corners)} | {max(corners):g} |"
+            f" {', '.join(f'{m:g}' for m in corners)} | {r['misses_m'][-1]:g} |"
+            f" {r['path_over_legs']} | {r['time_s']} |"
+        )
+    return "\n".join(out)
+
+
+def plane_square_main(who: list[str], repeat: int, keep: Path | None = None) -> int:
+    """``who`` on the square, ``repeat`` times each; JSON lines, then the table. ``keep``:
+    each run's scratch directory (SITL and gpsnav logs, telemetry) is copied there."""
+    reason = skip_reason("arduplane")
+    if reason:
+        print(json.dumps({"skipped": reason}))
+        return 0
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="gpsnav-sitl-square-") as tmp:
+        for i in range(repeat):
+            for how in who:
+                workdir = Path(tmp) / f"{how}-{i}"
+                workdir.mkdir()
+                row = plane_square(how, workdir)
+                if keep is not None:
+                    shutil.copytree(workdir, keep / workdir.name, dirs_exist_ok=True)
+                print(json.dumps(row), flush=True)
+                rows.append(row)
+    print(plane_square_table(rows))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
-    """``--rover``: the Rover laws table (rover_main); else every vehicle, gpsnav then AUTO."""
+    """``--rover``: the Rover laws table (rover_main); ``--plane-square``: the plane square
+    table (plane_square_main); else every vehicle, gpsnav then AUTO."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rover", action="store_true", help="gpsnav's laws and AUTO on Rover only")
+    ap.add_argument(
+        "--plane-square", action="store_true",
+        help="gpsnav's two laws and AUTO on ArduPlane's 1 km square (FBWB, cruise throttle)",
+    )  # fmt: skip
     ap.add_argument("--mission", action="append", choices=sorted(ROVER_MISSIONS))
-    ap.add_argument("--who", action="append", choices=list(ROVER_WHO))
+    ap.add_argument(
+        "--who", action="append", choices=list(dict.fromkeys([*ROVER_WHO, *PLANE_SQUARE_WHO]))
+    )
     ap.add_argument("--keep", type=Path, help="copy each run's scratch directory here")
     ap.add_argument("--speedup", type=float, help="SITL speedup (default: the harness's)")
+    ap.add_argument("--repeat", type=int, default=1, help="plane square runs of each (default 1)")
     args = ap.parse_args(argv)
     if args.rover:
         return rover_main(
             args.mission or list(ROVER_MISSIONS), args.who or list(ROVER_WHO), args.keep,
             args.speedup,
         )  # fmt: skip
+    if args.plane_square:
+        return plane_square_main(args.who or list(PLANE_SQUARE_WHO), args.repeat, args.keep)
     return vehicles_main()
 
 
