@@ -95,9 +95,11 @@ L1_MAX_PERIOD_S: dict[int, float] = {1: 20.0}
 default. With no period set, L1 is the turn radius, which for ArduPlane steered on the roll
 stick is ~390 m (a 7° bank at the ±20 limit, 22 m/s): a 75 s period, far slower than the
 plane answers, that missed SITL corners by 5–15 m and looped back; capped, within 1 m."""
-REPLAN_RADIUS_CHANGE = 0.25
+REPLAN_RADIUS_CHANGE = 0.5
 """A plan whose radius is this far (fraction) from the estimate now is planned again: a
-first plan made with a prior 6× too small chose an arrival course only that radius flies."""
+first plan made with a prior 6× too small chose an arrival course only that radius flies.
+(0.25 also re-planned a 300 m prior's path when the estimate reached 375 m, near the first
+corner of the SITL square: a loop there, in 2 runs of 5.)"""
 
 _ARRIVAL_GRID_DEG = 5.0
 """Arrival courses tried (deg apart) for ψ_k, then refined to 1° around the best."""
