@@ -146,8 +146,12 @@ ROVER_WHO = {
     "track": ("--law", "track"),
     "track-cut": ("--law", "track", "--cut-corners"),
     "auto": None,
+    "track-r8": ("--law", "track", "--turn-radius", "8"),
+    "track-cut-r8": ("--law", "track", "--cut-corners", "--turn-radius", "8"),
 }
-"""Who drives: gpsnav with its flags after the README example's, or ArduPilot's AUTO."""
+"""Who drives: gpsnav with its flags after the README example's, or ArduPilot's AUTO; -r8:
+the prior turn radius given as SITL's (8.1 m measured at the limit) instead of the fake
+rover's 27 m (the estimate learns it only in turns). The default run: the first four."""
 
 
 def rover_gpsnav_args(mission: Path, who: str) -> list[str]:
@@ -232,14 +236,14 @@ def rover_main(
     rows = []
     with tempfile.TemporaryDirectory(prefix="gpsnav-sitl-rover-") as tmp:
         for mission in missions:
-            for w in who:
-                workdir = Path(tmp) / f"{mission}-{w}"
-                workdir.mkdir()
+            for i, w in enumerate(who):
+                workdir = Path(tmp) / f"{mission}-{w}" / str(i)
+                workdir.mkdir(parents=True)
                 try:
                     row = run_rover(mission, w, workdir, speed=speed)
                 finally:
                     if keep is not None:
-                        shutil.copytree(workdir, keep / workdir.name, dirs_exist_ok=True)
+                        shutil.copytree(workdir, keep / f"{mission}-{w}-{i}", dirs_exist_ok=True)
                 print(json.dumps(row), flush=True)
                 rows.append(row)
     print(rover_table(rows))
@@ -348,7 +352,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.rover:
         return rover_main(
-            args.mission or list(ROVER_MISSIONS), args.who or list(ROVER_WHO), args.keep,
+            args.mission or list(ROVER_MISSIONS), args.who or list(ROVER_WHO)[:4], args.keep,
             args.speedup,
         )  # fmt: skip
     if args.plane_square:

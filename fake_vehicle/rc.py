@@ -28,6 +28,17 @@ UINT16_MAX = 65535
 _RELEASE_HIGH = 65534  # channels 9–18: release
 
 
+def dead_zone_deflection(rc: ServoChannel, us: int, dead_zone_us: int) -> float:
+    """ArduPilot's pwm_to_angle_dz: RC µs → deflection −1 … 1 (above trim +), 0 within
+    ``dead_zone_us`` of trim, linear from the zone's edge to min / max (clamped)."""
+    z = dead_zone_us
+    if us > rc.trim_us + z:
+        return min(1.0, (us - rc.trim_us - z) / (rc.max_us - rc.trim_us - z))
+    if us < rc.trim_us - z:
+        return max(-1.0, (us - rc.trim_us + z) / (rc.trim_us - z - rc.min_us))
+    return 0.0
+
+
 class RcMixer:
     """RC in (pilot or override) → servo out (µs), cached until an input changes.
 
@@ -52,6 +63,10 @@ class RcMixer:
         self.overrides: dict[int, tuple[int, int, float]] = {}
         """channel → (pwm_us, sysid that set it, vehicle time s when set)."""
         self._cache: list[int | None] | None = None
+        self.steer_dead_zone_us = 0
+        """Rover and boat: RC steering within this (µs) of trim does not steer, beyond it the
+        deflection starts from 0 (ArduPilot's RCn_DZ: 30 on SITL's Rover, which turns 8.1 m
+        at 1579 µs and not at all at 1530 µs; the fake's default is 0, see the README)."""
         self.gcs_sysid = 255
         self.override_timeout_s = 3.0
         self.steer_ch = 1
@@ -80,6 +95,8 @@ class RcMixer:
                 bool(param(f"{kind}{n}_REVERSED")),
             )
 
+        steer_dz = f"RC{self.steer_ch}_DZ"
+        self.steer_dead_zone_us = 0 if self._plane else int(param(steer_dz))
         self._rc_cal = [channel("RC", n) for n in range(1, NUM_RC + 1)]
         self._servo_cal = [channel("SERVO", n) for n in range(1, NUM_SERVO + 1)]
         self._cache = None
@@ -162,7 +179,11 @@ class RcMixer:
         ) and self._mode_name() not in self._rc_steered:
             return servo.trim_us  # a mode that does not take RC steering holds neutral and stops
         rc = self._rc_cal[ch - 1]
-        x = rc.us_to_deflection(self.input_us(ch))
+        us = self.input_us(ch)
+        if ch == self.steer_ch and self.steer_dead_zone_us > 0:
+            x = dead_zone_deflection(rc, us, self.steer_dead_zone_us)
+        else:
+            x = rc.us_to_deflection(us)
         if rc.reversed != servo.reversed:
             x = -x
         return servo.deflection_to_us(x)
