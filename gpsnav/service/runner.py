@@ -280,7 +280,15 @@ class Service:
         if isinstance(self.output, DutySerialOutput):
             self._serial_out = self.output
         ardupilot = vehicle.autopilot == mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
-        if c.law == "track" and ardupilot and isinstance(self.output, RcOverrideOutput):
+        # a plane's roll stick in FBWA/FBWB/CRUISE has none: the bank demand is the stick
+        # × ROLL_LIMIT_DEG from trim (SITL: 20 µs → 2.6° of 65°, 79 µs → 10.2°), RC1_DZ aside
+        roll = out.plane_stick == "roll"
+        if (
+            c.law == "track"
+            and ardupilot
+            and isinstance(self.output, RcOverrideOutput)
+            and not roll
+        ):
             self._dead_zone = asyncio.create_task(self._read_dead_zone(c.channel, c.servo))
         if vehicle.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and (c.arm or c.set_mode):
             # PX4 arms and enters a stick mode only while it has stick input: a centred
