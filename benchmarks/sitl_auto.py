@@ -22,6 +22,7 @@ import shutil
 import sys
 import tempfile
 import time
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -37,11 +38,14 @@ from sitl import (  # noqa: E402
     driven_window,
     last_position_s,
     mission_numbers,
+    ordered_passes,
+    path_length_m,
     skip_reason,
     take_off_plane,
     track,
 )
 
+from gpsnav.guidance.geodesy import distance_m  # noqa: E402
 from gpsnav.link.mavlink import mavlink2 as mav2  # noqa: E402
 from gpsnav.link.missions import load_mission  # noqa: E402
 
@@ -280,7 +284,11 @@ def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dic
             reached = len(summary["reached"])
             out = {"turn_radius_m": summary.get("turn_radius_m")}
             out["how_reached"] = [r.get("how") for r in summary["reached"]]
-        numbers = mission_numbers(track(obs, window), points, home, ordered=True)
+        flown = track(obs, window)
+        numbers = mission_numbers(flown, points, home, ordered=True)
+        first = ordered_passes(flown, points)[0][0]  # the square from its first corner on
+        square_m = sum(distance_m(*a, *b) for a, b in pairwise(points))
+        out["square_path_over_legs"] = round(path_length_m(flown[first:]) / square_m, 4)
         hud = [m for _, m in obs.history("VFR_HUD")]
         out["airspeed_mps"] = round(sum(m.airspeed for m in hud[-20:]) / max(1, len(hud[-20:])), 1)
     return {
@@ -297,8 +305,9 @@ def plane_square_table(rows: list[dict[str, Any]]) -> str:
     the corners are every waypoint but the last (the first corner again, where it ends)."""
     out = [
         f"| who | corners within {CORNER_GOAL_M:g} m | worst corner miss (m) |"
-        " corner misses (m) | end miss (m) | path ÷ legs | vehicle time (s) |",
-        "|---|---|---|---|---|---|---|",
+        " corner misses (m) | end miss (m) | path ÷ legs | the square's path ÷ its legs |"
+        " vehicle time (s) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         corners = r["misses_m"][:-1]
@@ -306,7 +315,7 @@ def plane_square_table(rows: list[dict[str, Any]]) -> str:
         out.append(
             f"| {r['how']} | {within}/{len(corners)} | {max(corners):g} |"
             f" {', '.join(f'{m:g}' for m in corners)} | {r['misses_m'][-1]:g} |"
-            f" {r['path_over_legs']} | {r['time_s']} |"
+            f" {r['path_over_legs']} | {r['square_path_over_legs']} | {r['time_s']} |"
         )
     return "\n".join(out)
 

@@ -674,12 +674,12 @@ def _segment_dist_m(
     return out
 
 
-def ordered_misses_m(
+def ordered_passes(
     points: Sequence[tuple[float, float, float]], waypoints: Sequence[tuple[float, float]]
-) -> list[float]:
-    """Each waypoint's closest approach (m), the visits in mission order: the track's
-    segments j1 ≤ j2 ≤ … with the least sum of distances (a square's first corner flown
-    again at the end is scored twice, each pass on its own)."""
+) -> list[tuple[int, float]]:
+    """Each waypoint's pass (track segment index, closest approach m), the visits in mission
+    order: the segments j1 ≤ j2 ≤ … with the least sum of distances (a square's first corner
+    flown again at the end is scored twice, each pass on its own)."""
     dists = [_segment_dist_m(points, lat, lon) for lat, lon in waypoints]
     best = dists[0]  # least sum of the visits so far, the last one on segment j
     back: list[list[int]] = []  # the previous visit's segment of each best
@@ -699,7 +699,14 @@ def ordered_misses_m(
         j = arg[j]
         chosen.append(j)
     chosen.reverse()
-    return [d[j] for d, j in zip(dists, chosen, strict=True)]
+    return [(j, d[j]) for d, j in zip(dists, chosen, strict=True)]
+
+
+def ordered_misses_m(
+    points: Sequence[tuple[float, float, float]], waypoints: Sequence[tuple[float, float]]
+) -> list[float]:
+    """Each waypoint's closest approach (m), the visits in mission order (``ordered_passes``)."""
+    return [m for _, m in ordered_passes(points, waypoints)]
 
 
 def path_length_m(points: Sequence[tuple[float, float, float]]) -> float:
