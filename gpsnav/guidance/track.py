@@ -21,6 +21,12 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    long legs is an arc of r_p tangent to both lines instead: the turn starts d = r_p ·
    tan(|Δc| / 2) before W_k, which counts as reached there ("cut"), missed by
    r_p · (1 / cos(Δc / 2) − 1).
+   In wind or current (``estimate_wind``: W and the air speed V_a fitted to the ground
+   velocities, gpsnav.guidance.wind) an arc of ground radius ρ on the ground course χ is
+   flyable only if ρ ≥ r_g(χ) = f(χ) · r, f = (1 + W/V_a)² downwind: the plan is made again
+   with r_p = (1 + radius_margin) · r · max f over the courses its arcs sweep (at least r,
+   at most (1 + W/V_a)² r) until its arcs are flyable; a plan that the first measured wind
+   makes unflyable is replaced from where the vehicle is, unless the new one is a loop.
 2. Position. The fix is filtered (first order, velocity-aided: p̂ += v Δt + (Δt / τ) ·
    (p − p̂ − v Δt), τ = ``position_tau_s``) against the GPS noise, and led by ``lead_s``
    (GPS latency + servo lag): p_c = p̂ + v · lead_s.
@@ -34,8 +40,8 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
 
        κ = 4 ζ² / L1 · sin(clamp(η, ±90°)) + κ_p   [1/m].
 
-4. Byte. κ is normalised by the vehicle's maximum curvature κ_max = 1 / r: x = κ · r ∈ (−∞,
-   ∞) → byte offset x · limit → duty = 127 − round(x · limit), clamped to 127 ± limit by
+4. Byte. κ is normalised by the vehicle's maximum ground curvature on its course χ,
+   κ_max = 1 / r_g(χ) (= 1 / r in calm; step 1): x = κ · r_g ∈ (−∞, ∞) → byte offset x · limit → duty = 127 − round(x · limit), clamped to 127 ± limit by
    gpsnav.pwm.duty_byte (gain 1 step per step): the same byte and limits as the paper.
    A command under ``dead_band_steps`` is neutral, and one to the other side of the last
    byte off neutral is neutral under ``reverse_steps`` (a hysteresis against noise flips).
@@ -78,6 +84,7 @@ from gpsnav.guidance.law import GuidanceParams, Reached, ReachHow, Step, StepSta
 from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.reach import in_reach_box
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
+from gpsnav.guidance.wind import WindEstimate, WindFit
 from gpsnav.pwm.duty import NEUTRAL_BYTE, duty_byte
 from gpsnav.tunable import check_ranges, tunable
 
@@ -105,6 +112,8 @@ _ARRIVAL_GRID_DEG = 5.0
 """Arrival courses tried (deg apart) for ψ_k, then refined to 1° around the best."""
 _JOIN_STEP_R = 0.25
 """Join points on the leg line tried (in r_p apart)."""
+_WIND_PLAN_STEPS = 3
+"""Plans tried in wind, each as wide as the last one's arcs need, before the widest."""
 _SAMPLE_M = 2.0
 """Spacing (m) of the points of a plan kept for plots."""
 
@@ -225,6 +234,41 @@ class TrackParams:
     this |offset| (byte steps) on; below, it stays neutral. Measured (fake vehicle, calm,
     3 seeds): GPS noise left after the filters flipped the rudder on straights; 1.0 halves the
     reversals per leg (rover straight 12 → 6) at the same cross-track, 1.5 costs cross-track."""
+    estimate_wind: bool = tunable(
+        True, help="measure the wind / current from the GPS and plan and steer with it",
+        flag="--no-estimate-wind", group=GROUP,
+    )  # fmt: skip
+    """Fit the wind (current) to the ground velocities (gpsnav.guidance.wind): arcs are then
+    planned at the ground radius the vehicle can fly downwind, (1 + W/V_a)² · r, and the
+    byte of a ground curvature is scaled by r_g(χ) / r. False = still air (water)."""
+    wind_window_s: float = tunable(
+        90.0, help="the wind is fitted to the ground velocities of this long", units="s",
+        min=0, min_open=True, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """The wind is fitted to the last this many seconds of ground velocities (s)."""
+    wind_min_span_deg: float = tunable(
+        60.0, help="a wind fit needs headings spanning this much (a turn)", units="deg",
+        min=0, max=360, min_open=True, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A wind fit is taken once the air headings in the window span this (deg)."""
+    wind_max_residual_mps: float = tunable(
+        0.15, help="a wind fit's RMS speed residual at most this", units="m/s", min=0,
+        min_open=True, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A fit whose RMS speed residual exceeds this (m/s: a speed change, a gust) is refused,
+    and the older half of its window dropped."""
+    wind_max_error: float = tunable(
+        0.02, help="a wind fit's standard error at most this × air speed", min=0,
+        min_open=True, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A fit whose centre's standard error exceeds this × V_a (too short an arc for the
+    GPS velocity noise) is not taken yet (-)."""
+    wind_dead_fraction: float = tunable(
+        0.03, help="a fitted wind below this × air speed counts as calm", min=0, max=1,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A fitted wind below this × V_a is taken as calm (the fit's own bias): a calm run plans
+    and steers exactly as with ``estimate_wind`` off (-)."""
 
     def __post_init__(self) -> None:
         check_ranges(self)
@@ -238,6 +282,8 @@ class _Plan:
     segments: list[Segment]
     cut_miss_m: float | None = None
     """Set when the path ends where a cut corner's turn begins: the planned miss (m)."""
+    ground_radius_m: float = 0.0
+    """The ground radius (m) its arcs were planned with (r_p; wider in wind)."""
     index: int = 0
     swept_rad: float = 0.0
     over: bool = False
@@ -309,6 +355,13 @@ class TrackLaw:
         self._dead_zone_steps = 0.0  # steering offsets (byte steps) that do not turn it
         self._radius = self._estimator(self.track.turn_radius_m or DEFAULT_TURN_RADIUS_M)
         self._max_period_s: float | None = None  # L1_MAX_PERIOD_S of the vehicle's type
+        t = self.track
+        self._wind_known = False  # a wind has been measured (the radius estimate restarted)
+        self._wind = WindEstimate(
+            window_s=t.wind_window_s, min_span_deg=t.wind_min_span_deg,
+            max_residual_mps=t.wind_max_residual_mps, max_error=t.wind_max_error,
+            dead_fraction=t.wind_dead_fraction,
+        )  # fmt: skip
 
     # --- the interface the navigator uses (as GuidanceLaw's) -------------------------------
 
@@ -331,6 +384,16 @@ class TrackLaw:
     def turn_radius_m(self) -> float:
         """The turn radius (m) at the deflection limit the law uses now (prior or measured)."""
         return self._radius.radius_m
+
+    @property
+    def wind(self) -> WindFit:
+        """The wind (current) the law plans and steers with now (gpsnav.guidance.wind)."""
+        return self._wind.fit
+
+    def flyable_radius_m(self) -> float:
+        """The smallest ground radius (m) the vehicle can fly on every course: r in calm,
+        (1 + W/V_a)² · r in wind (the downwind ground radius, gpsnav.guidance.wind)."""
+        return self.turn_radius_m * self.wind.max_radius_factor()
 
     def set_vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
         """The vehicle's MAV_TYPE (and a plane's ``stick``, "roll" or "rudder") is known: its
@@ -375,6 +438,11 @@ class TrackLaw:
             self.origin = (lat_deg, lon_deg)
         if self._leg_start is None:
             self._leg_start = (lat_deg, lon_deg)
+        wind_changed = self.track.estimate_wind and self._wind.update(time_s, course_deg, speed_mps)
+        if wind_changed and not self._wind_known and self.wind.fraction > 0.0:
+            # the radius learnt so far is the ground track's: learn the air radius from now
+            self._wind_known = True
+            self._radius = self._estimator(self._radius.prior_m)
         lat, lon = self._filter(lat_deg, lon_deg, course_deg, speed_mps, time_s)
         steerable = course_deg is not None and speed_mps >= p.min_speed_mps
         self._speed_mps = speed_mps
@@ -411,6 +479,18 @@ class TrackLaw:
                 self._plan = self._make_plan(*pose)
                 self._approach(self._plan, lat, lon, wp, lead)
             followed = self._follow(*lead)
+        ahead = self._plan.segments[self._plan.index :]
+        if (
+            wind_changed
+            and not self._plan.over
+            and self._needed_radius_m(ahead) > self._plan.ground_radius_m
+        ):
+            # unflyable in this wind: a new plan, unless that is a loop the old one is not
+            new = self._make_plan(*lead, lead_deg)
+            if path_length_m(new.segments) <= self._plan.remaining_m() + 0.5 * self.turn_radius_m:
+                new.closest_m = self._plan.closest_m
+                self._plan = new
+                followed = self._follow(*lead)
         xt_m, path_deg, kappa_path = followed
         if abs(xt_m) > t.replan_m and self._replans < t.max_replans and not self._plan.over:
             # off the path: a new one from here, unless that is a loop the old one is not
@@ -424,7 +504,8 @@ class TrackLaw:
         self.xtrack_m = xt_m
         eta = self._l1_angle(xt_m, lead_deg, path_deg, speed_mps)
         kappa = self._l1_gain(speed_mps) * math.sin(max(-0.5 * math.pi, min(0.5 * math.pi, eta)))
-        x = (kappa + kappa_path) * self.turn_radius_m
+        r_g = self.turn_radius_m * self.wind.radius_factor(lead_deg)  # ground radius at the limit
+        x = (kappa + kappa_path) * r_g
         zone = self._dead_zone_steps
         span = p.limit - zone  # the offsets beyond the dead zone, up to the limit
         steps = max(-1e3, min(1e3, x * span))
@@ -437,7 +518,7 @@ class TrackLaw:
             self._last_side = 1.0 if duty < NEUTRAL_BYTE else -1.0
         offset = NEUTRAL_BYTE - duty
         turning = math.copysign(max(0.0, abs(offset) - zone), offset)
-        self._last_kappa = turning / (span * self.turn_radius_m)
+        self._last_kappa = turning / (span * r_g)
         self._radius_update(time_s, raw_deg, speed_mps, duty)
         eta_deg = math.degrees(eta)
         status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
@@ -554,8 +635,11 @@ class TrackLaw:
     ) -> None:
         """One sample for the estimate, on the raw GPS course: the filtered one predicts with
         the commanded curvature (the estimate itself) and lags at a turn's start, so short
-        turns read wide (the boat's estimate ended 2.7 % high on the square, 0.6 % raw)."""
+        turns read wide (the boat's estimate ended 2.7 % high on the square, 0.6 % raw).
+        In wind it gets the air (water) heading and speed (u − w), so it learns the air radius."""
         if self.track.estimate_radius:
+            if course_deg is not None and self.wind.fraction > 0.0:
+                course_deg, speed_mps = self.wind.air(course_deg, speed_mps)
             self._radius.update(time_s, course_deg, speed_mps, duty)
 
     # --- reaching --------------------------------------------------------------------------
@@ -677,17 +761,40 @@ class TrackLaw:
         radius of now and, if it is still flyable, at the one the last plan used (its arrival
         course was chosen for that radius): the shorter. A measured radius a few % off the
         last one can otherwise turn a tight path it chose into a loop."""
-        r_p = (1.0 + self.track.radius_margin) * self.turn_radius_m
+        m = 1.0 + self.track.radius_margin
+        r_p = m * self.turn_radius_m
         plan = self._plan_at(lat, lon, course_deg, r_p)
+        for _ in range(_WIND_PLAN_STEPS):  # in wind: as wide as its arcs need (module doc, 1)
+            need_m = self._needed_radius_m(plan.segments)
+            if m * need_m <= r_p * (1.0 + 1e-9):
+                break
+            r_p = m * min(need_m, self.flyable_radius_m())
+            plan = self._plan_at(lat, lon, course_deg, r_p)
+        else:
+            if m * self._needed_radius_m(plan.segments) > r_p * (1.0 + 1e-9):
+                r_p = m * self.flyable_radius_m()  # flyable on every course
+                plan = self._plan_at(lat, lon, course_deg, r_p)
         last = self._last_r_p
         if last is not None and last != r_p and last >= self.turn_radius_m:
             other = self._plan_at(lat, lon, course_deg, last)
-            if path_length_m(other.segments) < path_length_m(plan.segments):
+            shorter = path_length_m(other.segments) < path_length_m(plan.segments)
+            if shorter and self._needed_radius_m(other.segments) <= last:
                 plan, r_p = other, last
-        self._last_r_p = r_p
+        self._last_r_p = plan.ground_radius_m = r_p
         plan.radius_m = self.turn_radius_m
         self.plans.append(self._sampled(plan))
         return plan
+
+    def _needed_radius_m(self, segments: Sequence[Segment]) -> float:
+        """The radius (m) arcs like these can be flown at: r times the largest f(χ) over the
+        courses they sweep (gpsnav.guidance.wind), at least r. r itself in calm."""
+        w = self.wind
+        f = max(
+            (w.arc_factor(s.course_deg, s.turn * math.degrees(s.length_m / s.radius_m))
+             for s in segments if s.turn != 0),
+            default=1.0,
+        )  # fmt: skip
+        return self.turn_radius_m * max(1.0, f)
 
     def _plan_at(self, lat: float, lon: float, course_deg: float, r_p: float) -> _Plan:
         """The path from this pose to the active waypoint with arcs of r_p (m)."""
