@@ -41,7 +41,8 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
        κ = 4 ζ² / L1 · sin(clamp(η, ±90°)) + κ_p   [1/m].
 
 4. Byte. κ is normalised by the vehicle's maximum ground curvature on its course χ,
-   κ_max = 1 / r_g(χ) (= 1 / r in calm; step 1): x = κ · r_g ∈ (−∞, ∞) → byte offset x · limit → duty = 127 − round(x · limit), clamped to 127 ± limit by
+   κ_max = 1 / r_g(χ) (= 1 / r in calm; step 1): x = κ · r_g ∈ (−∞, ∞) → byte offset
+   x · limit → duty = 127 − round(x · limit), clamped to 127 ± limit by
    gpsnav.pwm.duty_byte (gain 1 step per step): the same byte and limits as the paper.
    A command under ``dead_band_steps`` is neutral, and one to the other side of the last
    byte off neutral is neutral under ``reverse_steps`` (a hysteresis against noise flips).

@@ -59,6 +59,16 @@ class WindFit:
         """|w| / V_a (-): 0.3 is a 30 % crosswind."""
         return math.hypot(self.east_mps, self.north_mps) / self.air_speed_mps
 
+    @property
+    def speed_mps(self) -> float:
+        """|w| (m/s)."""
+        return math.hypot(self.east_mps, self.north_mps)
+
+    @property
+    def from_deg(self) -> float:
+        """Where it blows from (deg true, meteorological, [0, 360))."""
+        return wrap360(math.degrees(math.atan2(-self.east_mps, -self.north_mps)))
+
     def radius_factor(self, course_deg: float) -> float:
         """f(χ) = r_g / r (-) on the ground course χ (deg): see the module doc."""
         c = math.radians(course_deg)
@@ -107,6 +117,7 @@ class WindEstimate:
         dead_fraction: float = 0.03,
         min_speed_mps: float = 1.0,
         settle_s: float = 15.0,
+        bin_s: float = 1.0,
         max_points: int = 600,
     ) -> None:
         self.window_s = window_s
@@ -116,6 +127,8 @@ class WindEstimate:
         self.dead_fraction = dead_fraction
         self.min_speed_mps = min_speed_mps
         self.settle_s = settle_s
+        self.bin_s = bin_s
+        self._bin: tuple[float, float, float, int] | None = None  # (t0 s, Σu_e, Σu_n, n)
         self._moving_since: float | None = None  # time (s) the vehicle last started moving
         self._points: deque[tuple[float, float, float]] = deque(maxlen=max_points)
         # (time_s, u_e, u_n) m/s
@@ -129,15 +142,27 @@ class WindEstimate:
     def update(self, time_s: float, course_deg: float | None, speed_mps: float) -> bool:
         """One fix (s, deg or None, m/s); True when it changed the accepted fit."""
         if course_deg is None or speed_mps < self.min_speed_mps:
-            self._moving_since = None
+            self._moving_since = self._bin = None
             return False
         if self._moving_since is None:
             self._moving_since = time_s
         if time_s - self._moving_since < self.settle_s:
             return False  # still speeding up from a start: not at its air speed yet
         c = math.radians(course_deg)
+        ue, un = speed_mps * math.sin(c), speed_mps * math.cos(c)
+        b = self._bin
+        if b is None or time_s < b[0]:
+            self._bin = (time_s, ue, un, 1)
+            return False
+        self._bin = (b[0], b[1] + ue, b[2] + un, b[3] + 1)
+        if time_s - b[0] < self.bin_s:
+            return False
+        # the bin's mean is one point (its noise averaged; its chord's sag on a 15 °/s turn
+        # is 0.3 % of V_a): the fit runs once a bin, on window_s / bin_s points
+        t0, se, sn, k = self._bin
+        self._bin = None
         pts = self._points
-        pts.append((time_s, speed_mps * math.sin(c), speed_mps * math.cos(c)))
+        pts.append((0.5 * (t0 + time_s), se / k, sn / k))
         while pts and pts[0][0] < time_s - self.window_s:
             pts.popleft()
         fit = self._fit()
@@ -198,7 +223,7 @@ class WindEstimate:
 SIGNIFICANT_SIGMAS = 3.0
 """A wind is taken only when it is this many of its standard errors from calm."""
 MIN_POINTS = 10
-"""Fewest ground velocities a fit is made from."""
+"""Fewest points (bins of ground velocities) a fit is made from."""
 OUTLIER_MADS = 4.0
 """A ground velocity further off the fitted circle than this many (normal-scaled) median
 absolute residuals is dropped from the window."""

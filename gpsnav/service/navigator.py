@@ -25,6 +25,7 @@ Every change of state is logged with its reason. A target circled without gettin
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
@@ -36,6 +37,7 @@ from gpsnav.guidance.mission import Mission
 from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
 from gpsnav.guidance.plausibility import FixGate, Seen
 from gpsnav.guidance.track import TrackLaw
+from gpsnav.guidance.wind import WindFit
 from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
 from gpsnav.pwm.duty import NEUTRAL_BYTE
@@ -127,6 +129,7 @@ class Navigator:
             else GuidanceLaw(mission.waypoints, config.guidance)
         )
         self._radius_logged_m: float | None = None
+        self._wind_logged: WindFit | None = None
         self.orbit = OrbitGuard(OrbitParams(config.orbit_turn_deg, config.orbit_progress_m))
         self.given_up: list[GivenUp] = []
         self._refused: str | None = None  # why the mission may not start, once decided
@@ -208,6 +211,7 @@ class Navigator:
                 self._log_reached(r)
             step = self._orbit_guard(step, fix, now_s, law_s)
             self._log_turn_radius(now_s)
+            self._log_wind(now_s)
             self.last_step = step
             duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
             self.steer_byte, self.steer_us = duty, self.servo.byte_to_us(duty)
@@ -433,6 +437,31 @@ class Navigator:
             when = "" if now_s is None else f"{now_s:.2f} s: "
             how = f"measured over {est.turned_deg:.0f}° of turns" if est.samples else "prior"
             log.info("%sturn radius %.1f m at the deflection limit (%s)", when, r, how)
+
+    @property
+    def wind(self) -> WindFit | None:
+        """The wind (current) the track law measured and steers with; None for the paper's."""
+        return self.law.wind if isinstance(self.law, TrackLaw) else None
+
+    def _log_wind(self, now_s: float) -> None:
+        """Log the track law's wind when it is first measured or moves by 5 % of the air speed."""
+        w = self.wind
+        last = self._wind_logged
+        if w is None or (last is None and w.speed_mps == 0.0):
+            return
+        if (
+            last is None
+            or math.hypot(w.east_mps - last.east_mps, w.north_mps - last.north_mps)
+            >= 0.05 * w.air_speed_mps
+        ):
+            self._wind_logged = w
+            if w.speed_mps == 0.0:
+                log.info("%.2f s: wind below the dead band: planned and steered as calm", now_s)
+                return
+            log.info(
+                "%.2f s: wind %.1f m/s from %.0f° (air speed %.1f m/s), planned and steered with",
+                now_s, w.speed_mps, w.from_deg, w.air_speed_mps,
+            )  # fmt: skip
 
     def _log_reached(self, r: Reached) -> None:
         log.info(

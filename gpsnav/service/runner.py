@@ -606,6 +606,13 @@ class Service:
         ]
         if self.config.law == "track":  # its turn radius at the end: measured, or the prior
             out["turn_radius_m"] = round(self.nav.turn_radius_m or 0.0, 2)
+            w = self.nav.wind  # the wind / current it measured at the end (0: calm, or none)
+            if w is not None:
+                out["wind"] = {
+                    "speed_mps": round(w.speed_mps, 2),
+                    "from_deg": round(w.from_deg, 1),
+                    "air_speed_mps": round(w.air_speed_mps, 2) if w.speed_mps else None,
+                }
         out["stopped_because"] = self._stop_reason or self.nav.reason
         out["events"] = self.events
         if self.nmea_counts:
