@@ -22,7 +22,8 @@ from typing import Any
 
 from benchmarks._stats import REPO, env, python
 
-BENCHMARKS = ("guidance_step", "nmea_ingest", "loop_latency", "sim_speed", "memory", "startup")
+BENCHMARKS = ("guidance_step", "track_plan", "nmea_ingest", "loop_latency", "sim_speed", "memory",
+              "startup")  # fmt: skip
 TIMEOUT_S = {"loop_latency": 240.0}
 """Wall-time limit of one benchmark process (s); 120 s unless listed."""
 

@@ -15,6 +15,11 @@ is on the side it turns to); conversely, at a point P of that circle its course 
 Fixed final course: the six words LSL, RSR, LSR, RSL, RLR, LRL; Dubins proved one of them
 is shortest. Free final course (what a waypoint is): the shortest path is CS or CC
 (Bui, Souères, Boissonnat, Laumond 1994); both families are computed and the shorter kept.
+
+Each word's geometry is written once (``_csc_word``, ``_ccc_words``, ``_free_words``): the
+lengths (``dubins_length_m``, ``dubins_path_free_course``) and the segments to follow
+(``dubins_path``) are both read off it; the fixed-course length skips building pieces, as
+the track law's planning asks for thousands a plan (benchmarks/track_plan.py).
 """
 
 from __future__ import annotations
@@ -52,6 +57,26 @@ def _centre(p: Vec, course_deg: float, turn: int, radius_m: float) -> Vec:
     return p[0] + radius_m * ue, p[1] + radius_m * un
 
 
+def _fixed_length_m(p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, r: float) -> float:
+    """Length (m) of the shortest of ``_fixed_words``, without building its pieces (the
+    track law's planning evaluates thousands a plan)."""
+    starts = (_centre(p0, c0_deg, 1, r), _centre(p0, c0_deg, -1, r))
+    ends = (_centre(p1, c1_deg, 1, r), _centre(p1, c1_deg, -1, r))
+    best = math.inf
+    for s1, ca in zip((1, -1), starts, strict=True):
+        for s2, cb in zip((1, -1), ends, strict=True):
+            word = _csc_word(ca, cb, s1, s2, r)
+            if word is not None:
+                psi = c1_deg if math.isnan(word[0]) else word[0]
+                length = r * (_sweep_rad(s1, c0_deg, psi) + _sweep_rad(s2, psi, c1_deg)) + word[1]
+                best = min(best, length)
+        for c3, psi_a, psi_b in _ccc_words(ca, ends[0 if s1 == 1 else 1], s1, r):
+            sweeps = _sweep_rad(s1, c0_deg, psi_a) + _sweep_rad(-s1, psi_a, psi_b)
+            best = min(best, r * (sweeps + _sweep_rad(s1, psi_b, c1_deg)))
+            del c3
+    return best  # LSL and RSR always exist
+
+
 _FULL_TURN_SLACK_DEG = 1e-7
 """In a CS path, a sweep this close below 360° (deg) is rounding of "no turn" (see below)."""
 
@@ -61,64 +86,94 @@ def _sweep_rad(turn: int, from_deg: float, to_deg: float) -> float:
     return math.radians(wrap360(turn * (to_deg - from_deg)))
 
 
-def _csc(
-    p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, s1: int, s2: int, r: float
-) -> float | None:
-    """Length (m) of the word (s1) S (s2) from pose 0 to pose 1, None when it does not exist.
+# -- the words' geometry, written once: the lengths and the segments both come from it ----
 
-    With centres C1, C2 and the straight of course ψ and length L from tangent point T1 to T2,
+
+def _csc_word(ca: Vec, cb: Vec, s1: int, s2: int, r: float) -> tuple[float, float] | None:
+    """(course ψ deg, length m) of the straight of the word (s1) S (s2) between the start
+    circle C1 = ``ca`` and the end circle C2 = ``cb``; None when it does not exist.
+
+    With the straight of course ψ and length L from tangent point T1 to T2,
     T_i = C_i − r · u(ψ + 90° · s_i), so C2 − C1 = L · u(ψ) + r · (u(ψ + 90° s2) − u(ψ + 90° s1)).
-    Same turns (LSL, RSR): the bracket vanishes, ψ = bearing(C1 → C2), L = |C1C2| = D.
+    Same turns (LSL, RSR): the bracket vanishes, ψ = bearing(C1 → C2), L = |C1C2| = D
+    (D = 0: the same circle, one arc and no straight; ψ is then any, the caller's end course).
     Opposite turns (RSL, LSR): the bracket is 2r abeam on the side of s2, so C1C2 has a
     forward part L and an abeam part 2r: L = √(D² − 4r²) (needs D ≥ 2r) and
     ψ = bearing(C1 → C2) − s2 · atan2(2r, L).
     """
-    ca, cb = _centre(p0, c0_deg, s1, r), _centre(p1, c1_deg, s2, r)
-    dist_m = math.hypot(cb[0] - ca[0], cb[1] - ca[1])
+    dx, dy = cb[0] - ca[0], cb[1] - ca[1]
+    dist_m = math.hypot(dx, dy)
     if s1 == s2:
-        if dist_m < _EPS_M:  # the same circle: one arc, no straight
-            return r * _sweep_rad(s1, c0_deg, c1_deg)
-        psi_deg, straight_m = _bearing_deg(ca, cb), dist_m
-    else:
-        if dist_m < 2.0 * r:
-            return None
-        straight_m = math.sqrt(max(0.0, dist_m * dist_m - 4.0 * r * r))
-        psi_deg = _bearing_deg(ca, cb) - s2 * math.degrees(math.atan2(2.0 * r, straight_m))
-    return r * (_sweep_rad(s1, c0_deg, psi_deg) + _sweep_rad(s2, psi_deg, c1_deg)) + straight_m
+        return (math.nan, 0.0) if dist_m < _EPS_M else (math.degrees(math.atan2(dx, dy)), dist_m)
+    if dist_m < 2.0 * r:
+        return None
+    straight_m = math.sqrt(max(0.0, dist_m * dist_m - 4.0 * r * r))
+    psi = math.degrees(math.atan2(dx, dy)) - s2 * math.degrees(math.atan2(2.0 * r, straight_m))
+    return psi, straight_m
 
 
-def _ccc(p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, s: int, r: float) -> float | None:
-    """Shortest (m) of the two words s (−s) s (RLR for s = +1, LRL for −1), None if none exists.
+def _ccc_words(ca: Vec, cb: Vec, s: int, r: float) -> list[tuple[Vec, float, float]]:
+    """Both words s (−s) s (RLR for s = +1, LRL for −1) between the end circles: [(C3, course
+    at the first switch ψa, course at the second ψb)]; none when D > 4r or D = 0.
 
     The middle circle touches both end circles, so its centre C3 is 2r from C1 and from C2:
-    on the perpendicular bisector of C1C2 at h = √(4r² − (D/2)²) either side (needs D ≤ 4r).
-    The circles touch at the midpoints M13, M32, where the course is read off either circle.
+    on the perpendicular bisector of C1C2 at h = √(4r² − (D/2)²) either side. The circles
+    touch at the midpoints M13, M32, where the course is read off the end circle.
     """
-    ca, cb = _centre(p0, c0_deg, s, r), _centre(p1, c1_deg, s, r)
     dx, dy = cb[0] - ca[0], cb[1] - ca[1]
     dist_m = math.hypot(dx, dy)
     if dist_m > 4.0 * r or dist_m < _EPS_M:
-        return None  # too far apart; coincident circles are the single arc of _csc
+        return []  # too far apart; coincident circles are the single arc of the CSC words
     h = math.sqrt(max(0.0, 4.0 * r * r - dist_m * dist_m / 4.0))
     mx, my = (ca[0] + cb[0]) / 2.0, (ca[1] + cb[1]) / 2.0
-    best: float | None = None
+    out = []
     for side in (1.0, -1.0):
         c3 = (mx + side * h * dy / dist_m, my - side * h * dx / dist_m)
-        m13 = ((ca[0] + c3[0]) / 2.0, (ca[1] + c3[1]) / 2.0)
-        m32 = ((c3[0] + cb[0]) / 2.0, (c3[1] + cb[1]) / 2.0)
-        psi_a = _bearing_deg(ca, m13) + 90.0 * s  # course at the first switch
-        psi_b = _bearing_deg(cb, m32) + 90.0 * s  # course at the second switch
-        length = r * (
-            _sweep_rad(s, c0_deg, psi_a)
-            + _sweep_rad(-s, psi_a, psi_b)
-            + _sweep_rad(s, psi_b, c1_deg)
-        )
-        best = length if best is None else min(best, length)
-    return best
+        psi_a = _bearing_deg(ca, ((ca[0] + c3[0]) / 2.0, (ca[1] + c3[1]) / 2.0)) + 90.0 * s
+        psi_b = _bearing_deg(cb, ((c3[0] + cb[0]) / 2.0, (c3[1] + cb[1]) / 2.0)) + 90.0 * s
+        out.append((c3, psi_a, psi_b))
+    return out
 
 
-def _free_course_paths(p0: Vec, c0_deg: float, goal: Vec, r: float) -> list[tuple[float, float]]:
-    """Every CS and CC candidate to a point with free final course: [(length_m, course_deg)].
+Piece = tuple[Vec | None, int, float, float]
+"""One piece of a word: (centre, turn, from course deg, sweep rad) for an arc (turn ±1), or
+(None, 0, course deg, length m) for a straight from where the piece before it ends."""
+
+
+def _fixed_words(
+    p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, r: float
+) -> list[tuple[float, list[Piece]]]:
+    """Every word between two poses (CSC and CCC): [(length m, its pieces)]."""
+    starts = {s: _centre(p0, c0_deg, s, r) for s in (1, -1)}
+    ends = {s: _centre(p1, c1_deg, s, r) for s in (1, -1)}
+    out = []
+    for s1 in (1, -1):
+        for s2 in (1, -1):
+            word = _csc_word(starts[s1], ends[s2], s1, s2, r)
+            if word is None:
+                continue
+            psi, straight_m = word
+            psi = c1_deg if math.isnan(psi) else psi
+            a1, a2 = _sweep_rad(s1, c0_deg, psi), _sweep_rad(s2, psi, c1_deg)
+            pieces: list[Piece] = [(starts[s1], s1, c0_deg, a1), (None, 0, psi, straight_m),
+                      (ends[s2], s2, psi, a2)]  # fmt: skip
+            out.append((r * (a1 + a2) + straight_m, pieces))
+    for s in (1, -1):
+        for c3, psi_a, psi_b in _ccc_words(starts[s], ends[s], s, r):
+            arcs: list[Piece] = [
+                (starts[s], s, c0_deg, _sweep_rad(s, c0_deg, psi_a)),
+                (c3, -s, psi_a, _sweep_rad(-s, psi_a, psi_b)),
+                (ends[s], s, psi_b, _sweep_rad(s, psi_b, c1_deg)),
+            ]
+            out.append((r * (arcs[0][3] + arcs[1][3] + arcs[2][3]), arcs))
+    return out
+
+
+def _free_words(
+    p0: Vec, c0_deg: float, goal: Vec, r: float
+) -> list[tuple[float, float, list[Piece]]]:
+    """Every CS and CC word to a point with free final course: [(length m, arrival course
+    deg, its pieces)].
 
     CS, turn s: from C (the start circle) the tangent to G has length L = √(|CG|² − r²)
     (right triangle C, tangent point T, G), needs G outside the circle (|CG| ≥ r); with
@@ -130,7 +185,7 @@ def _free_course_paths(p0: Vec, c0_deg: float, goal: Vec, r: float) -> list[tupl
     r ≤ |C1G| ≤ 3r. The course at the switch point M = (C1 + C2)/2 is read off C1, the arrival
     course off C2 at G.
     """
-    out: list[tuple[float, float]] = []
+    out = []
     for s in (1, -1):
         c = _centre(p0, c0_deg, s, r)
         dist_m = math.hypot(goal[0] - c[0], goal[1] - c[1])
@@ -141,7 +196,8 @@ def _free_course_paths(p0: Vec, c0_deg: float, goal: Vec, r: float) -> list[tupl
             # a goal dead ahead: atan2 can put ψ a hair past the start course the wrong way,
             # which is no turn at all, not a full circle (the straight then reaches the goal)
             arc_rad = 0.0 if sweep > 360.0 - _FULL_TURN_SLACK_DEG else math.radians(sweep)
-            out.append((r * arc_rad + straight_m, wrap360(psi_deg)))
+            pieces: list[Piece] = [(c, s, c0_deg, arc_rad), (None, 0, psi_deg, straight_m)]
+            out.append((r * arc_rad + straight_m, psi_deg, pieces))
         if not r <= dist_m <= 3.0 * r:
             continue
         # CC: C2 on the circles |C2 − C1| = 2r and |C2 − G| = r; a = distance from C1 along C1G
@@ -151,11 +207,11 @@ def _free_course_paths(p0: Vec, c0_deg: float, goal: Vec, r: float) -> list[tupl
         ex, ey = (goal[0] - c[0]) / dist_m, (goal[1] - c[1]) / dist_m
         for side in (1.0, -1.0):
             c2 = (c[0] + a * ex + side * h * ey, c[1] + a * ey - side * h * ex)
-            m = ((c[0] + c2[0]) / 2.0, (c[1] + c2[1]) / 2.0)
-            psi_m = _bearing_deg(c, m) + 90.0 * s
+            psi_m = _bearing_deg(c, ((c[0] + c2[0]) / 2.0, (c[1] + c2[1]) / 2.0)) + 90.0 * s
             psi_g = _bearing_deg(c2, goal) - 90.0 * s
-            length = r * (_sweep_rad(s, c0_deg, psi_m) + _sweep_rad(-s, psi_m, psi_g))
-            out.append((length, wrap360(psi_g)))
+            arcs: list[Piece] = [(c, s, c0_deg, _sweep_rad(s, c0_deg, psi_m)),
+                                 (c2, -s, psi_m, _sweep_rad(-s, psi_m, psi_g))]  # fmt: skip
+            out.append((r * (arcs[0][3] + arcs[1][3]), psi_g, arcs))
     return out
 
 
@@ -171,8 +227,9 @@ def dubins_path_free_course(
     _check_radius(radius_m)
     if math.hypot(goal_e - start_e, goal_n - start_n) < _EPS_M:
         return 0.0, wrap360(start_course_deg)
-    paths = _free_course_paths((start_e, start_n), start_course_deg, (goal_e, goal_n), radius_m)
-    return min(paths)
+    words = _free_words((start_e, start_n), start_course_deg, (goal_e, goal_n), radius_m)
+    length_m, course_deg, _ = min(words, key=lambda w: w[0])
+    return length_m, wrap360(course_deg)
 
 
 def dubins_length_m(
@@ -194,14 +251,8 @@ def dubins_length_m(
             start_e, start_n, start_course_deg, goal_e, goal_n, radius_m
         )[0]
     _check_radius(radius_m)
-    p0, p1 = (start_e, start_n), (goal_e, goal_n)
-    lengths = [
-        _csc(p0, start_course_deg, p1, goal_course_deg, s1, s2, radius_m)
-        for s1 in (1, -1)
-        for s2 in (1, -1)
-    ]
-    lengths += [_ccc(p0, start_course_deg, p1, goal_course_deg, s, radius_m) for s in (1, -1)]
-    return min(x for x in lengths if x is not None)  # LSL and RSR always exist
+    return _fixed_length_m((start_e, start_n), start_course_deg, (goal_e, goal_n),
+                           goal_course_deg, radius_m)  # fmt: skip
 
 
 def dubins_mission_legs_m(
@@ -344,80 +395,19 @@ def _pieces(segments: Sequence[Segment]) -> list[Segment]:
     return [s for s in segments if s.length_m > _EPS_M]
 
 
-def _csc_path(
-    p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, s1: int, s2: int, r: float
-) -> list[Segment] | None:
-    """The segments of the word (s1) S (s2) (see ``_csc`` for the geometry)."""
-    ca, cb = _centre(p0, c0_deg, s1, r), _centre(p1, c1_deg, s2, r)
-    dist_m = math.hypot(cb[0] - ca[0], cb[1] - ca[1])
-    if s1 == s2:
-        if dist_m < _EPS_M:
-            return _pieces([arc_segment(ca, s1, c0_deg, _sweep_rad(s1, c0_deg, c1_deg), r)])
-        psi_deg, straight_m = _bearing_deg(ca, cb), dist_m
-    else:
-        if dist_m < 2.0 * r:
-            return None
-        straight_m = math.sqrt(max(0.0, dist_m * dist_m - 4.0 * r * r))
-        psi_deg = _bearing_deg(ca, cb) - s2 * math.degrees(math.atan2(2.0 * r, straight_m))
-    first = arc_segment(ca, s1, c0_deg, _sweep_rad(s1, c0_deg, psi_deg), r)
-    last = arc_segment(cb, s2, psi_deg, _sweep_rad(s2, psi_deg, c1_deg), r)
-    t1 = (ca[0] - r * _u(psi_deg + 90.0 * s1)[0], ca[1] - r * _u(psi_deg + 90.0 * s1)[1])
-    return _pieces([first, line_segment(t1, psi_deg, straight_m), last])
-
-
-def _ccc_paths(
-    p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, s: int, r: float
-) -> list[list[Segment]]:
-    """The segments of both words s (−s) s (see ``_ccc``)."""
-    ca, cb = _centre(p0, c0_deg, s, r), _centre(p1, c1_deg, s, r)
-    dx, dy = cb[0] - ca[0], cb[1] - ca[1]
-    dist_m = math.hypot(dx, dy)
-    if dist_m > 4.0 * r or dist_m < _EPS_M:
-        return []
-    h = math.sqrt(max(0.0, 4.0 * r * r - dist_m * dist_m / 4.0))
-    mx, my = (ca[0] + cb[0]) / 2.0, (ca[1] + cb[1]) / 2.0
-    out = []
-    for side in (1.0, -1.0):
-        c3 = (mx + side * h * dy / dist_m, my - side * h * dx / dist_m)
-        psi_a = _bearing_deg(ca, ((ca[0] + c3[0]) / 2.0, (ca[1] + c3[1]) / 2.0)) + 90.0 * s
-        psi_b = _bearing_deg(cb, ((c3[0] + cb[0]) / 2.0, (c3[1] + cb[1]) / 2.0)) + 90.0 * s
-        out.append(_pieces([
-            arc_segment(ca, s, c0_deg, _sweep_rad(s, c0_deg, psi_a), r),
-            arc_segment(c3, -s, psi_a, _sweep_rad(-s, psi_a, psi_b), r),
-            arc_segment(cb, s, psi_b, _sweep_rad(s, psi_b, c1_deg), r),
-        ]))  # fmt: skip
-    return out
-
-
-def _free_paths(p0: Vec, c0_deg: float, goal: Vec, r: float) -> list[list[Segment]]:
-    """The segments of every CS and CC path to a point, any final course (as
-    ``_free_course_paths``)."""
-    out = []
-    for s in (1, -1):
-        c = _centre(p0, c0_deg, s, r)
-        dist_m = math.hypot(goal[0] - c[0], goal[1] - c[1])
-        if dist_m >= r:
-            straight_m = math.sqrt(max(0.0, dist_m * dist_m - r * r))
-            psi_deg = _bearing_deg(c, goal) + s * math.degrees(math.atan2(r, straight_m))
-            sweep = wrap360(s * (psi_deg - c0_deg))
-            arc_rad = 0.0 if sweep > 360.0 - _FULL_TURN_SLACK_DEG else math.radians(sweep)
-            arc = arc_segment(c, s, c0_deg, arc_rad, r)
-            out.append(_pieces([arc, line_segment(arc.end, psi_deg, straight_m)]))
-        if not r <= dist_m <= 3.0 * r:
-            continue
-        a = (4.0 * r * r - r * r + dist_m * dist_m) / (2.0 * dist_m)
-        h = math.sqrt(max(0.0, 4.0 * r * r - a * a))
-        ex, ey = (goal[0] - c[0]) / dist_m, (goal[1] - c[1]) / dist_m
-        for side in (1.0, -1.0):
-            c2 = (c[0] + a * ex + side * h * ey, c[1] + a * ey - side * h * ex)
-            m = ((c[0] + c2[0]) / 2.0, (c[1] + c2[1]) / 2.0)
-            psi_m = _bearing_deg(c, m) + 90.0 * s
-            psi_g = _bearing_deg(c2, goal) - 90.0 * s
-            out.append(_pieces([
-                arc_segment(c, s, c0_deg, _sweep_rad(s, c0_deg, psi_m), r),
-                arc_segment(c2, -s, psi_m, _sweep_rad(-s, psi_m, psi_g), r),
-            ]))  # fmt: skip
-    return out
+def _segments(start: Vec, pieces: Sequence[Piece], r: float) -> list[Segment]:
+    """A word's segments, from ``start`` (m), its zero-length pieces dropped."""
+    out: list[Segment] = []
+    end = start
+    for centre, turn, from_deg, amount in pieces:
+        seg = (
+            line_segment(end, from_deg, amount)
+            if centre is None
+            else arc_segment(centre, turn, from_deg, amount, r)
+        )
+        end = seg.end
+        out.append(seg)
+    return _pieces(out)
 
 
 def path_length_m(path: Sequence[Segment]) -> float:
@@ -436,15 +426,8 @@ def dubins_path(
     if goal_course_deg is None:
         if math.hypot(goal[0] - start[0], goal[1] - start[1]) < _EPS_M:
             return []
-        candidates = _free_paths(start, start_course_deg, goal, radius_m)
+        pieces = min(_free_words(start, start_course_deg, goal, radius_m), key=lambda w: w[0])[2]
     else:
-        candidates = [
-            p
-            for s1 in (1, -1)
-            for s2 in (1, -1)
-            if (p := _csc_path(start, start_course_deg, goal, goal_course_deg, s1, s2, radius_m))
-            is not None
-        ]
-        for s in (1, -1):
-            candidates += _ccc_paths(start, start_course_deg, goal, goal_course_deg, s, radius_m)
-    return min(candidates, key=path_length_m)
+        words = _fixed_words(start, start_course_deg, goal, goal_course_deg, radius_m)
+        pieces = min(words, key=lambda w: w[0])[1]
+    return _segments(start, pieces, radius_m)

@@ -62,7 +62,7 @@ position, and the turn-radius estimate. Pure: numbers in, numbers out.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from gpsnav.guidance.dubins import (
@@ -109,8 +109,12 @@ first plan made with a prior 6× too small chose an arrival course only that rad
 (0.25 also re-planned a 300 m prior's path when the estimate reached 375 m, near the first
 corner of the SITL square: a loop there, in 2 runs of 5.)"""
 
+_COARSE_DEG = 10.0
+"""Arrival courses tried first (deg apart) for ψ_k; then _ARRIVAL_GRID_DEG, then 1°."""
+_KEEP = 3
+"""Coarse courses whose neighbourhoods are searched at _ARRIVAL_GRID_DEG."""
 _ARRIVAL_GRID_DEG = 5.0
-"""Arrival courses tried (deg apart) for ψ_k, then refined to 1° around the best."""
+"""The middle grid (deg) of the search for ψ_k."""
 _JOIN_STEP_R = 0.25
 """Join points on the leg line tried (in r_p apart)."""
 _WIND_PLAN_STEPS = 3
@@ -997,10 +1001,20 @@ def _point_on(seg: Segment, s_m: float) -> tuple[float, float]:
     return seg.centre_e - seg.radius_m * oe, seg.centre_n - seg.radius_m * on
 
 
-def _argmin_course(cost: object) -> float:
-    """The course (deg) of least cost: a 5° grid, then 1° around the best."""
-    assert callable(cost)
-    grid = [i * _ARRIVAL_GRID_DEG for i in range(round(360.0 / _ARRIVAL_GRID_DEG))]
-    best = min(grid, key=cost)
-    fine = [best + d for d in range(-4, 5)]
-    return wrap360(min(fine, key=cost))
+def _argmin_course(cost: Callable[[float], float]) -> float:
+    """The course (deg) of least cost: a _COARSE_DEG grid, then _ARRIVAL_GRID_DEG around its
+    _KEEP best (cost has more than one valley: loops either way), then 1° around the best.
+    (The whole 5° grid cost 81 evaluations a corner, 50–120 ms a plan; this ~45.)"""
+    seen: dict[float, float] = {}
+
+    def c(course: float) -> float:
+        key = round(course % 360.0, 6)
+        if key not in seen:
+            seen[key] = cost(key)
+        return seen[key]
+
+    coarse = sorted((i * _COARSE_DEG for i in range(round(360.0 / _COARSE_DEG))), key=c)
+    steps = round(_COARSE_DEG / _ARRIVAL_GRID_DEG)
+    mid = [b + k * _ARRIVAL_GRID_DEG for b in coarse[:_KEEP] for k in range(-steps + 1, steps)]
+    best = min(mid, key=c)
+    return wrap360(min((best + d for d in range(-4, 5)), key=c))

@@ -1,0 +1,103 @@
+"""ms per path the track law plans (``TrackLaw._make_plan``), on quality missions in closed loop.
+
+The law flies benchmarks.quality's square, zigzag, U-turn and "inside" missions with the fake
+vehicle's rover and plane models (seeded GPS noise, 5 Hz fixes, in process, no link); each
+plan it makes is timed. A plan runs inside one fix's update, so its worst time is how long
+the old command stands (a Raspberry Pi is ~10× slower than a desktop core; at SITL speedup
+20 each 50 ms is a second of vehicle time). Reference: the median update of a fix without a
+plan. Target: the worst plan ≤ 10 ms here.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from typing import Any
+
+from benchmarks._stats import REPEATS, emit, result
+from benchmarks.quality import MISSIONS, turn_radius_m
+from fake_vehicle.model import PROFILES, VehicleModel
+from gpsnav.guidance.law import GuidanceParams
+from gpsnav.guidance.mission import Waypoint
+from gpsnav.guidance.track import TrackLaw, _Plan
+from gpsnav.pwm.duty import NEUTRAL_BYTE
+from gpsnav.pwm.servo import ServoChannel
+
+FLIGHTS = tuple((m, p) for m in ("square", "zigzag", "uturn", "inside") for p in ("rover", "plane"))
+TARGET_MS = 10.0
+FIX_DT_S = 0.2
+
+
+class _TimedLaw(TrackLaw):
+    """The track law, timing each plan and each fix's update (ms)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.plan_ms: list[float] = []
+
+    def _make_plan(self, lat: float, lon: float, course_deg: float) -> _Plan:
+        t0 = time.perf_counter()
+        plan = super()._make_plan(lat, lon, course_deg)
+        self.plan_ms.append(1e3 * (time.perf_counter() - t0))
+        return plan
+
+
+def fly(mission: str, profile: str) -> tuple[list[float], list[float]]:
+    """One closed-loop flight: (ms of each plan, ms of each fix's update without a plan)."""
+    start, wps = MISSIONS[mission].build(turn_radius_m(profile))
+    prof = PROFILES[profile]
+    model = VehicleModel(prof, start[0], start[1], heading_deg=start[2], seed=1)
+    law = _TimedLaw([Waypoint(*w) for w in wps], GuidanceParams(), start=Waypoint(*start[:2]))
+    law.set_vehicle_type(prof.mav_type)
+    servo = ServoChannel()
+    throttle_us = model.throttle_us_for_speed(prof.cruise_speed_mps)
+    steer_us, t, fix_ms = servo.trim_us, 0.0, []
+    while not law.done and t < 600.0:
+        for _ in range(10):
+            model.advance(FIX_DT_S / 10, steer_us, throttle_us)
+        t += FIX_DT_S
+        g = model.gps_fix()
+        plans = len(law.plan_ms)
+        t0 = time.perf_counter()
+        step = law.update(g.lat_deg, g.lon_deg, g.course_deg, g.speed_mps, t)
+        if len(law.plan_ms) == plans:
+            fix_ms.append(1e3 * (time.perf_counter() - t0))
+        duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
+        steer_us = servo.byte_to_us(duty)
+    return law.plan_ms, fix_ms
+
+
+def run(repeats: int = REPEATS) -> dict[str, object]:
+    """Measure and return the JSON object."""
+    worst, median, fix = [], [], []
+    count = 0
+    for i in range(repeats):
+        plans: list[float] = []
+        fixes: list[float] = []
+        for mission, profile in FLIGHTS:
+            p, f = fly(mission, profile)
+            plans += p
+            fixes += f
+        count = len(plans)
+        worst.append(max(plans))
+        median.append(statistics.median(plans))
+        fix.append(statistics.median(fixes))
+        print(f"  repeat {i + 1}/{repeats}: {count} plans, worst {worst[-1]:.1f} ms, "
+              f"median {median[-1]:.1f} ms", file=sys.stderr)  # fmt: skip
+    return result(
+        "track_plan",
+        what="worst ms per track-law plan (rover + plane: square, zigzag, U-turn, inside)",
+        unit="ms",
+        value=worst,
+        reference={"what": "median ms of a fix's update without a plan", "value": fix},
+        target=f"≤ {TARGET_MS:g} ms",
+        met=statistics.median(worst) <= TARGET_MS,
+        median_plan_ms=statistics.median(median),
+        plans=count,
+        python=sys.version.split()[0],
+    )
+
+
+if __name__ == "__main__":
+    emit(run())
