@@ -272,3 +272,29 @@ def test_dubins_path_segments_join_up_and_have_the_shortest_length(
     assert math.hypot(pos[0] - b[0], pos[1] - b[1]) < 1e-6
     if goal_course is not None:
         assert abs(wrap180(course - goal_course)) < 1e-6
+
+
+@seed(20261217)
+@settings(max_examples=300, deadline=None)
+@given(
+    st.floats(0.0, 360.0),
+    st.floats(-200.0, 200.0),
+    st.floats(-200.0, 200.0),
+    st.floats(0.0, 360.0),
+    st.floats(0.0, 150.0),
+    st.floats(0.0, 150.0),
+)
+def test_a_path_from_further_back_on_a_line_costs_no_more_than_the_line(
+    c0: float, e: float, n: float, c1: float, a1: float, a2: float
+) -> None:
+    # the track law's planning takes the line left furthest back (and joined furthest on)
+    # on this: from a pose a2 ≥ a1 back along its course, the path is at most a2 − a1 longer
+    a1, a2 = sorted((a1, a2))
+    ue, un = _u(c0)
+    near = dubins_length_m(-a1 * ue, -a1 * un, c0, e, n, c1, R_M)
+    far = dubins_length_m(-a2 * ue, -a2 * un, c0, e, n, c1, R_M)
+    assert far - a2 <= near - a1 + 1e-6
+    # and to a pose b on a line, from one fixed start
+    to_near = dubins_length_m(e, n, c1, a1 * ue, a1 * un, c0, R_M)
+    to_far = dubins_length_m(e, n, c1, a2 * ue, a2 * un, c0, R_M)
+    assert to_far - a2 <= to_near - a1 + 1e-6

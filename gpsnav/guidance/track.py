@@ -868,6 +868,11 @@ class TrackLaw:
         into W_k from the held line left a before it (a on a grid up to ``a_max``), or from
         the pose when the line is not held; then onto the next line b after W_k when that is
         held, or to the next waypoint. a is the shortest within ``join_slack_r`` of the best.
+
+        Each piece less its line is non-increasing in a (in b): from further back the path
+        can follow the line to where a shorter one starts (Dubins paths are shortest), so
+        the course's cost takes the largest a and b, two lengths a course instead of one per
+        a and b (the grid of a is searched once, for ψ_k's own a).
         """
         t = self.track
         next_m = math.hypot(*nxt)
@@ -875,7 +880,6 @@ class TrackLaw:
         step = _JOIN_STEP_R * 2.0 * r_p
         a_grid = [min(a_max, step * (i + 1)) for i in range(max(1, math.ceil(a_max / step)))]
         b_max = min(t.line_join_r * r_p, next_m / 2.0) if hold_next else 0.0
-        b_grid = [min(b_max, step * (i + 1)) for i in range(max(1, math.ceil(b_max / step)))]
         ue, un = _u(c_k)
         ve, vn = _u(c_next)
 
@@ -887,12 +891,10 @@ class TrackLaw:
         def out(psi_deg: float) -> float:
             if not hold_next:
                 return dubins_path_free_course(0.0, 0.0, psi_deg, *nxt, r_p)[0]
-            return min(
-                dubins_length_m(0.0, 0.0, psi_deg, b * ve, b * vn, c_next, r_p) - b for b in b_grid
-            )
+            return dubins_length_m(0.0, 0.0, psi_deg, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
         def cost(psi_deg: float) -> float:
-            return min(into(psi_deg, a) for a in a_grid) + out(psi_deg)
+            return into(psi_deg, a_grid[-1]) + out(psi_deg)
 
         psi = _argmin_course(cost)
         extras = [into(psi, a) for a in a_grid]
@@ -934,10 +936,18 @@ class TrackLaw:
             s_t = (ce - prev[0]) * ue + (cn - prev[1]) * un
             if abs(abs(off) - r_p) < 0.02 * r_p and s_lo - _JOIN_STEP_R * r_p <= s_t <= s_max:
                 cands = sorted({*cands, max(s_t, 0.0)})
-        extra = [dubins_length_m(*p0, course_deg, *at(s), c_k, r_p) - (s - s0) for s in cands]
-        best = min(extra)
-        slack_m = self.track.join_slack_r * r_p
-        s_join = next(s for s, x in zip(cands, extra, strict=True) if x <= best + slack_m)
+
+        def extra(s: float) -> float:  # the join to s, less the line it replaces
+            return dubins_length_m(*p0, course_deg, *at(s), c_k, r_p) - (s - s0)
+
+        # non-increasing in s (a later join can follow an earlier one and the line), so the
+        # best is the last and the first within join_slack_r of it is found by bisection
+        limit = extra(cands[-1]) + self.track.join_slack_r * r_p
+        lo, hi = 0, len(cands) - 1
+        while lo < hi:
+            mid = (lo + hi) // 2
+            lo, hi = (lo, mid) if extra(cands[mid]) <= limit else (mid + 1, hi)
+        s_join = cands[lo]
         segments = dubins_path(p0, course_deg, at(s_join), c_k, r_p)
         if s_max - s_join > 1e-6:
             segments.append(line_segment(at(s_join), c_k, s_max - s_join))
