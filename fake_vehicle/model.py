@@ -19,6 +19,9 @@ M3. Turn rate ω [rad/s]. Bicycle model (rover, boat): ω = v / L · tan(δ), δ
    the steady radius r = L / tan δ [m] does not depend on speed (rear-axle reference
    point; v < 0 reverses and turns the other way, as a car does). Coordinated turn
    (plane, rudder only): ω = d · ω_max, radius r = v / ω [m], bank φ = atan(v ω / g).
+   A plane on the roll stick (``bank_steering``, ArduPlane's FBWA/FBWB/CRUISE): the stick is
+   a bank demand φ = d · φ_max (the servo lag standing for the roll response) and
+   ω = c · g · tan φ / v, c = ``bank_turn_ratio`` (SITL's plane: 0.72 of a coordinated turn).
 M4. Wind / current w = (w_e, w_n) [m/s] blowing *from* θ_w: w = −W (sin θ_w, cos θ_w) plus a
    gust per axis, a first-order Gauss-Markov process g(t + h) = a g + σ √(1 − a²) N(0, 1),
    a = exp(−h / τ_gust), whose stationary σ is the configured one. Ground velocity
@@ -61,6 +64,9 @@ from gpsnav.pwm.servo import ServoChannel
 MAX_SUBSTEP_S = 0.02
 """Longest internal integration step (s): the endpoint's 50 Hz step is one sub-step."""
 
+GRAVITY_MPS2 = 9.80665
+"""Standard gravity (m/s²), for the roll-stick turn (eq. M3)."""
+
 REANCHOR_M = 200.0
 """Local-plane radius (m) after which the ENU anchor moves to the vehicle (eq. M6)."""
 
@@ -100,6 +106,11 @@ class Profile:
     """Coordinated-turn model: yaw rate ω_max (deg/s) at full deflection."""
     wind_applies: bool = True
     """Whether wind / current moves the vehicle over ground (False: tyres on a road)."""
+    bank_limit_deg: float | None = None
+    """A plane on the roll stick (ArduPlane FBWA, FBWB, CRUISE; ``VehicleModel.bank_steering``):
+    the bank φ = d · this at deflection d (ArduPlane's ROLL_LIMIT_DEG, no dead zone)."""
+    bank_turn_ratio: float = 1.0
+    """The turn rate on the roll stick as a fraction of a coordinated turn's g · tan φ / v."""
 
     def __post_init__(self) -> None:
         bicycle = self.wheelbase_m is not None and self.max_steer_deg is not None
@@ -152,6 +163,11 @@ PROFILES: dict[str, Profile] = {
         speed_tau_s=2.0,
         servo_tau_s=0.05,
         max_yaw_rate_dps=90.0,
+        # on the roll stick as ArduPlane SITL (plane.parm's ROLL_LIMIT_DEG 65): ±0.158 banks
+        # 10.2°, and it turns at 72 % of the coordinated rate (3.25 °/s at 22.5 m/s, where
+        # g · tan φ / v gives 4.5): ~390 m at the limit at 22.5 m/s, 175 m at 15 m/s
+        bank_limit_deg=65.0,
+        bank_turn_ratio=0.72,
     ),
     # A ~1.5 m survey boat at 2 m/s; a hull pivots like a bicycle of effective length 2 m
     # (turning circle independent of speed): r ≈ 2.9 m at full rudder, 21 m at the limit.
@@ -333,6 +349,8 @@ class VehicleModel:
         self._inv_l = 1.0 / profile.wheelbase_m if profile.wheelbase_m is not None else 0.0
         self._steer_max_rad = math.radians(profile.max_steer_deg or 0.0)
         self._yaw_max_rad = math.radians(profile.max_yaw_rate_dps or 0.0)
+        self.bank_steering = False
+        """The plane steers on the roll stick (a bank demand), not the rudder (eq. M3)."""
         # GPS error state (m): east, north, up
         self._gps_err = [0.0, 0.0, 0.0]
         self._gps_err_time_s: float | None = None
@@ -449,6 +467,10 @@ class VehicleModel:
 
     def _yaw_rate(self, v_mps: float, deflection: float) -> float:
         """Yaw rate (rad/s, right positive) of the turn model at this speed and deflection."""
+        p = self.profile
+        if self.bank_steering and p.bank_limit_deg is not None:
+            bank = math.radians(max(-80.0, min(80.0, deflection * p.bank_limit_deg)))
+            return p.bank_turn_ratio * GRAVITY_MPS2 * math.tan(bank) / max(v_mps, 1.0)
         if self._inv_l:
             return v_mps * math.tan(deflection * self._steer_max_rad) * self._inv_l
         return deflection * self._yaw_max_rad

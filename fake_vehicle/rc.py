@@ -69,7 +69,7 @@ class RcMixer:
         at 1579 µs and not at all at 1530 µs; the fake's default is 0, see the README)."""
         self.gcs_sysid = 255
         self.override_timeout_s = 3.0
-        self.steer_ch = 1
+        self._rudder_ch = self._roll_ch = 1
         self.throttle_ch = 3
         self._rc_cal: list[ServoChannel] = []
         self._servo_cal: list[ServoChannel] = []
@@ -81,7 +81,8 @@ class RcMixer:
         """Recompute what the hot path uses from the parameters (``param(name)`` → value)."""
         self.gcs_sysid = int(param("SYSID_MYGCS"))
         self.override_timeout_s = param("RC_OVERRIDE_TIME")
-        self.steer_ch = int(param("RCMAP_YAW" if self._plane else "RCMAP_ROLL"))
+        self._roll_ch = int(param("RCMAP_ROLL"))
+        self._rudder_ch = int(param("RCMAP_YAW")) if self._plane else self._roll_ch
         self.throttle_ch = int(param("RCMAP_THROTTLE"))
         default = ServoChannel()
 
@@ -95,11 +96,23 @@ class RcMixer:
                 bool(param(f"{kind}{n}_REVERSED")),
             )
 
-        steer_dz = f"RC{self.steer_ch}_DZ"
+        steer_dz = f"RC{self._roll_ch}_DZ"
         self.steer_dead_zone_us = 0 if self._plane else int(param(steer_dz))
         self._rc_cal = [channel("RC", n) for n in range(1, NUM_RC + 1)]
         self._servo_cal = [channel("SERVO", n) for n in range(1, NUM_SERVO + 1)]
         self._cache = None
+
+    @property
+    def bank_steering(self) -> bool:
+        """A plane in a mode where the roll stick banks it (every RC-steered mode but MANUAL,
+        as ArduPlane's FBWA, FBWB, CRUISE …): it turns on RCMAP_ROLL, not the rudder."""
+        return self._plane and self._mode_name() != "MANUAL"
+
+    @property
+    def steer_ch(self) -> int:
+        """The channel that turns the vehicle now: a plane's rudder (RCMAP_YAW) in MANUAL,
+        its roll stick (RCMAP_ROLL) in the modes that bank it; a rover's RCMAP_ROLL."""
+        return self._roll_ch if self.bank_steering else self._rudder_ch
 
     def invalidate(self) -> None:
         """An input, the mode, arming or a fault changed: compute outputs again when asked."""

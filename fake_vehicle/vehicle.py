@@ -467,6 +467,7 @@ class FakeVehicle:
         if live != self._model_armed:
             self.model.armed = self._model_armed = live
         rc = self.rc
+        self.model.bank_steering = rc.bank_steering
         if self.mcu is None:
             steer_us = rc.output_us(rc.steer_ch)
             self.model.advance(self.clock.dt_s, steer_us, rc.output_us(rc.throttle_ch))

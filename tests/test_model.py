@@ -445,3 +445,21 @@ def test_model_imports_nothing_from_the_navigator() -> None:
         source = f.read()
     for forbidden in ("gpsnav.guidance.law", "gpsnav.service", "gpsnav.cli"):
         assert forbidden not in source
+
+
+def test_a_plane_on_the_roll_stick_banks_and_turns_as_arduplane_sitl() -> None:
+    """FBWA/FBWB/CRUISE (``bank_steering``): the stick is a bank demand, ±0.158 of it (gpsnav's
+    ±20 byte limit) banks 10.2° of ROLL_LIMIT_DEG 65, and the plane turns at SITL's 72 % of
+    the coordinated rate: r = v² / (0.72 · g · tan 10.2°) ≈ 175 m at 15 m/s (SITL at 22.5 m/s
+    measured 3.25 °/s, 396 m)."""
+    plane = VehicleModel(PROFILES["plane"], *HOME, gps=QUIET)
+    plane.bank_steering = True
+    limit_us = TRIM_US + round(0.158 * 400)  # the fake's RC 1100/1500/1900
+    points = run(plane, 120.0, limit_us, TRIM_US)
+    _, _, r = fit_circle(points[len(points) // 2 :])
+    bank = math.radians(plane.steer_deflection(limit_us) * 65.0)
+    assert r == pytest.approx(15.0**2 / (0.72 * 9.80665 * math.tan(bank)), rel=0.01)
+    assert 150.0 < r < 200.0
+    rudder = VehicleModel(PROFILES["plane"], *HOME, gps=QUIET)  # MANUAL: the rudder plane
+    _, _, r_rudder = fit_circle(run(rudder, 60.0, limit_us, TRIM_US)[1500:])
+    assert r_rudder == pytest.approx(61.0, rel=0.05)

@@ -381,3 +381,18 @@ def test_the_pilots_rc_input_comes_through_a_udp_socket_as_on_sitl() -> None:
             pilot.sendto(struct.pack("<8H", *values), ("127.0.0.1", v.rc_in_port))
             wait_until(lambda: v.mode_name == "RTL", 5.0, "ch8 in slot 3 (RTL)")
             assert v.rc.pilot_us[6] == 1900  # the takeover switch, ch7
+
+
+def test_plane_in_fbwa_steers_with_the_roll_stick_as_arduplane(vehicle_factory: Factory) -> None:
+    """In FBWA (FBWB, CRUISE …) ArduPlane turns on the roll stick (a bank demand) and its
+    rudder stick does not steer: the fake plane too; MANUAL stays the rudder plane."""
+    link = vehicle_factory(profile="plane")
+    link.vehicle.set_mode("FBWA")
+    drive(link, (65535, 65535, 65535, 1700), "SERVO_OUTPUT_RAW", lambda m: m.servo4_raw == 1700)
+    assert link.vehicle.snapshot().state.yaw_rate_dps == 0.0  # the rudder: not in FBWA
+    gpi = drive(link, (1600,), "GLOBAL_POSITION_INT", lambda m: 3000 < m.hdg < 33000)
+    assert gpi.hdg < 18000  # roll stick right → course increases
+    rate = link.vehicle.snapshot().state.yaw_rate_dps
+    assert rate == pytest.approx(
+        math.degrees(0.72 * 9.80665 * math.tan(math.radians(0.25 * 65)) / 15.0), rel=0.05
+    )
