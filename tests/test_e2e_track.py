@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 from pathlib import Path
 
@@ -79,3 +80,16 @@ def test_plot_shows_the_planned_path(tmp_path: Path) -> None:
     run_sim(tmp_path, "--law", "track", "--plot", str(png))
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert png.stat().st_size > 20_000
+
+
+def test_a_plane_in_fbwa_is_flown_on_the_roll_stick_and_its_radius_measured(
+    tmp_path: Path,
+) -> None:
+    """The fake plane in FBWA banks on the roll stick as ArduPlane does: gpsnav steers channel
+    1 and measures the turn at the limit from a 300 m prior to the fake's own
+    v² / (0.72 · g · tan(0.157 · 65°)) ≈ 177 m at 15 m/s."""
+    summary = run_sim(tmp_path, "--profile", "plane", "--mode", "FBWA", "--law", "track")
+    assert [r["how"] for r in summary["reached"]] == ["area"] * summary["waypoints"]
+    bank = math.radians(0.157 * 65.0)  # ±20 of the byte on the fake's 1100/1500/1900 µs
+    true_m = 15.0**2 / (0.72 * 9.80665 * math.tan(bank))
+    assert summary["turn_radius_m"] == pytest.approx(true_m, rel=0.05)  # on the rudder: 61 m
