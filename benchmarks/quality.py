@@ -5,6 +5,9 @@ own ``gpsnav sim`` and fake vehicle), computes per-run and per-leg metrics from 
 ``--json`` summary, ``--telemetry`` CSV (one row per GPS fix) and ``--gpx`` (the true
 track), writes every number to ``docs/quality.json``, regenerates the tables between the
 markers in ``docs/quality.md`` and plots the best and worst runs into ``docs/img/``.
+``--quick`` (a smaller design) and ``--only KEY=V[,V]`` (only the runs whose RunSpec field
+KEY is one of the values, repeatable: ``--only law=track --only mission=square,inside``)
+write to ``--out`` (a temp directory), never over the committed docs.
 
 The design (a full cross product is ~2000 runs, too slow on 2 cores): a baseline (every
 mission × both profiles, calm, great-circle bearing, default gain and dead band), then one
