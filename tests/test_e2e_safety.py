@@ -31,6 +31,7 @@ from helpers import (
     short_mission,
     wait_until,
 )
+from pymavlink import mavutil
 
 from fake_vehicle.vehicle import FakeVehicle, FaultSpec
 from gpsnav.config import Config
@@ -203,6 +204,39 @@ def test_link_lost_stops_sending_and_resumes(tmp_path: Path) -> None:
     after = f.between(back["time_s"] + 0.3, back["time_s"] + 5.0)
     assert after and all(x.override_us is not None for x in after)
     assert_released_at_end(f)
+
+
+def answers_per_fix(tlog: Path) -> list[tuple[float, int]]:
+    """(vehicle time s, overrides gpsnav sent after it and before the next fix) per fix."""
+    log = mavutil.mavlink_connection(str(tlog))
+    out: list[tuple[float, int]] = []
+    while (msg := log.recv_msg()) is not None:
+        kind = msg.get_type()
+        if kind == "GPS_RAW_INT" and msg.get_srcSystem() == 1:
+            out.append((msg.time_usec * 1e-6, 0))
+        elif kind == "RC_CHANNELS_OVERRIDE" and out:
+            out[-1] = (out[-1][0], out[-1][1] + 1)
+    log.close()
+    return out
+
+
+@pytest.mark.timeout(60)
+def test_after_a_silence_each_fix_gets_one_answer(tmp_path: Path) -> None:
+    # The vehicle's clock jumps over the silence; the timers it jumped over (SimPacing.
+    # skipped_ticks) decide neutral refreshes and releases for times long gone, all at the
+    # vehicle's first message after it, just before its first fix. A lock-step vehicle takes
+    # the first override after its fix as the answer and applies the others later: on a
+    # loaded machine it drove released for a fix or two (the flaky test above). They are
+    # superseded before they can leave: one override per fix, the fix's answer.
+    start_s, duration_s = 20.0, 6.0
+    tlog = tmp_path / "run.tlog"
+    f = fly(tmp_path, vehicle={"faults": (FaultSpec("silence", start_s, duration_s),),
+                               "lockstep_timeout_s": 10.0},
+            config={"tlog": str(tlog)})  # fmt: skip
+    assert f.summary["all_reached"] is True, transitions(f.summary)
+    around = [(t, n) for t, n in answers_per_fix(tlog) if start_s - 2.0 <= t <= start_s + 8.0]
+    assert min(t for t, _ in around) < start_s < start_s + duration_s <= max(t for t, _ in around)
+    assert [(round(t, 1), n) for t, n in around if n != 1] == []
 
 
 # --- SIGTERM ------------------------------------------------------------------------------

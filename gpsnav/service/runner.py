@@ -128,6 +128,9 @@ class Service:
         self._stop = asyncio.Event()
         self._stop_reason = ""
         self._ever_sent = False
+        self._outbox: Values | None = None
+        """The command to send once the input being read is handled (see _send)."""
+        self._outbox_arrival_s: float | None = None  # perf_counter s of the fix it answers
 
     # --- the task --------------------------------------------------------------------------
 
@@ -435,6 +438,7 @@ class Service:
                 if i:
                     await asyncio.sleep(self.config.release_spacing_s)
                 self._send(values)
+                self._flush()
             log.info("%s released (%d times)", self.output.name, self.config.release_repeats)
         if nmea is not None:
             self.nmea_counts = dict(nmea.counts)
@@ -515,9 +519,7 @@ class Service:
         nav = self.nav
         out = nav.on_fix(fix, now)
         self.pacing.fix_owed(out is None and fix.valid)
-        if out is not None:
-            self._send(out)
-            self.record.latency.add(time.perf_counter() - arrival_s)
+        self._send(out, arrival_s)
         rec = self.record
         rec.fixes += 1
         step = nav.last_step if fix.valid else None
@@ -549,7 +551,24 @@ class Service:
 
     # --- outputs ---------------------------------------------------------------------------
 
-    def _send(self, values: Values | None) -> None:
+    def _send(self, values: Values | None, arrival_s: float | None = None) -> None:
+        """Send ``values`` once the messages being read are handled: of the commands decided
+        while reading one batch (a vehicle step's datagram, with the timer ticks its clock
+        jumped over) only the last goes out. A lock-step vehicle takes the first command
+        after its fix as the fix's answer, so the superseded ones must not reach it.
+        ``arrival_s``: the perf_counter time (s) of the fix this answers, for the latency."""
+        if values is None or self.output is None:
+            return
+        if self._outbox is None:
+            asyncio.get_running_loop().call_soon(self._flush)
+        self._outbox = values
+        if self._outbox_arrival_s is None:
+            self._outbox_arrival_s = arrival_s
+
+    def _flush(self) -> None:
+        """Send the command _send left (if any) and count it."""
+        values, self._outbox = self._outbox, None
+        arrival_s, self._outbox_arrival_s = self._outbox_arrival_s, None
         if values is None or self.output is None:
             return
         if self._neutral is not None:  # the navigator drives from now on
@@ -558,6 +577,8 @@ class Service:
         if self.output.send(values):
             self.record.overrides_sent += 1
             self._ever_sent = True
+        if arrival_s is not None:
+            self.record.latency.add(time.perf_counter() - arrival_s)
 
     def _leg(self) -> tuple[float, float, float, float] | None:
         law = self.nav.law
