@@ -17,7 +17,7 @@ import logging
 import re
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -154,16 +154,67 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         _need("matplotlib", "--plot")
     mission_path = Path(args.mission) if args.mission else bundled_mission_path()
     mission = load_mission(mission_path)
-    if args.home:
-        lat, lon, alt, hdg = parse_home(args.home)
+    home = start_point(args.home, mission, mission_path, config)
+    start = Waypoint(*home[:3])
+    duty_serial = getattr(args, "output", "rc-override") == "duty-serial"
+    vehicle = SimVehicle(vehicle_argv(args, config, home), args.gps == "nmea", duty_serial)
+    clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
+    limit = _TimeLimit(args.time_limit, _Progress(args.quiet))
+    # the service binds a port the OS chooses; the vehicle is told it once it is bound
+    service = Service(
+        replace(config, connect="udpin:127.0.0.1:0"),
+        mission,
+        pacing=SimPacing(clock, lockstep=not args.realtime),
+        start=start,
+        progress=limit.at_fix,
+        keep_track=bool(args.plot or args.gpx),
+    )
+    watch = asyncio.get_running_loop().create_task(limit.watch(clock, service))
+    wall0 = time.perf_counter()
+    try:
+        summary = await service.run(lambda: vehicle.start(service))
+        wall_end = time.perf_counter()
+    finally:
+        watch.cancel()
+        await vehicle.stop()
+    sim_s = limit.stopped_at_s if limit.stopped_at_s is not None else clock.now()
+    summary.update({
+        "mission": str(mission_path.name),
+        "sim_time_s": round(sim_s, 3),
+        "wall_time_s": round(wall_end - wall0, 3),
+        "speedup": _speedup(service, sim_s, wall_end),
+        "profile": args.profile,
+        "seed": args.seed,
+        "gps": args.gps,
+        "output": "duty-serial" if duty_serial else "rc-override",
+    })  # fmt: skip
+    _print_summary(summary)
+    _write_files(args, service, mission, start)
+    return summary
+
+
+def start_point(
+    home: str | None, mission: Mission, mission_path: Path, config: Config
+) -> tuple[float, float, float, float]:
+    """Where the vehicle starts (deg, deg, m, heading deg): ``--home``, else the mission's
+    home. ValueError when there is none, or when the first waypoint is implausibly far."""
+    if home:
+        lat, lon, alt, hdg = parse_home(home)
     elif mission.home is not None:
         lat, lon, alt, hdg = mission.home.lat_deg, mission.home.lon_deg, mission.home.alt_m, 0.0
     else:
         raise ValueError(f"{mission_path}: the mission has no home: give --home LAT,LON")
-    start = Waypoint(lat, lon, alt)
     far = None if config.allow_far_start else mission.far_start(lat, lon, config.far_start_m)
     if far is not None:
         raise ValueError(f"{mission_path.name}: {far}")
+    return lat, lon, alt, hdg
+
+
+def vehicle_argv(
+    args: argparse.Namespace, config: Config, home: tuple[float, float, float, float]
+) -> list[str]:
+    """The fake vehicle's command line (without its ``--out``, which needs the bound port)."""
+    lat, lon, alt, hdg = home
     cmd = [sys.executable, "-m", "fake_vehicle",
            f"--home={lat},{lon},{alt},{hdg}",  # "=": a negative latitude is not an option
            "--profile", args.profile,
@@ -181,87 +232,85 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         cmd += ["--pilot-throttle", str(args.pilot_throttle)]
     if args.gps == "nmea":
         cmd += ["--nmea-out", "pty"]
-    duty_serial = getattr(args, "output", "rc-override") == "duty-serial"
-    if duty_serial:
+    if getattr(args, "output", "rc-override") == "duty-serial":
         cmd += ["--servo-mcu"]
     cmd += args.vehicle_arg
     if config.signing_key:
         from gpsnav.link.mavlink import signing_key_from_arg
 
         cmd += ["--signing-key", signing_key_from_arg(config.signing_key).hex()]
-    # the service binds a port the OS chooses; the vehicle is told it once it is bound
-    config = replace(config, connect="udpin:127.0.0.1:0")
-    clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
-    procs: list[asyncio.subprocess.Process] = []
-    outputs: list[DutySerialOutput] = []
+    return cmd
 
-    async def start_vehicle() -> str | None:
+
+class SimVehicle:
+    """The fake vehicle's process, started once the service listens, and (duty-serial) the
+    navigator's output to the servo controller on the vehicle's pty."""
+
+    def __init__(self, argv: list[str], want_nmea: bool, want_mcu: bool) -> None:
+        self.argv = argv
+        self.want_nmea = want_nmea
+        self.want_mcu = want_mcu
+        self._procs: list[asyncio.subprocess.Process] = []
+        self._outputs: list[DutySerialOutput] = []
+
+    async def start(self, service: Service) -> str | None:
+        """Start the vehicle sending to the service's bound port; the NMEA pty, if any."""
         # the service's socket is bound by now, so the vehicle's first fix is heard
         bound = service.link.local_address if service.link is not None else None
         assert bound is not None, "the service's udpin link is bound before this hook"
-        argv = [*cmd, "--out", f"udpout:127.0.0.1:{bound[1]}"]
+        argv = [*self.argv, "--out", f"udpout:127.0.0.1:{bound[1]}"]
         log.info("starting the fake vehicle: %s", " ".join(argv))
         proc = await asyncio.create_subprocess_exec(
             *argv, stdout=asyncio.subprocess.PIPE, stdin=asyncio.subprocess.DEVNULL
         )
-        procs.append(proc)
+        self._procs.append(proc)
         # the NMEA pty exists once the vehicle runs: the service reads it
-        nmea_path, mcu_path = await _wait_ready(
-            proc, want_nmea=args.gps == "nmea", want_mcu=duty_serial
-        )
+        nmea_path, mcu_path = await _wait_ready(proc, self.want_nmea, self.want_mcu)
         if mcu_path is not None:  # the duty frames to the vehicle's servo controller
             out = DutySerialOutput(f"duty-serial:{mcu_path}")
             await out.start()
-            outputs.append(out)
+            self._outputs.append(out)
             service.use_output(out)
         return nmea_path
 
-    progress = _Progress(args.quiet)
-    stopped_at: list[float] = []
-
-    def at_limit(now_s: float) -> None:
-        if now_s >= args.time_limit and not stopped_at:
-            stopped_at.append(now_s)
-            service.stop(f"time limit of {args.time_limit:g} simulated seconds")
-
-    def on_fix(service: Service, now_s: float) -> None:
-        # the limit in simulated time, at the fix that reaches it (a wall-clock poll of the
-        # clock overshoots by the lock-step speedup)
-        progress(service, now_s)
-        at_limit(now_s)
-
-    service = Service(
-        config,
-        mission,
-        pacing=SimPacing(clock, lockstep=not args.realtime),
-        start=start,
-        progress=on_fix,
-        keep_track=bool(args.plot or args.gpx),
-    )
-    limit = asyncio.get_running_loop().create_task(_time_limit(clock, args.time_limit, at_limit))
-    wall0 = time.perf_counter()
-    try:
-        summary = await service.run(start_vehicle)
-        wall_end = time.perf_counter()
-        wall_s = wall_end - wall0
-    finally:
-        limit.cancel()
-        for out in outputs:
+    async def stop(self) -> None:
+        """Close the servo controller's output, then stop the vehicle."""
+        for out in self._outputs:
             out.close()
-        for proc in procs:
+        for proc in self._procs:
             await _stop_vehicle(proc)
-    sim_s = stopped_at[0] if stopped_at else clock.now()
-    summary.update({
-        "mission": str(mission_path.name),
-        "sim_time_s": round(sim_s, 3),
-        "wall_time_s": round(wall_s, 3),
-        "speedup": _speedup(service, sim_s, wall_end),
-        "profile": args.profile,
-        "seed": args.seed,
-        "gps": args.gps,
-        "output": "duty-serial" if duty_serial else "rc-override",
-    })  # fmt: skip
-    _print_summary(summary)
+
+
+class _TimeLimit:
+    """Stops the service at ``limit_s`` simulated seconds; runs the progress at each fix."""
+
+    def __init__(self, limit_s: float, progress: _Progress) -> None:
+        self.limit_s = limit_s
+        self.progress = progress
+        self.stopped_at_s: float | None = None
+
+    def at_fix(self, service: Service, now_s: float) -> None:
+        """At each fix: the limit in simulated time, at the fix that reaches it (a
+        wall-clock poll of the clock overshoots by the lock-step speedup)."""
+        self.progress(service, now_s)
+        self._check(service, now_s)
+
+    async def watch(self, clock: VehicleClock, service: Service) -> None:
+        """The limit while no fixes come (at_fix stops at the limit exactly otherwise)."""
+        while clock.now() < self.limit_s:
+            await asyncio.sleep(0.05)
+        self._check(service, clock.now())
+
+    def _check(self, service: Service, now_s: float) -> None:
+        if now_s >= self.limit_s and self.stopped_at_s is None:
+            self.stopped_at_s = now_s
+            service.stop(f"time limit of {self.limit_s:g} simulated seconds")
+
+
+def _write_files(
+    args: argparse.Namespace, service: Service, mission: Mission, start: Waypoint
+) -> None:
+    """``--plot`` and ``--gpx``."""
     if args.plot:
         from gpsnav.plot import plot_run
 
@@ -272,7 +321,6 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         )  # fmt: skip
     if args.gpx:
         _write_gpx(args.gpx, service.record.track, mission)
-    return summary
 
 
 def _speedup(service: Service, sim_end_s: float, wall_end_s: float) -> float | None:
@@ -323,15 +371,6 @@ async def _drain(proc: asyncio.subprocess.Process) -> None:
     assert proc.stdout is not None
     while await proc.stdout.readline():
         pass
-
-
-async def _time_limit(
-    clock: VehicleClock, limit_s: float, at_limit: Callable[[float], None]
-) -> None:
-    """The limit while no fixes come (the fix hook stops at the limit exactly otherwise)."""
-    while clock.now() < limit_s:
-        await asyncio.sleep(0.05)
-    at_limit(clock.now())
 
 
 async def _stop_vehicle(proc: asyncio.subprocess.Process) -> None:
