@@ -13,7 +13,7 @@ import contextlib
 import logging
 import signal
 import time
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Coroutine, Iterable
 from dataclasses import replace
 from pathlib import Path
 from typing import IO, Any
@@ -24,24 +24,22 @@ from gpsnav.link.fix import Fix
 from gpsnav.link.gps import fix_from_gps_raw_int
 from gpsnav.link.heartbeat import is_vehicle_heartbeat
 from gpsnav.link.mavlink import MavlinkLink, mavlink2, signing_key_from_arg
-from gpsnav.link.output import (
-    Command,
-    DutySerialOutput,
-    ManualControlOutput,
-    RcOverrideOutput,
-    SteeringOutput,
-)
+from gpsnav.link.output import DutySerialOutput, RcOverrideOutput, SteeringOutput
 from gpsnav.link.signing import signing_advice
-from gpsnav.pwm.duty import NEUTRAL_BYTE
-from gpsnav.pwm.servo import ServoChannel
 from gpsnav.service.clock import Clock, MonotonicClock
 from gpsnav.service.navigator import Navigator, Transition, Values
 from gpsnav.service.pacing import Pacing, RealTime
 from gpsnav.service.records import RunRecord, TelemetryCsv
+from gpsnav.service.sending import Sender
+from gpsnav.service.startup import (
+    is_armed,
+    keep_arming,
+    read_dead_zone,
+    request_streams,
+    steering_output,
+)
 from gpsnav.service.vehicle_setup import (
-    PARAM_READ_TIMEOUT_S,
     ClockRatio,
-    arm,
     mode_and_arm,
     mode_name,
     read_outputs,
@@ -50,16 +48,6 @@ from gpsnav.service.vehicle_setup import (
 )
 
 log = logging.getLogger("gpsnav.service")
-
-GPS_RAW_INT_ID = 24
-RC_CHANNELS_ID = 65
-ARM_RETRY_S = 1.0
-"""With --arm: wall seconds between arming attempts while the pre-arm checks refuse."""
-ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
-NEUTRAL_THROTTLE_US = 1500
-"""PX4's centred throttle stick (RC3_TRIM, MANUAL_CONTROL z 500) before gpsnav drives."""
-GPS_REQUEST_RATE_HZ = 5.0
-"""GPS_RAW_INT rate asked of the autopilot (Hz): a typical receiver's update rate."""
 
 Progress = Callable[["Service", float], None]
 
@@ -95,14 +83,13 @@ class Service:
         self.progress = progress
         self.link: MavlinkLink | None = None
         self._given_output: SteeringOutput | None = None
-        self.output: SteeringOutput | None = None
-        """Where the navigator's commands go; chosen once the vehicle is known."""
+        self.sender = Sender(self.record)
+        """Where the navigator's commands go (its output chosen once the vehicle is known)."""
         self.target: tuple[int, int] | None = None
         self.events: list[dict[str, Any]] = []
         self.nmea_counts: dict[str, int] = {}
         """The GPS source's counts (NMEA reader or gpsd client)."""
         self.output_counts: dict[str, int] = {}
-        self._serial_out: DutySerialOutput | None = None
         self._tick_period_given_s = tick_period_s
         self._tick_period_s = tick_period_s or min(0.05, config.refresh_period_s / 2)
         # on the wall clock, the refresh follows the vehicle's clock rate (SITL --speedup)
@@ -118,19 +105,11 @@ class Service:
         """(service clock s, perf_counter s) when navigation began: start-up ends there."""
         self._telemetry: TelemetryCsv | None = None
         self._telemetry_file: IO[str] | None = None
-        self._arming: asyncio.Task[None] | None = None
-        self._neutral: asyncio.Task[None] | None = None
-        """PX4: the centred stick sent from configuration until the navigator drives."""
-        self._streams: asyncio.Task[None] | None = None
-        self._dead_zone: asyncio.Task[None] | None = None
-        """The track law: the steering's dead zone read once the vehicle is armed."""
+        self._tasks: list[asyncio.Task[None]] = []
+        """Start-up work running beside steering (streams, arming, dead zone)."""
         self._plane_stick: str | None = None  # the plane's stick gpsnav chose at start
         self._stop = asyncio.Event()
         self._stop_reason = ""
-        self._ever_sent = False
-        self._outbox: Values | None = None
-        """The command to send once the input being read is handled (see _send)."""
-        self._outbox_arrival_s: float | None = None  # perf_counter s of the fix it answers
 
     # --- the task --------------------------------------------------------------------------
 
@@ -154,7 +133,7 @@ class Service:
             clock=time.perf_counter,
         )  # fmt: skip
         self._open_telemetry()
-        self._install_signal_handlers()
+        self._signal_handlers(install=True)
         nmea = None
         try:
             await self.link.start()
@@ -190,11 +169,11 @@ class Service:
         self.nav.set_outputs(c)
         out = DutySerialOutput(c.output, on_state=self._on_link_state)
         self._open_telemetry()
-        self._install_signal_handlers()
+        self._signal_handlers(install=True)
         gps = None
         try:
             await out.start()
-            self.output = self._serial_out = out
+            self.sender.output = out
             created = await on_listening() if on_listening is not None else None
             if created:
                 self.config = replace(self.config, nmea=created)
@@ -231,11 +210,8 @@ class Service:
         try:
             await self._stop.wait()
         finally:
-            for task in (ticker, self._arming, self._streams, self._neutral, self._dead_zone):
-                if task is not None:
-                    task.cancel()
-                    with contextlib.suppress(asyncio.CancelledError):
-                        await task
+            self.sender.stop_centred()
+            await _cancel([ticker, *self._tasks])
 
     def use_output(self, output: SteeringOutput) -> None:
         """Send the commands to ``output`` (started) instead of the vehicle's RC override;
@@ -251,18 +227,18 @@ class Service:
             self._stop.set()
 
     async def _configure_vehicle(self) -> None:
-        """Ask for the streams we need and check the autopilot will accept our overrides."""
-        assert self.link is not None
-        c = self.config
+        """Read the vehicle's outputs, choose the steering output, apply --mode / --arm;
+        the streams, the arming retries and the dead zone run on in the background."""
+        link, target, c = self.link, self.target, self.config
+        assert link is not None and target is not None and link.vehicle is not None
         # the streams are asked for in the background: their acks need not hold up steering
-        self._streams = asyncio.create_task(self._request_streams())
-        vehicle = self.link.vehicle
-        assert vehicle is not None and self.target is not None
+        self._spawn(request_streams(link, c.rate_hz, gps=not c.external_gps))
+        vehicle = link.vehicle
         mode = (
             c.set_mode.upper() if c.set_mode else mode_name(vehicle.mav_type, vehicle.custom_mode)
         )
-        out = await read_outputs(self.link, c, vehicle.mav_type, mode, vehicle.autopilot)
-        advice = signing_advice(self.link.counts, c.signing_key is not None)
+        out = await read_outputs(link, c, vehicle.mav_type, mode, vehicle.autopilot)
+        advice = signing_advice(link.counts, c.signing_key is not None)
         if advice is not None:
             log.warning(advice)
         self._plane_stick = out.plane_stick
@@ -272,104 +248,37 @@ class Service:
         )
         self.nav.set_outputs(c)
         assert c.channel is not None and c.servo is not None
-        if self._given_output is not None:
-            self.output = self._given_output
-        elif out.kind == "manual-control":
-            self.output = ManualControlOutput(self.link, self.target[0])
-        else:
-            self.output = RcOverrideOutput(
-                self.link, self.target, c.channel, c.servo, c.throttle_channel, dict(out.hold)
-            )
-        if isinstance(self.output, DutySerialOutput):
-            self._serial_out = self.output
+        output = self._given_output
+        if output is None:
+            output = steering_output(out, link, target, c)
+        self.sender.output = output
         ardupilot = vehicle.autopilot == mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
         # a plane's roll stick in FBWA/FBWB/CRUISE has none: the bank demand is the stick
         # × ROLL_LIMIT_DEG from trim (SITL: 20 µs → 2.6° of 65°, 79 µs → 10.2°), RC1_DZ aside
         roll = out.plane_stick == "roll"
-        if (
-            c.law == "track"
-            and ardupilot
-            and isinstance(self.output, RcOverrideOutput)
-            and not roll
-        ):
-            self._dead_zone = asyncio.create_task(self._read_dead_zone(c.channel, c.servo))
+        if c.law == "track" and ardupilot and isinstance(output, RcOverrideOutput) and not roll:
+            armed = is_armed(self._vehicle_modes[0])
+            self._spawn(read_dead_zone(link, target[0], armed, c.channel, c.servo, self.nav))
         if vehicle.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and (c.arm or c.set_mode):
-            # PX4 arms and enters a stick mode only while it has stick input: a centred
-            # stick until the navigator first drives
-            self._neutral = asyncio.create_task(self._neutral_stick())
+            # PX4 arms and enters a stick mode only while it has stick input
+            self.sender.hold_centred(c.refresh_period_s)
         kind = (vehicle.mav_type, vehicle.autopilot)
-        self._vehicle_modes = await mode_and_arm(
-            self.link, c, self.target, kind, self._vehicle_modes
-        )
-        if c.arm and not self._vehicle_modes[0] & ARMED_FLAG:
-            self._arming = asyncio.create_task(self._keep_arming())
+        self._vehicle_modes = await mode_and_arm(link, c, target, kind, self._vehicle_modes)
+        if c.arm and not is_armed(self._vehicle_modes[0]):
+            self._spawn(keep_arming(link, target, c.arm_timeout_s))
         self._configured = True
         if self._first_fix is not None:
             self._start_navigating(*self._first_fix)
 
-    async def _request_streams(self) -> None:
-        """Ask for RC_CHANNELS (and GPS_RAW_INT unless the GPS is elsewhere); log how."""
-        assert self.link is not None
-        c = self.config
-        requests = [self.link.request_message_interval(RC_CHANNELS_ID, c.rate_hz)]
-        if not c.external_gps:
-            requests.append(self.link.request_message_interval(GPS_RAW_INT_ID, GPS_REQUEST_RATE_HZ))
-        how = await asyncio.gather(*requests)
-        log.info("streams requested (%s)", ", ".join(how))
+    def _spawn(self, work: Coroutine[Any, Any, None]) -> None:
+        """Run start-up ``work`` beside steering; cancelled when the run ends."""
+        self._tasks.append(asyncio.create_task(work))
 
-    async def _keep_arming(self) -> None:
-        """--arm refused (pre-arm checks still running): ask again until armed or timeout."""
-        assert self.link is not None and self.target is not None
-        target = self.target
-        timeout_s = self.config.arm_timeout_s
-        log.info("asking to arm every %g s for up to %g s", ARM_RETRY_S, timeout_s)
-        deadline = time.monotonic() + timeout_s
-
-        def armed(msg: Any) -> bool:
-            return msg.get_srcSystem() == target[0] and bool(msg.base_mode & ARMED_FLAG)
-
-        while time.monotonic() < deadline:
-            if await self.link.wait_message("HEARTBEAT", armed, ARM_RETRY_S) is not None:
-                log.info("vehicle armed")
-                return
-            if await arm(self.link, target) == 0:  # MAV_RESULT_ACCEPTED
-                log.info("vehicle armed (--arm)")
-                return
-        log.warning("not armed after %g s of asking: arm it from a ground station", timeout_s)
-
-    async def _read_dead_zone(self, channel: int, servo: ServoChannel) -> None:
-        """The steering channel's dead zone RCn_DZ for the track law, read once the vehicle is
-        armed: ArduPilot sets its default (30 µs on Rover) in its first second, and a read at
-        boot (SITL's, at once) gets 0."""
-        assert self.link is not None and self.target is not None
-        target = self.target[0]
-
-        def armed(msg: Any) -> bool:
-            return msg.get_srcSystem() == target and bool(msg.base_mode & ARMED_FLAG)
-
-        if not self._vehicle_modes[0] & ARMED_FLAG:
-            while await self.link.wait_message("HEARTBEAT", armed, 5.0) is None:
-                pass
-        name = f"RC{channel}_DZ"
-        value = (await self.link.read_params([name], PARAM_READ_TIMEOUT_S)).get(name)
-        if value is None:
-            log.info("%s not read: the track law assumes no steering dead zone", name)
-            return
-        steps = self.nav.steering_dead_zone(int(value), servo)
-        if steps:
-            log.info(
-                "steering dead zone ±%d µs (%s) = %.1f byte steps: pulses within it do not "
-                "steer, the track law's commands start at its edge", value, name, steps,
-            )  # fmt: skip
-
-    async def _neutral_stick(self) -> None:
-        """Centred stick, throttle at 1500 µs (PX4: zero thrust), at the refresh rate."""
-        assert self.output is not None
-        centred = Command(NEUTRAL_BYTE, NEUTRAL_THROTTLE_US)
-        while True:
-            if self.output.send(centred):
-                self._ever_sent = True  # an RC override is released at exit
-            await asyncio.sleep(self.config.refresh_period_s)
+    @property
+    def _serial_out(self) -> DutySerialOutput | None:
+        """The serial line to the servo controller, when that is the output."""
+        out = self.sender.output
+        return out if isinstance(out, DutySerialOutput) else None
 
     def _start_navigating(self, fix: Fix, now: float, arrival_s: float) -> None:
         """Hand the navigator its first fix, with the vehicle's state as of then."""
@@ -422,24 +331,9 @@ class Service:
     async def _release_and_close(self, nmea: Any) -> None:
         """Hand every driven channel back (several times), then close everything."""
         link = self.link
-        # a start-up refused half-way leaves them
-        for task in (self._arming, self._streams, self._dead_zone):
-            if task is not None and not task.done():
-                task.cancel()
-                with contextlib.suppress(asyncio.CancelledError):
-                    await task
-        if self._neutral is not None:
-            self._neutral.cancel()
-        if isinstance(self.output, ManualControlOutput):
-            log.info("manual-control released: no more MANUAL_CONTROL (PX4's stick-loss failsafe)")
-        elif self.output is not None and self._ever_sent:
-            values = self.nav.release_values()
-            for i in range(self.config.release_repeats):
-                if i:
-                    await asyncio.sleep(self.config.release_spacing_s)
-                self._send(values)
-                self._flush()
-            log.info("%s released (%d times)", self.output.name, self.config.release_repeats)
+        await _cancel([t for t in self._tasks if not t.done()])  # a start-up refused half-way
+        c = self.config
+        await self.sender.release(self.nav.release_values(), c.release_repeats, c.release_spacing_s)
         if nmea is not None:
             self.nmea_counts = dict(nmea.counts)
             nmea.close()
@@ -449,7 +343,7 @@ class Service:
             link.close()
         if self._telemetry_file is not None:
             self._telemetry_file.close()
-        self._remove_signal_handlers()
+        self._signal_handlers(install=False)
 
     # --- inputs ----------------------------------------------------------------------------
 
@@ -463,16 +357,7 @@ class Service:
             self.target = (msg.get_srcSystem(), msg.get_srcComponent())
         if msg.get_srcSystem() != self.target[0]:
             return
-        boot_ms = getattr(msg, "time_boot_ms", None)
-        if self.clock_ratio is not None and boot_ms is not None:
-            ratio = self.clock_ratio.observe(boot_ms * 1e-3, arrival_s)
-            if ratio is not None:
-                self._on_clock_ratio(ratio)
-        before_s = self.clock.now()
-        self.clock.observe(msg)
-        now = self.clock.now()
-        for t_s in self.pacing.skipped_ticks(before_s, now, self._tick_period_s):
-            self._send(self.nav.tick(t_s))
+        now = self._observe_clock(msg, arrival_s)
         if self._navigating:
             self.nav.heard(now)  # any message proves the link, as MAVProxy judges it
         kind = msg.get_type()
@@ -502,6 +387,21 @@ class Service:
                 self.record.position(now, msg.lat * 1e-7, msg.lon * 1e-7, self._leg())
             out = self.nav.tick(now)
         self._send(out)
+
+    def _observe_clock(self, msg: Any, arrival_s: float) -> float:
+        """Take the vehicle's time from ``msg`` and run the timer ticks its clock jumped
+        over; the service's now (s). Measures the vehicle's clock rate on the wall clock."""
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if self.clock_ratio is not None and boot_ms is not None:
+            ratio = self.clock_ratio.observe(boot_ms * 1e-3, arrival_s)
+            if ratio is not None:
+                self._on_clock_ratio(ratio)
+        before_s = self.clock.now()
+        self.clock.observe(msg)
+        now = self.clock.now()
+        for t_s in self.pacing.skipped_ticks(before_s, now, self._tick_period_s):
+            self._send(self.nav.tick(t_s))
+        return now
 
     def _on_gps_fix(self, fix: Fix, arrival_s: float) -> None:
         if self._stop.is_set():
@@ -552,33 +452,7 @@ class Service:
     # --- outputs ---------------------------------------------------------------------------
 
     def _send(self, values: Values | None, arrival_s: float | None = None) -> None:
-        """Send ``values`` once the messages being read are handled: of the commands decided
-        while reading one batch (a vehicle step's datagram, with the timer ticks its clock
-        jumped over) only the last goes out. A lock-step vehicle takes the first command
-        after its fix as the fix's answer, so the superseded ones must not reach it.
-        ``arrival_s``: the perf_counter time (s) of the fix this answers, for the latency."""
-        if values is None or self.output is None:
-            return
-        if self._outbox is None:
-            asyncio.get_running_loop().call_soon(self._flush)
-        self._outbox = values
-        if self._outbox_arrival_s is None:
-            self._outbox_arrival_s = arrival_s
-
-    def _flush(self) -> None:
-        """Send the command _send left (if any) and count it."""
-        values, self._outbox = self._outbox, None
-        arrival_s, self._outbox_arrival_s = self._outbox_arrival_s, None
-        if values is None or self.output is None:
-            return
-        if self._neutral is not None:  # the navigator drives from now on
-            self._neutral.cancel()
-            self._neutral = None
-        if self.output.send(values):
-            self.record.overrides_sent += 1
-            self._ever_sent = True
-        if arrival_s is not None:
-            self.record.latency.add(time.perf_counter() - arrival_s)
+        self.sender.send(values, arrival_s)
 
     def _leg(self) -> tuple[float, float, float, float] | None:
         law = self.nav.law
@@ -589,19 +463,16 @@ class Service:
 
     # --- signals and summary ---------------------------------------------------------------
 
-    def _install_signal_handlers(self) -> None:
+    def _signal_handlers(self, install: bool) -> None:
+        """SIGINT and SIGTERM stop the run (``install``), or no longer do."""
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGINT, signal.SIGTERM):
             # (where asyncio has no signal support it raises a subclass of RuntimeError)
             with contextlib.suppress(RuntimeError, ValueError):
-                loop.add_signal_handler(sig, self.stop, f"signal {signal.Signals(sig).name}")
-
-    def _remove_signal_handlers(self) -> None:
-        loop = asyncio.get_running_loop()
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            # (where asyncio has no signal support it raises a subclass of RuntimeError)
-            with contextlib.suppress(RuntimeError, ValueError):
-                loop.remove_signal_handler(sig)
+                if install:
+                    loop.add_signal_handler(sig, self.stop, f"signal {signal.Signals(sig).name}")
+                else:
+                    loop.remove_signal_handler(sig)
 
     def summary(self) -> dict[str, Any]:
         """The run's summary (the ``--json`` fields that do not depend on the simulator)."""
@@ -644,3 +515,11 @@ class Service:
         if self.clock_ratio is not None and self.clock_ratio.ratio is not None:
             out["vehicle_clock_ratio"] = round(self.clock_ratio.ratio, 3)
         return out
+
+
+async def _cancel(tasks: Iterable[asyncio.Task[None]]) -> None:
+    """Cancel ``tasks`` and wait for each to end."""
+    for task in tasks:
+        task.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await task

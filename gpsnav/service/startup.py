@@ -1,0 +1,105 @@
+"""Start-up against an autopilot: the steering output chosen from what the vehicle said, and
+the start-up work that runs beside steering (stream requests, arming retries, the steering
+dead zone read once armed), as coroutines over a MavlinkLink.
+
+The decisions themselves (channels, limits, modes) are in gpsnav.service.vehicle_setup.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import time
+from collections.abc import Callable
+from typing import Any
+
+from gpsnav.config import Config
+from gpsnav.link.mavlink import MavlinkLink
+from gpsnav.link.output import ManualControlOutput, RcOverrideOutput, SteeringOutput
+from gpsnav.pwm.servo import ServoChannel
+from gpsnav.service.navigator import Navigator
+from gpsnav.service.vehicle_setup import PARAM_READ_TIMEOUT_S, Outputs, arm
+
+log = logging.getLogger("gpsnav.service")
+
+GPS_RAW_INT_ID = 24
+RC_CHANNELS_ID = 65
+ARM_RETRY_S = 1.0
+"""With --arm: wall seconds between arming attempts while the pre-arm checks refuse."""
+ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
+GPS_REQUEST_RATE_HZ = 5.0
+"""GPS_RAW_INT rate asked of the autopilot (Hz): a typical receiver's update rate."""
+ARMED_WAIT_S = 5.0
+"""Wait (s) per HEARTBEAT wait for the vehicle to be armed before reading its dead zone."""
+
+
+def steering_output(
+    out: Outputs, link: MavlinkLink, target: tuple[int, int], config: Config
+) -> SteeringOutput:
+    """The output ``out`` chose: MANUAL_CONTROL, or RC override on ``config``'s channels."""
+    if out.kind == "manual-control":
+        return ManualControlOutput(link, target[0])
+    assert config.channel is not None and config.servo is not None
+    return RcOverrideOutput(
+        link, target, config.channel, config.servo, config.throttle_channel, dict(out.hold)
+    )
+
+
+def is_armed(base_mode: int) -> bool:
+    """HEARTBEAT ``base_mode`` says armed."""
+    return bool(base_mode & ARMED_FLAG)
+
+
+async def request_streams(link: MavlinkLink, rc_rate_hz: float, gps: bool) -> None:
+    """Ask for RC_CHANNELS at ``rc_rate_hz`` (and GPS_RAW_INT when ``gps``); log how."""
+    requests = [link.request_message_interval(RC_CHANNELS_ID, rc_rate_hz)]
+    if gps:
+        requests.append(link.request_message_interval(GPS_RAW_INT_ID, GPS_REQUEST_RATE_HZ))
+    how = await asyncio.gather(*requests)
+    log.info("streams requested (%s)", ", ".join(how))
+
+
+def _armed_from(system: int) -> Callable[[Any], bool]:
+    """A HEARTBEAT predicate: from ``system`` and armed."""
+
+    def armed(msg: Any) -> bool:
+        return msg.get_srcSystem() == system and is_armed(msg.base_mode)
+
+    return armed
+
+
+async def keep_arming(link: MavlinkLink, target: tuple[int, int], timeout_s: float) -> None:
+    """--arm refused (pre-arm checks still running): ask again until armed or ``timeout_s``."""
+    log.info("asking to arm every %g s for up to %g s", ARM_RETRY_S, timeout_s)
+    deadline = time.monotonic() + timeout_s
+    armed = _armed_from(target[0])
+    while time.monotonic() < deadline:
+        if await link.wait_message("HEARTBEAT", armed, ARM_RETRY_S) is not None:
+            log.info("vehicle armed")
+            return
+        if await arm(link, target) == 0:  # MAV_RESULT_ACCEPTED
+            log.info("vehicle armed (--arm)")
+            return
+    log.warning("not armed after %g s of asking: arm it from a ground station", timeout_s)
+
+
+async def read_dead_zone(
+    link: MavlinkLink, system: int, armed: bool, channel: int, servo: ServoChannel, nav: Navigator
+) -> None:
+    """The steering channel's dead zone RCn_DZ for the track law, read once the vehicle is
+    armed: ArduPilot sets its default (30 µs on Rover) in its first second, and a read at
+    boot (SITL's, at once) gets 0."""
+    if not armed:
+        while await link.wait_message("HEARTBEAT", _armed_from(system), ARMED_WAIT_S) is None:
+            pass
+    name = f"RC{channel}_DZ"
+    value = (await link.read_params([name], PARAM_READ_TIMEOUT_S)).get(name)
+    if value is None:
+        log.info("%s not read: the track law assumes no steering dead zone", name)
+        return
+    steps = nav.steering_dead_zone(int(value), servo)
+    if steps:
+        log.info(
+            "steering dead zone ±%d µs (%s) = %.1f byte steps: pulses within it do not "
+            "steer, the track law's commands start at its edge", value, name, steps,
+        )  # fmt: skip
