@@ -34,10 +34,12 @@ from gpsnav.service.sending import Sender
 from gpsnav.service.startup import (
     is_armed,
     keep_arming,
+    open_gps,
     read_dead_zone,
     request_streams,
     steering_output,
 )
+from gpsnav.service.summary import active_leg, run_summary
 from gpsnav.service.vehicle_setup import (
     ClockRatio,
     mode_and_arm,
@@ -141,7 +143,7 @@ class Service:
             if created:
                 self.config = c = replace(c, nmea=created)
             # every input open before the vehicle is waited for: no first fix is missed
-            nmea = await self._open_gps()
+            nmea = await open_gps(self.config, self._on_gps_fix, self._on_gps_state)
             log.info("waiting for a vehicle heartbeat on %s", c.connect)
             hb = await self.link.wait_heartbeat(c.heartbeat_timeout_s)
             self.target = self.target or (hb.system, hb.component)
@@ -177,7 +179,7 @@ class Service:
             created = await on_listening() if on_listening is not None else None
             if created:
                 self.config = replace(self.config, nmea=created)
-            gps = await self._open_gps()
+            gps = await open_gps(self.config, self._on_gps_fix, self._on_gps_state)
             self._configured = True
             await self._steer_until_stopped()
         finally:
@@ -191,19 +193,6 @@ class Service:
             # open for the whole run; closed in _release_and_close
             self._telemetry_file = Path(path).open("w", newline="", encoding="utf-8")  # noqa: SIM115
             self._telemetry = TelemetryCsv(self._telemetry_file, self.mission.seq)
-
-    async def _open_gps(self) -> Any:
-        """The NMEA or gpsd source when the config names one (None: GPS_RAW_INT)."""
-        c = self.config
-        if c.nmea:
-            from gpsnav.link.sources import open_nmea_source
-
-            return await open_nmea_source(c.nmea, self._on_gps_fix, baud=c.nmea_baud)
-        if c.gps != "mavlink":
-            from gpsnav.link.gpsd import open_gpsd_source
-
-            return await open_gpsd_source(c.gps, self._on_gps_fix, on_state=self._on_gps_state)
-        return None
 
     async def _steer_until_stopped(self) -> None:
         ticker = asyncio.create_task(self._ticker())
@@ -384,7 +373,7 @@ class Service:
             )
         else:
             if kind == "GLOBAL_POSITION_INT":
-                self.record.position(now, msg.lat * 1e-7, msg.lon * 1e-7, self._leg())
+                self.record.position(now, msg.lat * 1e-7, msg.lon * 1e-7, active_leg(self.nav))
             out = self.nav.tick(now)
         self._send(out)
 
@@ -454,13 +443,6 @@ class Service:
     def _send(self, values: Values | None, arrival_s: float | None = None) -> None:
         self.sender.send(values, arrival_s)
 
-    def _leg(self) -> tuple[float, float, float, float] | None:
-        law = self.nav.law
-        if law.done or law.leg_start is None:
-            return None
-        wp = law.waypoints[law.index]
-        return (law.leg_start[0], law.leg_start[1], wp.lat_deg, wp.lon_deg)
-
     # --- signals and summary ---------------------------------------------------------------
 
     def _signal_handlers(self, install: bool) -> None:
@@ -476,37 +458,10 @@ class Service:
 
     def summary(self) -> dict[str, Any]:
         """The run's summary (the ``--json`` fields that do not depend on the simulator)."""
-        law = self.nav.law
-        origin = law.origin
-        start = self.start or (Waypoint(*origin) if origin is not None else self.mission.home)
-        out: dict[str, Any] = {"mission": self.mission.name}
-        out.update(
-            self.record.summary(law.reached, len(law.waypoints), self.mission.ideal_length_m(start))
-        )
-        for r in out["reached"]:
-            r["seq"] = self.mission.seq(r["index"])
-        out["given_up"] = [
-            {"index": g.index, "seq": self.mission.seq(g.index), "time_s": round(g.time_s, 3),
-             "lat_deg": round(g.lat_deg, 7), "lon_deg": round(g.lon_deg, 7),
-             "dist_m": round(g.dist_m, 1), "why": "orbit"}
-            for g in self.nav.given_up
-        ]  # fmt: skip
-        out["orbits"] = len(self.nav.given_up)
-        out["implausible_fixes"] = self.nav.gate.rejected
-        out["skipped"] = [
-            {"seq": k.seq, "command": k.command, "reason": k.reason} for k in self.mission.skipped
-        ]
-        if self.config.law == "track":  # its turn radius at the end: measured, or the prior
-            out["turn_radius_m"] = round(self.nav.turn_radius_m or 0.0, 2)
-            w = self.nav.wind  # the wind / current it measured at the end (0: calm, or none)
-            if w is not None:
-                out["wind"] = {
-                    "speed_mps": round(w.speed_mps, 2),
-                    "from_deg": round(w.from_deg, 1),
-                    "air_speed_mps": round(w.air_speed_mps, 2) if w.speed_mps else None,
-                }
-        out["stopped_because"] = self._stop_reason or self.nav.reason
-        out["events"] = self.events
+        out = run_summary(
+            self.mission, self.nav, self.record, self.start,
+            self._stop_reason or self.nav.reason, self.events,
+        )  # fmt: skip
         if self.nmea_counts:
             key = "nmea_counts" if self.config.nmea else "gpsd_counts"
             out[key] = self.nmea_counts

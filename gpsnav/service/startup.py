@@ -1,6 +1,6 @@
-"""Start-up against an autopilot: the steering output chosen from what the vehicle said, and
-the start-up work that runs beside steering (stream requests, arming retries, the steering
-dead zone read once armed), as coroutines over a MavlinkLink.
+"""Start-up: the GPS source the config names; against an autopilot, the steering output
+chosen from what the vehicle said and the start-up work that runs beside steering (stream
+requests, arming retries, the steering dead zone read once armed), as coroutines.
 
 The decisions themselves (channels, limits, modes) are in gpsnav.service.vehicle_setup.
 """
@@ -14,8 +14,10 @@ from collections.abc import Callable
 from typing import Any
 
 from gpsnav.config import Config
+from gpsnav.link.fix import OnFix
 from gpsnav.link.mavlink import MavlinkLink
 from gpsnav.link.output import ManualControlOutput, RcOverrideOutput, SteeringOutput
+from gpsnav.link.reconnect import OnState
 from gpsnav.pwm.servo import ServoChannel
 from gpsnav.service.navigator import Navigator
 from gpsnav.service.vehicle_setup import PARAM_READ_TIMEOUT_S, Outputs, arm
@@ -43,6 +45,19 @@ def steering_output(
     return RcOverrideOutput(
         link, target, config.channel, config.servo, config.throttle_channel, dict(out.hold)
     )
+
+
+async def open_gps(config: Config, on_fix: OnFix, on_state: OnState) -> Any:
+    """The NMEA or gpsd source ``config`` names, open (None: the autopilot's GPS_RAW_INT)."""
+    if config.nmea:
+        from gpsnav.link.sources import open_nmea_source
+
+        return await open_nmea_source(config.nmea, on_fix, baud=config.nmea_baud)
+    if config.gps != "mavlink":
+        from gpsnav.link.gpsd import open_gpsd_source
+
+        return await open_gpsd_source(config.gps, on_fix, on_state=on_state)
+    return None
 
 
 def is_armed(base_mode: int) -> bool:
