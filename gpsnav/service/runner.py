@@ -4,6 +4,11 @@ Reads as the task it does (as MAVSDK's examples): open the link, wait for the au
 heartbeat, ask for GPS_RAW_INT and RC_CHANNELS, check that the autopilot will accept our
 overrides, then answer every fix with an override and refresh it at a steady rate until the
 mission is complete or we are told to stop — and always hand the servo back on the way out.
+
+The service's parts, one job each: ``navigator.py`` (the state machine: what to send),
+``sending.py`` (what goes out, when), ``startup.py`` (the GPS source, the steering output,
+the start-up work beside steering), ``vehicle_setup.py`` (what the vehicle's parameters and
+modes decide), ``summary.py`` (the ``--json`` fields), ``clock.py`` and ``pacing.py`` (time).
 """
 
 from __future__ import annotations
