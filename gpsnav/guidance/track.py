@@ -335,8 +335,7 @@ class TrackLaw:
         self.waypoints: tuple[Waypoint, ...] = tuple(waypoints)
         self.index = 0
         self.reached: list[Reached] = []
-        self.plans: list[list[tuple[float, float]]] = []
-        """Every path planned, as (lat_deg, lon_deg) points every ~2 m (for plots)."""
+        self._planned: list[_Plan] = []  # every plan made, for ``plans``
         self._leg_start: tuple[float, float] | None = (
             (start.lat_deg, start.lon_deg) if start is not None else None
         )
@@ -369,6 +368,12 @@ class TrackLaw:
         )  # fmt: skip
 
     # --- the interface the navigator uses (as GuidanceLaw's) -------------------------------
+
+    @property
+    def plans(self) -> list[list[tuple[float, float]]]:
+        """Every path planned, as (lat_deg, lon_deg) points every ~2 m (for plots; sampled
+        when asked, not while planning: it was a quarter of a plan's time)."""
+        return [self._sampled(plan) for plan in self._planned]
 
     @property
     def done(self) -> bool:
@@ -787,7 +792,7 @@ class TrackLaw:
                 plan, r_p = other, last
         self._last_r_p = plan.ground_radius_m = r_p
         plan.radius_m = self.turn_radius_m
-        self.plans.append(self._sampled(plan))
+        self._planned.append(plan)
         return plan
 
     def _needed_radius_m(self, segments: Sequence[Segment]) -> float:
