@@ -64,6 +64,7 @@ def test_the_square_in_30_percent_wind_has_no_loop_back(tmp_path: Path, profile:
     for wp in square:  # through every waypoint on the TRUE track, not only the law's fix
         assert min(distance_m(*wp, *p) for p in track) < REACH_M
     # no loop: one loop at the downwind ground radius would add 2π · 1.69 r ≈ 1 side (+25 %)
+    assert summary["loop_backs"] == 0
     assert summary["path_length_m"] < 1.05 * summary["ideal_length_m"]
     # it measured the wind it was given (a 30 % wind from 270°) and the air (water) speed
     speed = VEHICLES[profile][0]
@@ -79,6 +80,7 @@ def test_the_square_in_30_percent_wind_has_no_loop_back(tmp_path: Path, profile:
 def test_without_the_wind_the_plane_loops_back_at_a_corner(tmp_path: Path) -> None:
     # the case the test above must catch: still-air arcs downwind are not flyable
     summary, _ = fly_square(tmp_path, "plane", "--no-estimate-wind")
+    assert summary["loop_backs"] > 0
     assert summary["path_length_m"] > 1.15 * summary["ideal_length_m"]
     assert summary["wind"]["speed_mps"] == 0.0
 
@@ -89,6 +91,7 @@ def test_calm_plans_and_steers_as_without_the_wind_estimate(tmp_path: Path) -> N
         fly_square(tmp_path, "plane", *extra, wind=0.0)[0]
         for extra in ((), ("--no-estimate-wind",))
     ]
-    keys = ("reached", "path_length_m", "xtrack_rms_m", "turn_radius_m", "steering_reversals")
+    keys = ("reached", "path_length_m", "xtrack_rms_m", "turn_radius_m", "steering_reversals",
+            "loop_backs")  # fmt: skip
     assert {k: runs[0][k] for k in keys} == {k: runs[1][k] for k in keys}
     assert runs[0]["wind"]["speed_mps"] == 0.0

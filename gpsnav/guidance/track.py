@@ -117,6 +117,9 @@ _ARRIVAL_GRID_DEG = 5.0
 """The middle grid (deg) of the search for ψ_k."""
 _JOIN_STEP_R = 0.25
 """Join points on the leg line tried (in r_p apart)."""
+UNFLYABLE_MARGIN = 0.15
+"""A plan whose arcs need a radius this much (-) wider than planned misses its waypoint by
+more than the reach radius: it is replaced when the wind is measured, even by a loop."""
 _WIND_PLAN_STEPS = 3
 """Plans tried in wind, each as wide as the last one's arcs need, before the widest."""
 _SAMPLE_M = 2.0
@@ -336,6 +339,8 @@ class TrackLaw:
         self.index = 0
         self.reached: list[Reached] = []
         self._planned: list[_Plan] = []  # every plan made, for ``plans``
+        self.loop_backs = 0
+        """Waypoints missed and planned again from where the vehicle was (loops back)."""
         self._leg_start: tuple[float, float] | None = (
             (start.lat_deg, start.lon_deg) if start is not None else None
         )
@@ -495,9 +500,16 @@ class TrackLaw:
             and not self._plan.over
             and self._needed_radius_m(ahead) > self._plan.ground_radius_m
         ):
-            # unflyable in this wind: a new plan, unless that is a loop the old one is not
+            # unflyable in this wind: a new plan, unless that is a loop the old one is not and
+            # the old one's arcs are nearly flyable (within UNFLYABLE_MARGIN)
             new = self._make_plan(*lead, lead_deg)
-            if path_length_m(new.segments) <= self._plan.remaining_m() + 0.5 * self.turn_radius_m:
+            sure_miss = (
+                self._needed_radius_m(ahead) > (1.0 + UNFLYABLE_MARGIN) * self._plan.ground_radius_m
+            )
+            no_loop = (
+                path_length_m(new.segments) <= self._plan.remaining_m() + 0.5 * self.turn_radius_m
+            )
+            if sure_miss or no_loop:
                 new.closest_m = self._plan.closest_m
                 self._plan = new
                 followed = self._follow(*lead)
@@ -701,6 +713,7 @@ class TrackLaw:
                 how = "area"
             elif self._misses < self.track.max_misses:
                 self._misses += 1
+                self.loop_backs += 1
                 self._plan = None  # loop back: planned again from here
                 break
             else:

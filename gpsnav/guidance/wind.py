@@ -132,6 +132,7 @@ class WindEstimate:
         self._moving_since: float | None = None  # time (s) the vehicle last started moving
         self._points: deque[tuple[float, float, float]] = deque(maxlen=max_points)
         # (time_s, u_e, u_n) m/s
+        self._reported: WindFit = CALM  # the fit last reported as a change
         self.fit: WindFit = CALM
         """The last accepted fit (CALM until one is, and while the wind is below the dead band)."""
         self.fits = 0
@@ -140,7 +141,8 @@ class WindEstimate:
         """The last accepted fit before the dead band (None before the first)."""
 
     def update(self, time_s: float, course_deg: float | None, speed_mps: float) -> bool:
-        """One fix (s, deg or None, m/s); True when it changed the accepted fit."""
+        """One fix (s, deg or None, m/s); True when the accepted fit changed: from or to calm,
+        or by CHANGE_FRACTION · V_a since the last change reported."""
         if course_deg is None or speed_mps < self.min_speed_mps:
             self._moving_since = self._bin = None
             return False
@@ -174,9 +176,13 @@ class WindEstimate:
             SIGNIFICANT_SIGMAS * fit.sigma_mps
         ):
             fit = CALM
-        changed = fit != self.fit
+        last = self._reported
+        moved = math.hypot(fit.east_mps - last.east_mps, fit.north_mps - last.north_mps)
         self.fit = fit
-        return changed
+        if (fit is CALM) == (last is CALM) and moved < CHANGE_FRACTION * fit.air_speed_mps:
+            return False  # the same wind, a little better known: not worth a new plan
+        self._reported = fit
+        return True
 
     def _fit(self) -> WindFit | None:
         pts = self._points
@@ -220,6 +226,8 @@ class WindEstimate:
         return WindFit(we, wn, va, centre_sigma)
 
 
+CHANGE_FRACTION = 0.03
+"""A fit this far (× V_a) from the last one reported is a change (a reason to re-plan)."""
 SIGNIFICANT_SIGMAS = 3.0
 """A wind is taken only when it is this many of its standard errors from calm."""
 MIN_POINTS = 10

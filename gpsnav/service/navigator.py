@@ -439,6 +439,11 @@ class Navigator:
             log.info("%sturn radius %.1f m at the deflection limit (%s)", when, r, how)
 
     @property
+    def loop_backs(self) -> int:
+        """Waypoints the track law missed and flew back to (0 for the paper's law)."""
+        return self.law.loop_backs if isinstance(self.law, TrackLaw) else 0
+
+    @property
     def wind(self) -> WindFit | None:
         """The wind (current) the track law measured and steers with; None for the paper's."""
         return self.law.wind if isinstance(self.law, TrackLaw) else None

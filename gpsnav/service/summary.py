@@ -41,6 +41,7 @@ def run_summary(
     ]
     if isinstance(law, TrackLaw):  # its turn radius at the end: measured, or the prior
         out["turn_radius_m"] = round(nav.turn_radius_m or 0.0, 2)
+        out["loop_backs"] = nav.loop_backs  # waypoints missed and flown back to
         w = nav.wind  # the wind / current it measured at the end (0: calm, or none)
         if w is not None:
             out["wind"] = {
