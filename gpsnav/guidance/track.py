@@ -271,6 +271,13 @@ class TrackParams:
     )  # fmt: skip
     """A fit whose centre's standard error exceeds this × V_a (too short an arc for the
     GPS velocity noise) is not taken yet (-)."""
+    wind_settle_s: float = tunable(
+        15.0, help="ground velocities this long after moving off are not fitted", units="s",
+        min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """After the vehicle starts moving (or stops being slow) its ground velocities are not
+    fitted for this long (s): it is still reaching its air (water) speed (the fake boat's
+    τ = 3 s: 5 τ). A turn flown sooner is not seen (the plane's 180° U-turn at the start)."""
     wind_dead_fraction: float = tunable(
         0.03, help="a fitted wind below this × air speed counts as calm", min=0, max=1,
         no_flag=_IN_CONFIG,
@@ -369,7 +376,7 @@ class TrackLaw:
         self._wind = WindEstimate(
             window_s=t.wind_window_s, min_span_deg=t.wind_min_span_deg,
             max_residual_mps=t.wind_max_residual_mps, max_error=t.wind_max_error,
-            dead_fraction=t.wind_dead_fraction,
+            dead_fraction=t.wind_dead_fraction, settle_s=t.wind_settle_s,
         )  # fmt: skip
 
     # --- the interface the navigator uses (as GuidanceLaw's) -------------------------------
