@@ -47,3 +47,13 @@ def test_run_record_path_and_cross_track_without_keeping_the_track() -> None:
     for duty in (120, 127, 130, 125, 127, 127, 140):
         rec.command(0.0, duty)
     assert rec.steering_reversals == 3  # right → left → right → left; neutral is no side
+
+
+def test_a_position_at_zero_zero_is_no_position() -> None:
+    # ArduPilot SITL's Rover sends GLOBAL_POSITION_INT at 0, 0 for its first ~7 s (measured):
+    # counted, one such position made a summary's path 3967 km
+    rec = RunRecord()
+    rec.position(0.0, 0.0, 0.0, None)
+    rec.position(1.0, 15.5, 32.53, None)
+    rec.position(2.0, *destination(15.5, 32.53, 0.0, 5.0), None)
+    assert rec.summary([], 1, 5.0)["path_length_m"] == pytest.approx(5.0, rel=1e-6)

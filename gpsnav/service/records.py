@@ -109,7 +109,11 @@ class RunRecord:
     def position(
         self, time_s: float, lat: float, lon: float, leg: tuple[float, float, float, float] | None
     ) -> None:
-        """A true position; ``leg`` = (from_lat, from_lon, to_lat, to_lon) active then."""
+        """A true position; ``leg`` = (from_lat, from_lon, to_lat, to_lon) active then.
+        Exactly 0, 0 is no position (ArduPilot's GLOBAL_POSITION_INT before its EKF has an
+        origin: SITL's Rover sent one, and the path read 3967 km)."""
+        if lat == 0.0 and lon == 0.0:
+            return
         if self._last_pos is not None:
             self.path_length_m += distance_m(self._last_pos[0], self._last_pos[1], lat, lon)
         self._last_pos = (lat, lon)
