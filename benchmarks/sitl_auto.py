@@ -199,7 +199,7 @@ def run_rover(
             }
         numbers = mission_numbers(track(obs, window), points, home)
     return {
-        "mission": mission, "who": who, "reached": f"{reached}/{len(points)}",
+        "model": model, "mission": mission, "who": who, "reached": f"{reached}/{len(points)}",
         **numbers, **extra,
     }  # fmt: skip
 
@@ -229,7 +229,11 @@ def rover_table(rows: list[dict[str, Any]]) -> str:
 
 
 def rover_main(
-    missions: list[str], who: list[str], keep: Path | None, speed: float | None = None
+    missions: list[str],
+    who: list[str],
+    keep: Path | None,
+    speed: float | None = None,
+    model: str = "rover",
 ) -> int:
     """Every Rover mission by every driver; JSON lines and a markdown table. ``keep``: copy
     each run's scratch directory (logs, telemetry CSV) there."""
@@ -244,7 +248,7 @@ def rover_main(
                 workdir = Path(tmp) / f"{mission}-{w}" / str(i)
                 workdir.mkdir(parents=True)
                 try:
-                    row = run_rover(mission, w, workdir, speed=speed)
+                    row = run_rover(mission, w, workdir, model, speed)
                 finally:
                     if keep is not None:
                         shutil.copytree(workdir, keep / f"{mission}-{w}-{i}", dirs_exist_ok=True)
@@ -357,12 +361,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--keep", type=Path, help="copy each run's scratch directory here")
     ap.add_argument("--speedup", type=float, help="SITL speedup (default: the harness's)")
+    ap.add_argument("--model", default="rover", choices=("rover", "motorboat"), help="--rover's")
     ap.add_argument("--repeat", type=int, default=1, help="plane square runs of each (default 1)")
     args = ap.parse_args(argv)
     if args.rover:
         return rover_main(
             args.mission or list(ROVER_MISSIONS), args.who or list(ROVER_WHO)[:4], args.keep,
-            args.speedup,
+            args.speedup, args.model,
         )  # fmt: skip
     if args.plane_square:
         return plane_square_main(args.who or list(PLANE_SQUARE_WHO), args.repeat, args.keep)
