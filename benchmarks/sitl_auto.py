@@ -151,11 +151,12 @@ ROVER_WHO = {
     "track-cut": ("--law", "track", "--cut-corners"),
     "auto": None,
     "track-r8": ("--law", "track", "--turn-radius", "8"),
+    "track-r9": ("--law", "track", "--turn-radius", "9"),
     "track-cut-r8": ("--law", "track", "--cut-corners", "--turn-radius", "8"),
 }
-"""Who drives: gpsnav with its flags after the README example's, or ArduPilot's AUTO; -r8:
-the prior turn radius given as SITL's (8.1 m measured at the limit) instead of the fake
-rover's 27 m (the estimate learns it only in turns). The default run: the first four."""
+"""Who drives: gpsnav with its flags after the README example's, or ArduPilot's AUTO; -r8,
+-r9: the prior turn radius given as about SITL's (8.1 m measured at the limit) instead of
+the fake rover's 27 m (the estimate learns it only in turns). The default: the first four."""
 
 
 def rover_gpsnav_args(mission: Path, who: str) -> list[str]:

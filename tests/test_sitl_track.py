@@ -57,9 +57,11 @@ def test_cutting_corners_the_track_law_is_no_longer_nor_slower_than_auto(tmp_pat
 @pytest.mark.timeout(300)
 @needs_sitl("ardurover")
 def test_through_every_waypoint_the_track_law_passes_within_a_metre(tmp_path: Path) -> None:
-    # --turn-radius 8: SITL's Rover turns 8.1 m at the limit; from the fake rover's 27 m
-    # prior the first legs are planned 3x too wide (worst miss 1.2-1.4 m, docs/quality.md)
-    row = fly(tmp_path, "track-r8", TRACK_SPEEDUP)
+    # --turn-radius 9, a little above SITL's 8.1 m at the limit: from the fake rover's 27 m
+    # prior the first legs are planned 3x too wide (first corner missed by 2.1 m); from 8 m
+    # the 5 % planning margin leaves the follower nothing at the first corner (1.5 s at the
+    # limit, 0.89-0.94 m); from 9 m, 0.12-0.17 m (docs/quality.md, "ArduPilot Rover")
+    row = fly(tmp_path, "track-r9", TRACK_SPEEDUP)
     assert row["reached"] == "4/4" and set(row["how"]) == {"area"}, row
     assert row["worst_miss_m"] <= WAYPOINT_MISS_MAX_M, row
     assert row["path_over_legs"] <= PATH_OVER_LEGS_MAX, row
