@@ -20,9 +20,9 @@ PATH_OVER_LEGS_MAX = 1.03
 """Issue 12: through every waypoint, path ≤ 1.03 × the legs."""
 CUT_PATH_SLACK = 0.005
 """Cut corners: path ÷ legs at most AUTO's (0.9834) + this (2.4 m on 480 m); issue 12 asks
-for ≤ AUTO's. Measured at speedup 5: 0.977–0.981 in three runs since 53cb636 (re-planning on
-a changed radius); before it 0.964–0.970 in five runs of six and 0.987 in one (a radius
-estimate of 15.7 m at the second corner, whose leg it then joined too late to cut)."""
+for ≤ AUTO's. Measured at speedup 5 with the re-plan on a shrunk radius refused when it is a
+loop: 0.979, 0.985, 0.979, 0.985 (without that refusal 0.977–0.981 and one full circle at
+the first corner, 1.168, in four runs; before 53cb636 0.964–0.987 in six)."""
 WAYPOINT_MISS_MAX_M = 1.0
 """Issue 12: through every waypoint, each within 1 m (the observer's closest approach)."""
 TRACK_SPEEDUP = 5.0

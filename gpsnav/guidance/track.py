@@ -491,9 +491,18 @@ class TrackLaw:
             return Step(status, self.index, target, dist, None, 0.0, NEUTRAL_BYTE, reached)
         if self._plan is not None and self._radius_moved():  # again, with the radius of now
             old = self._plan
-            self._plan = self._make_plan(*lead, lead_deg)
-            self._plan.closest_m = old.closest_m
-            followed = self._follow(*lead)
+            new = self._make_plan(*lead, lead_deg)
+            # a smaller radius leaves the old path flyable: keep it rather than take a loop
+            # (half a circle longer) it is not: Rover SITL's first corner, planned from a 27 m
+            # prior for 8.1 m, was re-planned mid-turn into a full circle in 1 run of 4
+            longer_m = path_length_m(new.segments) - old.remaining_m()
+            loop = longer_m > math.pi * self.turn_radius_m
+            if self.turn_radius_m < old.radius_m and loop:
+                old.radius_m = self.turn_radius_m  # moved on from here
+            else:
+                new.closest_m = old.closest_m
+                self._plan = new
+                followed = self._follow(*lead)
         if self._plan is None or followed is None:
             if self._plan is None:
                 resume, self._resume = self._resume, None
