@@ -128,3 +128,23 @@ def test_the_square_in_30_percent_wind_is_flown_without_a_loop_back(profile: str
     still = fly(square, profile, wind=Wind(0.3 * v, 270.0), time_limit_s=3000.0,
                 track=TrackParams(estimate_wind=False))  # fmt: skip
     assert still.law.loop_backs > 0 and still.path_m > 1.15 * 40 * r
+
+
+@pytest.mark.parametrize(("mav_type", "fitted"), [(10, False), (11, True)])
+def test_no_wind_is_fitted_for_a_ground_rover(mav_type: int, fitted: bool) -> None:
+    # the same ground velocities, a circle centred 0.6 m/s off zero (SITL's Rover slowing in
+    # its turns looks like that): a boat (11) takes it for a current, a rover (10) never
+    from gpsnav.guidance.geodesy import destination
+    from gpsnav.guidance.law import GuidanceParams
+    from gpsnav.guidance.mission import Waypoint
+    from gpsnav.guidance.track import TrackLaw
+
+    law = TrackLaw([Waypoint(15.6, 32.53)], GuidanceParams(), start=Waypoint(*HOME))
+    law.set_vehicle_type(mav_type)
+    lat, lon = HOME
+    for i in range(1500):  # 300 s at 5 Hz: 60 s straight north, then turning at 5.5 °/s
+        h = 0.0 if i < 300 else (i - 300) * 5.5 / 5.0
+        ue, un = 2.0 * math.sin(math.radians(h)) + 0.6, 2.0 * math.cos(math.radians(h))
+        lat, lon = destination(lat, lon, math.degrees(math.atan2(ue, un)), 0.2 * math.hypot(ue, un))
+        law.update(lat, lon, math.degrees(math.atan2(ue, un)) % 360.0, math.hypot(ue, un), 0.2 * i)
+    assert (law.wind.fraction > 0.2) is fitted, law.wind

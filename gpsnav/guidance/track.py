@@ -22,11 +22,12 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    tan(|Δc| / 2) before W_k, which counts as reached there ("cut"), missed by
    r_p · (1 / cos(Δc / 2) − 1).
    In wind or current (``estimate_wind``: W and the air speed V_a fitted to the ground
-   velocities, gpsnav.guidance.wind) an arc of ground radius ρ on the ground course χ is
-   flyable only if ρ ≥ r_g(χ) = f(χ) · r, f = (1 + W/V_a)² downwind: the plan is made again
-   with r_p = (1 + radius_margin) · r · max f over the courses its arcs sweep (at least r,
-   at most (1 + W/V_a)² r) until its arcs are flyable; a plan that the first measured wind
-   makes unflyable is replaced from where the vehicle is, unless the new one is a loop.
+   velocities, gpsnav.guidance.wind; never on a ground rover, NO_DRIFT_TYPES) an arc of
+   ground radius ρ on the ground course χ is flyable only if ρ ≥ r_g(χ) = f(χ) · r,
+   f = (1 + W/V_a)² downwind: the plan is made again with r_p = (1 + radius_margin) · r ·
+   max f over the courses its arcs sweep (at least r, at most (1 + W/V_a)² r) until its
+   arcs are flyable; a plan that the first measured wind makes unflyable is replaced from
+   where the vehicle is, unless the new one is a loop.
 2. Position. The fix is filtered (first order, velocity-aided: p̂ += v Δt + (Δt / τ) ·
    (p − p̂ − v Δt), τ = ``position_tau_s``) against the GPS noise, and led by ``lead_s``
    (GPS latency + servo lag): p_c = p̂ + v · lead_s.
@@ -96,6 +97,10 @@ ROLL_STICK_RADIUS_PRIOR_M = 300.0
 """Prior turn radius (m) of a fixed wing steered on the roll stick (ArduPlane FBWA, FBWB,
 CRUISE: the stick commands the bank, ±20 of the byte ≈ 16 % of ROLL_LIMIT_DEG): a 7–10°
 bank at 15–22 m/s turns on 190–400 m; measured on ArduPlane SITL 390 m at 22 m/s."""
+NO_DRIFT_TYPES = frozenset({10})
+"""MAV_TYPEs whose track no wind or current moves (10 ground rover: its tyres hold the road), so
+no wind is fitted: SITL's Rover, slowing in its turns, fitted a 0.2 m/s "wind" to the ground
+speeds, and the radius estimate restarted from the prior for it (a loop at the next corner)."""
 DEFAULT_TURN_RADIUS_M = 27.0
 """Prior (m) until the vehicle's type is known, or for another type: the rover's."""
 L1_MAX_PERIOD_S: dict[int, float] = {1: 20.0}
@@ -372,6 +377,7 @@ class TrackLaw:
         self._radius = self._estimator(self.track.turn_radius_m or DEFAULT_TURN_RADIUS_M)
         self._max_period_s: float | None = None  # L1_MAX_PERIOD_S of the vehicle's type
         t = self.track
+        self._drifts = True  # wind or current can move the track (not NO_DRIFT_TYPES)
         self._wind_known = False  # a wind has been measured (the radius estimate restarted)
         self._wind = WindEstimate(
             window_s=t.wind_window_s, min_span_deg=t.wind_min_span_deg,
@@ -426,6 +432,7 @@ class TrackLaw:
                 prior = ROLL_STICK_RADIUS_PRIOR_M
             self._radius = self._estimator(prior)
         self._max_period_s = L1_MAX_PERIOD_S.get(mav_type)
+        self._drifts = mav_type not in NO_DRIFT_TYPES
 
     def set_dead_zone(self, steps: float) -> None:
         """The steering's dead zone (byte steps either side of 127; ArduPilot's RCn_DZ, 30 µs
@@ -460,11 +467,14 @@ class TrackLaw:
             self.origin = (lat_deg, lon_deg)
         if self._leg_start is None:
             self._leg_start = (lat_deg, lon_deg)
-        wind_changed = self.track.estimate_wind and self._wind.update(time_s, course_deg, speed_mps)
+        wind_changed = (
+            t.estimate_wind and self._drifts and self._wind.update(time_s, course_deg, speed_mps)
+        )
         if wind_changed and not self._wind_known and self.wind.fraction > 0.0:
-            # the radius learnt so far is the ground track's: learn the air radius from now
+            # the radius learnt so far is the ground track's: learn the air radius from now,
+            # from what was learnt (the configured prior can be 3× off: 27 m on an 8 m rover)
             self._wind_known = True
-            self._radius = self._estimator(self._radius.prior_m)
+            self._radius = self._estimator(self._radius.radius_m)
         lat, lon = self._filter(lat_deg, lon_deg, course_deg, speed_mps, time_s)
         steerable = course_deg is not None and speed_mps >= p.min_speed_mps
         self._speed_mps = speed_mps
