@@ -23,15 +23,13 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
-import math
 import os
 import socket
 import subprocess
 import tempfile
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from pathlib import Path
-from types import TracebackType
 from typing import Any
 
 os.environ["MAVLINK20"] = "1"
@@ -164,8 +162,11 @@ class Observer(sitl.Observer):
         ]
 
 
-class Px4:
+class Px4(sitl.SimProcess):
     """One PX4 SIH process with its own instance number and scratch directory."""
+
+    lock_instance = staticmethod(instance_lock)
+    ports_of = staticmethod(ports)
 
     def __init__(
         self,
@@ -174,35 +175,10 @@ class Px4:
         home: tuple[float, float],
         params: dict[str, float] | None = None,
     ) -> None:
+        super().__init__(workdir)
         self.airframe = airframe
-        self.workdir = Path(workdir)
         self.home = home
         self.params = {"SIH_LOC_LAT0": home[0], "SIH_LOC_LON0": home[1], **(params or {})}
-        self.instance = -1
-        self.ports: dict[str, int] = {}
-        self.proc: subprocess.Popen[bytes] | None = None
-        self.log: LineLog | None = None
-        self._stack = contextlib.ExitStack()
-        self._runs: list[GpsnavRun] = []
-        self._observers: list[Observer] = []
-
-    def __enter__(self) -> Px4:
-        self.instance = self._stack.enter_context(instance_lock())
-        self.ports = ports(self.instance)
-        try:
-            self.start()
-        except BaseException:
-            self.close()
-            raise
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     @property
     def sysid(self) -> int:
@@ -230,23 +206,9 @@ class Px4:
         self.log = LineLog(self.proc.stdout, self.workdir / "px4.log")
         self.log.wait_for("Startup script returned", START_TIMEOUT_S)
 
-    def close(self) -> None:
-        """Stop every gpsnav run and observer started here, then PX4; release the instance."""
-        for run in self._runs:
-            run.stop()
-        for obs in self._observers:
-            obs.close()
-        proc = self.proc
-        if proc is not None and proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+    def _release(self) -> None:
         with contextlib.suppress(OSError):
             Path(tempfile.gettempdir(), f"px4-sock-{self.instance}").unlink()
-        self._stack.close()
 
     def url(self) -> str:
         """gpsnav's connection string: listen where PX4's offboard link sends."""
@@ -254,41 +216,8 @@ class Px4:
 
     def observer(self) -> Observer:
         """An observer on the GCS link, once the vehicle's heartbeat arrives there."""
-        obs = Observer(self.ports["gcs"], self.sysid)
-        self._observers.append(obs)
-        obs.heartbeat(lambda m: True, START_TIMEOUT_S, "from the vehicle")
-        return obs
+        return self._watch(Observer(self.ports["gcs"], self.sysid))
 
     def gpsnav(self, *args: str, name: str = "gpsnav") -> GpsnavRun:
         """Start ``gpsnav run --connect udpin:…`` with ``args``; stopped at close()."""
-        run = GpsnavRun(["--connect", self.url(), *args], self.workdir, name)
-        self._runs.append(run)
-        return run
-
-
-def distance_m(a: tuple[float, float], b: tuple[float, float]) -> float:
-    """Great-circle distance (m) between two (lat, lon) in degrees (haversine)."""
-    r = 6371008.8
-    p1, p2 = math.radians(a[0]), math.radians(b[0])
-    dp, dl = p2 - p1, math.radians(b[1] - a[1])
-    h = math.sin(dp / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2) ** 2
-    return 2 * r * math.asin(math.sqrt(h))
-
-
-def closest_approach_m(
-    track: Sequence[tuple[float, float, float]], point: tuple[float, float]
-) -> float:
-    """The closest the track came to ``point`` (m), between samples too (linear)."""
-    best = math.inf
-    for (la0, lo0, _), (la1, lo1, _) in zip(track, track[1:], strict=False):
-        for k in range(5):  # 5 sub-points per sample gap (10 Hz samples: 0.02 s each)
-            f = k / 5
-            best = min(best, distance_m((la0 + f * (la1 - la0), lo0 + f * (lo1 - lo0)), point))
-    if track:
-        best = min(best, distance_m(track[-1][:2], point))
-    return best
-
-
-def path_length_m(track: Sequence[tuple[float, float, float]]) -> float:
-    """Length (m) of the track's ground path."""
-    return sum(distance_m(a[:2], b[:2]) for a, b in zip(track, track[1:], strict=False))
+        return self._track(GpsnavRun(["--connect", self.url(), *args], self.workdir, name))

@@ -21,6 +21,7 @@ for time; everything started is killed at exit.
 
 from __future__ import annotations
 
+import abc
 import contextlib
 import fcntl
 import json
@@ -38,7 +39,7 @@ from collections.abc import Callable, Iterator, Sequence
 from itertools import pairwise
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 os.environ["MAVLINK20"] = "1"
 
@@ -458,28 +459,21 @@ class GpsnavRun:
         return dict(json.loads(self.json_path.read_text()))
 
 
-class Sitl:
-    """One ArduPilot SITL process with its own instance number and scratch directory."""
+_Sim = TypeVar("_Sim", bound="SimProcess")
+_Obs = TypeVar("_Obs", bound="Observer")
 
-    def __init__(
-        self,
-        binary: str,
-        model: str,
-        workdir: Path,
-        *,
-        home: str = HOME,
-        defaults: Sequence[str] | None = None,
-        speed: float | None = None,
-        extra_args: Sequence[str] = (),
-    ) -> None:
-        self.binary = sitl_dir() / binary
-        self.model = model
+
+class SimProcess(abc.ABC):
+    """A simulator process with its own instance number (``instance_lock``), its ports and
+    the gpsnav runs and observers started against it, all stopped at close(). Subclasses
+    give ``start()`` and ``_release()`` (what else they hold); a simulator with other
+    ports (PX4's UDP) gives its own ``lock_instance`` and ``ports_of``."""
+
+    lock_instance = staticmethod(instance_lock)
+    ports_of = staticmethod(ports)
+
+    def __init__(self, workdir: Path) -> None:
         self.workdir = Path(workdir)
-        self.home = home
-        names = defaults if defaults is not None else MODELS_DEFAULTS[model]
-        self.defaults = [str(sitl_dir() / n) for n in names]
-        self.speedup = speed if speed is not None else speedup()
-        self.extra_args = list(extra_args)
         self.instance = -1
         self.ports: dict[str, int] = {}
         self.proc: subprocess.Popen[bytes] | None = None
@@ -487,15 +481,10 @@ class Sitl:
         self._stack = contextlib.ExitStack()
         self._runs: list[GpsnavRun] = []
         self._observers: list[Observer] = []
-        self._rc = list(PILOT_START_US)
-        self._rc_sock: socket.socket | None = None
-        self._starts = 0
 
-    # --- life cycle ----------------------------------------------------------------------
-
-    def __enter__(self) -> Sitl:
-        self.instance = self._stack.enter_context(instance_lock())
-        self.ports = ports(self.instance)
+    def __enter__(self: _Sim) -> _Sim:
+        self.instance = self._stack.enter_context(self.lock_instance())
+        self.ports = self.ports_of(self.instance)
         try:
             self.start()
         except BaseException:
@@ -510,6 +499,74 @@ class Sitl:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+    @abc.abstractmethod
+    def start(self) -> None:
+        """Start the process and wait until it is ready."""
+
+    def stop(self) -> None:
+        """SIGTERM the process and wait for it (SIGKILL if it hangs); its ports close."""
+        proc = self.proc
+        if proc is not None and proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+    def close(self) -> None:
+        """Stop every gpsnav run and observer started here, then the process; release the
+        instance."""
+        for run in self._runs:
+            run.stop()
+        for obs in self._observers:
+            obs.close()
+        self.stop()
+        self._release()
+        self._stack.close()
+
+    @abc.abstractmethod
+    def _release(self) -> None:
+        """What else the subclass holds (sockets, files), closed after the process stops."""
+
+    def _track(self, run: GpsnavRun) -> GpsnavRun:
+        self._runs.append(run)
+        return run
+
+    def _watch(self, obs: _Obs) -> _Obs:
+        self._observers.append(obs)
+        obs.heartbeat(lambda m: True, START_TIMEOUT_S, "from the vehicle")
+        return obs
+
+
+class Sitl(SimProcess):
+    """One ArduPilot SITL process with its own instance number and scratch directory."""
+
+    def __init__(
+        self,
+        binary: str,
+        model: str,
+        workdir: Path,
+        *,
+        home: str = HOME,
+        defaults: Sequence[str] | None = None,
+        speed: float | None = None,
+        extra_args: Sequence[str] = (),
+    ) -> None:
+        super().__init__(workdir)
+        self.binary = sitl_dir() / binary
+        self.model = model
+        self.home = home
+        names = defaults if defaults is not None else MODELS_DEFAULTS[model]
+        self.defaults = [str(sitl_dir() / n) for n in names]
+        self.speedup = speed if speed is not None else speedup()
+        self.extra_args = list(extra_args)
+        self._rc = list(PILOT_START_US)
+        self._rc_sock: socket.socket | None = None
+        self._starts = 0
+
+    # --- life cycle ----------------------------------------------------------------------
 
     def argv(self, wipe: bool = True) -> list[str]:
         """The SITL command line (as the README shows it)."""
@@ -542,32 +599,14 @@ class Sitl:
         self.log = LineLog(self.proc.stdout, self.workdir / f"sitl{self._starts}.log")
         self.log.wait_for("Waiting for connection", START_TIMEOUT_S)
 
-    def stop(self) -> None:
-        """SIGTERM SITL and wait for it (SIGKILL if it hangs); its ports close."""
-        proc = self.proc
-        if proc is not None and proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-
     def restart(self) -> None:
         """Stop SITL and start it again on the same ports, parameters kept (no -w)."""
         self.stop()
         self.start(wipe=False)
 
-    def close(self) -> None:
-        """Stop every gpsnav run and observer started here, then SITL; release the instance."""
-        for run in self._runs:
-            run.stop()
-        for obs in self._observers:
-            obs.close()
-        self.stop()
+    def _release(self) -> None:
         if self._rc_sock is not None:
             self._rc_sock.close()
-        self._stack.close()
 
     # --- what runs against it ------------------------------------------------------------
 
@@ -584,18 +623,13 @@ class Sitl:
         """A pymavlink observer on SERIALn, with the streams a test watches asked for."""
         if serial:
             self.wait_serials()
-        obs = Observer(self.ports[f"serial{serial}"], signing_key=signing_key)
-        self._observers.append(obs)
-        obs.heartbeat(lambda m: True, START_TIMEOUT_S, "from the vehicle")
-        return obs
+        return self._watch(Observer(self.ports[f"serial{serial}"], signing_key=signing_key))
 
     def gpsnav(self, *args: str, serial: int = 0, name: str = "gpsnav") -> GpsnavRun:
         """Start ``gpsnav run --connect tcp:…SERIALn`` with ``args``; stopped at close()."""
         if serial:
             self.wait_serials()
-        run = GpsnavRun(["--connect", self.url(serial), *args], self.workdir, name)
-        self._runs.append(run)
-        return run
+        return self._track(GpsnavRun(["--connect", self.url(serial), *args], self.workdir, name))
 
     def pilot(self, channel: int | None = None, us: int | None = None, **more: int) -> None:
         """Set the pilot's RC input: ``pilot(8, 1000)`` or ``pilot(ch8=1000, ch3=1500)``.

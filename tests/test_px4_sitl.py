@@ -23,11 +23,10 @@ from px4_sitl import (
     ROVER,
     Observer,
     Px4,
-    closest_approach_m,
     needs_px4,
-    path_length_m,
     px4_mode,
 )
+from sitl import closest_approach_m, path_length_m
 
 from gpsnav.guidance.geodesy import destination
 
@@ -71,7 +70,8 @@ def handed_back(obs: Observer, since: int, mode: tuple[int, int]) -> None:
 
 def report(name: str, summary: dict, points: list, track: list, tmp_path: Path) -> dict:
     """The numbers a closing note compares with ArduPilot's; printed and written as JSON."""
-    misses = [closest_approach_m(track, p) for p in points]
+    points_t = [(0.0, lat, lon) for lat, lon, _ in track]  # sitl's (time, lat, lon) track
+    misses = [closest_approach_m(points_t, *p) for p in points]
     out = {
         "vehicle": name,
         "reached": len(summary["reached"]),
@@ -79,7 +79,7 @@ def report(name: str, summary: dict, points: list, track: list, tmp_path: Path) 
         "worst_miss_m": round(max(misses), 2),
         "misses_m": [round(m, 2) for m in misses],
         "path_ratio": summary["path_ratio"],
-        "observer_path_m": round(path_length_m(track), 1),
+        "observer_path_m": round(path_length_m(points_t), 1),
         "ideal_length_m": summary["ideal_length_m"],
         "time_s": round(summary["reached"][-1]["time_s"] - summary["events"][0]["time_s"], 1)
         if summary["reached"]
