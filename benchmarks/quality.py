@@ -224,9 +224,10 @@ CONFIG_KEYS = ("mission", "profile", "wind", "bearing", "gain", "dead_band_deg",
 """The names of RunSpec.config's items."""
 
 
-def design(quick: bool) -> dict[str, list[RunSpec]]:
-    """The blocks of the matrix: name → runs (a run may appear in several blocks)."""
-    seeds = QUICK_SEEDS if quick else SEEDS
+def design(quick: bool, seeds: Sequence[int] | None = None) -> dict[str, list[RunSpec]]:
+    """The blocks of the matrix: name → runs (a run may appear in several blocks); ``seeds``
+    (default SEEDS, QUICK_SEEDS) for every block but the paper's gain block (GAIN_SEEDS)."""
+    seeds = seeds or (QUICK_SEEDS if quick else SEEDS)
     profiles = ("rover", "plane")
     blocks: dict[str, list[RunSpec]] = defaultdict(list)
     for m in MISSIONS:
@@ -1037,6 +1038,10 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     ap.add_argument("--from-json", metavar="JSON", help="no flying: redo the report from it")
     ap.add_argument(
+        "--seeds", metavar="N[,N]", type=lambda v: tuple(int(x) for x in v.split(",")),
+        help="fly these seeds (default 1); goals take the worst run, opt the seeds' mean",
+    )  # fmt: skip
+    ap.add_argument(
         "--only", metavar="KEY=V[,V]", action="append", default=[],
         help="fly only the runs whose RunSpec field KEY is one of the values (repeatable, "
         "e.g. --only law=track --only mission=square,inside); writes like --quick (--out)",
@@ -1052,7 +1057,7 @@ def main(argv: list[str] | None = None) -> int:
     args.json = args.json or str(where / "quality.json")
     args.report = args.report or str(where / "quality.md")
     args.img = args.img or str(where / "img")
-    blocks = only(design(args.quick), args.only)
+    blocks = only(design(args.quick, args.seeds), args.only)
     specs = list(dict.fromkeys(s for b in blocks.values() for s in b))  # unique, in order
     if args.from_json:  # rebuild the report from a previous run's numbers
         old = json.loads(Path(args.from_json).read_text(encoding="utf-8"))
@@ -1069,7 +1074,7 @@ def main(argv: list[str] | None = None) -> int:
         "only": args.only,
         "runs": len(runs),
         "errors": sum("error" in r for r in runs),
-        "seeds": list(QUICK_SEEDS if args.quick else SEEDS),
+        "seeds": sorted({r["spec"]["seed"] for r in runs}),
         "workers": args.workers,
         "wall_s": round(wall_s, 1),
         "cpus": os.cpu_count(),

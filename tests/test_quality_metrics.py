@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from benchmarks.quality import MISSIONS, leg_metrics, split_track
+from benchmarks.quality import GAIN_SEEDS, MISSIONS, design, leg_metrics, split_track
 from gpsnav.guidance.geodesy import destination
 
 HOME = (15.5, 32.53)
@@ -68,3 +68,11 @@ def test_mission_turns() -> None:
     assert MISSIONS["straight"].turns == 0
     assert MISSIONS["uturn"].turns == 1
     assert MISSIONS["square"].turns == 3
+
+
+def test_seeds_multiply_every_block_but_the_gain_block() -> None:
+    one, three = design(False), design(False, (1, 2, 3))
+    for name, runs in one.items():
+        want = len(runs) * (len(GAIN_SEEDS) if name == "gain" else 3)
+        assert len(three[name]) == want, name
+    assert {s.seed for s in three["baseline"]} == {1, 2, 3}
