@@ -74,3 +74,10 @@ def test_the_navigator_gives_the_law_the_fixes_stamps() -> None:
             break
     (r,) = nav.law.reached
     assert 5.4 <= r.time_s <= 6.0  # 57-60 m at 10 m/s in GPS time, not 0.3 s of wall
+
+
+def test_a_fix_only_looked_at_leaves_the_clock_as_it_was() -> None:
+    clock = FixClock()
+    clock.time_s(10.0, 0.0, P)
+    assert clock.time_s(10.0, 0.1, Q, take=False) == 0.1  # would untrust the stamps if taken
+    assert clock.time_s(10.4, 0.2, Q) == approx(0.4)  # the gate refused it: stamps still good

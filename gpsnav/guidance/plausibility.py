@@ -22,7 +22,7 @@ CONFIRM_FIXES = 5
 
 @dataclass(frozen=True, slots=True)
 class Seen:
-    """A fix's position (deg) and time (s, on the source's own clock)."""
+    """A fix's position (deg) and time (s): the law's, from the fixes' own stamps (FixClock)."""
 
     lat_deg: float
     lon_deg: float

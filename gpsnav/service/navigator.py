@@ -81,7 +81,9 @@ class FixClock:
     too small. The same stamp and position again (an autopilot sending its last GPS sample
     twice) is no time at all. A step is the service clock's instead when a stamp is missing
     or jumps back or by more than ``max_step_s``; after one stamp on two positions (a
-    receiver stamping whole seconds at 5 Hz) stamps are not trusted again."""
+    receiver stamping whole seconds at 5 Hz) stamps are not trusted again. The plausibility
+    gate judges fixes on this time too: a burst of fixes read at once, or a SITL's fixes 20×
+    closer in wall time, are as far apart in time as their stamps say."""
 
     def __init__(self, max_step_s: float = 5.0) -> None:
         self.max_step_s = max_step_s
@@ -89,24 +91,29 @@ class FixClock:
         # (law s, service s, stamp s, position)
         self._trusted = True
 
-    def time_s(self, stamp_s: float | None, now_s: float, where: tuple[float, float]) -> float:
+    def time_s(
+        self, stamp_s: float | None, now_s: float, where: tuple[float, float], take: bool = True
+    ) -> float:
         """Law time (s) of a fix at ``where`` (deg) stamped ``stamp_s`` (s, None: none)
-        arriving at ``now_s`` (s, service clock)."""
+        arriving at ``now_s`` (s, service clock); ``take`` False: the time it would have,
+        the clock counting on from the fix before it (a fix the gate may refuse)."""
         last = self._last
+        trusted = self._trusted
         if last is None:
             law_s = now_s
         else:
             last_law_s, last_now_s, last_stamp_s, last_where = last
             step_s = None
-            if stamp_s is not None and last_stamp_s is not None and self._trusted:
+            if stamp_s is not None and last_stamp_s is not None and trusted:
                 step_s = stamp_s - last_stamp_s
                 if step_s == 0.0 and where != last_where:
-                    self._trusted = False
+                    trusted = False
                     step_s = None
             if step_s is None or not 0.0 <= step_s <= self.max_step_s:
                 step_s = max(0.0, now_s - last_now_s)
             law_s = last_law_s + step_s
-        self._last = (law_s, now_s, stamp_s, where)
+        if take:
+            self._last, self._trusted = (law_s, now_s, stamp_s, where), trusted
         return law_s
 
 
@@ -188,15 +195,20 @@ class Navigator:
             if self._fix_lost_s is None and self._last_fix_s is not None:
                 self._fix_lost_s, self._fix_lost_why = now_s, "fix lost (receiver reports no fix)"
             return self._update(now_s, answer=True)
-        # the source's own time stamp when it has one: a SITL's simulated time runs faster
-        t_s = fix.time.timestamp() if fix.time is not None else now_s
-        why = self.gate.check(Seen(fix.lat_deg, fix.lon_deg, t_s), fix.speed_mps)
+        # the law's time (the fixes' own stamps; NMEA: the RMC time) judges the fix too
+        stamp_s = fix.stamp_s
+        if stamp_s is None and fix.time is not None:
+            stamp_s = fix.time.timestamp()
+        where = (fix.lat_deg, fix.lon_deg)
+        law_s = self.fix_clock.time_s(stamp_s, now_s, where, take=False)
+        why = self.gate.check(Seen(*where, law_s), fix.speed_mps)
         if why is not None:
             log.warning(
                 "%.2f s: implausible fix %.7f, %.7f ignored (%d so far): %s",
                 now_s, fix.lat_deg, fix.lon_deg, self.gate.rejected, why,
             )  # fmt: skip
             return self._update(now_s, answer=True)
+        law_s = self.fix_clock.time_s(stamp_s, now_s, where)
         self._last_fix_s = now_s
         self._fix_lost_s = None
         if self._standby is not None:
@@ -204,8 +216,6 @@ class Navigator:
         elif self._refuse_far_start(fix):
             pass
         elif self._may_steer():
-            stamp_s = fix.stamp_s if fix.stamp_s is not None or fix.time is None else t_s
-            law_s = self.fix_clock.time_s(stamp_s, now_s, (fix.lat_deg, fix.lon_deg))
             step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, law_s)
             for r in step.reached:
                 self._log_reached(r)
