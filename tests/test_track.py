@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass, field
 from itertools import pairwise
 
+import numpy as np
 import pytest
 
 from fake_vehicle.model import PROFILES, VehicleModel, Wind
@@ -356,3 +357,20 @@ def test_a_plane_on_the_roll_stick_starts_from_a_banked_turns_prior() -> None:
     roll.set_vehicle_type(1, "roll")
     assert rudder.turn_radius_m == pytest.approx(61.0)
     assert roll.turn_radius_m == pytest.approx(ROLL_STICK_RADIUS_PRIOR_M)
+
+
+def test_the_position_filter_starts_as_the_mean_of_the_fixes_so_far() -> None:
+    """From a start the filtered position is the mean of the fixes so far (its error σ/√n),
+    not the first fix's error decaying with τ = 8 s (≈ σ after 5 fixes)."""
+    rng = np.random.default_rng(5)
+    sigma_m, speed_mps, errors = 1.5, 15.0, []
+    for _ in range(200):
+        law = TrackLaw([Waypoint(*destination(*HOME, 0.0, 1000.0))])
+        for i in range(5):
+            true = destination(*HOME, 0.0, speed_mps * 0.2 * i)
+            e, n = rng.normal(0.0, sigma_m, 2)
+            fix = destination(*destination(*true, 90.0, e), 0.0, n)
+            est = law._filter(*fix, 0.0, speed_mps, 0.2 * i)  # noqa: SLF001 - the filter itself
+        errors.append(math.hypot(*enu_offset_m(*true, *est)))
+    rms_m = math.sqrt(sum(x * x for x in errors) / len(errors))
+    assert rms_m < 0.6 * math.sqrt(2.0) * sigma_m  # √(1/5) = 0.45 of the raw fix's DRMS

@@ -373,6 +373,7 @@ class TrackLaw:
         self._last_Nu = 0.0  # noqa: N815 - AP_L1's name for the last η (rad), the ±180° guard
         self._pos: tuple[float, float, float, float, float] | None = None
         # filtered fix: (time_s, lat_deg, lon_deg, course_deg, speed_mps)
+        self._pos_n = 0  # fixes in the filtered position since it (re)started
         self._dead_zone_steps = 0.0  # steering offsets (byte steps) that do not turn it
         self._radius = self._estimator(self.track.turn_radius_m or DEFAULT_TURN_RADIUS_M)
         self._max_period_s: float | None = None  # L1_MAX_PERIOD_S of the vehicle's type
@@ -624,17 +625,20 @@ class TrackLaw:
         tau = self.track.position_tau_s
         last = self._pos
         self._pos = None if course_deg is None else (time_s, lat, lon, course_deg, speed_mps)
-        if last is None or tau <= 0.0 or course_deg is None:
-            return lat, lon
-        dt = time_s - last[0]
-        if not 0.0 < dt <= 1.0:
+        dt = math.inf if last is None else time_s - last[0]
+        if last is None or tau <= 0.0 or course_deg is None or not 0.0 < dt <= 1.0:
+            self._pos_n = 1
             return lat, lon
         # predicted with the mean of the two velocities (a turn's chord, not its tangent)
         mean_deg = last[3] + 0.5 * wrap180(course_deg - last[3])
         ds = 0.5 * (speed_mps + last[4]) * dt
         pred_lat, pred_lon = self._offset(last[1], last[2], mean_deg, ds)
         de, dn = enu_offset_m(pred_lat, pred_lon, lat, lon)
-        a = min(1.0, dt / tau)
+        # a growing mean until n fixes span τ: from a start the estimate is the mean of the
+        # fixes so far, not the first fix's error decaying with τ (seed 3's plane chased a
+        # 2-3 m first fix for 8 s: straight-leg RMS 1.6 m on its first leg, 0.5 m on others)
+        self._pos_n += 1
+        a = min(1.0, max(dt / tau, 1.0 / self._pos_n))
         flat, flon = self._shift(pred_lat, pred_lon, a * de, a * dn)
         self._pos = (time_s, flat, flon, course_deg, speed_mps)
         return flat, flon
