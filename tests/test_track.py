@@ -189,6 +189,53 @@ def test_across_the_antimeridian() -> None:
     assert max(abs(x) for x in xt) < 2.0
 
 
+def _leg_reversals(flight: Flight) -> list[int]:
+    """Rudder reversals while each waypoint was active (benchmarks/quality.py's per leg)."""
+    legs = max(flight.index) + 1
+    return [_reversals([d for d, i in zip(flight.duties, flight.index, strict=True) if i == k])
+            for k in range(legs)]  # fmt: skip
+
+
+def _square(profile: str) -> list[Waypoint]:
+    r = true_radius_m(profile)
+    return chain(HOME, [(0.0, 10 * r), (90.0, 10 * r), (180.0, 10 * r), (270.0, 10 * r)])
+
+
+def test_an_arc_that_ends_within_a_fix_is_commanded_for_its_part_of_it() -> None:
+    # the byte is held a fix (0.2 s, 3 m on the plane): the join's arc commanded for the whole
+    # fix it ends in left the vehicle over-rotated, corrected the other way (4 reversals a leg
+    # on every joined leg of the plane's square, seeds 1-3); now the 2 by design: onto the
+    # line after the corner, off it into the next
+    for seed in (1, 2, 3):
+        flight = fly(_square("plane"), "plane", seed=seed)
+        assert [x.how for x in flight.law.reached] == ["area"] * 4
+        assert max(_leg_reversals(flight)[1:]) <= 2
+
+
+@pytest.mark.parametrize("profile", ["rover", "boat"])
+def test_a_settled_line_lengthens_l1_and_flips_the_rudder_less(profile: str) -> None:
+    # settled_l1_m against the same law without it (0), on the square's joined legs and a
+    # straight (the joins are flown the same); the lines are held as well
+    r = true_radius_m(profile)
+    leg_to = destination(*HOME, 0.0, 15 * r)
+    limit_s = 60.0 + 60.0 * r / PROFILES[profile].cruise_speed_mps
+    counts = {}
+    for l1_m in (0.0, TrackParams().settled_l1_m):
+        track = TrackParams(settled_l1_m=l1_m)
+        total = 0
+        for seed in (1, 2, 3):
+            square = fly(_square(profile), profile, track=track, seed=seed, time_limit_s=limit_s)
+            assert [x.how for x in square.law.reached] == ["area"] * 4
+            straight = fly(
+                [Waypoint(*leg_to)], profile, track=track, seed=seed, time_limit_s=limit_s
+            )
+            total += sum(_leg_reversals(square)[1:]) + _reversals(straight.duties)
+            xt = [cross_track_m(*HOME, *leg_to, *p) for p in straight.track[150:]]
+            assert math.sqrt(sum(x * x for x in xt) / len(xt)) < 1.0
+        counts[l1_m] = total
+    assert counts[TrackParams().settled_l1_m] < 0.8 * counts[0.0]
+
+
 def test_square_holds_the_leg_lines_and_reaches_every_corner() -> None:
     r = true_radius_m("rover")
     square = chain(HOME, [(0.0, 10 * r), (90.0, 10 * r), (180.0, 10 * r), (270.0, 10 * r)])

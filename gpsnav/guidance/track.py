@@ -39,7 +39,14 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    η = −(Nu1 + Nu2) (+ = turn right; the ±180° guard of the paper keeps the turn side when
    |η| > indecision_deg), the commanded curvature is
 
-       κ = 4 ζ² / L1 · sin(clamp(η, ±90°)) + κ_p   [1/m].
+       κ = 4 ζ² / L1 · sin(clamp(η, ±90°)) + κ̄_p   [1/m],
+
+   κ̄_p the path's mean curvature over the V · Δt (Δt: the fix interval, for which the byte
+   is held) ahead of the led point: an arc that ends within a fix is commanded for its part
+   of it, not for the whole (which left the vehicle up to 3° over-rotated after each join,
+   and a one-step correction the other way). Once the vehicle has settled on a line
+   (``settle_s``) L1 is lengthened to ``settled_l1_m`` (at most 2×), so the GPS noise left
+   after the filters flips the rudder less; it is restored before the line ends.
 
 4. Byte. κ is normalised by the vehicle's maximum ground curvature on its course χ,
    κ_max = 1 / r_g(χ) (= 1 / r in calm; step 1): x = κ · r_g ∈ (−∞, ∞) → byte offset
@@ -247,6 +254,39 @@ class TrackParams:
     this |offset| (byte steps) on; below, it stays neutral. Measured (fake vehicle, calm,
     3 seeds): GPS noise left after the filters flipped the rudder on straights; 1.0 halves the
     reversals per leg (rover straight 12 → 6) at the same cross-track, 1.5 costs cross-track."""
+    settled_l1_m: float = tunable(
+        40.0, help="L1 distance on a settled line (at most twice the usual one)", units="m",
+        min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """On a line the vehicle has settled on (``settle_s``), L1 is lengthened to this (m), at
+    most 2× its usual distance (never shortened; back to it 2 usual L1 before the line
+    ends): the GPS noise left after the filters (≈ 0.17 m cross-track, 0.1–0.25° course) is
+    in metres, so a short L1 turns it into rudder flips, while a calm vehicle aligned with
+    the line needs no command to stay on it. Measured (closed loop, 8 missions × 3 profiles
+    × seeds 1–3, with the arc ends commanded for their part of a fix): reversals above 2 a
+    leg, summed, rover 80 → 49, boat 142 → 79, plane 21 (its L1, 61 m, is longer already);
+    straight-leg cross-track unchanged. 2 × L1 on the plane too cost it (21 → 34: its byte
+    step is 1.35 m of cross-track at L1 = r, 4× that at 2 r); 3 × L1 was worse than 2 ×.
+    0 = off."""
+    settle_s: float = tunable(
+        3.0, help="a line is settled on after this long within settle_xt_m and settle_deg",
+        units="s", min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """Time (s) on a line segment within ``settle_xt_m`` and ``settle_deg`` of it, with the
+    rudder within 20 % of the limit, before L1 is lengthened (``settled_l1_m``); it is
+    restored off the line, 2 L1 before its end, or at twice either threshold. Measured 1–6 s
+    alike."""
+    settle_xt_m: float = tunable(
+        1.0, help="settled: |cross-track| under this", units="m", min=0, min_open=True,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """|Cross-track| (m) under which the line counts as settled on (restored at twice it)."""
+    settle_deg: float = tunable(
+        3.0, help="settled: |course − line| under this", units="deg", min=0, min_open=True,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """|Course − line course| (deg) under which the line counts as settled on (restored at
+    twice it)."""
     estimate_wind: bool = tunable(
         True, help="measure the wind / current from the GPS and plan and steer with it",
         flag="--no-estimate-wind", group=GROUP,
@@ -369,6 +409,10 @@ class TrackLaw:
         self._final_m = 0.0  # straight (m) into each waypoint of the plan being made
         self._speed_mps = 0.0  # the last ground speed (m/s)
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
+        self._settled_s = 0.0  # how long (s) on a line within settle_xt_m and settle_deg
+        self._settled = False  # settled on a line: L1 is settled_l1_m (``_settle``)
+        self._fix_s: float | None = None  # time (s) of the last steering fix
+        self._interval_s = 0.2  # the last interval (s) between fixes (5 Hz until measured)
         self._last_side = 0.0  # side of the last byte off neutral: +1 right, −1 left, 0 none
         self._last_Nu = 0.0  # noqa: N815 - AP_L1's name for the last η (rad), the ±180° guard
         self._pos: tuple[float, float, float, float, float] | None = None
@@ -551,6 +595,9 @@ class TrackLaw:
                 self._plan = new
                 xt_m, path_deg, kappa_path = self._follow(*lead)
         self.xtrack_m = xt_m
+        hold_s = self._hold_s(time_s)
+        kappa_path = self._mean_curvature(kappa_path, speed_mps * hold_s)
+        self._settle(xt_m, lead_deg, path_deg, hold_s)
         eta = self._l1_angle(xt_m, lead_deg, path_deg, speed_mps)
         kappa = self._l1_gain(speed_mps) * math.sin(max(-0.5 * math.pi, min(0.5 * math.pi, eta)))
         r_g = self.turn_radius_m * self.wind.radius_factor(lead_deg)  # ground radius at the limit
@@ -573,6 +620,49 @@ class TrackLaw:
         status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
         return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
 
+    def _settle(self, xt_m: float, course_deg: float, path_deg: float, hold_s: float) -> None:
+        """Whether the vehicle has settled on a line (``settle_s``), for ``_l1_dist_m``: on a
+        line segment with at least 2 (usual) L1 of it ahead, the rudder within 20 % of the limit."""
+        t, plan = self.track, self._plan
+        on_line = False
+        if plan is not None and plan.segments and abs(self._last_kappa) * self.turn_radius_m < 0.2:
+            seg = plan.segments[plan.index]
+            ahead_m = seg.length_m - plan.progress_m if not plan.over else math.inf
+            on_line = seg.turn == 0 and ahead_m > 2.0 * self._l1_base_m(self._speed_mps)
+        err_deg = abs(wrap180(course_deg - path_deg))
+        if on_line and abs(xt_m) < t.settle_xt_m and err_deg < t.settle_deg:
+            self._settled_s += hold_s
+        elif not on_line or abs(xt_m) > 2.0 * t.settle_xt_m or err_deg > 2.0 * t.settle_deg:
+            self._settled_s = 0.0
+        self._settled = self._settled_s >= t.settle_s
+
+    def _hold_s(self, time_s: float) -> float:
+        """How long (s) this fix's byte will be held: the last interval between fixes."""
+        last, self._fix_s = self._fix_s, time_s
+        if last is not None and 0.0 < time_s - last <= 1.0:
+            self._interval_s = time_s - last
+        return self._interval_s
+
+    def _mean_curvature(self, kappa_now: float, ahead_m: float) -> float:
+        """The path's mean curvature (1/m) over the next ``ahead_m`` from the led point: the
+        byte is held that long, so an arc that ends (or begins) within it is commanded only
+        for its part of it; beyond the plan's end its last curvature goes on."""
+        plan = self._plan
+        if plan is None or plan.over or ahead_m <= 0.0 or not plan.segments:
+            return kappa_now
+        total, left, start = 0.0, ahead_m, plan.progress_m
+        for seg in plan.segments[plan.index :]:
+            kappa = seg.turn / seg.radius_m if seg.turn else 0.0
+            run = min(left, max(0.0, seg.length_m - start))
+            total += kappa * run
+            left -= run
+            start = 0.0
+            if left <= 0.0:
+                break
+        if left > 0.0:
+            total += kappa * left
+        return total / ahead_m
+
     def _radius_moved(self) -> bool:
         """The estimate has moved more than REPLAN_RADIUS_CHANGE from the plan's."""
         plan = self._plan
@@ -582,7 +672,15 @@ class TrackLaw:
 
     # --- L1 --------------------------------------------------------------------------------
 
-    def _l1_dist_m(self, speed_mps: float) -> float:
+    def _l1_dist_m(self, speed_mps: float, settled: bool | None = None) -> float:
+        """The L1 distance (m) of now: on a settled line (``settled``, default: as now)
+        lengthened to ``settled_l1_m``, at most 2×."""
+        base_m = self._l1_base_m(speed_mps)
+        if self._settled if settled is None else settled:
+            return max(base_m, min(self.track.settled_l1_m, 2.0 * base_m))
+        return base_m
+
+    def _l1_base_m(self, speed_mps: float) -> float:
         """L1 = ζ T V / π (m); with no period set, the turn radius, at most the L1 distance
         of the vehicle type's longest period (L1_MAX_PERIOD_S)."""
         t = self.track
