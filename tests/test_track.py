@@ -129,9 +129,11 @@ def _reversals(duties: list[int]) -> int:
 
 def test_gps_noise_does_not_flip_the_rudder_on_a_straight() -> None:
     # the hysteresis (reverse_steps): fewer reversals than with rounding only, the line held
+    # (at the usual L1: on a settled line, settled_l1_m, the noise is too small to tell)
     leg_to = destination(*HOME, 0.0, 1500.0)
     runs = {
-        rev: [fly([Waypoint(*leg_to)], "rover", track=TrackParams(reverse_steps=rev), seed=s)
+        rev: [fly([Waypoint(*leg_to)], "rover", seed=s,
+                  track=TrackParams(reverse_steps=rev, settled_l1_m=0.0))
               for s in (1, 2, 3)]
         for rev in (TrackParams().dead_band_steps, TrackParams().reverse_steps)
     }  # fmt: skip
