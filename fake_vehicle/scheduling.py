@@ -16,6 +16,10 @@ Lock-step rule (``lockstep=True``, CLI ``--lockstep``):
    an *accepted* RC_CHANNELS_OVERRIDE (from the GCS system id, for its own target ids,
    signed when signing is on; an all-release message counts too) that it read after the
    fix was sent, or until ``lockstep_timeout_s`` (1.0 s) of wall-clock time has passed.
+   One addressed to all components (target_component 0) is applied but answers no fix:
+   that is how a client marks what its timers and failsafes send (a neutral hold decided
+   on a message sent just before the fix would otherwise arrive after it and be taken for
+   its answer; gpsnav sim does so).
 3. Then it simulates as fast as it can up to the next GPS tick: physics at the fixed dt,
    the other streams on their simulation-time schedule (their packets leave together with
    the fix). Input that arrives meanwhile is read on the step before the GPS tick and

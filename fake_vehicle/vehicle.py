@@ -535,5 +535,6 @@ class FakeVehicle:
             self.counters["overrides_ignored"] += 1
             return
         self.counters["overrides_accepted"] += 1
-        if self.pacer.answered():
+        # one to all components (0) is a client's timer or failsafe: it answers no fix
+        if msg.target_component != 0 and self.pacer.answered():
             self.counters["fixes_answered"] += 1

@@ -104,6 +104,7 @@ class SimPacing:
     def __init__(self, clock: VehicleClock, lockstep: bool = True) -> None:
         self.clock: Clock = clock
         self.vehicle_clock = clock
+        self.unsolicited_to_all = lockstep
         self.refresh_between_fixes = not lockstep
 
     def timers_due(self) -> bool:

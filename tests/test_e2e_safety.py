@@ -239,6 +239,32 @@ def test_after_a_silence_each_fix_gets_one_answer(tmp_path: Path) -> None:
     assert [(round(t, 1), n) for t, n in around if n != 1] == []
 
 
+@pytest.mark.timeout(60)
+def test_in_lock_step_only_a_fix_s_answer_is_addressed_to_the_vehicle(tmp_path: Path) -> None:
+    # During a dropout the navigator holds neutral and refreshes it, decided on the vehicle's
+    # other messages: one decided just before the first fix after the dropout arrives after
+    # it, and the lock-step vehicle took it for that fix's answer (the fix's own answer then
+    # steered a step late). Now the answer goes to the vehicle's component, the rest to all
+    # (0), which a lock-step vehicle applies but never takes for an answer.
+    start_s, duration_s = 20.0, 1.5  # back while the navigator still holds neutral
+    tlog = tmp_path / "run.tlog"
+    f = fly(tmp_path, vehicle={"faults": (FaultSpec("gps-dropout", start_s, duration_s),)},
+            config={"tlog": str(tlog)})  # fmt: skip
+    assert f.summary["all_reached"] is True, transitions(f.summary)
+    done_s = first_to(f.summary, "done")["time_s"]  # (a fix read after it goes unanswered)
+    log = mavutil.mavlink_connection(str(tlog))
+    answers, others, fix_read, fix_s = [], [], False, 0.0
+    while (msg := log.recv_msg()) is not None and fix_s <= done_s:
+        if msg.get_type() == "GPS_RAW_INT" and msg.get_srcSystem() == 1:
+            fix_read, fix_s = True, msg.time_usec * 1e-6
+        elif msg.get_type() == "RC_CHANNELS_OVERRIDE":
+            (answers if fix_read else others).append(msg.target_component)
+            fix_read = False
+    log.close()
+    assert len(answers) > 200 and set(answers) == {1}
+    assert len(others) >= 3 and set(others) == {0}  # the neutral hold and its refreshes
+
+
 # --- SIGTERM ------------------------------------------------------------------------------
 
 

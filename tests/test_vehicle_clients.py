@@ -15,7 +15,7 @@ from typing import Any
 import pynmea2
 import pytest
 import serial
-from helpers import recv, udp_client, wait_until
+from helpers import recv, recv_until, udp_client, wait_until
 
 from fake_vehicle.nmea_out import gga_sentence, nmea_checksum, rmc_sentence
 from fake_vehicle.vehicle import FakeVehicle, VehicleConfig, parse_fault
@@ -232,6 +232,27 @@ def test_lockstep_dropout_runs_paced() -> None:
         assert recv(client, "GPS_RAW_INT", timeout_s=2.0).time_usec == 3_200_000
         assert v.snapshot().counters["fixes_answered"] == 1
     client.close()
+
+
+def test_lockstep_an_override_to_all_components_answers_no_fix() -> None:
+    # A client's timer decided a neutral hold on a message sent just before the first fix
+    # after a dropout; it arrives after that fix. Addressed to all components (0), it is
+    # applied, but the fix waits for the answer to its own component.
+    client, port = udp_client()
+    cfg = VehicleConfig(
+        outs=(f"udpout:127.0.0.1:{port}",), lockstep=True, speedup=100.0,
+        lockstep_timeout_s=30.0, faults=(parse_fault("gps-dropout@0:1"),),
+    )  # fmt: skip
+    with FakeVehicle(cfg) as v:
+        fix = recv(client, "GPS_RAW_INT", timeout_s=5.0)  # the first fix after the dropout
+        assert fix.time_usec == 1_000_000
+        client.mav.rc_channels_override_send(1, 0, 1500, *[65535] * 7)  # the stale hold
+        client.mav.rc_channels_override_send(1, 1, 1700, *[65535] * 7)  # the fix's answer
+        servo = recv_until(client, "SERVO_OUTPUT_RAW", lambda m: m.time_usec >= 1_050_000, 5.0)
+        snap = v.snapshot()
+    client.close()
+    assert servo.servo1_raw == 1700  # the answer steered from the fix on, not the stale hold
+    assert snap.counters["fixes_answered"] >= 1 and snap.counters["lockstep_timeouts"] == 0
 
 
 def test_nmea_over_udp_one_rmc_and_gga_per_fix() -> None:

@@ -12,7 +12,8 @@ output turns it into what one kind of vehicle takes:
   ``firmware/``: a 3-byte frame with the duty byte, or a release frame.
 
 Each output's ``send`` returns True when a message went out, False when none did (the link
-could not take it, or a release by silence).
+could not take it, or a release by silence). ``answer`` says whether the command answers a
+fix read since the last one went out (False: a timer's refresh, a failsafe, a mode change).
 """
 
 from __future__ import annotations
@@ -64,7 +65,7 @@ class SteeringOutput(Protocol):
     name: str
     """Short name for logs and the summary (``rc-override``, ``manual-control``, …)."""
 
-    def send(self, command: Command) -> bool:
+    def send(self, command: Command, answer: bool = True) -> bool:
         """Carry ``command`` out now; True when a message went out."""
         ...
 
@@ -95,6 +96,10 @@ class RcOverrideOutput:
         self.hold = dict(hold or {})
         driven = (channel,) + ((throttle_channel,) if throttle_channel is not None else ())
         self._release = override_values(release=tuple(dict.fromkeys((*driven, *self.hold))))
+        self.unsolicited_to_all = False
+        """Address a command that answers no fix to every component (0), not the target's:
+        a lock-step simulator (gpsnav sim's fake vehicle) then never takes it for the answer
+        to a fix it sent before the command arrived."""
 
     def values(self, command: Command) -> tuple[int, ...]:
         """The 18 RC_CHANNELS_OVERRIDE values of ``command`` (every other channel unchanged)."""
@@ -105,9 +110,12 @@ class RcOverrideOutput:
             pwm[self.throttle_channel] = command.throttle_us
         return override_values(pwm)
 
-    def send(self, command: Command) -> bool:
-        """Send the override of ``command``."""
-        return self.link.send_override(*self.target, self.values(command))
+    def send(self, command: Command, answer: bool = True) -> bool:
+        """Send the override of ``command`` (see ``unsolicited_to_all``)."""
+        system, component = self.target
+        if self.unsolicited_to_all and not answer:
+            component = mavlink2.MAV_COMP_ID_ALL
+        return self.link.send_override(system, component, self.values(command))
 
 
 MANUAL_CONTROL_MAX = 1000
@@ -141,7 +149,7 @@ class ManualControlOutput:
         self.target_system = target_system
         self._msg = mavlink2.MAVLink_manual_control_message(target_system, 0, 0, 500, 0, 0)
 
-    def send(self, command: Command) -> bool:
+    def send(self, command: Command, answer: bool = True) -> bool:
         """Send the sticks of ``command``; a release sends nothing (False)."""
         if command.steer_byte is None:
             return False
@@ -218,7 +226,7 @@ class DutySerialOutput(Reconnecting):
     def _count_reconnect(self) -> None:
         self.counts["reconnects"] += 1
 
-    def send(self, command: Command) -> bool:
+    def send(self, command: Command, answer: bool = True) -> bool:
         """Write the frame of ``command`` (a release frame for a release)."""
         frame = release_frame() if command.steer_byte is None else steer_frame(command.steer_byte)
         if self._fd is None:

@@ -18,6 +18,9 @@ class Pacing(Protocol):
 
     clock: Clock
     """The service's "now" (s)."""
+    unsolicited_to_all: bool
+    """Send what answers no fix to all components (RcOverrideOutput): a lock-step vehicle
+    takes the first override after its fix for the answer, unless it is addressed so."""
     refresh_between_fixes: bool
     """Whether the navigator refreshes its override between fixes (False: each fix's
     answer is the refresh, as a lock-step vehicle takes any override as the answer)."""
@@ -39,6 +42,7 @@ class Pacing(Protocol):
 class RealTime:
     """``gpsnav run``: the monotonic clock; the ticker runs the timers; nothing else."""
 
+    unsolicited_to_all = False
     refresh_between_fixes = True
 
     def __init__(self, clock: Clock | None = None) -> None:

@@ -245,6 +245,8 @@ class Service:
         output = self._given_output
         if output is None:
             output = steering_output(out, link, target, c)
+        if isinstance(output, RcOverrideOutput):
+            output.unsolicited_to_all = self.pacing.unsolicited_to_all
         self.sender.output = output
         ardupilot = vehicle.autopilot == mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
         # a plane's roll stick in FBWA/FBWB/CRUISE has none: the bank demand is the stick
@@ -411,6 +413,7 @@ class Service:
                 self.pacing.fix_owed(fix.valid)
             return
         nav = self.nav
+        self.sender.fix_read()
         out = nav.on_fix(fix, now)
         self.pacing.fix_owed(out is None and fix.valid)
         self._send(out, arrival_s)

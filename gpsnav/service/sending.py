@@ -32,6 +32,7 @@ class Sender:
         """True once anything went out: the channels are then released at the end."""
         self._outbox: Command | None = None
         self._outbox_arrival_s: float | None = None  # perf_counter s of the fix it answers
+        self._fix_unanswered = False  # a fix was read since the last command went out
         self._centred: asyncio.Task[None] | None = None
 
     def send(self, values: Command | None, arrival_s: float | None = None) -> None:
@@ -48,6 +49,10 @@ class Sender:
         if self._outbox_arrival_s is None:
             self._outbox_arrival_s = arrival_s
 
+    def fix_read(self) -> None:
+        """A fix was read: the next command to go out answers it (SteeringOutput.send)."""
+        self._fix_unanswered = True
+
     def flush(self) -> None:
         """Send the command ``send`` left (if any) and count it."""
         values, self._outbox = self._outbox, None
@@ -55,7 +60,8 @@ class Sender:
         if values is None or self.output is None:
             return
         self.stop_centred()  # the navigator drives from now on
-        if self.output.send(values):
+        answer, self._fix_unanswered = self._fix_unanswered, False
+        if self.output.send(values, answer):
             self.record.overrides_sent += 1
             self.ever_sent = True
         if arrival_s is not None:
