@@ -15,7 +15,7 @@ from typing import Any
 
 from gpsnav.config import Config
 from gpsnav.link.fix import OnFix
-from gpsnav.link.mavlink import MavlinkLink
+from gpsnav.link.mavlink import MavlinkLink, mavlink2
 from gpsnav.link.output import ManualControlOutput, RcOverrideOutput, SteeringOutput
 from gpsnav.link.reconnect import OnState
 from gpsnav.pwm.servo import ServoChannel
@@ -24,11 +24,8 @@ from gpsnav.service.vehicle_setup import PARAM_READ_TIMEOUT_S, Outputs, arm
 
 log = logging.getLogger("gpsnav.service")
 
-GPS_RAW_INT_ID = 24
-RC_CHANNELS_ID = 65
 ARM_RETRY_S = 1.0
 """With --arm: wall seconds between arming attempts while the pre-arm checks refuse."""
-ARMED_FLAG = 128  # MAV_MODE_FLAG_SAFETY_ARMED
 GPS_REQUEST_RATE_HZ = 5.0
 """GPS_RAW_INT rate asked of the autopilot (Hz): a typical receiver's update rate."""
 ARMED_WAIT_S = 5.0
@@ -62,14 +59,16 @@ async def open_gps(config: Config, on_fix: OnFix, on_state: OnState) -> Any:
 
 def is_armed(base_mode: int) -> bool:
     """HEARTBEAT ``base_mode`` says armed."""
-    return bool(base_mode & ARMED_FLAG)
+    return bool(base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
 
 
 async def request_streams(link: MavlinkLink, rc_rate_hz: float, gps: bool) -> None:
     """Ask for RC_CHANNELS at ``rc_rate_hz`` (and GPS_RAW_INT when ``gps``); log how."""
-    requests = [link.request_message_interval(RC_CHANNELS_ID, rc_rate_hz)]
+    requests = [link.request_message_interval(mavlink2.MAVLINK_MSG_ID_RC_CHANNELS, rc_rate_hz)]
     if gps:
-        requests.append(link.request_message_interval(GPS_RAW_INT_ID, GPS_REQUEST_RATE_HZ))
+        requests.append(
+            link.request_message_interval(mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT, GPS_REQUEST_RATE_HZ)
+        )
     how = await asyncio.gather(*requests)
     log.info("streams requested (%s)", ", ".join(how))
 
