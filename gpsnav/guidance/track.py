@@ -421,6 +421,7 @@ class TrackLaw:
         self._dead_zone_steps = 0.0  # steering offsets (byte steps) that do not turn it
         self._radius = self._estimator(self.track.turn_radius_m or DEFAULT_TURN_RADIUS_M)
         self._max_period_s: float | None = None  # L1_MAX_PERIOD_S of the vehicle's type
+        self._told = False  # the prior radius is the vehicle's own (set_vehicle_radius)
         t = self.track
         self._drifts = True  # wind or current can move the track (not NO_DRIFT_TYPES)
         self._wind_known = False  # a wind has been measured (the radius estimate restarted)
@@ -471,13 +472,26 @@ class TrackLaw:
     def set_vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
         """The vehicle's MAV_TYPE (and a plane's ``stick``, "roll" or "rudder") is known: its
         prior radius, unless one was configured."""
-        if self.track.turn_radius_m is None and self._radius.samples == 0:
+        if self.track.turn_radius_m is None and self._radius.samples == 0 and not self._told:
             prior = TURN_RADIUS_PRIOR_M.get(mav_type, self.turn_radius_m)
             if mav_type == 1 and stick == "roll":
                 prior = ROLL_STICK_RADIUS_PRIOR_M
             self._radius = self._estimator(prior)
         self._max_period_s = L1_MAX_PERIOD_S.get(mav_type)
         self._drifts = mav_type not in NO_DRIFT_TYPES
+
+    def set_vehicle_radius(self, radius_m: float) -> None:
+        """A prior turn radius (m) at the deflection limit from the vehicle's own parameters
+        (ArduPilot Rover's TURN_RADIUS, scaled: gpsnav.guidance.turn_radius.radius_at_limit_m),
+        unless one was configured or a turn was measured. A plan made with the type's prior is
+        made again (unless that is a loop)."""
+        if self.track.turn_radius_m is not None or self._radius.samples > 0:
+            return
+        self._radius = self._estimator(radius_m)
+        self._told = True
+        self._last_r_p = None  # not the type prior's radius again (_make_plan)
+        if self._plan is not None:
+            self._plan.radius_m = math.inf  # _radius_moved: planned again at the next fix
 
     def set_dead_zone(self, steps: float) -> None:
         """The steering's dead zone (byte steps either side of 127; ArduPilot's RCn_DZ, 30 µs

@@ -121,3 +121,22 @@ class TurnRadiusEstimate:
         self._dist_steps += ds_m * abs(x)
         self.samples += 1
         self.turned_deg += math.degrees(dpsi_rad if x > 0 else -dpsi_rad)
+
+
+FULL_LOCK_STEER_DEG = 35.0
+"""Steering lock (deg) assumed at 100 % steering when a full-lock radius is scaled down to
+the deflection limit: ArduPilot SITL's Rover model's (SIM_Rover max_wheel_turn) and the fake
+rover's. A bicycle's tan makes the scaled radius exact for that lock and wider than the truth
+for SITL's model (10.0 m for its 8.1 m at gpsnav's limit): a prior that errs wide."""
+
+
+def radius_at_limit_m(
+    full_lock_radius_m: float, fraction: float, lock_deg: float = FULL_LOCK_STEER_DEG
+) -> float:
+    """The turn radius (m) at ``fraction`` (0..1] of full steering, from the radius at 100 %
+    (ArduPilot Rover's TURN_RADIUS, m), for a bicycle steered in proportion:
+    r = r_full · tan(δ) / tan(fraction · δ), δ = ``lock_deg``."""
+    if not (full_lock_radius_m > 0.0 and 0.0 < fraction <= 1.0 and 0.0 < lock_deg < 90.0):
+        raise ValueError(f"bad full-lock radius {full_lock_radius_m} m or fraction {fraction}")
+    lock = math.radians(lock_deg)
+    return full_lock_radius_m * math.tan(lock) / math.tan(fraction * lock)

@@ -37,6 +37,7 @@ from gpsnav.guidance.mission import Mission
 from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
 from gpsnav.guidance.plausibility import FixGate, Seen
 from gpsnav.guidance.track import TrackLaw
+from gpsnav.guidance.turn_radius import radius_at_limit_m
 from gpsnav.guidance.wind import WindFit
 from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
@@ -434,6 +435,27 @@ class Navigator:
         us_per_step = (servo.max_us - servo.min_us) / BYTE_MAX  # both sides' mean
         self.law.set_dead_zone(dead_zone_us / us_per_step)
         return dead_zone_us / us_per_step
+
+    def vehicle_turn_radius(
+        self, full_lock_m: float, dead_zone_us: int, servo: ServoChannel
+    ) -> float | None:
+        """ArduPilot Rover's TURN_RADIUS (m, at 100 % steering) → the track law's prior at its
+        deflection limit on ``servo`` beyond the dead zone (µs); None when not taken (no
+        track law, a configured radius, a turn already measured, or no steering left)."""
+        law = self.law
+        if not isinstance(law, TrackLaw) or not full_lock_m > 0.0:
+            return None
+        us_per_step = (servo.max_us - servo.min_us) / BYTE_MAX
+        full_us = 0.5 * (servo.max_us - servo.min_us) - dead_zone_us
+        limit_us = law.params.limit * us_per_step - dead_zone_us
+        if full_us <= 0.0 or limit_us <= 0.0:
+            return None
+        before = law.turn_radius_m
+        law.set_vehicle_radius(radius_at_limit_m(full_lock_m, min(1.0, limit_us / full_us)))
+        if law.turn_radius_m == before:
+            return None
+        self._log_turn_radius(None)
+        return law.turn_radius_m
 
     def _log_turn_radius(self, now_s: float | None) -> None:
         """Log the track law's turn radius when it changes by 2 % or more (measured online)."""

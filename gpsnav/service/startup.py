@@ -28,6 +28,10 @@ ARM_RETRY_S = 1.0
 """With --arm: wall seconds between arming attempts while the pre-arm checks refuse."""
 GPS_REQUEST_RATE_HZ = 5.0
 """GPS_RAW_INT rate asked of the autopilot (Hz): a typical receiver's update rate."""
+TURN_RADIUS = "TURN_RADIUS"
+"""ArduPilot Rover's turn radius (m) at 100 % steering (its Steering mode's V² / R; 0.9 m by
+default, and SITL's Rover model turns on 0.9 m at full lock): the track law's prior, scaled to
+its deflection limit (ArduPlane has no such parameter)."""
 ARMED_WAIT_S = 5.0
 """Wait (s) per HEARTBEAT wait for the vehicle to be armed before reading its dead zone."""
 
@@ -102,14 +106,24 @@ async def read_dead_zone(
 ) -> None:
     """The steering channel's dead zone RCn_DZ for the track law, read once the vehicle is
     armed: ArduPilot sets its default (30 µs on Rover) in its first second, and a read at
-    boot (SITL's, at once) gets 0."""
+    boot (SITL's, at once) gets 0; with it TURN_RADIUS, the track law's prior radius."""
     if not armed:
         while await link.wait_message("HEARTBEAT", _armed_from(system), ARMED_WAIT_S) is None:
             pass
     name = f"RC{channel}_DZ"
-    value = (await link.read_params([name], PARAM_READ_TIMEOUT_S)).get(name)
+    values = await link.read_params([name, TURN_RADIUS], PARAM_READ_TIMEOUT_S)
+    value = values.get(name)
     if value is None:
         log.info("%s not read: the track law assumes no steering dead zone", name)
+    full_lock_m = values.get(TURN_RADIUS)
+    if full_lock_m is not None:
+        prior_m = nav.vehicle_turn_radius(full_lock_m, int(value or 0), servo)
+        if prior_m is not None:
+            log.info(
+                "%s %.2f m at full steering: the track law's prior is %.1f m at its limit",
+                TURN_RADIUS, full_lock_m, prior_m,
+            )  # fmt: skip
+    if value is None:
         return
     steps = nav.steering_dead_zone(int(value), servo)
     if steps:
