@@ -196,6 +196,7 @@ def run_rover(
             extra = {
                 "lapsed": lapsed(obs, window),
                 "how": [r["how"] for r in summary["reached"]],
+                "prior_m": logged_prior_m(nav.log.text()),
                 "turn_radius_m": summary.get("turn_radius_m"),
             }
         numbers = mission_numbers(track(obs, window), points, home)
@@ -203,6 +204,16 @@ def run_rover(
         "model": model, "mission": mission, "who": who, "reached": f"{reached}/{len(points)}",
         **numbers, **extra,
     }  # fmt: skip
+
+
+def logged_prior_m(log_text: str) -> float | None:
+    """The track law's prior turn radius (m) taken from the vehicle's TURN_RADIUS, as gpsnav
+    logged it; None when it took none."""
+    marker = "the track law's prior is "
+    for line in log_text.splitlines():
+        if marker in line:
+            return float(line.split(marker)[1].split(" m")[0])
+    return None
 
 
 def lapsed(obs: Observer, window: tuple[float, float]) -> int:
