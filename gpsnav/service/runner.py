@@ -46,6 +46,7 @@ from gpsnav.service.startup import (
 )
 from gpsnav.service.summary import active_leg, run_summary
 from gpsnav.service.vehicle_setup import (
+    GROUND_TYPES,
     ClockRatio,
     mode_and_arm,
     mode_name,
@@ -254,7 +255,10 @@ class Service:
         roll = out.plane_stick == "roll"
         if c.law == "track" and ardupilot and isinstance(output, RcOverrideOutput) and not roll:
             armed = is_armed(self._vehicle_modes[0])
-            self._spawn(read_dead_zone(link, target[0], armed, c.channel, c.servo, self.nav))
+            ground = vehicle.mav_type in GROUND_TYPES
+            self._spawn(
+                read_dead_zone(link, target[0], armed, c.channel, c.servo, self.nav, ground)
+            )
         if vehicle.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and (c.arm or c.set_mode):
             # PX4 arms and enters a stick mode only while it has stick input
             self.sender.hold_centred(c.refresh_period_s)

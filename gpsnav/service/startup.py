@@ -102,16 +102,23 @@ async def keep_arming(link: MavlinkLink, target: tuple[int, int], timeout_s: flo
 
 
 async def read_dead_zone(
-    link: MavlinkLink, system: int, armed: bool, channel: int, servo: ServoChannel, nav: Navigator
+    link: MavlinkLink,
+    system: int,
+    armed: bool,
+    channel: int,
+    servo: ServoChannel,
+    nav: Navigator,
+    ground: bool = False,
 ) -> None:
     """The steering channel's dead zone RCn_DZ for the track law, read once the vehicle is
     armed: ArduPilot sets its default (30 µs on Rover) in its first second, and a read at
-    boot (SITL's, at once) gets 0; with it TURN_RADIUS, the track law's prior radius."""
+    boot (SITL's, at once) gets 0; with it, on a ``ground`` vehicle (Rover: a rover or a boat),
+    TURN_RADIUS for the track law's prior radius."""
     if not armed:
         while await link.wait_message("HEARTBEAT", _armed_from(system), ARMED_WAIT_S) is None:
             pass
     name = f"RC{channel}_DZ"
-    values = await link.read_params([name, TURN_RADIUS], PARAM_READ_TIMEOUT_S)
+    values = await link.read_params([name, *[TURN_RADIUS] * ground], PARAM_READ_TIMEOUT_S)
     value = values.get(name)
     if value is None:
         log.info("%s not read: the track law assumes no steering dead zone", name)
