@@ -243,6 +243,9 @@ class Pacer:
                     continue
                 if now - due > _MAX_LAG_S:
                     self._anchor_wall, self._anchor_tick = now, clock.tick
+                # behind its pace (a loaded machine) it still reads what came in before each
+                # step: else input waited up to _MAX_LAG_S of wall time, never at 1e6x
+                poll(0.0)
             with lock:
                 step()
 

@@ -234,6 +234,18 @@ def test_lockstep_dropout_runs_paced() -> None:
     client.close()
 
 
+def test_a_vehicle_behind_its_pace_still_reads_its_input() -> None:
+    # at 10^6 x no step is ever on time: it read input only while ahead of its pace, so a
+    # loaded machine (the 50x of lock-step's paced stretches) applied overrides late
+    client, port = udp_client()
+    cfg = VehicleConfig(outs=(f"udpout:127.0.0.1:{port}",), speedup=1e6)
+    with FakeVehicle(cfg) as v:
+        recv(client, "HEARTBEAT")
+        client.mav.rc_channels_override_send(1, 1, 1700, *[65535] * 7)
+        wait_until(lambda: 1 in v.snapshot().overrides, 5.0, "the override applied")
+    client.close()
+
+
 def test_lockstep_an_override_to_all_components_answers_no_fix() -> None:
     # A client's timer decided a neutral hold on a message sent just before the first fix
     # after a dropout; it arrives after that fix. Addressed to all components (0), it is
