@@ -168,6 +168,24 @@ def test_points_inside_the_turn_circle_are_reached_within_r_not_passed(profile: 
     assert flight.path_m < 1.08 * opt
 
 
+@pytest.mark.parametrize("profile", ["rover", "plane"])
+def test_points_inside_the_turn_circle_within_2_percent_of_the_shortest_path(
+    profile: str,
+) -> None:
+    # issue 12's goal on its "inside" mission over seeds: the loops planned nearly at r
+    # (short_margin), the next point not left on the turn circle's edge (lookahead_margin),
+    # arc ends commanded for their part of a fix: no loop back, every point inside R
+    r = true_radius_m(profile)
+    square = chain(HOME, [(0.0, 4 * r), (90.0, 0.8 * r), (180.0, 0.8 * r), (270.0, 0.8 * r)])
+    opt = dubins_mission_optimum_m((*HOME, 0.0), [(w.lat_deg, w.lon_deg) for w in square], r)
+    for seed in range(1, 9):
+        flight = fly(square, profile, seed=seed)
+        assert [x.how for x in flight.law.reached] == ["area"] * 4, seed
+        assert flight.law.loop_backs == 0, seed
+        assert max(flight.closest_m(wp) for wp in square) < 3.0, seed
+        assert flight.path_m <= 1.02 * opt, seed
+
+
 def test_duplicate_and_collinear_waypoints() -> None:
     a = Waypoint(*destination(*HOME, 0.0, 150.0))
     b = Waypoint(*destination(*HOME, 0.0, 300.0))

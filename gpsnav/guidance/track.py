@@ -13,10 +13,13 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
      the vehicle's pose onto the leg line, the line itself, and a Dubins path from the line
      (``line_join_r`` · r_p before W_k) into W_k on the arrival course ψ_k;
    - a shorter leg (points closer than the turn circle): one Dubins path from the pose into
-     W_k on ψ_k — a loop the vehicle can fly when W_k is inside its turn circle.
+     W_k on ψ_k — a loop the vehicle can fly when W_k is inside its turn circle — with
+     arcs of (1 + short_margin) · r (nearly all of it is arc: a narrower margin).
 
    ψ_k minimises the length into W_k plus the length of the next leg's first piece (the
-   Dubins path onto the next leg line, or to the next waypoint); the last waypoint is
+   Dubins path onto the next leg line, or to the next waypoint, that one costed at
+   (1 + lookahead_margin) · r_p so that W_k+1 is not left on the turn circle's edge, where
+   an arrival a little off needs a loop); the last waypoint is
    reached along its leg. With ``cut_corners`` (ArduPilot's behaviour) a corner between two
    long legs is an arc of r_p tangent to both lines instead: the turn starts d = r_p ·
    tan(|Δc| / 2) before W_k, which counts as reached there ("cut"), missed by
@@ -181,6 +184,24 @@ class TrackParams:
         no_flag=_IN_CONFIG,
     )  # fmt: skip
     """Arcs are planned at (1 + margin) · r, so the law keeps authority to correct on them."""
+    short_margin: float = tunable(
+        0.02, help="the same on a leg too short to hold its line (one Dubins path)", min=0,
+        max=1, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """``radius_margin`` of a plan on a leg that holds no line (shorter than ``line_min_r``
+    planning radii: one Dubins path into W_k, a loop when W_k is inside the turn circle),
+    nearly all arc. Measured ("inside" mission, tests/test_track.py's closed loop, 48
+    seeds, with ``lookahead_margin``, and arc ends commanded for their part of a fix): 5 %
+    flies 1.04–1.06 × opt; 2 % ≤ 1.02 (rover, plane), 0 loop-backs; 0 % lost the authority
+    to correct and looped back (an arc switched a fix late: ~3° no arc at r corrects)."""
+    lookahead_margin: float = tunable(
+        0.06, help="the next short leg is costed this much wider when choosing ψ_k", min=0,
+        max=1, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """In the choice of the arrival course ψ_k, a next leg that holds no line is costed with
+    arcs this much (-) wider than the plan's: the cheapest ψ_k puts W_k+1 just on the turn
+    circle, and an arrival a little off then needs a loop to it (1.4–1.5 × opt, 5–12 runs in
+    48 at a 2 % margin); 6 %: none in 48 (3 % still 1 in 48, rover)."""
     line_min_r: float = tunable(
         6.0, help="legs of at least this many planning radii hold their line", min=0,
         min_open=True, no_flag=_IN_CONFIG,
@@ -926,22 +947,27 @@ class TrackLaw:
         radius of now and, if it is still flyable, at the one the last plan used (its arrival
         course was chosen for that radius): the shorter. A measured radius a few % off the
         last one can otherwise turn a tight path it chose into a loop."""
-        m = 1.0 + self.track.radius_margin
+        t = self.track
+        line_scale = 1.0  # hold the line as at radius_margin, whichever margin the arcs get
+        m = 1.0 + t.radius_margin
+        if self._leg_m() < t.line_min_r * m * self.turn_radius_m:
+            line_scale = m / (1.0 + t.short_margin)
+            m = 1.0 + t.short_margin
         r_p = m * self.turn_radius_m
-        plan = self._plan_at(lat, lon, course_deg, r_p)
+        plan = self._plan_at(lat, lon, course_deg, r_p, line_scale)
         for _ in range(_WIND_PLAN_STEPS):  # in wind: as wide as its arcs need (module doc, 1)
             need_m = self._needed_radius_m(plan.segments)
             if m * need_m <= r_p * (1.0 + 1e-9):
                 break
             r_p = m * min(need_m, self.flyable_radius_m())
-            plan = self._plan_at(lat, lon, course_deg, r_p)
+            plan = self._plan_at(lat, lon, course_deg, r_p, line_scale)
         else:
             if m * self._needed_radius_m(plan.segments) > r_p * (1.0 + 1e-9):
                 r_p = m * self.flyable_radius_m()  # flyable on every course
-                plan = self._plan_at(lat, lon, course_deg, r_p)
+                plan = self._plan_at(lat, lon, course_deg, r_p, line_scale)
         last = self._last_r_p
         if last is not None and last != r_p and last >= self.turn_radius_m:
-            other = self._plan_at(lat, lon, course_deg, last)
+            other = self._plan_at(lat, lon, course_deg, last, line_scale * r_p / last)
             shorter = path_length_m(other.segments) < path_length_m(plan.segments)
             if shorter and self._needed_radius_m(other.segments) <= last:
                 plan, r_p = other, last
@@ -949,6 +975,12 @@ class TrackLaw:
         plan.radius_m = self.turn_radius_m
         self._planned.append(plan)
         return plan
+
+    def _leg_m(self) -> float:
+        """Length (m) of the active leg: from its start to W_k."""
+        assert self._leg_start is not None
+        wp = self.waypoints[self.index]
+        return distance_m(*self._leg_start, wp.lat_deg, wp.lon_deg)
 
     def _needed_radius_m(self, segments: Sequence[Segment]) -> float:
         """The radius (m) arcs like these can be flown at: r times the largest f(χ) over the
@@ -961,8 +993,11 @@ class TrackLaw:
         )  # fmt: skip
         return self.turn_radius_m * max(1.0, f)
 
-    def _plan_at(self, lat: float, lon: float, course_deg: float, r_p: float) -> _Plan:
-        """The path from this pose to the active waypoint with arcs of r_p (m)."""
+    def _plan_at(
+        self, lat: float, lon: float, course_deg: float, r_p: float, line_scale: float = 1.0
+    ) -> _Plan:
+        """The path from this pose to the active waypoint with arcs of r_p (m); which legs
+        hold their line is decided at line_scale · r_p (the radius_margin's radius)."""
         t = self.track
         self._final_m = t.final_s * max(self._speed_mps, self.params.min_speed_mps)
         k = self.index
@@ -977,7 +1012,8 @@ class TrackLaw:
         prev = en(self._leg_start)
         leg_m = math.hypot(prev[0], prev[1])
         c_k = _course(prev, (0.0, 0.0)) if leg_m > 0.0 else course_deg
-        hold = leg_m >= t.line_min_r * r_p
+        line_r_p = line_scale * r_p
+        hold = leg_m >= t.line_min_r * line_r_p
         a_k = min(t.line_join_r * r_p, leg_m / 2.0)
         nxt = None
         if k + 1 < len(self.waypoints):
@@ -988,7 +1024,7 @@ class TrackLaw:
         if nxt is not None:
             next_m = math.hypot(*nxt)
             c_next = _course((0.0, 0.0), nxt) if next_m > 0.0 else c_k
-            hold_next = next_m >= t.line_min_r * r_p
+            hold_next = next_m >= t.line_min_r * line_r_p
             turn = wrap180(c_next - c_k)
             d_cut = r_p * math.tan(math.radians(abs(turn)) / 2.0) if abs(turn) < 179.0 else math.inf
             fits = d_cut <= min(leg_m - a_k, next_m / 2.0)
@@ -998,7 +1034,9 @@ class TrackLaw:
             if cut_miss is None:
                 # (one step ahead: two steps was measured worse on points inside the turn
                 # circle, 1.39 × opt against 1.035, as each step re-plans the next anyway)
-                psi, leave_m = self._corner(p0, course_deg, hold, c_k, a_k, nxt, c_next, r_p)
+                psi, leave_m = self._corner(
+                    p0, course_deg, hold, c_k, a_k, nxt, c_next, r_p, line_r_p
+                )
                 leave_m = leave_m if hold else 0.0
         segments: list[Segment] = []
         if hold:
@@ -1021,13 +1059,15 @@ class TrackLaw:
         nxt: tuple[float, float],
         c_next: float,
         r_p: float,
+        line_r_p: float,
     ) -> tuple[float, float]:
         """Arrival course ψ_k (deg) and where the held line is left (m before W_k).
 
         Minimises (into W_k) + (the next leg's first piece), each less the line it replaces:
         into W_k from the held line left a before it (a on a grid up to ``a_max``), or from
         the pose when the line is not held; then onto the next line b after W_k when that is
-        held, or to the next waypoint. a is the shortest within ``join_slack_r`` of the best.
+        held, or to the next waypoint (at ``lookahead_margin`` wider arcs: robust to an
+        arrival a little off). a is the shortest within ``join_slack_r`` of the best.
 
         Each piece less its line is non-increasing in a (in b): from further back the path
         can follow the line to where a shorter one starts (Dubins paths are shortest), so
@@ -1036,7 +1076,8 @@ class TrackLaw:
         """
         t = self.track
         next_m = math.hypot(*nxt)
-        hold_next = next_m >= t.line_min_r * r_p
+        hold_next = next_m >= t.line_min_r * line_r_p
+        r_next = r_p * (1.0 + t.lookahead_margin)
         step = _JOIN_STEP_R * 2.0 * r_p
         a_grid = [min(a_max, step * (i + 1)) for i in range(max(1, math.ceil(a_max / step)))]
         b_max = min(t.line_join_r * r_p, next_m / 2.0) if hold_next else 0.0
@@ -1050,7 +1091,7 @@ class TrackLaw:
 
         def out(psi_deg: float) -> float:
             if not hold_next:
-                return dubins_path_free_course(0.0, 0.0, psi_deg, *nxt, r_p)[0]
+                return dubins_path_free_course(0.0, 0.0, psi_deg, *nxt, r_next)[0]
             return dubins_length_m(0.0, 0.0, psi_deg, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
         def cost(psi_deg: float) -> float:
