@@ -256,6 +256,17 @@ def test_a_settled_line_lengthens_l1_and_flips_the_rudder_less(profile: str) -> 
     assert counts[TrackParams().settled_l1_m] < 0.8 * counts[0.0]
 
 
+@pytest.mark.parametrize("profile", ["rover", "boat"])
+def test_a_start_on_the_line_is_no_s_turn_onto_it(profile: str) -> None:
+    # from rest on the leg line: no plan from the first noisy fixes (start_fixes) and no
+    # Dubins S-turn onto a line the pose is within replan_m of (ON_LINE_DEG); before, the
+    # first 8 s had a full-lock (±19) S-turn in 5 of 5 seeds on the rover, 4 of 5 on the boat
+    leg_to = Waypoint(*destination(*HOME, 0.0, 15 * true_radius_m(profile)))
+    for seed in (1, 2, 3, 4, 5):
+        flight = fly([leg_to], profile, seed=seed, time_limit_s=60.0)
+        assert max(abs(d - NEUTRAL_BYTE) for d in flight.duties[:40]) <= 5
+
+
 def test_square_holds_the_leg_lines_and_reaches_every_corner() -> None:
     r = true_radius_m("rover")
     square = chain(HOME, [(0.0, 10 * r), (90.0, 10 * r), (180.0, 10 * r), (270.0, 10 * r)])

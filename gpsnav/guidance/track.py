@@ -10,7 +10,8 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    limit, measured online: gpsnav.guidance.turn_radius) the path is
 
    - a leg of at least ``line_min_r`` · r_p: a Dubins path (gpsnav.guidance.dubins) from
-     the vehicle's pose onto the leg line, the line itself, and a Dubins path from the line
+     the vehicle's pose onto the leg line (none from a pose on it within replan_m and
+     ON_LINE_DEG), the line itself, and a Dubins path from the line
      (``line_join_r`` · r_p before W_k) into W_k on the arrival course ψ_k;
    - a shorter leg (points closer than the turn circle): one Dubins path from the pose into
      W_k on ψ_k — a loop the vehicle can fly when W_k is inside its turn circle — with
@@ -31,6 +32,8 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    max f over the courses its arcs sweep (at least r, at most (1 + W/V_a)² r) until its
    arcs are flyable; a plan that the first measured wind makes unflyable is replaced from
    where the vehicle is, unless the new one is a loop.
+   A leg's first plan (the mission's start) waits, the rudder neutral, until the position
+   filter has averaged ``start_fixes`` fixes when the vehicle is on the leg line already.
 2. Position. The fix is filtered (first order, velocity-aided: p̂ += v Δt + (Δt / τ) ·
    (p − p̂ − v Δt), τ = ``position_tau_s``) against the GPS noise, and led by ``lead_s``
    (GPS latency + servo lag): p_c = p̂ + v · lead_s.
@@ -123,6 +126,12 @@ REPLAN_RADIUS_CHANGE = 0.5
 first plan made with a prior 6× too small chose an arrival course only that radius flies.
 (0.25 also re-planned a 300 m prior's path when the estimate reached 375 m, near the first
 corner of the SITL square: a loop there, in 2 runs of 5.)"""
+
+ON_LINE_DEG = 10.0
+"""A pose within replan_m of a leg line and this close (deg) to its course joins it by the line
+itself (L1), not by a Dubins S-turn. Measured (closed loop, 8 missions × 3 profiles × seeds
+1–3): reversals above 2 a leg, summed, rover 35 → 26, plane 19 → 13, boat 69 → 60 (the first
+legs: a start on the line), path unchanged; the joins after a corner are further off."""
 
 _COARSE_DEG = 10.0
 """Arrival courses tried first (deg apart) for ψ_k; then _ARRIVAL_GRID_DEG, then 1°."""
@@ -308,6 +317,16 @@ class TrackParams:
     )  # fmt: skip
     """|Course − line course| (deg) under which the line counts as settled on (restored at
     twice it)."""
+    start_fixes: int = tunable(
+        10, help="a leg's first path is planned once the position filter has this many fixes",
+        min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """When a leg starts with no path to go on from (the mission's start, a skipped waypoint)
+    and the vehicle is on its line (within 2 · replan_m and capture_deg), it is held neutral
+    until the position filter has averaged this many fixes (10 = 2 s at 5 Hz; it speeds up
+    meanwhile). Measured (closed loop, 8 missions × 3 profiles × seeds 1–3): reversals above 2
+    a leg, summed, rover 57 → 35, plane 26 → 19, boat 70 → 69, path unchanged; held off the
+    line too (the U-turn's waypoint behind) it cost 1.02 → 1.04–1.11 × opt. 0 = plan at once."""
     estimate_wind: bool = tunable(
         True, help="measure the wind / current from the GPS and plan and steer with it",
         flag="--no-estimate-wind", group=GROUP,
@@ -579,6 +598,11 @@ class TrackLaw:
             self._radius_update(time_s, raw_deg, speed_mps, None)
             status: StepStatus = "no-course" if course_deg is None else "slow"
             return Step(status, self.index, target, dist, None, 0.0, NEUTRAL_BYTE, reached)
+        if self._start_hold(lat, lon, lead_deg):  # on the line already: no plan from a noisy fix
+            self._last_kappa = 0.0
+            self._radius_update(time_s, raw_deg, speed_mps, NEUTRAL_BYTE)
+            error = wrap180(target - lead_deg)
+            return Step("dead-band", self.index, target, dist, error, 0.0, NEUTRAL_BYTE, reached)
         if self._plan is not None and self._radius_moved():  # again, with the radius of now
             old = self._plan
             new = self._make_plan(*lead, lead_deg)
@@ -697,6 +721,26 @@ class TrackLaw:
         if left > 0.0:
             total += kappa * left
         return total / ahead_m
+
+    def _start_hold(self, lat: float, lon: float, course_deg: float) -> bool:
+        """Hold neutral before a leg's first plan (not a resumed one) until the position filter
+        has averaged ``start_fixes`` fixes, if the vehicle is on the leg line already (within
+        2 · replan_m and capture_deg of it): a plan from a fix or two is a full-lock S-turn
+        onto a line that is only the GPS noise away."""
+        t = self.track
+        if self._plan is not None or self._resume is not None or self._pos_n >= t.start_fixes:
+            return False
+        assert self._leg_start is not None
+        wp = self.waypoints[self.index]
+        start = enu_offset_m(wp.lat_deg, wp.lon_deg, *self._leg_start)
+        if math.hypot(*start) < 2.0 * t.replan_m:
+            return False
+        here = enu_offset_m(wp.lat_deg, wp.lon_deg, lat, lon)
+        line_deg = _course(start, (0.0, 0.0))
+        ue, un = _u(line_deg)
+        xt_m = (here[0] - start[0]) * un - (here[1] - start[1]) * ue
+        on_line = abs(xt_m) < 2.0 * t.replan_m
+        return on_line and abs(wrap180(course_deg - line_deg)) < t.capture_deg
 
     def _radius_moved(self) -> bool:
         """The estimate has moved more than REPLAN_RADIUS_CHANGE from the plan's."""
@@ -1125,6 +1169,16 @@ class TrackLaw:
 
         def at(s: float) -> tuple[float, float]:
             return prev[0] + s * ue, prev[1] + s * un
+
+        # on the line already, within the GPS noise: the line itself (L1 converges with a step
+        # or two), not a full-lock S-turn onto it (2 reversals, and the noise followed)
+        off_m = (p0[0] - prev[0]) * un - (p0[1] - prev[1]) * ue
+        if abs(off_m) < self.track.replan_m and abs(wrap180(course_deg - c_k)) < ON_LINE_DEG:
+            s_on = max(s0, 0.0)
+            segments = [line_segment(at(s_on), c_k, s_max - s_on)]
+            if psi is not None:
+                segments += _into(at(s_max), c_k, psi, r_p, self._final_m)
+            return segments
 
         steps = max(1, math.ceil((s_max - s_lo) / (_JOIN_STEP_R * r_p)))
         cands = [s_lo + (s_max - s_lo) * i / steps for i in range(steps + 1)]
