@@ -72,12 +72,14 @@ def test_a_configured_radius_is_not_replaced() -> None:
 def test_a_plan_made_with_the_types_prior_is_made_again() -> None:
     tl = law()
     tl.set_vehicle_type(10)
-    for i in range(3):  # moving north from the start: the first plan, at 27 m
+    n = TrackParams().start_fixes + 1  # on the leg line: planned once the filter has these
+    for i in range(n):  # moving north from the start: the first plan, at 27 m
         step = tl.update(15.5 + i * 1e-5, 32.53, 0.0, 5.0, 0.2 * i)
         assert step.duty is not None
     plans = len(tl.plans)
+    assert plans
     tl.set_vehicle_radius(20.0)  # within REPLAN_RADIUS_CHANGE of 27 m: planned again all the same
-    tl.update(15.5 + 3e-5, 32.53, 0.0, 5.0, 0.6)
+    tl.update(15.5 + n * 1e-5, 32.53, 0.0, 5.0, 0.2 * n)
     assert len(tl.plans) == plans + 1
 
 
