@@ -65,14 +65,17 @@ class ServoChannel:
             d = (pwm_us - self.trim_us) / (self.trim_us - self.min_us)
         return max(-1.0, min(1.0, d))
 
+    def us_to_steps(self, pwm_us: float) -> float:
+        """Pulse width (µs) → duty-byte steps from neutral toward full right (left negative),
+        not rounded: the byte is ``NEUTRAL_BYTE`` minus these."""
+        right = self.us_to_deflection(pwm_us)
+        if self.reversed:
+            right = -right
+        return right * (_RIGHT_SPAN if right >= 0.0 else _LEFT_SPAN)
+
     def us_to_byte(self, pwm_us: float) -> int:
         """Pulse width (µs) → the nearest duty byte (0..255), the inverse of byte_to_us.
 
         Exact round trip byte → µs → byte when each side of trim spans ≥ 128 µs.
         """
-        right = self.us_to_deflection(pwm_us)
-        if self.reversed:
-            right = -right
-        if right >= 0.0:
-            return NEUTRAL_BYTE - round(right * _RIGHT_SPAN)
-        return NEUTRAL_BYTE + round(-right * _LEFT_SPAN)
+        return NEUTRAL_BYTE - round(self.us_to_steps(pwm_us))

@@ -432,9 +432,10 @@ class Navigator:
         the track law's commands start at its edge. Returns it in byte steps (0: none)."""
         if not isinstance(self.law, TrackLaw) or dead_zone_us <= 0:
             return 0.0
-        us_per_step = (servo.max_us - servo.min_us) / BYTE_MAX  # both sides' mean
-        self.law.set_dead_zone(dead_zone_us / us_per_step)
-        return dead_zone_us / us_per_step
+        right, left = (servo.us_to_steps(servo.trim_us + s * dead_zone_us) for s in (1, -1))
+        steps = (abs(right) + abs(left)) / 2.0  # both sides' mean
+        self.law.set_dead_zone(steps)
+        return steps
 
     def vehicle_turn_radius(
         self, full_lock_m: float, dead_zone_us: int, servo: ServoChannel
