@@ -412,6 +412,23 @@ def test_turn_radius_estimate_ignores_turns_too_short_to_measure() -> None:
     assert est.radius_m == pytest.approx(20.0, rel=0.1)
 
 
+def test_turn_radius_estimate_reads_a_turn_through_the_course_noise() -> None:
+    # one steady 90° turn of the fake boat (2 m/s, 20.7 m, 5 Hz: 81 fixes) on a course white-
+    # noisy by σ = 1° (its Doppler at 2 m/s), 40 seeds: the slope over the turn's fixes reads
+    # it to ~0.4 %; its last course minus its first (the endpoints' noise) read it to ~1.4 %
+    rng = np.random.default_rng(12)
+    errors = []
+    for _ in range(40):
+        est = TurnRadiusEstimate(20.7, 20, prior_weight_deg=0.0, min_turned_deg=0.0)
+        n = round(math.radians(90.0) * 20.7 / (2.0 * 0.2))
+        for i in range(n + 4):  # the first 3 make the commands steady
+            course = math.degrees(2.0 * 0.2 * i / 20.7) + rng.normal(0.0, 1.0)
+            est.update(0.2 * i, course % 360.0, 2.0, NEUTRAL_BYTE - 20)
+        errors.append(est.radius_m / 20.7 - 1.0)
+    rms = math.sqrt(sum(e * e for e in errors) / len(errors))
+    assert rms < 0.008
+
+
 def test_skip_target_moves_on_from_where_the_vehicle_is() -> None:
     # the navigator's orbit guard gives a waypoint up: the next leg starts here
     a = Waypoint(*destination(*HOME, 0.0, 300.0))

@@ -22,7 +22,12 @@ start's corrections of a straight mission moved it 8–20 %; 30° held it within
 the prior there and changed no mission with turns by more than 0.5 %).
 (Holding the prior until some turning is measured was tried: the law then commands an arc
 the vehicle does not fly, its corrections move the byte, and the lagged samples are worse.)
-GPS course noise averages out in Σ Δψ (no sample is selected by its Δψ).
+GPS course noise averages out in Σ Δψ (no sample is selected by its Δψ). A run of
+consecutive samples (one steady turn) adds the least-squares slope of its courses on its
+Σ Δs · |x| times that sum, not its last course minus its first: the endpoints' noise alone
+read a turn ±1.4 % per 100° on the fake boat (σ ≈ 1° a fix) and, in a current, the first
+turns' water headings from a fit still settling; the boat's square in a 30 % current ended
+19.5–21.8 m over 8 seeds for its 20.7 m (20.6–21.2 m with the slope).
 
 Pure: numbers in, numbers out. State: the last fix, the last commands, the two sums.
 """
@@ -74,16 +79,22 @@ class TurnRadiusEstimate:
         self._commands: deque[int] = deque(maxlen=steady_fixes)  # offsets sent, oldest first
         self.samples = 0
         """Intervals used so far."""
-        self.turned_deg = 0.0
-        """Turning (deg) measured in those intervals, the way the rudder turned (GPS course
-        noise cancels in the sum)."""
+        self._turned_rad = 0.0  # Σ sign(x) Δψ of the closed runs, without the prior's
+        self._run = _Run()  # the run of consecutive samples going on
 
     @property
     def radius_m(self) -> float:
         """Current estimate (m) of the turn radius at the deflection limit."""
-        if self._angle_rad <= 0.0 or self.turned_deg < self.min_turned_deg:
+        angle_rad = self._angle_rad + self._run.turned_rad()
+        if angle_rad <= 0.0 or self.turned_deg < self.min_turned_deg:
             return self.prior_m
-        return self._dist_steps / (self._angle_rad * self._span)
+        return (self._dist_steps + self._run.z) / (angle_rad * self._span)
+
+    @property
+    def turned_deg(self) -> float:
+        """Turning (deg) measured so far, the way the rudder turned (GPS course noise cancels
+        in the sum)."""
+        return math.degrees(self._turned_rad + self._run.turned_rad())
 
     def update(
         self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None
@@ -117,10 +128,52 @@ class TurnRadiusEstimate:
             return
         dpsi_rad = math.radians(wrap180(course_deg - last[1]))
         ds_m = 0.5 * (speed_mps + last[2]) * (time_s - last[0])
-        self._angle_rad += dpsi_rad if x > 0 else -dpsi_rad
-        self._dist_steps += ds_m * abs(x)
+        run = self._run
+        if run.end_s != last[0] or run.sign != (x > 0):  # not the run's next interval
+            self._close_run()
+            run = self._run = _Run(sign=x > 0)
+        run.add(time_s, dpsi_rad if x > 0 else -dpsi_rad, ds_m * abs(x))
         self.samples += 1
-        self.turned_deg += math.degrees(dpsi_rad if x > 0 else -dpsi_rad)
+
+    def _close_run(self) -> None:
+        turned = self._run.turned_rad()
+        self._angle_rad += turned
+        self._turned_rad += turned
+        self._dist_steps += self._run.z
+
+
+class _Run:
+    """Consecutive samples (one steady turn): the turning of the run is the least-squares
+    slope of the course ψ_j (rad, the way the rudder turns) on z_j = Σ Δs·|x| (m·steps) times
+    the run's z, not its last course minus its first. With white course noise σ on n fixes
+    that is σ·√(12/n) of the run's turning instead of σ·√2 (the fake boat's 90° turn: ~80
+    fixes at σ ≈ 1°, 1.4° → 0.4°)."""
+
+    def __init__(self, sign: bool = True) -> None:
+        self.sign = sign
+        self.end_s = math.nan  # time (s) of its last fix
+        self.z = 0.0  # its Σ Δs·|x| (m·steps)
+        self._psi = 0.0  # course (rad) at its last fix, from its first
+        self._n, self._sz, self._sp, self._szz, self._szp = 1, 0.0, 0.0, 0.0, 0.0
+
+    def add(self, time_s: float, dpsi_rad: float, dz: float) -> None:
+        """One more interval: turned ``dpsi_rad`` over ``dz`` (m·steps), ending at ``time_s``."""
+        self.end_s = time_s
+        self.z += dz
+        self._psi += dpsi_rad
+        self._n += 1
+        self._sz += self.z
+        self._sp += self._psi
+        self._szz += self.z * self.z
+        self._szp += self.z * self._psi
+
+    def turned_rad(self) -> float:
+        """The run's turning (rad): the fitted slope × its z; 0 before its first interval."""
+        n = self._n
+        szz = self._szz - self._sz * self._sz / n
+        if n < 2 or szz <= 0.0:
+            return 0.0
+        return (self._szp - self._sz * self._sp / n) / szz * self.z
 
 
 FULL_LOCK_STEER_DEG = 35.0
