@@ -73,12 +73,15 @@ def fly(
     seed: int = 1,
     time_limit_s: float = 400.0,
     leg_start: tuple[float, float] | None = None,
+    from_fix: bool = False,
 ) -> Flight:
     """The law in a closed loop with fake_vehicle.model at 5 Hz fixes, cruise throttle; the
-    first leg starts at ``leg_start`` (default: where the vehicle starts)."""
+    first leg starts at ``leg_start`` (default: where the vehicle starts), or with
+    ``from_fix`` where the law's fixes put it, as in the service (which knows no start)."""
     prof = PROFILES[profile]
     model = VehicleModel(prof, *start, heading_deg=heading_deg, seed=seed, wind=wind or Wind())
-    law = TrackLaw(waypoints, GuidanceParams(), track, start=Waypoint(*(leg_start or start)))
+    first = None if from_fix else Waypoint(*(leg_start or start))
+    law = TrackLaw(waypoints, GuidanceParams(), track, start=first)
     law.set_vehicle_type(prof.mav_type)
     throttle_us = model.throttle_us_for_speed(prof.cruise_speed_mps)
     steer_us = SERVO.trim_us
@@ -469,3 +472,19 @@ def test_the_position_filter_starts_as_the_mean_of_the_fixes_so_far() -> None:
         errors.append(math.hypot(*enu_offset_m(*true, *est)))
     rms_m = math.sqrt(sum(x * x for x in errors) / len(errors))
     assert rms_m < 0.6 * math.sqrt(2.0) * sigma_m  # √(1/5) = 0.45 of the raw fix's DRMS
+
+
+@pytest.mark.parametrize("profile", ["rover", "plane"])
+def test_a_leg_started_from_the_fixes_holds_the_true_line(profile: str) -> None:
+    """With no start given (the service's case) the first leg runs from where the filter puts
+    the vehicle once it plans, not from the raw first fix: a first fix 2-3 m off put the whole
+    first leg's line that far from the true one."""
+    r = true_radius_m(profile)
+    wp = Waypoint(*destination(*HOME, 0.0, 15.0 * r))
+    worst_m = 0.0
+    for seed in range(1, 9):
+        flight = fly([wp], profile, seed=seed, from_fix=True, time_limit_s=1000.0)
+        xts = [cross_track_m(*HOME, wp.lat_deg, wp.lon_deg, *p) for p in flight.track]
+        settled = xts[len(xts) // 5 :]  # after the start
+        worst_m = max(worst_m, math.sqrt(sum(x * x for x in settled) / len(settled)))
+    assert worst_m < 1.0

@@ -5,8 +5,9 @@ after another: position, course over ground, speed) and the same output (the rud
 byte, 127 ± limit). Where the paper's law points at the waypoint, this one follows a path:
 
 1. Plan (when a waypoint becomes active). In a flat east/north frame (m) at the active
-   waypoint W_k: the leg line runs from the previous waypoint (or the start) to W_k on
-   course c_k. With r_p = (1 + radius_margin) · r (r = turn radius at the deflection
+   waypoint W_k: the leg line runs from the previous waypoint (or the start; with none
+   given, the first fix as the fixes until the first plan place it, each less its
+   dead-reckoned travel since) to W_k on course c_k. With r_p = (1 + radius_margin) · r (r = turn radius at the deflection
    limit, measured online: gpsnav.guidance.turn_radius) the path is
 
    - a leg of at least ``line_min_r`` · r_p: a Dubins path (gpsnav.guidance.dubins) from
@@ -436,6 +437,11 @@ class TrackLaw:
         self._leg_start: tuple[float, float] | None = (
             (start.lat_deg, start.lon_deg) if start is not None else None
         )
+        self._leg_from_fix = start is None  # the first leg starts at the first fix (unplanned)
+        # the first fix's position from the fixes until the first plan (``_estimate_start``):
+        self._start_sum = (0.0, 0.0, 0)  # Σ (fix − travel since the first) east, north m; n
+        self._start_travel = (0.0, 0.0)  # travel (m east, north) since the first fix
+        self._start_fix_s: float | None = None  # time (s) of the last fix in it
         self.origin: tuple[float, float] | None = None
         """Where the first fix was (lat_deg, lon_deg); None before it."""
         self.xtrack_m: float | None = None
@@ -486,7 +492,8 @@ class TrackLaw:
 
     @property
     def leg_start(self) -> tuple[float, float] | None:
-        """Start of the active leg (lat_deg, lon_deg): previous waypoint, or the first fix."""
+        """Start of the active leg (lat_deg, lon_deg): previous waypoint, or the first fix
+        (estimated from the fixes until the first plan)."""
         return self._leg_start
 
     @property
@@ -566,6 +573,8 @@ class TrackLaw:
             self.origin = (lat_deg, lon_deg)
         if self._leg_start is None:
             self._leg_start = (lat_deg, lon_deg)
+        if self._leg_from_fix:
+            self._estimate_start(lat_deg, lon_deg, course_deg, speed_mps, time_s)
         wind_changed = (
             t.estimate_wind and self._drifts and self._wind.update(time_s, course_deg, speed_mps)
         )
@@ -620,6 +629,12 @@ class TrackLaw:
         if self._plan is None or followed is None:
             if self._plan is None:
                 resume, self._resume = self._resume, None
+                if self._leg_from_fix and resume is None:
+                    # the first leg starts at the first fix as the fixes so far place it, not
+                    # at that raw fix (1.5 m σ): on the link a first fix 3 m off put the whole
+                    # first leg's line 3 m off the true one (seed 3: 1.7 m RMS on it)
+                    self._leg_start = self._start_estimate()
+                self._leg_from_fix = False
                 pose = resume or (*lead, lead_deg)
                 self._plan = self._make_plan(*pose)
                 self._approach(self._plan, lat, lon, wp, lead)
@@ -732,7 +747,8 @@ class TrackLaw:
             return False
         assert self._leg_start is not None
         wp = self.waypoints[self.index]
-        start = enu_offset_m(wp.lat_deg, wp.lon_deg, *self._leg_start)
+        leg_start = self._start_estimate() if self._leg_from_fix else self._leg_start
+        start = enu_offset_m(wp.lat_deg, wp.lon_deg, *leg_start)
         if math.hypot(*start) < 2.0 * t.replan_m:
             return False
         here = enu_offset_m(wp.lat_deg, wp.lon_deg, lat, lon)
@@ -741,6 +757,32 @@ class TrackLaw:
         xt_m = (here[0] - start[0]) * un - (here[1] - start[1]) * ue
         on_line = abs(xt_m) < 2.0 * t.replan_m
         return on_line and abs(wrap180(course_deg - line_deg)) < t.capture_deg
+
+    def _estimate_start(
+        self, lat: float, lon: float, course_deg: float | None, speed_mps: float, time_s: float
+    ) -> None:
+        """One fix (deg, deg, deg or None, m/s, s) for the estimate of the first fix's position:
+        this fix less the travel since the first, dead-reckoned on the GPS velocities (a slow
+        fix's as standing; in wind the drift is in them)."""
+        assert self._leg_start is not None
+        te, tn = self._start_travel
+        last, self._start_fix_s = self._start_fix_s, time_s
+        if last is not None and course_deg is not None and 0.0 < time_s - last <= 1.0:
+            ue, un = _u(course_deg)
+            ds = speed_mps * (time_s - last)
+            te, tn = te + ds * ue, tn + ds * un
+            self._start_travel = (te, tn)
+        e, n = enu_offset_m(*self._leg_start, lat, lon)
+        se, sn, count = self._start_sum
+        self._start_sum = (se + e - te, sn + n - tn, count + 1)
+
+    def _start_estimate(self) -> tuple[float, float]:
+        """The first fix's position (deg) as the mean of the fixes so far places it."""
+        assert self._leg_start is not None
+        se, sn, count = self._start_sum
+        if count == 0:
+            return self._leg_start
+        return self._shift(*self._leg_start, se / count, sn / count)
 
     def _radius_moved(self) -> bool:
         """The estimate has moved more than REPLAN_RADIUS_CHANGE from the plan's."""
