@@ -50,9 +50,9 @@ from gpsnav.pwm.servo import ServoChannel
 
 REPO = Path(__file__).resolve().parents[1]
 DOCS = REPO / "docs"
-SEEDS = (1,)
-"""One seed: 7 engineers share 2 cores (a seed's spread was < 1 % of path in the last
-3-seed report); the closed-loop tests fly more seeds of the track law."""
+SEEDS = (1, 2, 3)
+"""Seeds of every block but the gain block (``--seeds`` overrides): path varies < 1 % between
+seeds, but per-leg worsts do not (seed 1 alone hid a 1.6 m first-leg cross-track)."""
 QUICK_SEEDS = (1,)
 WORKERS = 2
 DEFAULT_DEAD_BAND_DEG = 2.0
@@ -1039,7 +1039,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--from-json", metavar="JSON", help="no flying: redo the report from it")
     ap.add_argument(
         "--seeds", metavar="N[,N]", type=lambda v: tuple(int(x) for x in v.split(",")),
-        help="fly these seeds (default 1); goals take the worst run, opt the seeds' mean",
+        help="fly these seeds (default 1,2,3); goals take the worst run, opt the seeds' mean",
     )  # fmt: skip
     ap.add_argument(
         "--only", metavar="KEY=V[,V]", action="append", default=[],

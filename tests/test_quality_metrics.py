@@ -71,7 +71,7 @@ def test_mission_turns() -> None:
 
 
 def test_seeds_multiply_every_block_but_the_gain_block() -> None:
-    one, three = design(False), design(False, (1, 2, 3))
+    one, three = design(False, (1,)), design(False, (1, 2, 3))
     for name, runs in one.items():
         want = len(runs) * (len(GAIN_SEEDS) if name == "gain" else 3)
         assert len(three[name]) == want, name

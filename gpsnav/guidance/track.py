@@ -7,8 +7,9 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
 1. Plan (when a waypoint becomes active). In a flat east/north frame (m) at the active
    waypoint W_k: the leg line runs from the previous waypoint (or the start; with none
    given, the first fix as the fixes until the first plan place it, each less its
-   dead-reckoned travel since) to W_k on course c_k. With r_p = (1 + radius_margin) · r (r = turn radius at the deflection
-   limit, measured online: gpsnav.guidance.turn_radius) the path is
+   dead-reckoned travel since) to W_k on course c_k. With r_p = (1 + radius_margin) · r
+   (r = turn radius at the deflection limit, measured online: gpsnav.guidance.turn_radius)
+   the path is
 
    - a leg of at least ``line_min_r`` · r_p: a Dubins path (gpsnav.guidance.dubins) from
      the vehicle's pose onto the leg line (none from a pose on it within replan_m and
