@@ -40,7 +40,7 @@ from gpsnav.service.startup import (
     is_armed,
     keep_arming,
     open_gps,
-    read_dead_zone,
+    read_steering_params,
     request_streams,
     steering_output,
 )
@@ -257,7 +257,7 @@ class Service:
             armed = is_armed(self._vehicle_modes[0])
             ground = vehicle.mav_type in GROUND_TYPES
             self._spawn(
-                read_dead_zone(link, target[0], armed, c.channel, c.servo, self.nav, ground)
+                read_steering_params(link, target[0], armed, c.channel, c.servo, self.nav, ground)
             )
         if vehicle.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and (c.arm or c.set_mode):
             # PX4 arms and enters a stick mode only while it has stick input

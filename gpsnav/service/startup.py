@@ -101,7 +101,7 @@ async def keep_arming(link: MavlinkLink, target: tuple[int, int], timeout_s: flo
     log.warning("not armed after %g s of asking: arm it from a ground station", timeout_s)
 
 
-async def read_dead_zone(
+async def read_steering_params(
     link: MavlinkLink,
     system: int,
     armed: bool,
@@ -110,10 +110,10 @@ async def read_dead_zone(
     nav: Navigator,
     ground: bool = False,
 ) -> None:
-    """The steering channel's dead zone RCn_DZ for the track law, read once the vehicle is
-    armed: ArduPilot sets its default (30 µs on Rover) in its first second, and a read at
-    boot (SITL's, at once) gets 0; with it, on a ``ground`` vehicle (Rover: a rover or a boat),
-    TURN_RADIUS for the track law's prior radius."""
+    """The steering parameters the track law uses, read once the vehicle is armed: the
+    channel's dead zone RCn_DZ (ArduPilot sets its default, 30 µs on Rover, in its first
+    second; a read at boot, SITL's at once, gets 0) and, on a ``ground`` vehicle (Rover: a
+    rover or a boat), TURN_RADIUS for the track law's prior radius."""
     if not armed:
         while await link.wait_message("HEARTBEAT", _armed_from(system), ARMED_WAIT_S) is None:
             pass
