@@ -132,11 +132,11 @@ def _reversals(duties: list[int]) -> int:
 
 def test_gps_noise_does_not_flip_the_rudder_on_a_straight() -> None:
     # the hysteresis (reverse_steps): fewer reversals than with rounding only, the line held
-    # (at the usual L1: on a settled line, settled_l1_m, the noise is too small to tell)
+    # (by L1 all along the line: held, line_hold, the rudder is neutral between trims)
     leg_to = destination(*HOME, 0.0, 1500.0)
     runs = {
         rev: [fly([Waypoint(*leg_to)], "rover", seed=s,
-                  track=TrackParams(reverse_steps=rev, settled_l1_m=0.0))
+                  track=TrackParams(reverse_steps=rev, line_hold=False))
               for s in (1, 2, 3)]
         for rev in (TrackParams().dead_band_steps, TrackParams().reverse_steps)
     }  # fmt: skip
@@ -236,27 +236,32 @@ def test_an_arc_that_ends_within_a_fix_is_commanded_for_its_part_of_it() -> None
 
 
 @pytest.mark.parametrize("profile", ["rover", "boat"])
-def test_a_settled_line_lengthens_l1_and_flips_the_rudder_less(profile: str) -> None:
-    # settled_l1_m against the same law without it (0), on the square's joined legs and a
-    # straight (the joins are flown the same); the lines are held as well
+def test_a_settled_line_is_held_by_trims_within_two_reversals_a_leg(profile: str) -> None:
+    # line_hold against L1 all along the line, on the square's joined legs (2 reversals by
+    # design: onto the line after the corner, off it into the next) and a straight
     r = true_radius_m(profile)
     leg_to = destination(*HOME, 0.0, 15 * r)
     limit_s = 60.0 + 60.0 * r / PROFILES[profile].cruise_speed_mps
     counts = {}
-    for l1_m in (0.0, TrackParams().settled_l1_m):
-        track = TrackParams(settled_l1_m=l1_m)
-        total = 0
+    for hold in (False, True):
+        track = TrackParams(line_hold=hold)
+        total, worst = 0, 0
         for seed in (1, 2, 3):
             square = fly(_square(profile), profile, track=track, seed=seed, time_limit_s=limit_s)
             assert [x.how for x in square.law.reached] == ["area"] * 4
             straight = fly(
                 [Waypoint(*leg_to)], profile, track=track, seed=seed, time_limit_s=limit_s
             )
-            total += sum(_leg_reversals(square)[1:]) + _reversals(straight.duties)
+            legs = [*_leg_reversals(square)[1:], _reversals(straight.duties)]
+            total += sum(legs)
+            worst = max(worst, *legs)
             xt = [cross_track_m(*HOME, *leg_to, *p) for p in straight.track[150:]]
             assert math.sqrt(sum(x * x for x in xt) / len(xt)) < 1.0
-        counts[l1_m] = total
-    assert counts[TrackParams().settled_l1_m] < 0.8 * counts[0.0]
+        counts[hold] = total, worst
+    # (measured: rover 38 → 24 reversals, worst leg 5 → 2; boat 56 → 24, worst 7 → 2: the
+    # trims spend what leg_reversals leaves, so the totals fall less than the worst legs)
+    assert counts[True][0] < counts[False][0]
+    assert counts[True][1] <= TrackParams().leg_reversals < counts[False][1]
 
 
 @pytest.mark.parametrize("profile", ["rover", "boat"])

@@ -53,8 +53,12 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    is held) ahead of the led point: an arc that ends within a fix is commanded for its part
    of it, not for the whole (which left the vehicle up to 3° over-rotated after each join,
    and a one-step correction the other way). Once the vehicle has settled on a line
-   (``settle_s``) L1 is lengthened to ``settled_l1_m`` (at most 2×), so the GPS noise left
-   after the filters flips the rudder less; it is restored before the line ends.
+   (``settle_s``) it is held instead (``line_hold``): the rudder neutral, the heading
+   trimmed by pulses of one step for n fixes, n = |Δψ| · span · r_g / (V Δt), Δψ =
+   −atan(e / D) − mean(χ_GPS − χ_p) over ``trim_fixes`` fixes, D the line still ahead: it
+   aims at the line's end; a trim that would take the leg over ``leg_reversals`` rudder
+   reversals (made, this one, the plan's arcs') waits until the drift would miss that end by
+   ``trim_reverse_m``.
 
 4. Byte. κ is normalised by the vehicle's maximum ground curvature on its course χ,
    κ_max = 1 / r_g(χ) (= 1 / r in calm; step 1): x = κ · r_g ∈ (−∞, ∞) → byte offset
@@ -80,6 +84,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 
 from gpsnav.guidance.dubins import (
     Segment,
@@ -286,28 +291,14 @@ class TrackParams:
     this |offset| (byte steps) on; below, it stays neutral. Measured (fake vehicle, calm,
     3 seeds): GPS noise left after the filters flipped the rudder on straights; 1.0 halves the
     reversals per leg (rover straight 12 → 6) at the same cross-track, 1.5 costs cross-track."""
-    settled_l1_m: float = tunable(
-        40.0, help="L1 distance on a settled line (at most twice the usual one)", units="m",
-        min=0, no_flag=_IN_CONFIG,
-    )  # fmt: skip
-    """On a line the vehicle has settled on (``settle_s``), L1 is lengthened to this (m), at
-    most 2× its usual distance (never shortened; back to it 2 usual L1 before the line
-    ends): the GPS noise left after the filters (≈ 0.17 m cross-track, 0.1–0.25° course) is
-    in metres, so a short L1 turns it into rudder flips, while a calm vehicle aligned with
-    the line needs no command to stay on it. Measured (closed loop, 8 missions × 3 profiles
-    × seeds 1–3, with the arc ends commanded for their part of a fix): reversals above 2 a
-    leg, summed, rover 80 → 49, boat 142 → 79, plane 21 (its L1, 61 m, is longer already);
-    straight-leg cross-track unchanged. 2 × L1 on the plane too cost it (21 → 34: its byte
-    step is 1.35 m of cross-track at L1 = r, 4× that at 2 r); 3 × L1 was worse than 2 ×.
-    0 = off."""
     settle_s: float = tunable(
         3.0, help="a line is settled on after this long within settle_xt_m and settle_deg",
         units="s", min=0, no_flag=_IN_CONFIG,
     )  # fmt: skip
     """Time (s) on a line segment within ``settle_xt_m`` and ``settle_deg`` of it, with the
-    rudder within 20 % of the limit, before L1 is lengthened (``settled_l1_m``); it is
-    restored off the line, 2 L1 before its end, or at twice either threshold. Measured 1–6 s
-    alike."""
+    rudder within 20 % of the limit, before the line is held (``line_hold``): entered with
+    at least 2 L1 of the line ahead, held to its end (on a plan that holds its leg line), left
+    at twice either threshold. Measured 1–6 s alike."""
     settle_xt_m: float = tunable(
         1.0, help="settled: |cross-track| under this", units="m", min=0, min_open=True,
         no_flag=_IN_CONFIG,
@@ -319,6 +310,75 @@ class TrackParams:
     )  # fmt: skip
     """|Course − line course| (deg) under which the line counts as settled on (restored at
     twice it)."""
+    line_hold: bool = tunable(
+        True, help="hold a settled line by measured heading trims, not by L1", no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """On a line the vehicle has settled on (``settle_s``) the rudder is held neutral and the
+    heading trimmed by short one-step pulses (``trim_*``), each from the mean GPS course of
+    ``trim_fixes`` fixes, to aim at the line's end: L1 with the byte's dead band let about
+    1° of heading error stand (0.6–1.2° of η per half step) and then corrected it as an
+    S-turn (two reversals): a through-every-point corner is L-R-L, so a leg has its 2
+    reversals by design. A trim over the leg's ``leg_reversals`` is made only when the drift
+    would put the vehicle ``trim_reverse_m`` off at the line's end; the arc after the line
+    takes up less. Measured (closed loop, 8 missions × 3 profiles × seeds 1–3), against the
+    lengthened L1 it replaced: reversals above 2 a leg, summed, rover 19 → 3, plane 1 → 1,
+    boat 56 → 4; worst straight-leg cross-track RMS 0.71 / 0.71 / 0.94 → 0.72 / 0.60 /
+    0.74 m. False = L1 all along the line."""
+    trim_fixes: int = tunable(
+        25, help="fixes of GPS course averaged before a heading trim", min=2,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """GPS courses (fixes) averaged, the rudder neutral, before a trim is judged: 25 (5 s at
+    5 Hz) puts the boat's (σ ≈ 1° a fix) mean within 0.2°; 10–20 trimmed on noise (boat
+    reversals 4 → 9–10)."""
+    trim_min_deg: float = tunable(
+        0.2, help="smallest heading trim", units="deg", min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A heading error (deg) under this, or under ``trim_z`` standard errors of its mean, is
+    left alone: one step for one fix turns 0.05–0.17° (boat, rover)."""
+    trim_z: float = tunable(
+        2.5, help="a trim needs this many standard errors of the mean course", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A trim is made when the heading error exceeds this many standard errors of the mean
+    course (the courses' own scatter over √n)."""
+    trim_pulse_fixes: int = tunable(
+        10, help="a trim longer than this many fixes at one step uses more steps", min=1,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A trim is a pulse of one byte step for as many fixes as its angle needs, more steps
+    when that is over this many fixes."""
+    trim_wait_fixes: int = tunable(
+        3, help="fixes after a trim before the course is averaged again", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """Fixes after a trim before its courses are averaged again (servo lag, GPS latency)."""
+    trim_reverse_m: float = tunable(
+        1.5, help="a trim over the leg's reversals waits until the line's end is this far off",
+        units="m", min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A trim that would take the leg over ``leg_reversals`` is made only once the drift would
+    leave the vehicle this far (m) off at the line's end: less, the arc after the line takes
+    up (a correction on an arc only changes how hard it turns). Measured with the rule "a
+    reversal the path does not make" in place of the count: 1.0 m, boat reversals above 2
+    a leg 4 → 22; 1.5 m keeps straight-leg cross-track ≤ 0.74 m RMS."""
+    leg_reversals: int = tunable(
+        2, help="rudder reversals a leg may make before a trim that reverses waits",
+        min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A trim that would take the leg's rudder reversals (made so far, this one, and those
+    of the plan's arcs ahead) over this many waits until the drift would leave the vehicle
+    ``trim_reverse_m`` off at the line's end (issue 12's goal: ≤ 2 a leg)."""
+    trim_aim_l1: float = tunable(
+        2.0, help="trims aim at the line's end, at least this many L1 ahead", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A trim aims at the line's end, or at this many (usual) L1 ahead when it is nearer,
+    so the cross-track noise near the end is not steered."""
+    trim_stop_l1: float = tunable(
+        0.5, help="no trim within this many L1 of the line's end", min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """No trim within this many (usual) L1 of the line's end: the arc after it is near."""
     start_fixes: int = tunable(
         10, help="a leg's first path is planned once the position filter has this many fixes",
         min=0, no_flag=_IN_CONFIG,
@@ -377,6 +437,37 @@ class TrackParams:
 
 
 @dataclass
+class _Hold:
+    """A held line's GPS course errors since the last trim (deg) and the trim pulse going on."""
+
+    n: int = 0
+    sum_deg: float = 0.0
+    sum_sq: float = 0.0
+    wait_fixes: int = 0
+    """Fixes still to pass before courses are averaged (after a trim)."""
+    pulse_fixes: int = 0
+    """Fixes of the trim pulse still to come."""
+    pulse_steps: float = 0.0
+    """The trim pulse's byte offset (steps, + = right)."""
+
+    def add(self, err_deg: float) -> None:
+        """One fix's course error (deg)."""
+        self.n += 1
+        self.sum_deg += err_deg
+        self.sum_sq += err_deg * err_deg
+
+    def mean_deg(self) -> float:
+        """The mean course error (deg)."""
+        return self.sum_deg / self.n
+
+    def sem_deg(self) -> float:
+        """The standard error (deg) of the mean: the courses' scatter over √n (n ≥ 2)."""
+        mean = self.mean_deg()
+        var = max(0.0, self.sum_sq / self.n - mean * mean) * self.n / (self.n - 1)
+        return math.sqrt(var / self.n)
+
+
+@dataclass
 class _Plan:
     """The path to the active waypoint in the frame at ``anchor`` (its lat, lon)."""
 
@@ -384,6 +475,8 @@ class _Plan:
     segments: list[Segment]
     cut_miss_m: float | None = None
     """Set when the path ends where a cut corner's turn begins: the planned miss (m)."""
+    holds_line: bool = False
+    """The plan holds the leg line (a leg of at least line_min_r planning radii)."""
     ground_radius_m: float = 0.0
     """The ground radius (m) its arcs were planned with (r_p; wider in wind)."""
     index: int = 0
@@ -457,10 +550,13 @@ class TrackLaw:
         self._speed_mps = 0.0  # the last ground speed (m/s)
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
         self._settled_s = 0.0  # how long (s) on a line within settle_xt_m and settle_deg
-        self._settled = False  # settled on a line: L1 is settled_l1_m (``_settle``)
+        self._settled = False  # settled on a line: it is held (``_settle``, ``_line_hold``)
         self._fix_s: float | None = None  # time (s) of the last steering fix
+        self._hold = _Hold()  # the line hold's mean course and trim pulse (``_line_hold``)
         self._interval_s = 0.2  # the last interval (s) between fixes (5 Hz until measured)
         self._last_side = 0.0  # side of the last byte off neutral: +1 right, −1 left, 0 none
+        self._leg_index = 0  # the leg (active index) _leg_reversals counts on
+        self._leg_reversals = 0  # rudder reversals made on it
         self._last_Nu = 0.0  # noqa: N815 - AP_L1's name for the last η (rad), the ±180° guard
         self._pos: tuple[float, float, float, float, float] | None = None
         # filtered fix: (time_s, lat_deg, lon_deg, course_deg, speed_mps)
@@ -680,13 +776,20 @@ class TrackLaw:
         zone = self._dead_zone_steps
         span = p.limit - zone  # the offsets beyond the dead zone, up to the limit
         steps = max(-1e3, min(1e3, x * span))
+        held = self._line_hold(xt_m, raw_deg, path_deg, speed_mps, hold_s, span * r_g)
+        if held is not None:
+            steps = held
         # to move the rudder to the other side takes reverse_steps; to its side, rounding
         band = t.reverse_steps if steps * self._last_side < 0.0 else t.dead_band_steps
         duty = NEUTRAL_BYTE
         if abs(steps) >= band:
             duty = duty_byte(steps + math.copysign(zone, steps), 1.0, p.limit)
         if duty != NEUTRAL_BYTE:
-            self._last_side = 1.0 if duty < NEUTRAL_BYTE else -1.0
+            side = 1.0 if duty < NEUTRAL_BYTE else -1.0
+            if self._leg_index != self.index:
+                self._leg_index, self._leg_reversals = self.index, 0
+            self._leg_reversals += self._last_side * side < 0.0
+            self._last_side = side
         offset = NEUTRAL_BYTE - duty
         turning = math.copysign(max(0.0, abs(offset) - zone), offset)
         self._last_kappa = turning / (span * r_g)
@@ -696,20 +799,84 @@ class TrackLaw:
         return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
 
     def _settle(self, xt_m: float, course_deg: float, path_deg: float, hold_s: float) -> None:
-        """Whether the vehicle has settled on a line (``settle_s``), for ``_l1_dist_m``: on a
+        """Whether the vehicle has settled on a line (``settle_s``), for ``_line_hold``: on a
         line segment with at least 2 (usual) L1 of it ahead, the rudder within 20 % of the limit."""
         t, plan = self.track, self._plan
         on_line = False
-        if plan is not None and plan.segments and abs(self._last_kappa) * self.turn_radius_m < 0.2:
+        trimming = t.line_hold and self._settled  # a trim pulse's byte keeps it settled
+        steady = trimming or abs(self._last_kappa) * self.turn_radius_m < 0.2
+        if plan is not None and plan.segments and steady:
             seg = plan.segments[plan.index]
             ahead_m = seg.length_m - plan.progress_m if not plan.over else math.inf
-            on_line = seg.turn == 0 and ahead_m > 2.0 * self._l1_base_m(self._speed_mps)
+            near_m = 2.0 * self._l1_dist_m(self._speed_mps)
+            stay = t.line_hold and (self._settled or plan.holds_line)
+            on_line = seg.turn == 0 and (ahead_m > near_m or stay)
         err_deg = abs(wrap180(course_deg - path_deg))
         if on_line and abs(xt_m) < t.settle_xt_m and err_deg < t.settle_deg:
             self._settled_s += hold_s
         elif not on_line or abs(xt_m) > 2.0 * t.settle_xt_m or err_deg > 2.0 * t.settle_deg:
             self._settled_s = 0.0
         self._settled = self._settled_s >= t.settle_s
+
+    def _line_hold(
+        self,
+        xt_m: float,
+        raw_deg: float | None,
+        path_deg: float,
+        speed_mps: float,
+        hold_s: float,
+        m_per_step: float,
+    ) -> float | None:
+        """The byte offset (steps, + = right) holding a settled line (``line_hold``), None off
+        one: neutral while the mean GPS course aims near enough at the line's end, else a
+        trim pulse of one step (or more) for as many fixes as the angle needs. ``m_per_step``:
+        the path length (m) over which one step turns one radian (span · r_g)."""
+        t, h, plan = self.track, self._hold, self._plan
+        if not t.line_hold or not self._settled or raw_deg is None or plan is None:
+            self._hold = _Hold()
+            return None
+        if h.pulse_fixes > 0:
+            h.pulse_fixes -= 1
+            return h.pulse_steps
+        if h.wait_fixes > 0:
+            h.wait_fixes -= 1
+            return 0.0
+        h.add(wrap180(raw_deg - path_deg))
+        seg = plan.segments[plan.index]
+        ahead_m = seg.length_m - plan.progress_m
+        l1_m = self._l1_dist_m(speed_mps)
+        if h.n < t.trim_fixes or ahead_m < t.trim_stop_l1 * l1_m:
+            return 0.0
+        mean_deg, sem_deg = h.mean_deg(), h.sem_deg()
+        aim_deg = -math.degrees(math.atan2(xt_m, max(ahead_m, t.trim_aim_l1 * l1_m)))
+        delta_deg = aim_deg - mean_deg  # the heading change (deg, + = right) the trim makes
+        if abs(delta_deg) < max(t.trim_min_deg, t.trim_z * sem_deg):
+            return 0.0
+        side = math.copysign(1.0, delta_deg)
+        if self._reversals_after(side) > t.leg_reversals:  # over the leg's budget: wait
+            end_m = xt_m + ahead_m * math.sin(math.radians(mean_deg))
+            if abs(end_m) < t.trim_reverse_m:
+                return 0.0
+        # one step for one fix turns V Δt / m_per_step rad
+        step_fixes = math.radians(abs(delta_deg)) * m_per_step / (speed_mps * hold_s)
+        steps = max(1, math.ceil(step_fixes / t.trim_pulse_fixes))
+        fixes = round(step_fixes / steps)
+        if fixes == 0:
+            return 0.0
+        self._hold = _Hold(
+            wait_fixes=t.trim_wait_fixes, pulse_fixes=fixes - 1, pulse_steps=side * steps
+        )
+        return side * steps
+
+    def _reversals_after(self, side: float) -> int:
+        """The rudder reversals this leg makes in all if the rudder goes to ``side`` now and
+        then follows the plan's arcs: made so far, this one, and the arcs' own."""
+        plan = self._plan
+        assert plan is not None
+        made = self._leg_reversals if self._leg_index == self.index else 0
+        sides = [side, *(float(g.turn) for g in plan.segments[plan.index + 1 :] if g.turn)]
+        count = made + (self._last_side * side < 0.0)
+        return count + sum(a != b for a, b in pairwise(sides))
 
     def _hold_s(self, time_s: float) -> float:
         """How long (s) this fix's byte will be held: the last interval between fixes."""
@@ -794,15 +961,7 @@ class TrackLaw:
 
     # --- L1 --------------------------------------------------------------------------------
 
-    def _l1_dist_m(self, speed_mps: float, settled: bool | None = None) -> float:
-        """The L1 distance (m) of now: on a settled line (``settled``, default: as now)
-        lengthened to ``settled_l1_m``, at most 2×."""
-        base_m = self._l1_base_m(speed_mps)
-        if self._settled if settled is None else settled:
-            return max(base_m, min(self.track.settled_l1_m, 2.0 * base_m))
-        return base_m
-
-    def _l1_base_m(self, speed_mps: float) -> float:
+    def _l1_dist_m(self, speed_mps: float) -> float:
         """L1 = ζ T V / π (m); with no period set, the turn radius, at most the L1 distance
         of the vehicle type's longest period (L1_MAX_PERIOD_S)."""
         t = self.track
@@ -1128,13 +1287,14 @@ class TrackLaw:
         segments: list[Segment] = []
         if hold:
             segments = self._line_plan(p0, course_deg, prev, c_k, leg_m, leave_m, psi, r_p)
+        held = bool(segments)
         if not segments:  # a short leg, or too far along it: one Dubins path through W_k
             if psi is None:
                 segments = dubins_path(p0, course_deg, (0.0, 0.0), None, r_p)
             else:
                 segments = _into(p0, course_deg, psi, r_p, self._final_m)
             cut_miss = None
-        return _Plan(anchor, segments, cut_miss)
+        return _Plan(anchor, segments, cut_miss, holds_line=held)
 
     def _corner(
         self,
