@@ -56,9 +56,11 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    (``settle_s``) it is held instead (``line_hold``): the rudder neutral, the heading
    trimmed by pulses of one step for n fixes, n = |Δψ| · span · r_g / (V Δt), Δψ =
    −atan(e / D) − mean(χ_GPS − χ_p) over ``trim_fixes`` fixes, D the line still ahead: it
-   aims at the line's end; a trim that would take the leg over ``leg_reversals`` rudder
-   reversals (made, this one, the plan's arcs') waits until the drift would miss that end by
-   ``trim_reverse_m``.
+   aims at the line's end, |Δψ| less ``trim_under`` standard errors of the mean (so what is
+   left is trimmed the same way); a trim that would take the leg over ``leg_reversals``
+   rudder reversals (made, this one, the plan's arcs') waits until the drift would miss that
+   end by ``trim_reverse_m``. A start on the line (the start hold) and a long line joined
+   near it (``join_l1``) are held at once.
 
 4. Byte. κ is normalised by the vehicle's maximum ground curvature on its course χ,
    κ_max = 1 / r_g(χ) (= 1 / r in calm; step 1): x = κ · r_g ∈ (−∞, ∞) → byte offset
@@ -320,17 +322,46 @@ class TrackParams:
     S-turn (two reversals): a through-every-point corner is L-R-L, so a leg has its 2
     reversals by design. A trim over the leg's ``leg_reversals`` is made only when the drift
     would put the vehicle ``trim_reverse_m`` off at the line's end; the arc after the line
-    takes up less. Measured (closed loop, 8 missions × 3 profiles × seeds 1–3), against the
-    lengthened L1 it replaced: reversals above 2 a leg, summed, rover 19 → 3, plane 1 → 1,
-    boat 56 → 4; worst straight-leg cross-track RMS 0.71 / 0.71 / 0.94 → 0.72 / 0.60 /
-    0.74 m. False = L1 all along the line."""
-    trim_fixes: int = tunable(
-        25, help="fixes of GPS course averaged before a heading trim", min=2,
+    takes up less. Measured (closed loop, 8 missions × 3 profiles, tests/test_track.py's
+    model), against the lengthened L1 it replaced: reversals above 2 a leg, summed, seeds
+    1–3 rover 19 → 0, plane 1 → 1, boat 56 → 0 (seeds 4–9: 62 → 4, 22 → 2, 120 → 4); worst
+    straight-leg cross-track RMS 0.71 / 0.71 / 0.94 → 0.53 / 0.81 / 0.70 m. False = L1 all
+    along the line."""
+    join_l1: float = tunable(
+        4.0, help="a held line this many L1 long is held from where it is joined", min=0,
         no_flag=_IN_CONFIG,
     )  # fmt: skip
-    """GPS courses (fixes) averaged, the rudder neutral, before a trim is judged: 25 (5 s at
-    5 Hz) puts the boat's (σ ≈ 1° a fix) mean within 0.2°; 10–20 trimmed on noise (boat
-    reversals 4 → 9–10)."""
+    """A held leg line at least this many (usual) L1 long is held from where its arc ends,
+    if within twice ``settle_xt_m`` and ``settle_deg`` (where a held line is left): L1 took
+    a join's 1 m, 3° up as an S (turn on, then back). Shorter lines wait ``settle_s``.
+    Measured (closed loop, seeds 1–9): boat legs over 2 reversals 11 → 4 at 4 L1 (the boat's
+    square lines are 5.7 L1); 8 L1 did not reach them."""
+    trim_min_fixes: int = tunable(
+        8, help="fixes of GPS course averaged at least before a heading trim", min=2,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """GPS courses (fixes) averaged at least, the rudder neutral, before a trim is judged;
+    more until the mean's standard error is ``trim_sem_deg``, at most ``trim_fixes``."""
+    trim_sem_deg: float = tunable(
+        0.15, help="a trim waits until the mean course is this sure", units="deg", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """Standard error (deg) of the mean course a trim waits for (up to ``trim_fixes``): the
+    rover's and plane's courses (σ 0.13–0.25° a fix) in 8 fixes, the boat's (1°) in 25. A
+    fixed 25 left the plane 4 s on a join's 2° error: past replan_m, a Dubins S-turn."""
+    trim_fixes: int = tunable(
+        25, help="fixes of GPS course averaged at most before a heading trim", min=2,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """At most this many fixes are averaged before a trim: 25 (5 s at 5 Hz) puts the boat's
+    (σ ≈ 1° a fix) mean within 0.2°; 10–20 trimmed on noise (boat reversals 4 → 9–10)."""
+    trim_under: float = tunable(
+        1.0, help="a trim turns this many standard errors short of the heading error",
+        min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """A trim turns |Δψ| less this many standard errors of the mean course, so what is left
+    is most likely on the same side and its trim the same way (no reversal): 0 overshot
+    (boat legs over 2 reversals 2 → 0 at 1; 2 was slower to the line)."""
     trim_min_deg: float = tunable(
         0.2, help="smallest heading trim", units="deg", min=0, no_flag=_IN_CONFIG,
     )  # fmt: skip
@@ -477,6 +508,8 @@ class _Plan:
     """Set when the path ends where a cut corner's turn begins: the planned miss (m)."""
     holds_line: bool = False
     """The plan holds the leg line (a leg of at least line_min_r planning radii)."""
+    joined: int = -1
+    """The last segment whose start the line hold judged (``join_l1``)."""
     ground_radius_m: float = 0.0
     """The ground radius (m) its arcs were planned with (r_p; wider in wind)."""
     index: int = 0
@@ -705,6 +738,7 @@ class TrackLaw:
             status: StepStatus = "no-course" if course_deg is None else "slow"
             return Step(status, self.index, target, dist, None, 0.0, NEUTRAL_BYTE, reached)
         if self._start_hold(lat, lon, lead_deg):  # on the line already: no plan from a noisy fix
+            self._settled_s = t.settle_s  # ... and it is held from the first plan (line_hold)
             self._last_kappa = 0.0
             self._radius_update(time_s, raw_deg, speed_mps, NEUTRAL_BYTE)
             error = wrap180(target - lead_deg)
@@ -811,6 +845,14 @@ class TrackLaw:
             near_m = 2.0 * self._l1_dist_m(self._speed_mps)
             stay = t.line_hold and (self._settled or plan.holds_line)
             on_line = seg.turn == 0 and (ahead_m > near_m or stay)
+            if on_line and plan.joined != plan.index and plan.holds_line and t.line_hold:
+                plan.joined = plan.index  # onto a line: held at once if long, and near it
+                long_m = t.join_l1 * self._l1_dist_m(self._speed_mps)
+                after_arc = plan.index > 0 and plan.segments[plan.index - 1].turn != 0
+                near = abs(xt_m) < 2.0 * t.settle_xt_m
+                if seg.length_m >= long_m and after_arc and near:
+                    aligned = abs(wrap180(course_deg - path_deg)) < 2.0 * t.settle_deg
+                    self._settled_s = t.settle_s if aligned else self._settled_s
         err_deg = abs(wrap180(course_deg - path_deg))
         if on_line and abs(xt_m) < t.settle_xt_m and err_deg < t.settle_deg:
             self._settled_s += hold_s
@@ -845,11 +887,13 @@ class TrackLaw:
         seg = plan.segments[plan.index]
         ahead_m = seg.length_m - plan.progress_m
         l1_m = self._l1_dist_m(speed_mps)
-        if h.n < t.trim_fixes or ahead_m < t.trim_stop_l1 * l1_m:
+        if h.n < t.trim_min_fixes or ahead_m < t.trim_stop_l1 * l1_m:
             return 0.0
         mean_deg, sem_deg = h.mean_deg(), h.sem_deg()
         aim_deg = -math.degrees(math.atan2(xt_m, max(ahead_m, t.trim_aim_l1 * l1_m)))
         delta_deg = aim_deg - mean_deg  # the heading change (deg, + = right) the trim makes
+        if h.n < t.trim_fixes and sem_deg > t.trim_sem_deg:
+            return 0.0
         if abs(delta_deg) < max(t.trim_min_deg, t.trim_z * sem_deg):
             return 0.0
         side = math.copysign(1.0, delta_deg)
@@ -858,7 +902,8 @@ class TrackLaw:
             if abs(end_m) < t.trim_reverse_m:
                 return 0.0
         # one step for one fix turns V Δt / m_per_step rad
-        step_fixes = math.radians(abs(delta_deg)) * m_per_step / (speed_mps * hold_s)
+        turn_deg = abs(delta_deg) - t.trim_under * sem_deg
+        step_fixes = math.radians(max(0.0, turn_deg)) * m_per_step / (speed_mps * hold_s)
         steps = max(1, math.ceil(step_fixes / t.trim_pulse_fixes))
         fixes = round(step_fixes / steps)
         if fixes == 0:
