@@ -400,6 +400,14 @@ class TrackParams:
     """A trim that would take the leg's rudder reversals (made so far, this one, and those
     of the plan's arcs ahead) over this many waits until the drift would leave the vehicle
     ``trim_reverse_m`` off at the line's end (issue 12's goal: ≤ 2 a leg)."""
+    trim_end_m: float = tunable(
+        1.0, help="the same on a line into the path's end", units="m", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """``trim_reverse_m`` on a line no arc follows (into the last waypoint): what is left at
+    its end is the waypoint's miss. Rover SITL's README mission missed its last by 1.1 m at
+    1.5 m, 0.0–0.29 m at 1.0 (3 runs); closed loop, seeds 1–9, boat legs over 2 reversals
+    4 at 1.5, 6 at 1.0, 21 at 0.5."""
     trim_aim_l1: float = tunable(
         2.0, help="trims aim at the line's end, at least this many L1 ahead", min=0,
         no_flag=_IN_CONFIG,
@@ -899,7 +907,9 @@ class TrackLaw:
         side = math.copysign(1.0, delta_deg)
         if self._reversals_after(side) > t.leg_reversals:  # over the leg's budget: wait
             end_m = xt_m + ahead_m * math.sin(math.radians(mean_deg))
-            if abs(end_m) < t.trim_reverse_m:
+            # (into the path's end no arc takes up what is left: it is the miss)
+            arc_next = plan.index + 1 < len(plan.segments)
+            if abs(end_m) < (t.trim_reverse_m if arc_next else t.trim_end_m):
                 return 0.0
         # one step for one fix turns V Δt / m_per_step rad
         turn_deg = abs(delta_deg) - t.trim_under * sem_deg
