@@ -324,7 +324,7 @@ class TrackParams:
     would put the vehicle ``trim_reverse_m`` off at the line's end; the arc after the line
     takes up less. Measured (closed loop, 8 missions × 3 profiles, tests/test_track.py's
     model), against the lengthened L1 it replaced: reversals above 2 a leg, summed, seeds
-    1–3 rover 19 → 0, plane 1 → 1, boat 56 → 0 (seeds 4–9: 62 → 4, 22 → 2, 120 → 4); worst
+    1–3 rover 19 → 0, plane 1 → 1, boat 56 → 0 (seeds 4–9: 62 → 4, 22 → 2, 120 → 6); worst
     straight-leg cross-track RMS 0.71 / 0.71 / 0.94 → 0.53 / 0.81 / 0.70 m. False = L1 all
     along the line."""
     join_l1: float = tunable(
