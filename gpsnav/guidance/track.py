@@ -842,7 +842,8 @@ class TrackLaw:
 
     def _settle(self, xt_m: float, course_deg: float, path_deg: float, hold_s: float) -> None:
         """Whether the vehicle has settled on a line (``settle_s``), for ``_line_hold``: on a
-        line segment with at least 2 (usual) L1 of it ahead, the rudder within 20 % of the limit."""
+        line segment with at least 2 (usual) L1 of it ahead, the rudder within 20 % of the limit
+        (a trim's pulse aside); once held, to the line's end; a long one from its join."""
         t, plan = self.track, self._plan
         on_line = False
         trimming = t.line_hold and self._settled  # a trim pulse's byte keeps it settled
