@@ -884,7 +884,8 @@ class TrackLaw:
         the path length (m) over which one step turns one radian (span · r_g)."""
         t, h, plan = self.track, self._hold, self._plan
         if not t.line_hold or not self._settled or raw_deg is None or plan is None:
-            self._hold = _Hold()
+            if h.n or h.wait_fixes or h.pulse_fixes:  # (not a new one every fix off a line)
+                self._hold = _Hold()
             return None
         if h.pulse_fixes > 0:
             h.pulse_fixes -= 1
