@@ -846,6 +846,7 @@ class TrackLaw:
         (a trim's pulse aside); once held, to the line's end; a long one from its join."""
         t, plan = self.track, self._plan
         on_line = False
+        err_deg = abs(wrap180(course_deg - path_deg))
         trimming = t.line_hold and self._settled  # a trim pulse's byte keeps it settled
         steady = trimming or abs(self._last_kappa) * self.turn_radius_m < 0.2
         if plan is not None and plan.segments and steady:
@@ -858,11 +859,9 @@ class TrackLaw:
                 plan.joined = plan.index  # onto a line: held at once if long, and near it
                 long_m = t.join_l1 * self._l1_dist_m(self._speed_mps)
                 after_arc = plan.index > 0 and plan.segments[plan.index - 1].turn != 0
-                near = abs(xt_m) < 2.0 * t.settle_xt_m
+                near = abs(xt_m) < 2.0 * t.settle_xt_m and err_deg < 2.0 * t.settle_deg
                 if seg.length_m >= long_m and after_arc and near:
-                    aligned = abs(wrap180(course_deg - path_deg)) < 2.0 * t.settle_deg
-                    self._settled_s = t.settle_s if aligned else self._settled_s
-        err_deg = abs(wrap180(course_deg - path_deg))
+                    self._settled_s = t.settle_s
         if on_line and abs(xt_m) < t.settle_xt_m and err_deg < t.settle_deg:
             self._settled_s += hold_s
         elif not on_line or abs(xt_m) > 2.0 * t.settle_xt_m or err_deg > 2.0 * t.settle_deg:

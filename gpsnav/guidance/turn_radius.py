@@ -85,8 +85,9 @@ class TurnRadiusEstimate:
     @property
     def radius_m(self) -> float:
         """Current estimate (m) of the turn radius at the deflection limit."""
-        angle_rad = self._angle_rad + self._run.turned_rad()
-        if angle_rad <= 0.0 or self.turned_deg < self.min_turned_deg:
+        run_rad = self._run.turned_rad()  # (once: the law reads this several times a fix)
+        angle_rad = self._angle_rad + run_rad
+        if angle_rad <= 0.0 or math.degrees(self._turned_rad + run_rad) < self.min_turned_deg:
             return self.prior_m
         return (self._dist_steps + self._run.z) / (angle_rad * self._span)
 
