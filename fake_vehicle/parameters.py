@@ -76,6 +76,17 @@ def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int
     for n in range(1, NUM_PARAM_CHANNELS + 1):
         # the dead zone either side of trim: the model has one on the throttle only (eq. M2)
         params[f"RC{n}_DZ"] = (THROTTLE_DEAD_ZONE_US if n == 3 else 0, i16)
+    # what ends a mission and the GCS failsafe (SITL 4.7.0-dev's defaults, measured)
+    if cfg.profile == "plane":
+        params.update({
+            "WP_LOITER_RAD": (80, i16), "FS_GCS_ENABL": (0, i8),
+            "FS_LONG_TIMEOUT": (5.0, f32), "FS_LONG_ACTN": (0, i8),
+        })  # fmt: skip
+    else:
+        params.update({
+            "MIS_DONE_BEHAVE": (0, i8), "FS_GCS_ENABLE": (0, i8),
+            "FS_GCS_TIMEOUT": (5.0, f32), "FS_ACTION": (2, i8),
+        })  # fmt: skip
     if cfg.profile != "plane" and p.wheelbase_m is not None and p.max_steer_deg is not None:
         # ArduPilot Rover's turn radius at 100 % steering (SITL's: 0.9 m, as its model turns)
         params["TURN_RADIUS"] = (p.wheelbase_m / math.tan(math.radians(p.max_steer_deg)), f32)

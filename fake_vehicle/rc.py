@@ -4,6 +4,7 @@ its RC_OVERRIDE_TIME lapse, and the RCn → SERVOn mixing with mode and arming (
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -23,6 +24,11 @@ RC_STEERED_MODES: dict[str, frozenset[str]] = {
     ),
 }
 """Modes in which the pilot's (or the override's) RC steers; in others steering is neutral."""
+
+PLANE_CIRCLING_MODES = frozenset({"LOITER", "RTL", "AUTO", "GUIDED", "CIRCLE"})
+"""Plane modes in which ArduPlane flies its own circle (LOITER at the spot it was entered;
+RTL, AUTO and GUIDED once there): the fake banks into a steady right-hand circle of
+WP_LOITER_RAD there, as ArduPlane loiters clockwise."""
 
 UINT16_MAX = 65535
 _RELEASE_HIGH = 65534  # channels 9–18: release
@@ -69,6 +75,9 @@ class RcMixer:
         at 1579 µs and not at all at 1530 µs; the fake's default is 0, see the README)."""
         self.gcs_sysid = 255
         self.override_timeout_s = 3.0
+        self.loiter_deflection = 0.0
+        """A plane's roll output (−1 … 1, right +) that flies a circle of WP_LOITER_RAD at
+        cruise speed: ω = v / R over the coordinated turn's ω_max at full deflection."""
         self._rudder_ch = self._roll_ch = 1
         self.throttle_ch = 3
         self._rc_cal: list[ServoChannel] = []
@@ -96,6 +105,10 @@ class RcMixer:
                 bool(param(f"{kind}{n}_REVERSED")),
             )
 
+        if self._plane and self.profile.max_yaw_rate_dps:
+            # ω = v / R (rad/s) as a fraction of the turn rate at full deflection
+            rate_dps = math.degrees(self.profile.cruise_speed_mps / param("WP_LOITER_RAD"))
+            self.loiter_deflection = min(1.0, rate_dps / self.profile.max_yaw_rate_dps)
         steer_dz = f"RC{self._roll_ch}_DZ"
         self.steer_dead_zone_us = 0 if self._plane else int(param(steer_dz))
         self._rc_cal = [channel("RC", n) for n in range(1, NUM_RC + 1)]
@@ -187,9 +200,10 @@ class RcMixer:
             if ch == self.throttle_ch and not self.profile.throttle_driven:
                 return servo.min_us
             return servo.trim_us
-        if (
-            ch == self.steer_ch or ch == self.throttle_ch
-        ) and self._mode_name() not in self._rc_steered:
+        mode = self._mode_name()
+        if self._plane and ch == self.steer_ch and mode in PLANE_CIRCLING_MODES:
+            return servo.deflection_to_us(self.loiter_deflection)
+        if (ch == self.steer_ch or ch == self.throttle_ch) and mode not in self._rc_steered:
             return servo.trim_us  # a mode that does not take RC steering holds neutral and stops
         rc = self._rc_cal[ch - 1]
         us = self.input_us(ch)

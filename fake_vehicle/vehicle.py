@@ -49,6 +49,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
 from fake_vehicle.commands import DATA_STREAM_GROUPS, Commands  # noqa: E402
 from fake_vehicle.config import DEFAULT_HOME, Snapshot, VehicleConfig  # noqa: E402
 from fake_vehicle.faults import FAULT_CODES, Faults, FaultSpec, parse_fault  # noqa: E402
+from fake_vehicle.gcs import GroundStations  # noqa: E402
 from fake_vehicle.links import Endpoint, Peer, open_endpoint  # noqa: E402
 from fake_vehicle.mcu import FRAME_S as MCU_FRAME_S  # noqa: E402
 from fake_vehicle.mcu import McuUnavailable, PtyServoController  # noqa: E402
@@ -184,6 +185,10 @@ class FakeVehicle:
         self.wire = MavlinkWire(cfg.sysid, cfg.compid, cfg.signing_key, self.faults, self.counters)
         self.params = ParamTable(initial_params(cfg, self.profile), self.wire, self._apply_params)
         self._apply_params()
+        self.gcs = GroundStations(
+            cfg.profile == "plane", self.params.__getitem__, self.set_mode, self._statustext
+        )
+        """Heartbeats forwarded between clients; the GCS failsafe (gcs.py)."""
         # RC inputs (µs): the pilot's sticks
         self.rc.pilot_us[self.rc.throttle_ch - 1] = (
             cfg.pilot_throttle_us
@@ -383,6 +388,10 @@ class FakeVehicle:
         """The current ArduPilot mode's name."""
         return self.modes[self.custom_mode]
 
+    def _statustext(self, text: str) -> None:
+        """Say ``text`` as a STATUSTEXT (warning), as ArduPilot announces a failsafe."""
+        self.wire.send(mav2.MAVLink_statustext_message(mav2.MAV_SEVERITY_WARNING, text.encode()))
+
     def _outputs_live(self) -> bool:
         return self.armed and "reboot" not in self.faults
 
@@ -463,6 +472,8 @@ class FakeVehicle:
             faults.due(t)
         if self.rc.overrides:
             self.rc.live_overrides(t)
+        if self.gcs.last_gcs_s is not None:
+            self.gcs.check(t, self._outputs_live())
         live = self._outputs_live()
         if live != self._model_armed:
             self.model.armed = self._model_armed = live
@@ -519,6 +530,7 @@ class FakeVehicle:
             return
         signing = self.config.signing_key is not None
         for msg in self.wire.parse(data, peer):
+            self.gcs.heard(msg, peer, self.clock.t, self.rc.gcs_sysid)
             msg_id = msg.get_msgId()
             handler = self._handlers.get(msg_id)
             if handler is None:
@@ -535,6 +547,7 @@ class FakeVehicle:
             self.counters["overrides_ignored"] += 1
             return
         self.counters["overrides_accepted"] += 1
+        self.gcs.seen(self.clock.t)  # an override from the GCS id keeps the GCS alive too
         # one to all components (0) is a client's timer or failsafe: it answers no fix
         if msg.target_component != 0 and self.pacer.answered():
             self.counters["fixes_answered"] += 1

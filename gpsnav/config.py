@@ -263,6 +263,29 @@ class Config:
         flag="--allow-far-start", group="safety",
     )  # fmt: skip
     """Start even when waypoint 0 is farther than ``far_start_m``."""
+    on_complete: str = tunable(
+        "auto", help="at the mission's end set this mode, confirmed, then release: auto = as "
+        "the vehicle's AUTO ends (rover HOLD, boat and plane LOITER, PX4 AUTO.LOITER)",
+        choices=("auto", "release", "hold", "loiter", "rtl"), flag="--on-complete",
+        group="safety",
+    )  # fmt: skip
+    """Mode the vehicle is left in when the mission is complete (or every target left is given
+    up), set and confirmed by heartbeat before the release (gpsnav.service.ending); "release"
+    only releases. A mode not confirmed within a few seconds is logged, and released anyway."""
+    on_gcs_loss: str = tunable(
+        "auto", help="when the operator's GCS falls silent: auto = the vehicle's own GCS "
+        "failsafe (FS_GCS_ENABLE/FS_ACTION, NAV_DLL_ACT), when it is on", choices=(
+            "auto", "hold", "rtl", "release", "ignore"), flag="--on-gcs-loss", group="safety",
+    )  # fmt: skip
+    """What gpsnav does once the operator's ground station (a MAV_TYPE_GCS heartbeat not ours)
+    has been silent for the timeout: the mode the vehicle's failsafe would set, then release
+    and stop (gpsnav.service.gcs_failsafe). No GCS ever heard: nothing."""
+    gcs_timeout_s: float | None = tunable(
+        None, help="the operator's GCS counts as lost after this long silent", units="s",
+        min=0, min_open=True, flag="--gcs-timeout", metavar="S", group="safety",
+        default_text="the vehicle's FS_GCS_TIMEOUT / COM_DL_LOSS_T",
+    )  # fmt: skip
+    """Silence (s) after which the operator's GCS is lost; None = the vehicle's timeout."""
 
     # --- records ----------------------------------------------------------------------
     telemetry_csv: str | None = tunable(

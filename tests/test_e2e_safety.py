@@ -50,11 +50,17 @@ def first_to(summary: dict[str, Any], state: str, after_s: float = 0.0) -> dict[
 
 
 def assert_released_at_end(flight: Flight) -> None:
-    """After the run the vehicle has no override left: the pilot's stick drives the servo."""
+    """After the run the vehicle has no override left: the pilot's stick drives the servo,
+    or, a mission complete, the end mode gpsnav set (HOLD: the autopilot holds it at trim)."""
     assert flight.vehicle is not None
     snap = flight.vehicle.snapshot()
     assert STEER_CH not in snap.overrides, snap.overrides
-    assert snap.servo_us[STEER_CH] == PILOT_STEER_US
+    end = flight.summary.get("on_complete") or {}
+    if end.get("mode"):
+        assert end["confirmed"] and snap.mode == end["mode"], (end, snap.mode)
+        assert snap.servo_us[STEER_CH] == TRIM_US
+    else:
+        assert snap.servo_us[STEER_CH] == PILOT_STEER_US
 
 
 # --- fix lost -----------------------------------------------------------------------------

@@ -73,6 +73,8 @@ def test_same_seed_gives_the_same_summary(
         # from the first fix on, every transition is at the same simulated time
         first_fix = next(i for i, e in enumerate(s["events"]) if e["to"] in ("holding", "steering"))
         out["events"] = [(e["time_s"], e["to"], e["reason"]) for e in s["events"][first_fix:]]
+        # the end mode is set and confirmed in wall time
+        out["on_complete"] = {k: v for k, v in s["on_complete"].items() if k != "time_s"}
         return out
 
     assert machine_free(first) == machine_free(second)

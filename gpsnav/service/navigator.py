@@ -168,6 +168,9 @@ class Navigator:
         self._switch_heard = config.switch_channel is None  # its state known (RC_CHANNELS)
         self._stopped_by_pilot = False
         self._last_sent_s = float("-inf")
+        self.hold_at_end = False
+        """True: a complete mission is not released here; the service sets the end mode
+        first, then releases (gpsnav.service.ending)."""
 
     def set_outputs(self, config: Config) -> None:
         """Drive the channels, limits and throttle of ``config`` (unset ones: the defaults).
@@ -382,7 +385,12 @@ class Navigator:
             entering = state != self.state
             self.state, self.reason = state, reason
             drove = self._last_sent_s > float("-inf")
-            if entering and (state in ("released", "done") or (state == "standby" and drove)):
+            ending = state == "done" and self.hold_at_end and self.law.done
+            if (
+                entering
+                and not ending
+                and (state in ("released", "done") or (state == "standby" and drove))
+            ):
                 return self._sent(now_s, self._release)
         if state in ("steering", "holding"):
             if state == "holding" and self.steer_byte != NEUTRAL_BYTE:

@@ -32,6 +32,7 @@ from gpsnav.link.mavlink import MavlinkLink, mavlink2, signing_key_from_arg
 from gpsnav.link.output import DutySerialOutput, RcOverrideOutput, SteeringOutput
 from gpsnav.link.signing import signing_advice
 from gpsnav.service.clock import Clock, MonotonicClock
+from gpsnav.service.ending import SafeEnd
 from gpsnav.service.navigator import Navigator, Transition, Values
 from gpsnav.service.pacing import Pacing, RealTime
 from gpsnav.service.records import RunRecord, TelemetryCsv
@@ -116,6 +117,8 @@ class Service:
         self._tasks: list[asyncio.Task[None]] = []
         """Start-up work running beside steering (streams, arming, dead zone)."""
         self._plane_stick: str | None = None  # the plane's stick gpsnav chose at start
+        self.safe_end: SafeEnd | None = None
+        """The end of the run: --on-complete's mode, the operator's GCS watch (ending.py)."""
         self._stop = asyncio.Event()
         self._stop_reason = ""
 
@@ -263,6 +266,8 @@ class Service:
             # PX4 arms and enters a stick mode only while it has stick input
             self.sender.hold_centred(c.refresh_period_s)
         kind = (vehicle.mav_type, vehicle.autopilot)
+        self.safe_end = SafeEnd(c, link, target, kind, self.nav, self._send, self.stop, self._spawn)
+        self._spawn(self.safe_end.read_params())
         self._vehicle_modes = await mode_and_arm(link, c, target, kind, self._vehicle_modes)
         if c.arm and not is_armed(self._vehicle_modes[0]):
             self._spawn(keep_arming(link, target, c.arm_timeout_s))
@@ -325,8 +330,10 @@ class Service:
             if self._navigating and self.link is None and out is not None and out.up:
                 self.nav.heard(now)  # the serial line to the controller is the link
             self._send(self.nav.tick(now))
+            if self.safe_end is not None:
+                self.safe_end.tick(now)
             if self.nav.done:
-                self.stop(self.nav.reason)
+                self._done()
 
     async def _release_and_close(self, nmea: Any) -> None:
         """Hand every driven channel back (several times), then close everything."""
@@ -350,6 +357,8 @@ class Service:
     def _on_message(self, msg: Any, arrival_s: float) -> None:
         if self._stop.is_set():
             return  # stopping: nothing more is steered, the release is the last word
+        if self.safe_end is not None:
+            self.safe_end.on_message(msg, self.clock.now())
         if self.target is None:
             if not is_vehicle_heartbeat(msg):
                 return
@@ -418,7 +427,8 @@ class Service:
             return
         nav = self.nav
         self.sender.fix_read()
-        out = nav.on_fix(fix, now)
+        ending = self.safe_end.ending.holding() if self.safe_end is not None else None
+        out = nav.on_fix(fix, now) if ending is None else ending
         self.pacing.fix_owed(out is None and fix.valid)
         self._send(out, arrival_s)
         rec = self.record
@@ -431,7 +441,12 @@ class Service:
         if self.progress is not None:
             self.progress(self, now)
         if nav.done:
-            self.stop(nav.reason)
+            self._done()
+
+    def _done(self) -> None:
+        """The navigator is done: the end mode first when one is due (ending.py), then stop."""
+        if self.safe_end is None or not self.safe_end.done():
+            self.stop(self.nav.reason)
 
     def _on_transition(self, t: Transition) -> None:
         self.events.append(
@@ -481,6 +496,8 @@ class Service:
             out["output_counts"] = self.output_counts
         if self.clock_ratio is not None and self.clock_ratio.ratio is not None:
             out["vehicle_clock_ratio"] = round(self.clock_ratio.ratio, 3)
+        if self.safe_end is not None:
+            out.update(self.safe_end.summary())
         return out
 
 

@@ -1,0 +1,338 @@
+"""The end of a run: the mode the vehicle is left in, set and confirmed, then the release.
+
+When the mission is complete (every waypoint reached, or the rest given up by the orbit
+guard) gpsnav leaves the vehicle as the autopilot's own AUTO would (``--on-complete``), and
+when the operator's ground station falls silent it does what the autopilot's GCS failsafe
+would (``--on-gcs-loss``, gpsnav.service.gcs_failsafe). Both go the same way, in this order:
+
+1. steering neutral (a ground vehicle's throttle at stop) on the override, refreshed;
+2. MAV_CMD_DO_SET_MODE with the vehicle's own mode number (ArduPilot: mavutil's table; PX4:
+   main and sub mode), its COMMAND_ACK awaited;
+3. a HEARTBEAT from the vehicle showing that mode (the confirmation);
+4. the override released — also when 2 or 3 failed or took longer than END_TIMEOUT_S: the
+   servo is never left overridden.
+
+``end_plan`` (pure) decides the mode; ``Ending`` runs the steps beside the service;
+``SafeEnd`` is the service's one hook for both ends (its parameters, the GCS watch, the end).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import time
+from collections.abc import Callable, Coroutine, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from gpsnav.config import Config
+from gpsnav.link.mavlink import MavlinkLink, mavlink2
+from gpsnav.link.output import Command
+from gpsnav.pwm.duty import NEUTRAL_BYTE
+from gpsnav.service import px4
+from gpsnav.service.gcs_failsafe import GcsWatch, gcs_failsafe, params_for
+from gpsnav.service.navigator import Navigator
+from gpsnav.service.sending import NEUTRAL_THROTTLE_US
+from gpsnav.service.vehicle_setup import PARAM_READ_TIMEOUT_S, mode_number, set_mode, vehicle_family
+
+log = logging.getLogger("gpsnav.service")
+
+Params = Mapping[str, float | None]
+
+ON_COMPLETE_CHOICES = ("auto", "release", "hold", "loiter", "rtl")
+"""``--on-complete`` values: auto = as the vehicle's own AUTO ends a mission."""
+END_TIMEOUT_S = 6.0
+"""Wall seconds for the mode to be set and confirmed before the release goes anyway: two
+COMMAND_ACK waits of 2 s (vehicle_setup.COMMAND_TIMEOUT_S) and a heartbeat (1 Hz)."""
+CONFIRM_TIMEOUT_S = 2.5
+"""Wall seconds to wait for a heartbeat in the new mode once it was accepted (1 Hz beats)."""
+HOLD_PERIOD_S = 0.1
+"""Wall seconds between refreshes of the neutral command while the mode is being set."""
+MIS_DONE_BEHAVE = {0: "HOLD", 1: "LOITER", 2: "HOLD", 3: None}
+"""ArduPilot Rover's MIS_DONE_BEHAVE (what its AUTO does after the last item: 0 Hold,
+1 Loiter, 2 Acro, 3 Manual) → the end mode; Acro is no mode to leave a vehicle in without
+a pilot (HOLD instead), Manual is the release."""
+
+
+Spawn = Callable[[Coroutine[Any, Any, None]], None]
+"""Runs a coroutine beside steering (the service's, cancelled when the run ends)."""
+
+
+@dataclass(frozen=True)
+class EndPlan:
+    """The mode to set (``name`` as the vehicle calls it; None: release only), the
+    DO_SET_MODE parameters after the flag, the HEARTBEAT custom_mode confirming it, why."""
+
+    name: str | None
+    mode_params: tuple[float, ...]
+    custom_mode: int | None
+    why: str
+
+
+def _release(why: str) -> EndPlan:
+    return EndPlan(None, (), None, why)
+
+
+def end_plan(choice: str, mav_type: int, autopilot: int, params: Params) -> EndPlan:
+    """The end mode for ``choice`` (ON_COMPLETE_CHOICES) on this vehicle; ``params`` the
+    vehicle's values read at start (MIS_DONE_BEHAVE; missing ones count as unread).
+
+    auto: ArduPilot Rover as its MIS_DONE_BEHAVE says (unread: HOLD), a boat LOITER (Rover's
+    HOLD stops the motor and a boat drifts off with the wind and current; LOITER holds the
+    spot), Plane LOITER (circles where it is, WP_LOITER_RAD), PX4 AUTO.LOITER (its Hold).
+    hold on a plane (no HOLD mode) is its LOITER."""
+    family = vehicle_family(mav_type)
+    if choice == "release":
+        return _release("--on-complete release: the override is released, the mode left")
+    if family is None:
+        return _release(f"MAV_TYPE {mav_type} is no rover, boat or plane: released only")
+    if autopilot == mavlink2.MAV_AUTOPILOT_PX4:
+        px4_name = "AUTO.RTL" if choice == "rtl" else "AUTO.LOITER"
+        main, sub = px4.mode_numbers(px4_name)
+        why = f"{choice}: PX4 {px4_name}" + (" (its Hold)" if sub == 3 else "")
+        return EndPlan(px4_name, (float(main), float(sub)), px4.custom_mode(main, sub), why)
+    if autopilot != mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA:
+        return _release(f"autopilot {autopilot}: ArduPilot and PX4 modes only, released only")
+    name: str | None = None
+    if choice == "auto":
+        if family == "plane":
+            name, why = "LOITER", "auto: a plane circles where it is (as ArduPlane's AUTO ends)"
+        elif mav_type == mavlink2.MAV_TYPE_SURFACE_BOAT:
+            name, why = "LOITER", "auto: a boat in HOLD drifts; LOITER holds its position"
+        else:
+            behave = params.get("MIS_DONE_BEHAVE")
+            if behave is None or int(behave) not in MIS_DONE_BEHAVE:
+                name, why = "HOLD", "auto: a rover stops (MIS_DONE_BEHAVE not read: Hold)"
+            else:
+                name = MIS_DONE_BEHAVE[int(behave)]
+                why = f"auto: as the rover's own AUTO ends (MIS_DONE_BEHAVE = {int(behave)})"
+                if name is None:
+                    return _release(why + ": Manual, released only")
+    elif choice == "hold" and family == "plane":
+        name, why = "LOITER", "hold: a plane has no HOLD, it circles (LOITER)"
+    else:
+        name, why = choice.upper(), f"{choice}: {choice.upper()}"
+    assert name is not None
+    number = mode_number(mav_type, name)
+    return EndPlan(name, (float(number),), number, why)
+
+
+@dataclass
+class Outcome:
+    """What happened to one end: the mode asked, whether the vehicle took it (ack, then its
+    heartbeat), how long it took (wall s), why it ended."""
+
+    reason: str
+    mode: str | None
+    accepted: bool | None = None
+    confirmed: bool = False
+    time_s: float | None = None
+    note: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        """The summary's ``on_complete`` / ``on_gcs_loss`` field."""
+        return {
+            "reason": self.reason,
+            "mode": self.mode,
+            "accepted": self.accepted,
+            "confirmed": self.confirmed,
+            "time_s": None if self.time_s is None else round(self.time_s, 3),
+            "note": self.note,
+        }
+
+
+class Ending:
+    """One end of the run at a time: neutral, the mode, its confirmation, then ``stop``.
+
+    ``send`` carries a command to the steering output at once, ``stop(reason)`` ends the run
+    (the service's release and close follow), ``spawn`` runs the end beside steering (the
+    service cancels it when the run is stopped otherwise). ``outcomes`` keeps each end."""
+
+    def __init__(
+        self,
+        link: MavlinkLink,
+        target: tuple[int, int],
+        ground: bool,
+        send: Callable[[Command], None],
+        stop: Callable[[str], None],
+        spawn: Spawn,
+    ) -> None:
+        self.link = link
+        self.target = target
+        self.ground = ground
+        self._send = send
+        self._stop = stop
+        self._spawn = spawn
+        self.outcomes: dict[str, Outcome] = {}
+        self.busy = False
+        """True once an end is under way (the run is ending)."""
+        self._hold_command: Command | None = None
+        self._last_hold_s = float("-inf")  # perf_counter s of the last neutral sent
+        self.on_outcome: Callable[[str, Outcome], None] | None = None
+        """Told each finished end (the STATUSTEXT part can say it to the ground station)."""
+
+    def begin(self, key: str, plan: EndPlan, reason: str, throttle_us: int | None) -> None:
+        """Start the end ``key`` (on_complete / on_gcs_loss) for ``reason``; once only."""
+        if self.busy:
+            return
+        self.busy = True
+        log.info("%s: --%s %s", reason, key.replace("_", "-"), plan.why)
+        out = self.outcomes[key] = Outcome(reason, plan.name)
+        self._spawn(self._end(key, plan, out, throttle_us))
+
+    async def _end(self, key: str, plan: EndPlan, out: Outcome, throttle_us: int | None) -> None:
+        if plan.name is not None:
+            # a ground vehicle stops while the mode is set; a plane keeps its airspeed demand
+            stop_us = throttle_us
+            if self.ground and throttle_us is not None:
+                stop_us = NEUTRAL_THROTTLE_US
+            self._hold_command = Command(NEUTRAL_BYTE, stop_us)
+            hold = asyncio.create_task(self._hold())
+            start = time.perf_counter()
+            try:
+                await asyncio.wait_for(self._set(plan, out), END_TIMEOUT_S)
+            except asyncio.TimeoutError:
+                out.note = out.note or f"no confirmation within {END_TIMEOUT_S:g} s"
+            finally:
+                self._hold_command = None
+                hold.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await hold
+            out.time_s = time.perf_counter() - start
+            if out.confirmed:
+                log.info("%s: mode %s set and confirmed in %.2f s", key, plan.name, out.time_s)
+            else:
+                log.warning(
+                    "%s: mode %s NOT set (%s): releasing the override anyway",
+                    key, plan.name, out.note,
+                )  # fmt: skip
+        if self.on_outcome is not None:
+            self.on_outcome(key, out)
+        self._stop(out.reason)
+
+    def holding(self) -> Command | None:
+        """The neutral command that answers a fix while the mode is being set (None: none).
+        Each fix answered at once: a lock-step simulator steps on its answer."""
+        if self._hold_command is not None:
+            self._last_hold_s = time.perf_counter()
+        return self._hold_command
+
+    async def _hold(self) -> None:
+        """The refresh between fixes: neutral again when no fix was answered for a while."""
+        while self._hold_command is not None:
+            if time.perf_counter() - self._last_hold_s >= HOLD_PERIOD_S:
+                self._last_hold_s = time.perf_counter()
+                self._send(self._hold_command)
+            await asyncio.sleep(HOLD_PERIOD_S / 2)
+
+    async def _set(self, plan: EndPlan, out: Outcome) -> None:
+        number, target = plan.custom_mode, self.target
+
+        def in_mode(msg: Any) -> bool:
+            return bool(msg.custom_mode == number and msg.get_srcSystem() == target[0])
+
+        for _ in range(2):  # PX4 acknowledges a mode a failsafe still holds elsewhere
+            out.accepted = await set_mode(self.link, target, plan.mode_params)
+            if not out.accepted:
+                out.note = "the vehicle refused the mode or did not answer"
+                return
+            if await self.link.wait_message("HEARTBEAT", in_mode, CONFIRM_TIMEOUT_S):
+                out.confirmed, out.note = True, ""
+                return
+            out.note = "accepted, but no heartbeat showed it"
+
+
+class SafeEnd:
+    """The service's hooks for the end of a run: the parameters read at start (beside
+    steering), the operator's GCS watched in every message, the mission's end and the GCS
+    loss both run through one ``Ending``; the summary's fields."""
+
+    def __init__(
+        self,
+        config: Config,
+        link: MavlinkLink,
+        target: tuple[int, int],
+        vehicle: tuple[int, int],
+        nav: Navigator,
+        send: Callable[[Command], None],
+        stop: Callable[[str], None],
+        spawn: Spawn,
+    ) -> None:
+        self.config = config
+        self.link = link
+        self.target = target
+        self.mav_type, self.autopilot = vehicle
+        self.nav = nav
+        ground = vehicle_family(self.mav_type) == "rover"
+        self.ending = Ending(link, target, ground, send, stop, spawn)
+        self.params: dict[str, float | None] = {}
+        self.watch: GcsWatch | None = None
+        nav.hold_at_end = config.on_complete != "release"
+
+    async def read_params(self) -> None:
+        """Read what decides the ends (MIS_DONE_BEHAVE, the GCS failsafe's parameters) and
+        start watching the operator's GCS when its failsafe is on; run beside steering."""
+        c = self.config
+        names = list(params_for(self.autopilot, self.mav_type))
+        ardupilot = self.autopilot == mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
+        if ardupilot and vehicle_family(self.mav_type) == "rover" and c.on_complete == "auto":
+            names.append("MIS_DONE_BEHAVE")
+        if names:
+            self.params = await self.link.read_params(names, PARAM_READ_TIMEOUT_S)
+        fs = gcs_failsafe(
+            c.on_gcs_loss, c.gcs_timeout_s, self.autopilot, self.mav_type, self.params
+        )
+        if fs is None:
+            said = ", ".join(f"{k} = {v:g}" for k, v in self.params.items() if v is not None)
+            log.info("operator's GCS not watched (--on-gcs-loss %s; %s)", c.on_gcs_loss, said)
+            return
+        self.watch = GcsWatch((c.source_system, c.source_component), fs)
+        log.info(
+            "watching the operator's GCS heartbeat: lost after %g s silent → %s (%s)",
+            fs.timeout_s, fs.action, fs.why,
+        )  # fmt: skip
+
+    def on_message(self, msg: Any, now_s: float) -> None:
+        """Every message from the link: a GCS heartbeat that is not ours is the operator's."""
+        if self.watch is None or msg.get_type() != "HEARTBEAT":
+            return
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        first = src not in self.watch.heard_s
+        if self.watch.heartbeat(src, msg.type, now_s) and first:
+            log.info("operator's GCS heard: system %d component %d", *src)
+
+    def tick(self, now_s: float) -> None:
+        """Timers: the operator's GCS silent for the timeout → its failsafe's end."""
+        why = self.watch.lost(now_s) if self.watch is not None else None
+        if why is None or self.ending.busy:
+            return
+        log.warning("%s", why)
+        assert self.watch is not None
+        plan = end_plan(self.watch.failsafe.action, self.mav_type, self.autopilot, self.params)
+        self.ending.begin("on_gcs_loss", plan, why, self.nav.throttle_us)
+
+    def done(self) -> bool:
+        """The navigator is done: True when an end is under way (it stops the run itself),
+        False when the run stops now (not a complete mission, or release only)."""
+        if self.ending.busy:
+            return True
+        if not self.nav.law.done:
+            return False
+        if not self.nav.hold_at_end:
+            self.ending.outcomes["on_complete"] = Outcome("mission complete", None, note="release")
+            return False
+        plan = end_plan(self.config.on_complete, self.mav_type, self.autopilot, self.params)
+        self.ending.begin("on_complete", plan, self.nav.reason, self.nav.throttle_us)
+        return True
+
+    def summary(self) -> dict[str, Any]:
+        """The summary's ``on_complete`` / ``on_gcs_loss`` fields (those that happened)."""
+        out: dict[str, Any] = {k: o.as_dict() for k, o in self.ending.outcomes.items()}
+        if self.watch is not None:
+            out["gcs_watched"] = {
+                "timeout_s": self.watch.failsafe.timeout_s,
+                "action": self.watch.failsafe.action,
+                "heard": [f"{s}/{c}" for s, c in self.watch.heard_s],
+            }
+        return out
