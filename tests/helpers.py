@@ -250,10 +250,12 @@ def fly(
     vehicle: dict[str, Any] | None = None,
     config: dict[str, Any] | None = None,
     at_fix: Callable[[Service, FakeVehicle, float], None] | None = None,
+    params: dict[str, float] | None = None,
     time_limit_s: float = 200.0,
     wall_timeout_s: float = 30.0,
 ) -> Flight:
-    """Fly the short mission in lock-step; ``at_fix(service, vehicle, now_s)`` runs at every fix.
+    """Fly the short mission in lock-step; ``at_fix(service, vehicle, now_s)`` runs at every fix;
+    ``params`` are set on the vehicle before it starts.
 
     The service binds port 0; the vehicle is made, pointed at the bound port, once the
     service listens (no free-port race)."""
@@ -291,6 +293,8 @@ def fly(
         )
         flight.vehicle = fake = FakeVehicle(replace(vcfg, **(vehicle or {})))
         fake.set_rc(STEER_CH, PILOT_STEER_US)
+        for name, value in (params or {}).items():
+            assert fake.set_param(name, value), name
         fake.start()
 
     try:

@@ -34,7 +34,12 @@ from gpsnav.service import px4
 from gpsnav.service.gcs_failsafe import GcsWatch, gcs_failsafe, params_for
 from gpsnav.service.navigator import Navigator
 from gpsnav.service.sending import NEUTRAL_THROTTLE_US
-from gpsnav.service.vehicle_setup import PARAM_READ_TIMEOUT_S, mode_number, set_mode, vehicle_family
+from gpsnav.service.vehicle_setup import (
+    COMMAND_TIMEOUT_S,
+    PARAM_READ_TIMEOUT_S,
+    mode_number,
+    vehicle_family,
+)
 
 log = logging.getLogger("gpsnav.service")
 
@@ -147,7 +152,10 @@ class Ending:
 
     ``send`` carries a command to the steering output at once, ``stop(reason)`` ends the run
     (the service's release and close follow), ``spawn`` runs the end beside steering (the
-    service cancels it when the run is stopped otherwise). ``outcomes`` keeps each end."""
+    service cancels it when the run is stopped otherwise). ``on_message`` must see every
+    message from the link: the heartbeat that confirms the mode ends it at once, in the
+    order the messages came (a lock-step simulator's next fix is not answered after it).
+    ``outcomes`` keeps each end by its key."""
 
     def __init__(
         self,
@@ -169,6 +177,9 @@ class Ending:
         """True once an end is under way (the run is ending)."""
         self._hold_command: Command | None = None
         self._last_hold_s = float("-inf")  # perf_counter s of the last neutral sent
+        self._current: tuple[str, EndPlan, Outcome, float] | None = None  # key, plan, out, t0
+        self._want: int | None = None  # the custom_mode awaited, once the command went
+        self._confirmed = asyncio.Event()
         self.on_outcome: Callable[[str, Outcome], None] | None = None
         """Told each finished end (the STATUSTEXT part can say it to the ground station)."""
 
@@ -179,26 +190,43 @@ class Ending:
         self.busy = True
         log.info("%s: --%s %s", reason, key.replace("_", "-"), plan.why)
         out = self.outcomes[key] = Outcome(reason, plan.name)
-        self._spawn(self._end(key, plan, out, throttle_us))
+        self._current = (key, plan, out, time.perf_counter())
+        if plan.name is None:
+            self._finish()
+            return
+        # a ground vehicle stops while the mode is set; a plane keeps its airspeed demand
+        stop_us = throttle_us
+        if self.ground and throttle_us is not None:
+            stop_us = NEUTRAL_THROTTLE_US
+        self._hold_command = Command(NEUTRAL_BYTE, stop_us)
+        self._spawn(self._end(plan, out))
 
-    async def _end(self, key: str, plan: EndPlan, out: Outcome, throttle_us: int | None) -> None:
+    def on_message(self, msg: Any) -> None:
+        """A message from the link: the vehicle's heartbeat in the awaited mode confirms it."""
+        if self._want is None or msg.get_type() != "HEARTBEAT":
+            return
+        if (msg.get_srcSystem(), msg.get_srcComponent()) != self.target:
+            return
+        if msg.custom_mode == self._want and self._current is not None:
+            out = self._current[2]
+            out.accepted, out.confirmed, out.note = True, True, ""  # shown: so it was taken
+            self._finish()
+
+    def holding(self) -> Command | None:
+        """The neutral command that answers a fix while the mode is being set (None: none).
+        Each fix answered at once: a lock-step simulator steps on its answer."""
+        if self._hold_command is not None:
+            self._last_hold_s = time.perf_counter()
+        return self._hold_command
+
+    def _finish(self) -> None:
+        """Log the outcome, stop the neutral, stop the run (once)."""
+        if self._current is None:
+            return
+        key, plan, out, start = self._current
+        self._current, self._want, self._hold_command = None, None, None
+        self._confirmed.set()
         if plan.name is not None:
-            # a ground vehicle stops while the mode is set; a plane keeps its airspeed demand
-            stop_us = throttle_us
-            if self.ground and throttle_us is not None:
-                stop_us = NEUTRAL_THROTTLE_US
-            self._hold_command = Command(NEUTRAL_BYTE, stop_us)
-            hold = asyncio.create_task(self._hold())
-            start = time.perf_counter()
-            try:
-                await asyncio.wait_for(self._set(plan, out), END_TIMEOUT_S)
-            except asyncio.TimeoutError:
-                out.note = out.note or f"no confirmation within {END_TIMEOUT_S:g} s"
-            finally:
-                self._hold_command = None
-                hold.cancel()
-                with contextlib.suppress(asyncio.CancelledError):
-                    await hold
             out.time_s = time.perf_counter() - start
             if out.confirmed:
                 log.info("%s: mode %s set and confirmed in %.2f s", key, plan.name, out.time_s)
@@ -211,12 +239,17 @@ class Ending:
             self.on_outcome(key, out)
         self._stop(out.reason)
 
-    def holding(self) -> Command | None:
-        """The neutral command that answers a fix while the mode is being set (None: none).
-        Each fix answered at once: a lock-step simulator steps on its answer."""
-        if self._hold_command is not None:
-            self._last_hold_s = time.perf_counter()
-        return self._hold_command
+    async def _end(self, plan: EndPlan, out: Outcome) -> None:
+        hold = asyncio.create_task(self._hold())
+        try:
+            await asyncio.wait_for(self._set(plan, out), END_TIMEOUT_S)
+        except asyncio.TimeoutError:
+            out.note = out.note or f"no confirmation within {END_TIMEOUT_S:g} s"
+        finally:
+            hold.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await hold
+        self._finish()
 
     async def _hold(self) -> None:
         """The refresh between fixes: neutral again when no fix was answered for a while."""
@@ -227,18 +260,23 @@ class Ending:
             await asyncio.sleep(HOLD_PERIOD_S / 2)
 
     async def _set(self, plan: EndPlan, out: Outcome) -> None:
-        number, target = plan.custom_mode, self.target
-
-        def in_mode(msg: Any) -> bool:
-            return bool(msg.custom_mode == number and msg.get_srcSystem() == target[0])
-
-        for _ in range(2):  # PX4 acknowledges a mode a failsafe still holds elsewhere
-            out.accepted = await set_mode(self.link, target, plan.mode_params)
-            if not out.accepted:
-                out.note = "the vehicle refused the mode or did not answer"
+        """DO_SET_MODE until acknowledged and confirmed (``on_message``), twice at most: PX4
+        acknowledges a mode a failsafe still holds elsewhere."""
+        flag = float(mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+        for _ in range(2):
+            self._want = plan.custom_mode  # from now on a heartbeat in it confirms it
+            result = await self.link.commands.command_long(
+                self.target, mavlink2.MAV_CMD_DO_SET_MODE, (flag, *plan.mode_params),
+                ack_timeout_s=COMMAND_TIMEOUT_S,
+            )  # fmt: skip
+            if self._confirmed.is_set():
                 return
-            if await self.link.wait_message("HEARTBEAT", in_mode, CONFIRM_TIMEOUT_S):
-                out.confirmed, out.note = True, ""
+            out.accepted = result == mavlink2.MAV_RESULT_ACCEPTED
+            if not out.accepted:
+                out.note = "no COMMAND_ACK" if result is None else f"refused: MAV_RESULT {result}"
+                return
+            with contextlib.suppress(asyncio.TimeoutError):
+                await asyncio.wait_for(self._confirmed.wait(), CONFIRM_TIMEOUT_S)
                 return
             out.note = "accepted, but no heartbeat showed it"
 
@@ -292,9 +330,19 @@ class SafeEnd:
             "watching the operator's GCS heartbeat: lost after %g s silent → %s (%s)",
             fs.timeout_s, fs.action, fs.why,
         )  # fmt: skip
+        if c.source_component == mavlink2.MAV_COMP_ID_MISSIONPLANNER:
+            log.warning(
+                "gpsnav sends as component %d, as Mission Planner and QGroundControl do: "
+                "ArduPilot forwards no heartbeat of a GCS with our ids to us, so such a GCS "
+                "is never heard (give --compid %d)",
+                c.source_component, mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER,
+            )  # fmt: skip
 
     def on_message(self, msg: Any, now_s: float) -> None:
-        """Every message from the link: a GCS heartbeat that is not ours is the operator's."""
+        """Every message from the link: the vehicle's heartbeat may confirm an end mode; a
+        GCS heartbeat that is not ours is the operator's."""
+        if self.ending.busy:
+            self.ending.on_message(msg)
         if self.watch is None or msg.get_type() != "HEARTBEAT":
             return
         src = (msg.get_srcSystem(), msg.get_srcComponent())
@@ -334,5 +382,6 @@ class SafeEnd:
                 "timeout_s": self.watch.failsafe.timeout_s,
                 "action": self.watch.failsafe.action,
                 "heard": [f"{s}/{c}" for s, c in self.watch.heard_s],
+                "lost_s": self.watch.lost_s,
             }
         return out

@@ -136,6 +136,8 @@ class GcsWatch:
         self.own = own
         self.failsafe = failsafe
         self.heard_s: dict[tuple[int, int], float] = {}
+        self.lost_s: tuple[float, float] | None = None
+        """(last heard, declared lost) of the last loss, service clock s."""
         self._reported = False
 
     def heartbeat(self, src: tuple[int, int], mav_type: int, now_s: float) -> bool:
@@ -156,6 +158,7 @@ class GcsWatch:
         if now_s - last_s < self.failsafe.timeout_s:
             return None
         self._reported = True
+        self.lost_s = (last_s, now_s)
         who = ", ".join(f"{s}/{c}" for s, c in self.heard_s)
         return (
             f"operator's GCS lost: no heartbeat from {who} for {now_s - last_s:.1f} s "
