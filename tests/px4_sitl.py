@@ -114,7 +114,7 @@ def px4_mode(custom_mode: int) -> tuple[int, int]:
 
 
 MANUAL, ALTCTL, AUTO = 1, 2, 4
-AUTO_TAKEOFF, AUTO_LOITER = 2, 3
+AUTO_TAKEOFF, AUTO_LOITER, AUTO_RTL = 2, 3, 5
 
 
 class Observer(sitl.Observer):

@@ -15,6 +15,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from px4_sitl import AUTO as PX4_AUTO
+from px4_sitl import AUTO_LOITER as PX4_AUTO_LOITER
+from px4_sitl import AUTO_RTL as PX4_AUTO_RTL
+from px4_sitl import ROVER as PX4_ROVER
+from px4_sitl import Px4, needs_px4, px4_mode
 from sitl import (
     MISSION,
     PILOT_US,
@@ -28,7 +33,7 @@ from sitl import (
     take_off_plane,
 )
 
-from gpsnav.guidance.geodesy import distance_m
+from gpsnav.guidance.geodesy import destination, distance_m
 from gpsnav.link.missions import load_mission
 
 PLANE_LOOP = REPO / "tests" / "data" / "sitl" / "plane_loop.waypoints"
@@ -185,3 +190,56 @@ def test_the_plane_circles_near_the_last_waypoint_after_the_mission(
             return
         assert obs.mode() == "LOITER"
         assert max(d for _, d in dists) <= PLANE_NEAR_M, numbers
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.sitl
+@needs_px4
+@pytest.mark.parametrize("except_hold", [False, True])
+def test_the_px4_rover_ends_in_auto_loiter(tmp_path: Path, except_hold: bool) -> None:
+    """PX4 SIH rover: gpsnav drives two legs by MANUAL_CONTROL, sets AUTO.LOITER (PX4's
+    Hold), sees it in the heartbeat and stops its stick. PX4's defaults count that as manual
+    control lost in Hold too: Hold for COM_FAIL_ACT_T, then Return (NAV_RCL_ACT 2), as gpsnav
+    warns. With COM_RCL_EXCEPT's Hold bit PX4 stays in AUTO.LOITER where it ended."""
+    home = (15.5, 32.53)
+    a = destination(*home, 0.0, 30.0)
+    last = destination(*a, 90.0, 30.0)
+    csv = tmp_path / "mission.csv"
+    csv.write_text("lat,lon\n" + "".join(f"{p[0]:.7f},{p[1]:.7f}\n" for p in (a, last)))
+    params = {"COM_RCL_EXCEPT": 2} if except_hold else {}
+    with Px4(PX4_ROVER, tmp_path, home, params) as px4:
+        obs = px4.observer()
+        run = px4.gpsnav(
+            "--mission", str(csv), "--mode", "MANUAL", "--arm", "--throttle-pwm", "2000",
+            "--turn-throttle-pwm", "1800",
+        )  # fmt: skip
+        summary = run.wait(180)
+        ended = obs.mark()
+        assert summary["all_reached"], run.log.text()[-2000:]
+        end = summary["on_complete"]
+        assert (end["mode"], end["confirmed"]) == ("AUTO.LOITER", True), end
+        loiter = (PX4_AUTO, PX4_AUTO_LOITER)
+        # 20 s of PX4's heartbeats after gpsnav's stick stopped: still in AUTO.LOITER
+        first = obs.wait("HEARTBEAT", None, 10, ended)
+        t0 = time.monotonic()
+        modes = {px4_mode(first.custom_mode)}
+        while time.monotonic() - t0 < 20.0:
+            modes.add(px4_mode(obs.wait("HEARTBEAT", None, 5).custom_mode))
+        track = obs.positions(ended)
+        dists = [distance_m(lat, lon, *last) for lat, lon, _ in track]
+        numbers = {
+            "on_complete": end,
+            "modes_after": sorted(modes),
+            "dist_at_end_m": round(dists[0], 2),
+            "dist_max_20s_m": round(max(dists), 2),
+            "dist_end_m": round(dists[-1], 2),
+            "texts": obs.statustext()[-6:],
+        }
+        print(json.dumps({"px4_rover_end": numbers, "COM_RCL_EXCEPT": params}))
+        if not except_hold:
+            assert "set COM_RCL_EXCEPT bit 1" in end["warning"], end
+            assert modes == {loiter, (PX4_AUTO, PX4_AUTO_RTL)}, numbers  # its failsafe
+            return
+        assert "warning" not in end, end
+        assert modes == {loiter}, numbers
+        assert max(dists) <= ROVER_STAY_M, numbers

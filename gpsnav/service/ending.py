@@ -123,6 +123,30 @@ def end_plan(choice: str, mav_type: int, autopilot: int, params: Params) -> EndP
     return EndPlan(name, (float(number),), number, why)
 
 
+PX4_HOLD_EXCEPT = 1 << 1
+"""COM_RCL_EXCEPT's bit for Hold (AUTO.LOITER): no manual-control-loss failsafe in it."""
+PX4_END_PARAMS = ("COM_RCL_EXCEPT", "NAV_RCL_ACT")
+
+
+def px4_end_warning(mode: str | None, params: Params) -> str | None:
+    """Why PX4 will not stay in ``mode`` once gpsnav's stick stops (None: it will): its
+    manual-control-loss failsafe also acts in Hold unless COM_RCL_EXCEPT exempts it
+    (measured on SIH: Hold for COM_FAIL_ACT_T, then NAV_RCL_ACT's Return)."""
+    if mode != "AUTO.LOITER":
+        return None
+    act, exc = params.get("NAV_RCL_ACT"), params.get("COM_RCL_EXCEPT")
+    if act is not None and int(act) == 0:
+        return None
+    if exc is not None and int(exc) & PX4_HOLD_EXCEPT:
+        return None
+    action = px4.RCL_ACTIONS.get(int(act), f"NAV_RCL_ACT {int(act)}") if act is not None else "?"
+    return (
+        f"PX4 counts gpsnav's released stick as manual control lost, in Hold too "
+        f"(COM_RCL_EXCEPT = {'not read' if exc is None else int(exc)}): after its timeouts it "
+        f"leaves AUTO.LOITER for {action} (NAV_RCL_ACT); set COM_RCL_EXCEPT bit 1 (+2) to stay"
+    )
+
+
 @dataclass
 class Outcome:
     """What happened to one end: the mode asked, whether the vehicle took it (ack, then its
@@ -134,6 +158,8 @@ class Outcome:
     confirmed: bool = False
     time_s: float | None = None
     note: str = ""
+    warning: str = ""
+    """What the vehicle will do on its own after the release, when it leaves the mode."""
 
     def as_dict(self) -> dict[str, Any]:
         """The summary's ``on_complete`` / ``on_gcs_loss`` field."""
@@ -144,6 +170,7 @@ class Outcome:
             "confirmed": self.confirmed,
             "time_s": None if self.time_s is None else round(self.time_s, 3),
             "note": self.note,
+            **({"warning": self.warning} if self.warning else {}),
         }
 
 
@@ -313,6 +340,8 @@ class SafeEnd:
         start watching the operator's GCS when its failsafe is on; run beside steering."""
         c = self.config
         names = list(params_for(self.autopilot, self.mav_type))
+        if self.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and c.on_complete != "release":
+            names += PX4_END_PARAMS
         ardupilot = self.autopilot == mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
         if ardupilot and vehicle_family(self.mav_type) == "rover" and c.on_complete == "auto":
             names.append("MIS_DONE_BEHAVE")
@@ -372,6 +401,12 @@ class SafeEnd:
             return False
         plan = end_plan(self.config.on_complete, self.mav_type, self.autopilot, self.params)
         self.ending.begin("on_complete", plan, self.nav.reason, self.nav.throttle_us)
+        warning = None
+        if self.autopilot == mavlink2.MAV_AUTOPILOT_PX4:
+            warning = px4_end_warning(plan.name, self.params)
+        if warning is not None:
+            log.warning("%s", warning)
+            self.ending.outcomes["on_complete"].warning = warning
         return True
 
     def summary(self) -> dict[str, Any]:
