@@ -20,7 +20,8 @@ def test_law_paper_gives_the_summary_recorded_before_the_track_law(
 ) -> None:
     recorded = json.loads(BASELINE.read_text(encoding="utf-8"))[vehicle]
     for args in ([], ["--law", "paper"]):  # the default, and asked for by name
-        summary = run_sim(tmp_path, *recorded["args"], *args)
+        # released at the last waypoint as when it was recorded (no end mode to set)
+        summary = run_sim(tmp_path, *recorded["args"], *args, "--on-complete", "release")
         got = {k: summary[k] for k in recorded["summary"]}
         assert got == recorded["summary"]
 

@@ -175,7 +175,10 @@ def test_the_plane_circles_near_the_last_waypoint_after_the_mission(
         after = positions(obs, end_s)
         dists = [(p[0] - end_s, distance_m(p[1], p[2], last.lat_deg, last.lon_deg)) for p in after]
         every_10s = [round(d) for t, d in dists if abs(t - round(t / 10) * 10) < 0.26][::1]
+        # the circle's centre: the mean of the positions over whole turns (≈ 120 s)
+        centre = (sum(p[1] for p in after) / len(after), sum(p[2] for p in after) / len(after))
         numbers = {
+            "centre_from_last_waypoint_m": round(distance_m(*centre, last.lat_deg, last.lon_deg)),
             "dist_at_end_m": round(dists[0][1], 1),
             "dist_max_m": round(max(d for _, d in dists), 1),
             "dist_at_120s_m": round(dists[-1][1], 1),

@@ -215,7 +215,8 @@ class Ending:
         if self.busy:
             return
         self.busy = True
-        log.info("%s: --%s %s", reason, key.replace("_", "-"), plan.why)
+        level = logging.WARNING if key == "on_gcs_loss" else logging.INFO
+        log.log(level, "%s: %s → %s", key, reason, plan.why)
         out = self.outcomes[key] = Outcome(reason, plan.name)
         self._current = (key, plan, out, time.perf_counter())
         if plan.name is None:
@@ -384,7 +385,6 @@ class SafeEnd:
         why = self.watch.lost(now_s) if self.watch is not None else None
         if why is None or self.ending.busy:
             return
-        log.warning("%s", why)
         assert self.watch is not None
         plan = end_plan(self.watch.failsafe.action, self.mav_type, self.autopilot, self.params)
         self.ending.begin("on_gcs_loss", plan, why, self.nav.throttle_us)
