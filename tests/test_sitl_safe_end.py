@@ -89,20 +89,28 @@ def first_in_mode(obs: Observer, name: str) -> float:
 
 @pytest.mark.timeout(300)
 @needs_sitl("ardurover")
-def test_the_rover_stops_in_hold_within_seconds_of_the_last_waypoint(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    ("model", "mode", "creep_m"), [("rover", "HOLD", 0.5), ("motorboat", "LOITER", 3.0)]
+)
+def test_the_rover_stops_in_hold_within_seconds_of_the_last_waypoint(
+    tmp_path: Path, model: str, mode: str, creep_m: float
+) -> None:
+    """A rover stops in HOLD and stays; a boat (wind 3 m/s, tide 0.5 m/s in motorboat.parm)
+    LOITERs, HOLD would let it drift: it drifts to LOIT_RADIUS (2 m) and is driven back
+    (measured: 1.97 m moved once it first stood still)."""
     mission = load_mission(str(MISSION))
     last = mission.waypoints[-1]
-    with Sitl("ardurover", "rover", tmp_path) as sitl:
+    with Sitl("ardurover", model, tmp_path) as sitl:
         run = sitl.gpsnav(*README_ROVER)
         obs = sitl.observer()
         obs.streams({**WATCH, "VFR_HUD": 10.0})
         summary = run.wait(240)
         assert summary["all_reached"], summary["reached"]
         end = summary["on_complete"]
-        assert end["mode"] == "HOLD" and end["confirmed"], end
+        assert end["mode"] == mode and end["confirmed"], end
         assert "set and confirmed" in run.log.text()
         assert_released_at_once(obs, PILOT_US)
-        hold_s = vehicle_s_at(obs, first_in_mode(obs, "HOLD"))
+        hold_s = vehicle_s_at(obs, first_in_mode(obs, mode))
         # the last waypoint reached: the first position within the reach radius of it (+1 m)
         track = positions(obs)
         near = [p for p in track if distance_m(p[1], p[2], last.lat_deg, last.lon_deg) <= 4.0]
@@ -135,12 +143,12 @@ def test_the_rover_stops_in_hold_within_seconds_of_the_last_waypoint(tmp_path: P
             "on_complete": end,
             "mode_after_30s": obs.mode(),
         }
-        print(json.dumps({"rover_end": numbers}))
-        assert obs.mode() == "HOLD"
+        print(json.dumps({"rover_end": numbers, "model": model}))
+        assert obs.mode() == mode
         assert hold_s - reached_s <= ROVER_HOLD_LIMIT_S, numbers
         assert stopped[0] - hold_s <= ROVER_STOP_S, numbers
         assert max(dists) <= ROVER_STAY_M, numbers
-        assert crept_m <= 0.5, numbers
+        assert crept_m <= creep_m, numbers
 
 
 @pytest.mark.timeout(420)
