@@ -4,7 +4,8 @@ Each benchmark runs in its own process (``python -m benchmarks.NAME``, exactly a
 own) so none inherits another's imports, heap or threads. Prints the Markdown table, then
 one JSON object per benchmark, one per line. ``--docs FILE`` also writes the table, the
 command and the machine to FILE (docs/benchmarks.md). Exit status 0 whether targets are
-met or not (a benchmark is not a test); 1 if a benchmark failed to run.
+met or not (a benchmark is not a test); 1 if a benchmark failed to run or measured nothing.
+``--quick`` runs one short repeat of each (CI runs it: a benchmark that is not run rots).
 """
 
 from __future__ import annotations
@@ -28,13 +29,17 @@ TIMEOUT_S = {"loop_latency": 240.0}
 """Wall-time limit of one benchmark process (s); 120 s unless listed."""
 
 
-def run_one(name: str) -> dict[str, Any]:
-    """Run ``python -m benchmarks.NAME``; its JSON object (or an ``error`` one)."""
+def run_one(name: str, quick: bool = False) -> dict[str, Any]:
+    """Run ``python -m benchmarks.NAME`` (``quick``: one short repeat); its JSON object, or
+    an ``error`` one when it failed, timed out or measured nothing."""
     t0 = time.perf_counter()
+    child_env = env()
+    if quick:
+        child_env["GPSNAV_BENCH_QUICK"] = "1"
     try:
         proc = subprocess.run(
             [python(), "-m", f"benchmarks.{name}"],
-            env=env(),
+            env=child_env,
             cwd=REPO,
             stdout=subprocess.PIPE,
             text=True,
@@ -46,6 +51,8 @@ def run_one(name: str) -> dict[str, Any]:
     if proc.returncode != 0 or not lines:
         return {"benchmark": name, "error": f"exit status {proc.returncode}", "met": False}
     out: dict[str, Any] = json.loads(lines[-1])
+    if not out["value"]["median"] > 0:
+        return {"benchmark": name, "error": "measured nothing (a zero figure)", "met": False}
     out["benchmark_wall_s"] = round(time.perf_counter() - t0, 1)
     return out
 
@@ -83,7 +90,7 @@ def rows(r: dict[str, Any]) -> list[list[str]]:
         out.append([f"↳ all {p['fixes']} fixes",
                     f"p50 {_n(g['p50'])} / p99 {_n(g['p99'])} / max {_n(g['max'])} ms",
                     f"p50 {_n(e['p50'])} / p99 {_n(e['p99'])} / max {_n(e['max'])} ms",
-                    f"{_n(p['p99_ratio'])}× (p99)", "", ""])  # fmt: skip
+                    f"{_n(p['p50_ratio'])}× p50, {_n(p['p99_ratio'])}× p99", "", ""])  # fmt: skip
         main[2] += " (echo)"
     elif name == "memory":
         out.append(["↳ growth over the hour", _v(r["growth_mb"], "MB"), "—", "—",
@@ -141,8 +148,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("names", nargs="*", metavar="NAME",
                    help=f"benchmarks to run (default all): {', '.join(BENCHMARKS)}")  # fmt: skip
     p.add_argument("--docs", metavar="FILE", help="also write the table to FILE (Markdown)")
+    p.add_argument(
+        "--quick", action="store_true",
+        help="one short repeat of each (CI: shows each runs and measures; not its figures)",
+    )  # fmt: skip
     args = p.parse_args(argv)
     unknown = [n for n in args.names if n not in BENCHMARKS]
+    if args.quick and args.docs:
+        p.error("--quick figures are not the benchmarks': no --docs with --quick")
     if unknown:
         p.error(f"unknown benchmark {', '.join(unknown)}: choose from {', '.join(BENCHMARKS)}")
     names = args.names or list(BENCHMARKS)
@@ -151,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     for name in names:
         print(f"== {name}", file=sys.stderr, flush=True)
-        results.append(run_one(name))
+        results.append(run_one(name, args.quick))
     wall_s = time.perf_counter() - t0
     text = table(results)
     print(text)

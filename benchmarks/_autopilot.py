@@ -27,8 +27,10 @@ from benchmarks._stats import env, gpsnav_cmd, python
 
 HOME = (15.5, 32.53)
 """Where the fake vehicle drives (deg): the bundled mission's home, Khartoum."""
-FAR_NORTH_DEG = 1.0
-"""The benchmark mission's only waypoint is this far north (deg, ~111 km): never reached."""
+FAR_NORTH_DEG = 0.4
+"""The benchmark mission's only waypoint is this far north (deg, ~44 km): never reached in
+the memory benchmark's simulated hour at SPEED_MPS (29 km), and inside gpsnav's far-start
+guard (50 km), which refuses a mission whose first waypoint is farther."""
 SPEED_MPS = 8.0
 """Ground speed (m/s) the fake vehicle reports, due north (course 0)."""
 PARAM_ANSWERS = {"SYSID_MYGCS": 255.0, "MAV_GCS_SYSID": 255.0}

@@ -16,8 +16,23 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-REPEATS = 5
-"""Repeats per figure (the issue asks for ≥ 5)."""
+QUICK = os.environ.get("GPSNAV_BENCH_QUICK") == "1"
+"""Quick mode (``python -m benchmarks --quick``, CI): one short repeat of each benchmark, to
+show that it runs and measures something; its figures are not the benchmark's."""
+
+REPEATS = 1 if QUICK else 5
+"""Repeats per figure (≥ 5 for the spread; 1 in quick mode)."""
+
+
+def scaled(full: int | float, quick: int | float) -> Any:
+    """``full`` normally, ``quick`` in quick mode: a benchmark's size (fixes, seconds …)."""
+    return quick if QUICK else full
+
+
+class NothingMeasured(RuntimeError):
+    """A benchmark whose subject did not do the work measured (gpsnav answered no fix …):
+    an error, not a figure (``python -m benchmarks`` exits 1)."""
+
 
 REPO = Path(__file__).resolve().parents[1]
 """The gpsnav checkout the benchmarks run from."""

@@ -14,7 +14,7 @@ import statistics
 import sys
 import time
 
-from benchmarks._stats import REPEATS, emit, paired, result
+from benchmarks._stats import REPEATS, emit, paired, result, scaled
 from fake_vehicle.model import PROFILES, VehicleModel
 from gpsnav.guidance.geodesy import bearing_deg
 from gpsnav.guidance.law import GuidanceLaw
@@ -25,7 +25,7 @@ from gpsnav.pwm.servo import ServoChannel
 from gpsnav.sim import bundled_mission_path
 
 FIX_RATE_HZ = 10.0
-PASSES = 20
+PASSES = scaled(20, 2)
 """Replays of the whole flight per repeat (the flight is ~3000 fixes)."""
 MAX_FLIGHT_S = 1800.0
 TARGET_US = 10.0

@@ -6,9 +6,9 @@ fix from just before its ``sendto`` to the arrival of the RC_CHANNELS_OVERRIDE t
 it. The reference is a bare echo process (decode GPS_RAW_INT, encode RC_CHANNELS_OVERRIDE,
 send) on the same path, fed in the same run: its fix goes out 10 ms after gpsnav's, so
 the two never overlap. Timing starts once each has answered a first fix; the mission's
-waypoint is 111 km away, so gpsnav steers all along. A fix not answered within 10 ms
+waypoint is 44 km away, so gpsnav steers all along. A fix not answered within 10 ms
 counts as 10 ms (and is counted). The FIXES are cut in REPEATS blocks for the spread.
-Target: p99 ≤ 1 ms and ≤ 3× the echo's p99.
+Target: p99 ≤ 0.7 ms and p50 ≤ 1.1× the echo's p50.
 """
 
 from __future__ import annotations
@@ -19,14 +19,15 @@ import time
 from pathlib import Path
 
 from benchmarks._autopilot import FakeAutopilot, far_mission, start_echo, start_gpsnav, stop
-from benchmarks._stats import REPEATS, emit, result
+from benchmarks._stats import REPEATS, NothingMeasured, emit, result, scaled
 
 RATE_HZ = 50.0
-FIXES = 5000
+FIXES = scaled(5000, 250)
 ANSWER_TIMEOUT_S = 0.5 / RATE_HZ
 """A fix not answered by the time the other process's fix is due counts as this (s)."""
-TARGET_P99_MS = 1.0
-TARGET_RATIO = 3.0
+TARGET_P99_MS = 0.7
+TARGET_P50_RATIO = 1.1
+"""gpsnav's p50 within this many times the bare echo's p50 (pooled over every fix)."""
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -89,12 +90,18 @@ def run(fixes: int = FIXES, repeats: int = REPEATS) -> dict[str, object]:
             stop(echo)
             nav.close()
             ref.close()
+    if miss_nav > fixes // 10 or miss_ref > fixes // 10:
+        raise NothingMeasured(
+            f"unanswered fixes: gpsnav {miss_nav}, echo {miss_ref} of {fixes} "
+            f"(gpsnav exit status {code})"
+        )
     block = fixes // repeats
     blocks = [slice(b * block, (b + 1) * block) for b in range(repeats)]
     p99_nav = [1e3 * percentile(lat_nav[s], 99) for s in blocks]
     p99_ref = [1e3 * percentile(lat_ref[s], 99) for s in blocks]
     pooled_nav, pooled_ref = summary_ms(lat_nav), summary_ms(lat_ref)
     ratio = pooled_nav["p99"] / pooled_ref["p99"]
+    p50_ratio = pooled_nav["p50"] / pooled_ref["p50"]
     return result(
         "loop_latency",
         what=f"GPS_RAW_INT → RC_CHANNELS_OVERRIDE through gpsnav run, UDP, {RATE_HZ:g} Hz, "
@@ -103,13 +110,14 @@ def run(fixes: int = FIXES, repeats: int = REPEATS) -> dict[str, object]:
         value=p99_nav,
         reference={"what": "bare pymavlink echo process, same path, same run", "value": p99_ref},
         ratio=[a / b for a, b in zip(p99_nav, p99_ref, strict=True)],
-        target=f"p99 ≤ {TARGET_P99_MS:g} ms and ≤ {TARGET_RATIO:g}× the echo",
-        met=pooled_nav["p99"] <= TARGET_P99_MS and ratio <= TARGET_RATIO,
+        target=f"p99 ≤ {TARGET_P99_MS:g} ms and p50 ≤ {TARGET_P50_RATIO:g}× the echo's",
+        met=pooled_nav["p99"] <= TARGET_P99_MS and p50_ratio <= TARGET_P50_RATIO,
         pooled={
             "fixes": fixes,
             "gpsnav_ms": pooled_nav,
             "echo_ms": pooled_ref,
             "p99_ratio": round(ratio, 3),
+            "p50_ratio": round(p50_ratio, 3),
             "unanswered": {"gpsnav": miss_nav, "echo": miss_ref},
         },
         gpsnav_exit_code=code,

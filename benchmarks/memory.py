@@ -19,12 +19,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from benchmarks._autopilot import FakeAutopilot, far_mission, start_gpsnav, stop
-from benchmarks._stats import REPEATS, emit, result, stats
+from benchmarks._stats import REPEATS, NothingMeasured, emit, result, scaled, stats
 
 FIX_RATE_HZ = 10.0
-SIM_S = 3600.0
-WARM_S = 60.0
-SAMPLE_EVERY_S = 360.0
+SIM_S = scaled(3600.0, 120.0)
+WARM_S = scaled(60.0, 20.0)
+SAMPLE_EVERY_S = scaled(360.0, 20.0)
 ANSWER_TIMEOUT_S = 1.0
 TARGET_PEAK_MB = 80.0
 GROWTH_LIMIT_MB = 1.0
@@ -81,6 +81,8 @@ def one_hour(sim_s: float = SIM_S) -> HourRun:
                 ap.send_gps(100.0 + k / FIX_RATE_HZ)
                 if ap.wait_override(now + ANSWER_TIMEOUT_S) is None:
                     missed += 1
+                    if missed > fixes // 10:  # gpsnav is not steering: nothing to measure
+                        raise NothingMeasured(f"gpsnav left {missed} of {k} fixes unanswered")
                 if k == warm or k % every == 0:
                     samples.append((k / FIX_RATE_HZ, status_mb(proc.pid)["VmRSS"]))
             wall_s = time.perf_counter() - t0

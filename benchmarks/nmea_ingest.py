@@ -27,14 +27,14 @@ from pathlib import Path
 
 import pynmea2
 
-from benchmarks._stats import REPEATS, REPO, emit, nmea_dir, paired, result, stats
+from benchmarks._stats import REPEATS, REPO, emit, nmea_dir, paired, result, scaled, stats
 from gpsnav.link.nmea import NmeaStreamReader
 
 CHUNK_BYTES = 4096
 """Bytes per ``feed`` call: one file or serial read."""
-REPEAT_TIME_S = 0.5
+REPEAT_TIME_S = scaled(0.5, 0.05)
 """Wall time (s) each side of one repeat runs for, about (whole passes over the input)."""
-TARGET_RATIO = 0.8
+TARGET_RATIO = 1.0
 
 
 def load_logs() -> list[bytes]:

@@ -3,7 +3,7 @@
 Each is a fresh subprocess of the same interpreter (the installed ``gpsnav`` script for the
 first), run REPEATS times interleaved; the reference is the interpreter's own start-up. The
 heaviest imports of ``gpsnav --help`` (``python -X importtime``, cumulative) are listed so a
-slow start names its cause. Target: each ≤ 0.3 s.
+slow start names its cause. Target: ``gpsnav --help`` ≤ 3 × ``python -c pass``.
 """
 
 from __future__ import annotations
@@ -13,10 +13,11 @@ import subprocess
 import sys
 import time
 
-from benchmarks._stats import REPEATS, emit, env, gpsnav_cmd, python, result, stats
+from benchmarks._stats import REPEATS, emit, env, gpsnav_cmd, python, result, scaled, stats
 
-TARGET_S = 0.3
-REPEATS_STARTUP = max(REPEATS, 10)
+TARGET_RATIO = 3.0
+"""``gpsnav --help`` within this many times the interpreter's own start-up."""
+REPEATS_STARTUP = scaled(max(REPEATS, 10), 2)
 """Start-ups are short: 10 repeats cost about a second."""
 HEAVIEST = 6
 
@@ -72,8 +73,8 @@ def run(repeats: int = REPEATS_STARTUP) -> dict[str, object]:
         value=helps,
         reference={"what": "python -c pass", "value": bare},
         ratio=[h / b for h, b in zip(helps, bare, strict=True)],
-        target=f"≤ {TARGET_S:g} s (gpsnav --help and import gpsnav)",
-        met=max(statistics.median(helps), statistics.median(imports)) <= TARGET_S,
+        target=f"≤ {TARGET_RATIO:g}× python -c pass",
+        met=statistics.median([h / b for h, b in zip(helps, bare, strict=True)]) <= TARGET_RATIO,
         import_gpsnav={
             "what": 'python -c "import gpsnav"',
             "value": stats(imports),
