@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from datetime import datetime
+from typing import NamedTuple
 
 KNOT_MPS = 1852.0 / 3600.0
 """One knot in m/s: one nautical mile (1852 m, exact) per hour."""
 
 
-@dataclass(frozen=True, slots=True)
-class Fix:
+class Fix(NamedTuple):
     """A GPS fix: position (deg), true course (deg) or None, ground speed (m/s), UTC time.
+
+    Immutable; a NamedTuple, as one is built for every fix (a frozen dataclass takes twice
+    as long to construct, a quarter of an NMEA sentence's parse).
 
     ``valid`` is the source's own verdict that the position is a real measurement; a fix
     with ``valid`` False is still reported so that "receiver alive, no fix" can be told

@@ -1,8 +1,10 @@
 """NMEA 0183 input: RMC sentences → ``Fix``, and a byte-stream reader for serial, UDP, TCP, files.
 
-``parse_rmc`` parses one sentence with pynmea2 and guards its pitfalls (SPEC §4): it reads
-the raw fields itself instead of pynmea2's ``latitude`` (0.0 for an empty hemisphere) and
-``is_valid`` (false for a good fix whose NMEA 4.1 navigational status is V). Every failure
+``parse_rmc`` parses one sentence and guards pynmea2's pitfalls (SPEC §4): it reads the raw
+fields itself instead of pynmea2's ``latitude`` (0.0 for an empty hemisphere) and
+``is_valid`` (false for a good fix whose NMEA 4.1 navigational status is V). The common
+sentence is read by one regular expression (faster than pynmea2's own parse, checksum
+included); pynmea2 splits the rest and names what is wrong with a malformed one. Every failure
 is an ``NmeaError`` subclass whose ``reason`` is its counter key in ``NmeaStreamReader``:
 
 - ``MalformedSentenceError`` "malformed": not ``$``-framed, pynmea2 cannot split it, or
@@ -57,6 +59,8 @@ RMC_MODES = VALID_MODES | frozenset("EMNS")
 _NUMBER = re.compile(r"(?:\d+(?:\.\d*)?|\.\d+)\Z", re.ASCII)
 _TIME = re.compile(r"(\d\d)(\d\d)(\d\d)(\.\d+)?\Z", re.ASCII)
 _TALKER = re.compile(r"\$[A-Z]{2}RMC", re.ASCII)
+_RMC_SENTENCE = re.compile(r"\$[A-Z]{2}RMC,([^*]*)\*([0-9A-Fa-f]{2})\s*\Z", re.ASCII)
+"""A framed RMC sentence as pynmea2 reads it: its fields, ``*``, the checksum, white space."""
 _DATE = re.compile(r"(\d\d)(\d\d)(\d\d)\Z", re.ASCII)
 _TEXT = bytes(range(32, 127))
 """Printable ASCII, the only bytes a sentence may hold between ``$`` and CR LF."""
@@ -150,8 +154,103 @@ def parse_rmc(sentence: str) -> Fix:
     return _rmc_fix(text)
 
 
+def _xor8(data: bytes) -> int:
+    """The NMEA checksum of ``data`` (≤ 128 bytes): the XOR of its bytes, folded in one
+    integer (a third of the time of a byte loop, which pynmea2's check runs)."""
+    x = int.from_bytes(data, "little")
+    x ^= x >> 512
+    x ^= x >> 256
+    x ^= x >> 128
+    x ^= x >> 64
+    x ^= x >> 32
+    x ^= x >> 16
+    x ^= x >> 8
+    return x & 0xFF
+
+
 def _rmc_fix(text: str) -> Fix:
-    """``$ttRMC,…*HH`` (already framed and typed) → Fix, or an NmeaError."""
+    """``$ttRMC,…*HH`` (already framed and typed) → Fix, or an NmeaError.
+
+    The common sentence (every field in its usual form, the checksum right) is read at once
+    by ``_fast_fix``; a sentence it does not take is split as pynmea2 splits it (the fields
+    after ``$ttRMC,`` up to ``*``) when well-formed and its checksum matches, else by
+    pynmea2, whose errors say what is wrong, and its fields checked one by one by
+    ``_rmc_fields``. Both ways give the same Fix: ``_fast_fix`` takes only what
+    ``_rmc_fields`` accepts, and computes it the same way."""
+    fast = _RMC_FAST.match(text)
+    if fast is not None:
+        fix = _fast_fix(text, fast)
+        if fix is not None:
+            return fix
+    m = _RMC_SENTENCE.match(text)
+    if m is not None and _xor8(text[1 : m.end(1)].encode("ascii")) == int(m[2], 16):
+        return _rmc_fields(m[1].split(","))
+    return _rmc_fields(_pynmea2_fields(text))
+
+
+_RMC_FAST = re.compile(
+    r"\$[A-Z]{2}RMC,"
+    r"(\d\d)(\d\d)(\d\d)(\.\d+)?,"  # 1-4 time hhmmss[.ss]
+    r"([AV]),"  # 5 status
+    r"(\d\d)([0-5]\d(?:\.\d*)?),([NS]),"  # 6-8 latitude ddmm.mmmm, N/S
+    r"(\d\d\d)([0-5]\d(?:\.\d*)?),([EW]),"  # 9-11 longitude dddmm.mmmm, E/W
+    r"(\d+(?:\.\d*)?|\.\d+)?,"  # 12 speed (knots)
+    r"(\d+(?:\.\d*)?|\.\d+)?,"  # 13 course (deg)
+    r"(\d{6}),"  # 14 date ddmmyy
+    r"[^,*]*,[^,*]*"  # magnetic variation and its direction: not read
+    r"(?:,([^,*]*))?"  # 15 mode indicator (NMEA 2.3)
+    r"(?:,[^*]*)?"  # navigational status (NMEA 4.1) and beyond: not read
+    r"\*([0-9A-Fa-f]{2})\s*\Z",  # 16 checksum
+    re.ASCII,
+)
+"""An RMC sentence with every field in its usual form (``_fast_fix``)."""
+
+
+def _fast_fix(text: str, m: re.Match[str]) -> Fix | None:
+    """The Fix of a sentence ``_RMC_FAST`` matched, or None when any value is one that
+    ``_rmc_fields`` would refuse or treat otherwise (it then says why)."""
+    hh, mm, ss, fraction, status, la_d, la_m, ns, lo_d, lo_m, ew, knots, course, date, mode, cs = (
+        m.groups()
+    )
+    if _xor8(text[1 : m.start(16) - 1].encode("ascii")) != int(cs, 16):
+        return None
+    hour, minute, second = int(hh), int(mm), int(ss)
+    if hour > 23 or minute > 59 or second > 59:
+        return None
+    lat_deg = float(la_d) + float(la_m) / 60.0
+    lon_deg = float(lo_d) + float(lo_m) / 60.0
+    if lat_deg > 90.0 or lon_deg > 180.0:
+        return None
+    if ns == "S":
+        lat_deg = -lat_deg
+    if ew == "W":
+        lon_deg = -lon_deg
+    speed_mps = float(knots) * KNOT_MPS if knots else 0.0
+    if not speed_mps <= MAX_SPEED_MPS:
+        return None
+    course_deg = None
+    if course:
+        course_deg = float(course)
+        if not course_deg < 360.0:  # 360 is 0 (wrap360), beyond is refused: both rare
+            return None
+    if mode and mode not in RMC_MODES:
+        return None
+    try:
+        ymd = _date(date)
+    except MalformedFieldError:
+        return None
+    micro = min(round(float(fraction) * 1e6), 999_999) if fraction else 0
+    valid = (
+        status == "A"
+        and (not mode or mode in VALID_MODES)
+        and not (lat_deg == 0.0 and lon_deg == 0.0)
+    )
+    when = datetime(*ymd, hour, minute, second, micro, timezone.utc)
+    return Fix(lat_deg, lon_deg, course_deg, speed_mps, when, valid)
+
+
+def _pynmea2_fields(text: str) -> list[str]:
+    """The RMC fields of ``text`` by pynmea2, or the NmeaError that names what is wrong."""
     if _TALKER.match(text) is None:
         raise MalformedSentenceError(f"talker {text[1:3]!r} is not two capital letters")
     if "*" not in text:
@@ -164,9 +263,15 @@ def _rmc_fix(text: str) -> Fix:
         raise MalformedSentenceError(f"pynmea2: {exc.args[0][0]}") from None
     if not isinstance(msg, pynmea2.RMC):
         raise NotRmcError(f"not an RMC sentence: {type(msg).__name__}")
-    # Raw fields, not pynmea2's attributes: those swallow conversion errors and return the
-    # string, and its latitude/longitude are 0.0 when a hemisphere is empty (SPEC §4).
-    f = msg.data
+    fields: list[str] = msg.data
+    return fields
+
+
+def _rmc_fields(f: list[str]) -> Fix:
+    """The fields after ``$ttRMC,`` → Fix, or an NmeaError naming the field.
+
+    Raw fields, not pynmea2's attributes: those swallow conversion errors and return the
+    string, and its latitude/longitude are 0.0 when a hemisphere is empty (SPEC §4)."""
     if len(f) < 11:
         raise MalformedSentenceError(f"RMC has {len(f)} fields, NMEA 0183 2.0 has 11")
     status = f[1]
@@ -305,6 +410,7 @@ class NmeaStreamReader:
                 self._dropped = self._dropped_binary = False
             counts = self.counts
             max_len = self.max_line_bytes
+            seen = good = void = 0  # counted once after the loop: this runs per line
             for i in range(first, len(lines)):
                 line = lines[i]
                 if not line:
@@ -312,13 +418,29 @@ class NmeaStreamReader:
                 if line.rfind(b"$"):  # not exactly one "$", at the start
                     self._line(line, fixes)
                     continue
-                self.lines += 1
+                seen += 1
                 if len(line) > max_len:
                     counts["too-long"] += 1
                 elif line[3:6] != b"RMC" or line[1] == 80:  # 80 is "P", proprietary
                     counts["not-rmc"] += 1
-                else:
-                    self._parse(line, fixes)
+                elif line.translate(None, _TEXT):
+                    counts["binary"] += 1
+                else:  # _parse, inlined
+                    try:
+                        fix = _rmc_fix(line.decode("ascii"))
+                    except NmeaError as exc:
+                        counts[exc.reason] += 1
+                        continue
+                    if fix.valid:
+                        good += 1
+                    else:
+                        void += 1
+                    fixes.append(fix)
+            self.lines += seen
+            if good:
+                counts["fix"] += good
+            if void:
+                counts["void"] += void
         if len(self._pending) > self.max_line_bytes:
             self._trim()
         return fixes
