@@ -104,9 +104,11 @@ class Config:
     )  # fmt: skip
     """Our MAVLink system id: ArduPilot accepts overrides only from SYSID_MYGCS (255)."""
     source_component: int = tunable(
-        190, help="our MAVLink component id", min=1, max=255, flag="--compid", group="output",
+        191, help="our MAVLink component id", min=1, max=255, flag="--compid", group="output",
     )  # fmt: skip
-    """Our MAVLink component id (MAV_COMP_ID_MISSIONPLANNER, as a GCS)."""
+    """Our MAVLink component id: MAV_COMP_ID_ONBOARD_COMPUTER (191), a companion computer; the
+    heartbeat says MAV_TYPE_ONBOARD_CONTROLLER. ArduPilot and PX4 take the override by the
+    system id alone, so the component is free to say what gpsnav is."""
     signing_key: str | None = tunable(
         None, help="MAVLink 2 signing key", flag="--signing-key",
         metavar="HEX|@FILE|PASSPHRASE", group="safety", default_text="unsigned",

@@ -75,7 +75,7 @@ async def until(
     return value
 
 
-def udp_client(sysid: int = GCS_SYSID, compid: int = 190) -> tuple[Any, int]:
+def udp_client(sysid: int = GCS_SYSID, compid: int = 191) -> tuple[Any, int]:
     """A pymavlink ``udpin`` client on a free port of 127.0.0.1: (connection, port)."""
     conn = mavutil.mavlink_connection(
         "udpin:127.0.0.1:0", source_system=sysid, source_component=compid

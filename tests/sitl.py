@@ -353,7 +353,9 @@ class Observer:
 
     def heartbeat(self, predicate: Callable[[Any], Any], timeout_s: float, what: str) -> Any:
         """The vehicle's next HEARTBEAT passing ``predicate``."""
-        return self.wait("HEARTBEAT", lambda m: m.type != 6 and predicate(m), timeout_s, what=what)
+        return self.wait(
+            "HEARTBEAT", lambda m: is_autopilot(m) and predicate(m), timeout_s, what=what
+        )
 
     def mode(self) -> str:
         """The vehicle's current mode name (from its latest heartbeat)."""
@@ -361,9 +363,9 @@ class Observer:
         return str(mavutil.mode_mapping_bynumber(hb.type).get(hb.custom_mode))
 
     def last_vehicle_heartbeat(self) -> Any:
-        """The vehicle's latest HEARTBEAT (not a GCS's)."""
+        """The vehicle's latest HEARTBEAT (not a GCS's or a companion's, gpsnav's)."""
         for _, m in reversed(self.history("HEARTBEAT")):
-            if m.type != mav2.MAV_TYPE_GCS:
+            if is_autopilot(m):
                 return m
         return None
 
@@ -400,6 +402,12 @@ class Observer:
             with contextlib.suppress(AssertionError):
                 self.wait("HEARTBEAT", None, 2, since)
         raise AssertionError(f"not armed in {timeout_s} s: {self.statustext()[-5:]}")
+
+
+def is_autopilot(hb: Any) -> bool:
+    """A HEARTBEAT from an autopilot: not a ground station's nor a companion's (gpsnav says
+    MAV_TYPE_ONBOARD_CONTROLLER, and ArduPilot forwards it to the other ports)."""
+    return bool(hb.autopilot != mav2.MAV_AUTOPILOT_INVALID)
 
 
 def _connect_tcp(port: int, sysid: int) -> Any:

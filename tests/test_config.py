@@ -19,7 +19,7 @@ from gpsnav.tunable import Tunable, spec_of
 
 def test_defaults() -> None:
     c = Config()
-    assert (c.source_system, c.source_component, c.rate_hz) == (255, 190, 10.0)
+    assert (c.source_system, c.source_component, c.rate_hz) == (255, 191, 10.0)
     assert c.channel is None and c.servo is None  # taken from the vehicle at start
     assert c.guidance.reach_radius_m == 3.0
     d = c.with_output_defaults()

@@ -183,10 +183,13 @@ def test_heartbeats_and_override_over_every_transport(kind: str) -> None:
             ours = await peer.wait(
                 lambda m: m.get_type() == "HEARTBEAT" and m.get_srcSystem() == 255
             )
-            assert (ours.get_srcComponent(), ours.type) == (190, mavlink2.MAV_TYPE_GCS)
+            assert (ours.get_srcComponent(), ours.type) == (
+                mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER,
+                mavlink2.MAV_TYPE_ONBOARD_CONTROLLER,
+            )
             assert link.send_override(*VEHICLE, OVERRIDE)
             msg = await peer.wait(is_override_from_link)
-            assert msg.get_srcComponent() == 190
+            assert msg.get_srcComponent() == mavlink2.MAV_COMP_ID_ONBOARD_COMPUTER
             assert (msg.target_system, msg.target_component) == VEHICLE
             assert [getattr(msg, f"chan{i}_raw") for i in range(1, 19)] == OVERRIDE
             assert link.up and states and states[0][0] is True
@@ -252,7 +255,7 @@ def test_request_message_interval(answer: str) -> None:
 
         def autopilot(msg: Any) -> None:
             if msg.get_type() == "COMMAND_LONG" and result is not None:
-                peer.conn.mav.command_ack_send(msg.command, result, 0, 0, 255, 190)
+                peer.conn.mav.command_ack_send(msg.command, result, 0, 0, 255, 191)
 
         peer.handlers.append(autopilot)
         try:
@@ -590,7 +593,7 @@ def test_concurrent_interval_requests_get_their_own_answers() -> None:
             if msg.get_type() == "COMMAND_LONG":
                 ok = msg.param1 == rc_channels
                 result = mavlink2.MAV_RESULT_ACCEPTED if ok else mavlink2.MAV_RESULT_DENIED
-                peer.conn.mav.command_ack_send(msg.command, result, 0, 0, 255, 190)
+                peer.conn.mav.command_ack_send(msg.command, result, 0, 0, 255, 191)
 
         peer.handlers.append(autopilot)
         try:
@@ -619,10 +622,10 @@ def test_command_takes_only_the_ack_of_its_target() -> None:
             if msg.get_type() == "COMMAND_LONG":
                 mav = peer.conn.mav
                 mav.srcSystem = 7  # another vehicle on the link refuses the same command
-                mav.command_ack_send(msg.command, mavlink2.MAV_RESULT_DENIED, 0, 0, 255, 190)
+                mav.command_ack_send(msg.command, mavlink2.MAV_RESULT_DENIED, 0, 0, 255, 191)
                 mav.srcSystem = VEHICLE[0]
                 if msg.confirmation == 1:  # the target answers only the resent command
-                    mav.command_ack_send(msg.command, mavlink2.MAV_RESULT_ACCEPTED, 0, 0, 255, 190)
+                    mav.command_ack_send(msg.command, mavlink2.MAV_RESULT_ACCEPTED, 0, 0, 255, 191)
 
         peer.handlers.append(autopilot)
         try:

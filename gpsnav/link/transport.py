@@ -189,8 +189,9 @@ class MavlinkTransport(Reconnecting):
         ] = {}
         self._heartbeat_handle: asyncio.Handle | None = None
         self._closing = False
+        # what we are: a companion computer (not a ground station), from our own system id
         self._heartbeat_msg = mavlink2.MAVLink_heartbeat_message(
-            mavlink2.MAV_TYPE_GCS,
+            mavlink2.MAV_TYPE_ONBOARD_CONTROLLER,
             mavlink2.MAV_AUTOPILOT_INVALID,
             0,
             0,

@@ -74,6 +74,10 @@ class GivenUp:
     dist_m: float
 
 
+NavEvent = Reached | GivenUp
+"""What happened to a target: reached (how: area, passed, cut) or given up by the orbit guard."""
+
+
 class FixClock:
     """The laws' time (s): the fixes' own time stamps where the source gives them, counted on
     from the service clock at the first fix. A SITL's simulated GPS time runs faster than the
@@ -128,6 +132,7 @@ class Navigator:
         on_transition: Callable[[Transition], None] | None = None,
         refresh_between_fixes: bool = True,
         standby: str | None = None,
+        on_event: Callable[[NavEvent], None] | None = None,
     ) -> None:
         self.mission = mission
         # the first leg starts at the first fix, not at the file's home (it may be stale)
@@ -152,6 +157,7 @@ class Navigator:
         self.refresh_period_s = config.refresh_period_s
         """Seconds (service clock) between refreshes; the service scales it for fast SITL."""
         self._on_transition = on_transition
+        self._on_event = on_event  # a target reached or given up, as logged
         # Lock-step simulation: the answer to each fix is the refresh; a refresh of the old
         # command sent between fixes could be taken by the vehicle as the next fix's answer.
         self._refresh_between_fixes = refresh_between_fixes
@@ -322,6 +328,8 @@ class Navigator:
             self.orbit.params.max_turn_deg,
             g.dist_m,
         )
+        if self._on_event is not None:
+            self._on_event(g)
         # steer for the next target at once, from this same fix
         step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, law_s)
         for r in step.reached:
@@ -510,3 +518,5 @@ class Navigator:
             r.lat_deg,
             r.lon_deg,
         )
+        if self._on_event is not None:
+            self._on_event(r)

@@ -23,7 +23,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import IO, Any
 
-from gpsnav.config import Config
+from gpsnav.config import Config, ConfigError
 from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.link.fix import Fix
 from gpsnav.link.gps import fix_from_gps_raw_int
@@ -31,7 +31,9 @@ from gpsnav.link.heartbeat import is_vehicle_heartbeat
 from gpsnav.link.mavlink import MavlinkLink, mavlink2, signing_key_from_arg
 from gpsnav.link.output import DutySerialOutput, RcOverrideOutput, SteeringOutput
 from gpsnav.link.signing import signing_advice
+from gpsnav.link.statustext import StatusTextSender
 from gpsnav.service.clock import Clock, MonotonicClock
+from gpsnav.service.gcs_report import GcsReport
 from gpsnav.service.navigator import Navigator, Transition, Values
 from gpsnav.service.pacing import Pacing, RealTime
 from gpsnav.service.records import RunRecord, TelemetryCsv
@@ -81,15 +83,19 @@ class Service:
         self.clock: Clock = self.pacing.clock
         self.start = start
         """Where the vehicle starts, when known before the first fix (``gpsnav sim``)."""
+        self.gcs = GcsReport(mission, lambda: None if self.nav.law.done else self.nav.law.index)
+        """What the ground station is told (STATUSTEXT once there is a MAVLink link)."""
         self.nav = Navigator(
             config,
             mission,
             on_transition=self._on_transition,
             refresh_between_fixes=self.pacing.refresh_between_fixes,
+            on_event=self.gcs.event,
         )
         self.record = RunRecord(keep_track=keep_track)
         self.progress = progress
         self.link: MavlinkLink | None = None
+        self.texts: StatusTextSender | None = None
         self._given_output: SteeringOutput | None = None
         self.sender = Sender(self.record)
         """Where the navigator's commands go (its output chosen once the vehicle is known)."""
@@ -140,6 +146,8 @@ class Service:
             signing_key=key, require_signed=c.require_signed, tlog_path=c.tlog,
             clock=time.perf_counter,
         )  # fmt: skip
+        self.texts = StatusTextSender(self.link)
+        self.gcs.say = self.texts.say
         self._open_telemetry()
         self._signal_handlers(install=True)
         nmea = None
@@ -160,7 +168,11 @@ class Service:
                 hb.mav_type,
                 hb.autopilot,
             )
-            await self._configure_vehicle()
+            try:
+                await self._configure_vehicle()
+            except ConfigError as e:
+                self.gcs.refused(str(e))
+                raise
             await self._steer_until_stopped()
         finally:
             await self._release_and_close(nmea)
@@ -339,6 +351,10 @@ class Service:
             nmea.close()
         if self._serial_out is not None:
             self.output_counts = dict(self._serial_out.counts)
+        if self.texts is not None:
+            if self._stop_reason and not self.nav.done:
+                self.gcs.stopped(self._stop_reason)
+            self.texts.close()  # the last texts (the end, the release) before the link goes
         if link is not None:
             link.close()
         if self._telemetry_file is not None:
@@ -437,6 +453,7 @@ class Service:
         self.events.append(
             {"time_s": round(t.time_s, 3), "from": t.old, "to": t.new, "reason": t.reason}
         )
+        self.gcs.transition(t)
 
     def _on_gps_state(self, up: bool, reason: str) -> None:
         if up:
@@ -447,6 +464,8 @@ class Service:
     def _on_link_state(self, up: bool, reason: str) -> None:
         if up:
             log.info("link up: %s", reason)
+            if self.texts is not None:
+                self.texts.link_up()  # what waited for the link (its loss) goes now
         elif not self._stop.is_set():  # closing at the end is no news
             log.warning("link down: %s", reason)
 
