@@ -51,6 +51,10 @@ class Endpoint(Protocol):
         """Send ``data`` to every peer of this endpoint (dropped where it cannot go now)."""
         ...
 
+    def forward(self, data: bytes, source: Peer) -> None:
+        """Send ``data`` to every peer of this endpoint but ``source`` (MAVLink routing)."""
+        ...
+
     def close(self) -> None:
         """Release the sockets / descriptors."""
         ...
@@ -89,6 +93,10 @@ class UdpOut:
     def broadcast(self, data: bytes) -> None:
         with contextlib.suppress(OSError):
             self._sock.sendto(data, self._dest)
+
+    def forward(self, data: bytes, source: Peer) -> None:
+        if source is not self._peer:
+            self.broadcast(data)
 
     def close(self) -> None:
         self._sock.close()
@@ -130,6 +138,11 @@ class UdpIn:
     def broadcast(self, data: bytes) -> None:
         for peer in self._peers.values():
             peer.send(data)
+
+    def forward(self, data: bytes, source: Peer) -> None:
+        for peer in self._peers.values():
+            if peer is not source:
+                peer.send(data)
 
     def close(self) -> None:
         self._sock.close()
@@ -206,6 +219,13 @@ class TcpIn:
             if len(client.pending) > _MAX_PENDING_BYTES:
                 self._drop(fd)
 
+    def forward(self, data: bytes, source: Peer) -> None:
+        for fd, client in list(self._clients.items()):
+            if client.peer is not source:
+                client.send(data)
+                if len(client.pending) > _MAX_PENDING_BYTES:
+                    self._drop(fd)
+
     def close(self) -> None:
         for fd in list(self._clients):
             self._drop(fd)
@@ -237,6 +257,10 @@ class Pty:
         # a full terminal buffer (nobody reading) drops the data, as a serial line would
         with contextlib.suppress(BlockingIOError, OSError):
             os.write(self._master, data)
+
+    def forward(self, data: bytes, source: Peer) -> None:
+        if source is not self._peer:
+            self.broadcast(data)
 
     def close(self) -> None:
         for fd in (self._master, self._slave):

@@ -13,7 +13,8 @@ file               job
 =================  ==========================================================================
 ``config.py``      VehicleConfig (every tunable, unit and default), Snapshot
 ``scheduling.py``  simulation time, stream schedule, pacing and the lock-step rule
-``wire.py``        the MAVLink encoder (sequence, signing), per-step datagrams, parsers
+``wire.py``        the MAVLink encoder (sequence, signing), per-step datagrams, parsers, and
+                   ArduPilot's routing (a client's broadcasts forwarded to the others)
 ``faults.py``      FaultSpec, ``--fault`` syntax, active/scheduled faults, seeded link faults
 ``parameters.py``  the parameter table, its range checks and the PARAM_* messages
 ``rc.py``          pilot sticks, RC_CHANNELS_OVERRIDE and RC_OVERRIDE_TIME, RCn → SERVOn
@@ -116,6 +117,7 @@ _COUNTERS = (
     "packets_dropped",
     "packets_corrupted",
     "messages_received",
+    "messages_forwarded",
     "bad_packets_received",
     "rc_in_bad",
     "received_while_silent",
@@ -519,6 +521,7 @@ class FakeVehicle:
             return
         signing = self.config.signing_key is not None
         for msg in self.wire.parse(data, peer):
+            self.wire.route(msg, peer)
             msg_id = msg.get_msgId()
             handler = self._handlers.get(msg_id)
             if handler is None:

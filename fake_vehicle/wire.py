@@ -92,6 +92,17 @@ class MavlinkWire:
             for ep in self.endpoints:
                 ep.broadcast(data)
 
+    def route(self, msg: Any, source: Peer) -> None:
+        """Forward ``msg`` from ``source`` to every other peer, unchanged, as ArduPilot's
+        MAVLink routing does: a companion's heartbeat and STATUSTEXT reach the ground station
+        on another port. What targets this system alone stays (overrides, commands)."""
+        if getattr(msg, "target_system", 0) == self.mav.srcSystem:
+            return
+        data = msg.get_msgbuf()
+        for ep in self.endpoints:
+            ep.forward(data, source)
+        self._counters["messages_forwarded"] += 1
+
     def parse(self, data: bytes, peer: Peer) -> Iterator[Any]:
         """The good messages in ``data`` from ``peer`` (bad packets are counted and skipped)."""
         parser = peer.state

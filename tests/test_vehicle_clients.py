@@ -16,6 +16,7 @@ import pynmea2
 import pytest
 import serial
 from helpers import recv, recv_until, udp_client, wait_until
+from pymavlink import mavutil
 
 from fake_vehicle.nmea_out import gga_sentence, nmea_checksum, rmc_sentence
 from fake_vehicle.vehicle import FakeVehicle, VehicleConfig, parse_fault
@@ -299,3 +300,37 @@ def test_lockstep_start_wait_holds_time_until_the_client_speaks() -> None:
         fix = recv(client, "GPS_RAW_INT", timeout_s=5.0)
         assert fix.time_usec == 200_000  # the first fix, at 0.2 s: none was sent unheard
     client.close()
+
+
+# -- routing between clients, as ArduPilot's ----------------------------------------------------
+
+
+def test_a_clients_broadcasts_are_routed_to_the_others_not_its_overrides() -> None:
+    """A companion's heartbeat and STATUSTEXT reach a ground station on another output (as
+    ArduPilot routes SERIAL0 to SERIAL1); an override for the vehicle stays with it."""
+    cfg = VehicleConfig(outs=("udpin:127.0.0.1:0", "udpin:127.0.0.1:0"))
+    with FakeVehicle(cfg) as v:
+        ports = [int(a.rsplit(":", 1)[1]) for a in v.mavlink_addresses]
+        companion = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{ports[0]}", source_system=255, source_component=191
+        )
+        gcs = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{ports[1]}", source_system=250, source_component=190
+        )
+        gcs.mav.heartbeat_send(6, 8, 0, 0, 0)  # the GCS speaks first: a peer of output 2
+        recv(gcs, "HEARTBEAT", timeout_s=3.0, type=v.profile.mav_type)
+        companion.mav.heartbeat_send(18, 8, 0, 0, 4)  # ONBOARD_CONTROLLER, AUTOPILOT_INVALID
+        companion.mav.rc_channels_override_send(1, 1, *([1600] + [0] * 17))
+        companion.mav.statustext_send(6, b"gpsnav: hello", 0, 0)
+        seen = recv(gcs, "STATUSTEXT", timeout_s=3.0)
+        assert (seen.get_srcSystem(), seen.get_srcComponent(), seen.text) == (
+            255,
+            191,
+            "gpsnav: hello",
+        )
+        wait_until(lambda: v.counters["messages_forwarded"] >= 3, 3.0, "forwarded")
+        # the two heartbeats and the text; not the override
+        assert v.counters["messages_forwarded"] == 3
+        assert v.counters["overrides_accepted"] == 1
+    companion.close()
+    gcs.close()

@@ -57,7 +57,7 @@ def transition_text(
     if new == "holding":
         if why.startswith("fix lost"):
             return WARNING, f"{why}: rudder neutral"
-        return INFO, f"holding rudder neutral: {why}"
+        return INFO, f"holding: {why}"
     if new == "released":
         if why.startswith("pilot"):
             return NOTICE, "released: pilot took over"

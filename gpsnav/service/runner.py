@@ -498,6 +498,8 @@ class Service:
             out[key] = self.nmea_counts
         if self.output_counts:
             out["output_counts"] = self.output_counts
+        if self.texts is not None:
+            out["statustext_counts"] = self.texts.counts
         if self.clock_ratio is not None and self.clock_ratio.ratio is not None:
             out["vehicle_clock_ratio"] = round(self.clock_ratio.ratio, 3)
         return out
