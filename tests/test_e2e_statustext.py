@@ -21,7 +21,7 @@ import pytest  # noqa: E402
 from helpers import HOME, PILOT_STEER_US, STEER_CH, short_mission  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
 
-from fake_vehicle.vehicle import FakeVehicle, VehicleConfig  # noqa: E402
+from fake_vehicle.vehicle import FakeVehicle, FaultSpec, VehicleConfig  # noqa: E402
 from gpsnav.config import Config  # noqa: E402
 from gpsnav.guidance.mission import Waypoint  # noqa: E402
 from gpsnav.link.missions import load_mission  # noqa: E402
@@ -46,7 +46,9 @@ def from_gpsnav(m: Any) -> bool:
     return bool((m.get_srcSystem(), m.get_srcComponent()) == GPSNAV_IDS)
 
 
-def fly_watched(tmp_path: Path, flood_at_s: float | None = None) -> tuple[dict[str, Any], Gcs]:
+def fly_watched(
+    tmp_path: Path, flood_at_s: float | None = None, faults: tuple[FaultSpec, ...] = ()
+) -> tuple[dict[str, Any], Gcs]:
     """The short mission, the vehicle disarmed at first (armed once gpsnav stands by), a GCS
     on the vehicle's second link; ``flood_at_s``: FLOOD DEBUG texts said at that time."""
     mission = load_mission(short_mission(tmp_path))
@@ -75,7 +77,7 @@ def fly_watched(tmp_path: Path, flood_at_s: float | None = None) -> tuple[dict[s
             VehicleConfig(
                 outs=(f"udpout:127.0.0.1:{service.link.local_address[1]}", "udpin:127.0.0.1:0"),
                 home_lat_deg=HOME[0], home_lon_deg=HOME[1], seed=2, lockstep=True,
-                armed=False,
+                armed=False, faults=faults, lockstep_timeout_s=0.3,
             )
         )  # fmt: skip
         holder["vehicle"] = fake
@@ -158,3 +160,18 @@ def test_a_flood_is_rate_limited_and_keeps_the_important_texts(tmp_path: Path) -
         in_window = sum(1 for t in times[i:] if t - t0 < 1.0)
         assert in_window <= BURST + RATE_HZ + 1, (i, in_window)
     print({"counts": counts, "floods_seen": len(floods), "wall_s": round(times[-1] - times[0], 2)})
+
+
+@pytest.mark.timeout(90)
+def test_link_loss_is_told_when_the_link_is_back(tmp_path: Path) -> None:
+    """The vehicle falls silent for 6 s (a radio outage: what gpsnav sends meanwhile is lost
+    too); the ground station learns of the loss, and how long, once the link is back."""
+    summary, gcs = fly_watched(tmp_path, faults=(FaultSpec("silence", 20.0, 6.0),))
+    assert summary["all_reached"], summary
+    texts = joined(gpsnav_texts(gcs))
+    lost = [i for i, t in enumerate(texts) if t.startswith(f"{PREFIX}link lost:")]
+    assert len(lost) == 1, texts
+    assert "no heartbeat for 3 s, back " in texts[lost[0]]
+    # then the navigator's own state, then steering again, all after the loss
+    assert any("steering to" in t for t in texts[lost[0] + 1 :]), texts
+    print({"after the loss": texts[lost[0] :]})

@@ -52,7 +52,7 @@ def test_a_run_told_step_by_step() -> None:
         (NOTICE, "steering to #1"),
         (WARNING, "fix lost (no fix for 1 s): rudder neutral"),
         (WARNING, "released to the pilot: fix lost (no fix for 1 s)"),
-        (NOTICE, "steering to #1"),
+        (NOTICE, "fix back, steering to #1"),
         (INFO, "waypoint #1 reached (area)"),
         (NOTICE, "mission complete, servo released"),
     ]
@@ -87,7 +87,7 @@ def test_link_lost_and_back() -> None:
     nav.on_heartbeat(3.6)
     nav.on_fix(fix(), 3.6)
     assert said[-2:] == [
-        (WARNING, "link lost (no heartbeat for 3 s), not steering"),
+        (WARNING, "link lost: no heartbeat for 3 s, back 0.5 s later"),
         (NOTICE, "link back, steering to #1"),
     ]
 

@@ -49,7 +49,7 @@ def transition_text(
     if new == "steering":
         if t.old == "link-lost" and old_reason != _START_REASON:
             return NOTICE, f"link back, steering{_target(mission, target)}"
-        if t.old == "holding" and old_reason.startswith("fix lost"):
+        if t.old in ("holding", "released") and old_reason.startswith("fix lost"):
             return NOTICE, f"fix back, steering{_target(mission, target)}"
         if t.old == "released" and old_reason.startswith("pilot"):
             return NOTICE, f"pilot handed back, steering{_target(mission, target)}"
@@ -69,7 +69,7 @@ def transition_text(
     if new == "link-lost":
         if why == _START_REASON:
             return None
-        return WARNING, f"link lost ({why}), not steering"
+        return WARNING, f"link lost: {why}, not steering"
     # done
     if why.startswith("refused"):
         return ERROR, why
@@ -98,15 +98,32 @@ class GcsReport:
         """Set once there is a MAVLink link to the ground station (the service)."""
         self._target = target
         self._last_reason = _START_REASON
+        self._lost: tuple[float, int, str] | None = None  # (since s, the link-lost words)
 
     def transition(self, t: Transition) -> None:
-        """The navigator changed state (Navigator ``on_transition``)."""
+        """The navigator changed state (Navigator ``on_transition``).
+
+        The link-lost text is kept until the link is back (what is sent into a dead link,
+        a silent radio or a UDP peer gone, is lost): then it goes first, with how long."""
         old_reason, self._last_reason = self._last_reason, t.reason
         if self.say is None:
             return
         said = transition_text(t, old_reason, self.mission, self._target())
+        if t.new == "link-lost" and said is not None:
+            self._lost = (t.time_s, *said)
+            return
+        self._link_news(t.time_s)
         if said is not None:
             self.say(*said)
+
+    def _link_news(self, now_s: float | None) -> None:
+        """Say the kept link-lost text, with its duration to ``now_s`` (s; None: unknown)."""
+        if self._lost is None or self.say is None:
+            return
+        since_s, severity, text = self._lost
+        self._lost = None
+        back = "not steering" if now_s is None else f"back {now_s - since_s:.1f} s later"
+        self.say(severity, text.replace("not steering", back, 1))
 
     def event(self, e: NavEvent) -> None:
         """A target was reached or given up (Navigator ``on_event``)."""
@@ -121,4 +138,5 @@ class GcsReport:
     def stopped(self, why: str) -> None:
         """The run was stopped before its end (a signal, ``why``): the servo is released."""
         if self.say is not None:
+            self._link_news(None)
             self.say(NOTICE, f"stopped ({why}), servo released")
