@@ -22,15 +22,23 @@ from helpers import HOME, PILOT_STEER_US, STEER_CH, short_mission  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
 
 from fake_vehicle.vehicle import FakeVehicle, FaultSpec, VehicleConfig  # noqa: E402
-from gpsnav.config import Config  # noqa: E402
+from gpsnav.config import Config, ConfigError  # noqa: E402
 from gpsnav.guidance.mission import Waypoint  # noqa: E402
 from gpsnav.link.missions import load_mission  # noqa: E402
-from gpsnav.link.statustext import BURST, PREFIX, QUEUE_TEXTS, RATE_HZ, TEXT_BYTES  # noqa: E402
+from gpsnav.link.statustext import (
+    BURST,
+    MAX_CHUNKS,
+    PREFIX,
+    QUEUE_TEXTS,
+    RATE_HZ,
+    TEXT_BYTES,
+)  # noqa: E402
 from gpsnav.service.clock import VehicleClock  # noqa: E402
 from gpsnav.service.runner import Service  # noqa: E402
 from gpsnav.sim import SimPacing  # noqa: E402
 
 GPSNAV_IDS = (255, mav2.MAV_COMP_ID_ONBOARD_COMPUTER)
+"""gpsnav's own ids: its heartbeat and overrides (the GCS id the autopilot takes them from)."""
 FLOOD = 40
 """DEBUG texts said at once in the flood test: more than the queue holds."""
 
@@ -43,16 +51,28 @@ class Gcs(px4_sitl.Observer):
 
 
 def from_gpsnav(m: Any) -> bool:
+    """A message from gpsnav's own ids (its heartbeat)."""
     return bool((m.get_srcSystem(), m.get_srcComponent()) == GPSNAV_IDS)
 
 
+def gpsnav_says(m: Any, vehicle: int = 1) -> bool:
+    """A STATUSTEXT from gpsnav: its component id on the vehicle's system ``vehicle``."""
+    return bool(
+        m.get_type() == "STATUSTEXT"
+        and (m.get_srcSystem(), m.get_srcComponent()) == (vehicle, GPSNAV_IDS[1])
+    )
+
+
 def fly_watched(
-    tmp_path: Path, flood_at_s: float | None = None, faults: tuple[FaultSpec, ...] = ()
+    tmp_path: Path,
+    flood_at_s: float | None = None,
+    faults: tuple[FaultSpec, ...] = (),
+    **config: Any,
 ) -> tuple[dict[str, Any], Gcs]:
     """The short mission, the vehicle disarmed at first (armed once gpsnav stands by), a GCS
     on the vehicle's second link; ``flood_at_s``: FLOOD DEBUG texts said at that time."""
     mission = load_mission(short_mission(tmp_path))
-    cfg = replace(Config(), connect="udpin:127.0.0.1:0")
+    cfg = replace(Config(), connect="udpin:127.0.0.1:0", **config)
     service = Service(cfg, mission, pacing=SimPacing(VehicleClock(idle_speedup=50.0)),
                       start=Waypoint(*HOME), progress=None)  # fmt: skip
     holder: dict[str, Any] = {}
@@ -88,9 +108,13 @@ def fly_watched(
         fake.start()
 
     try:
-        summary = asyncio.run(asyncio.wait_for(service.run(start_vehicle), 60))
+        try:
+            summary = asyncio.run(asyncio.wait_for(service.run(start_vehicle), 60))
+            last = "mission complete"
+        except ConfigError as e:
+            summary, last = {"refused": str(e)}, "refused"
         gcs = holder["gcs"]
-        gcs.wait("STATUSTEXT", lambda m: from_gpsnav(m) and "mission complete" in m.text, 10,
+        gcs.wait("STATUSTEXT", lambda m: gpsnav_says(m) and last in m.text, 10,
                  since=0, what="gpsnav's last word")  # fmt: skip
     finally:
         if "vehicle" in holder:
@@ -101,7 +125,7 @@ def fly_watched(
 
 
 def gpsnav_texts(gcs: Gcs) -> list[tuple[float, Any]]:
-    return [(t, m) for t, m in gcs.history("STATUSTEXT") if from_gpsnav(m)]
+    return [(t, m) for t, m in gcs.history("STATUSTEXT") if gpsnav_says(m)]
 
 
 def joined(seen: list[tuple[float, Any]]) -> list[str]:
@@ -175,3 +199,16 @@ def test_link_loss_is_told_when_the_link_is_back(tmp_path: Path) -> None:
     # then the navigator's own state, then steering again, all after the loss
     assert any("steering to" in t for t in texts[lost[0] + 1 :]), texts
     print({"after the loss": texts[lost[0] :]})
+
+
+@pytest.mark.timeout(90)
+def test_a_refusal_is_told_before_gpsnav_exits(tmp_path: Path) -> None:
+    """The takeover switch on the vehicle's mode channel: gpsnav refuses to start (exit 2)
+    and the ground station reads why, cut to MAX_CHUNKS chunks."""
+    summary, gcs = fly_watched(tmp_path, switch_channel=8)
+    assert "is the vehicle's mode switch" in summary["refused"]
+    seen = gpsnav_texts(gcs)
+    (text,) = [t for t in joined(seen) if "refused" in t]
+    assert text.startswith(f"{PREFIX}refused: --switch-channel 8 is the vehicle's mode switch")
+    assert text.endswith("...") and len(text) == MAX_CHUNKS * TEXT_BYTES - 1
+    assert all(m.severity == mav2.MAV_SEVERITY_ERROR for _, m in seen if m.id != 0)

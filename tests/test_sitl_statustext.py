@@ -3,7 +3,9 @@
 gpsnav steers on one autopilot link; an independent observer stands for QGroundControl on
 another (ArduPilot Rover: SERIAL0 and SERIAL1, as a companion on TELEM and a telemetry radio;
 PX4 SIH: the offboard link and the ground-station link). The autopilot routes gpsnav's
-messages (its system id 255, component 191) to the other link, or does not: measured here.
+messages to the other link, or does not: measured here. gpsnav's heartbeat goes as the GCS id
+255 with component 191 (MAV_COMP_ID_ONBOARD_COMPUTER); its STATUSTEXT as component 191 of the
+vehicle's own system, where QGroundControl looks for a vehicle's texts.
 """
 
 from __future__ import annotations
@@ -25,15 +27,25 @@ from gpsnav.link.missions import load_mission  # noqa: E402
 from gpsnav.link.statustext import PREFIX, TEXT_BYTES  # noqa: E402
 
 GPSNAV_IDS = (255, mav2.MAV_COMP_ID_ONBOARD_COMPUTER)
+"""gpsnav's own ids: its heartbeat and overrides (the GCS id the autopilot takes them from)."""
 
 
 def from_gpsnav(m: Any) -> bool:
+    """A message from gpsnav's own ids (its heartbeat)."""
     return bool((m.get_srcSystem(), m.get_srcComponent()) == GPSNAV_IDS)
 
 
-def gpsnav_texts(obs: Observer) -> list[tuple[float, Any]]:
-    """(arrival wall s, STATUSTEXT) of every text the observer saw from gpsnav's ids."""
-    return [(t, m) for t, m in obs.history("STATUSTEXT") if from_gpsnav(m)]
+def gpsnav_says(m: Any, vehicle: int = 1) -> bool:
+    """A STATUSTEXT from gpsnav: its component id on the vehicle's system ``vehicle``."""
+    return bool(
+        m.get_type() == "STATUSTEXT"
+        and (m.get_srcSystem(), m.get_srcComponent()) == (vehicle, GPSNAV_IDS[1])
+    )
+
+
+def gpsnav_texts(obs: Observer, vehicle: int = 1) -> list[tuple[float, Any]]:
+    """(arrival wall s, STATUSTEXT) of every text the observer saw from gpsnav."""
+    return [(t, m) for t, m in obs.history("STATUSTEXT") if gpsnav_says(m, vehicle)]
 
 
 def expected_texts(summary: dict[str, Any]) -> list[str]:
@@ -61,7 +73,7 @@ def test_rover_routes_gpsnav_texts_to_the_ground_station_port(tmp_path: Path) ->
         )
         summary = run.wait(240)
         assert summary["all_reached"], summary["reached"]
-        obs.wait("STATUSTEXT", lambda m: from_gpsnav(m) and "mission complete" in m.text, 10,
+        obs.wait("STATUSTEXT", lambda m: gpsnav_says(m) and "mission complete" in m.text, 10,
                  since=0, what="gpsnav's last word")  # fmt: skip
         seen = gpsnav_texts(obs)
         texts = [m.text for _, m in seen]
@@ -82,6 +94,11 @@ def test_rover_routes_gpsnav_texts_to_the_ground_station_port(tmp_path: Path) ->
         assert counts["dropped"] == 0 and counts["failed"] == 0, counts
         assert counts["sent"] == len(seen), (counts, texts)
         print(json.dumps({"rover_texts": texts, "joined": joined, "counts": counts}))
+        panel = [
+            f"{m.get_srcSystem()}/{m.get_srcComponent()} sev {m.severity}: {m.text}"
+            for _, m in obs.history("STATUSTEXT")
+        ]
+        print("what SERIAL1 heard:\n" + "\n".join(panel))
 
 
 class _SeesAll(px4_sitl.Observer):
@@ -114,9 +131,9 @@ def test_px4_forwards_gpsnav_texts_to_the_ground_station_link(tmp_path: Path) ->
         )  # fmt: skip
         summary = run.wait(180)
         assert summary["all_reached"], run.log.text()[-2000:]
-        obs.wait("STATUSTEXT", lambda m: from_gpsnav(m) and "mission complete" in m.text, 10,
-                 since=0, what="gpsnav's last word on PX4's GCS link")  # fmt: skip
-        texts = [m.text for _, m in gpsnav_texts(obs)]
+        obs.wait("STATUSTEXT", lambda m: gpsnav_says(m, px4.sysid) and "mission complete" in m.text,
+                 10, since=0, what="gpsnav's last word on PX4's GCS link")  # fmt: skip
+        texts = [m.text for _, m in gpsnav_texts(obs, px4.sysid)]
         assert f"{PREFIX}waypoint #1 reached (area)" in texts or any(
             t.startswith(f"{PREFIX}waypoint #1 reached") for t in texts
         ), texts

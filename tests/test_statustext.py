@@ -170,6 +170,7 @@ def test_sender_on_a_real_socket_chunked_and_rate_limited() -> None:
         )
         await asyncio.wait_for(seen_peer.wait(), 5)
         sender = StatusTextSender(link)
+        sender.system = 1  # as a component of the vehicle's system
         long = "standby: takeover switch channel 7 reads high and was never seen low"
         sender.say(WARNING, long)
         for i in range(8):
@@ -197,6 +198,11 @@ def test_sender_on_a_real_socket_chunked_and_rate_limited() -> None:
     assert joined == PREFIX + "standby: takeover switch channel 7 reads high and was never seen low"
     assert [m.text for m in msgs if m.id == 0] == [f"{PREFIX}text {i}" for i in range(8)]
     assert all(m.severity in (INFO, WARNING) for m in msgs)
+    # from the vehicle's system id with our component, in a sequence of their own
+    assert {(m.get_srcSystem(), m.get_srcComponent()) for m in msgs} == {
+        (1, mav2.MAV_COMP_ID_ONBOARD_COMPUTER)
+    }
+    assert [m.get_seq() for m in msgs] == list(range(10))
     # 10 chunks at a burst of BURST then RATE_HZ: the last arrives ≥ (10 − BURST) / RATE_HZ in
     times = [t for t, _ in got]
     assert times[-1] - times[0] >= (10 - BURST) / RATE_HZ * 0.8

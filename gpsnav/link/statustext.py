@@ -229,13 +229,19 @@ class Link(Protocol):
         """Send one message now; False when it could not go."""
         ...
 
+    def send_as(self, msg: Any, source_system: int) -> bool:
+        """Send one message now as system ``source_system``; False when it could not go."""
+        ...
+
 
 class StatusTextSender:
     """STATUSTEXT onto ``link`` from a TextQueue, drained on the running event loop.
 
     ``say`` queues and schedules the drain (``call_soon`` / ``call_later``); a chunk the link
     refuses (down) waits and is tried again at ``link_up`` or the next ``say``. ``close``
-    sends what is left, the rate aside, once (the release's news before the link goes)."""
+    sends what is left, the rate aside, once (the release's news before the link goes).
+    ``system``: the system id the texts go as (the vehicle's, once known: a ground station
+    shows a vehicle's texts only from its system id); None: the link's own."""
 
     def __init__(
         self,
@@ -248,6 +254,7 @@ class StatusTextSender:
         self._clock = clock
         self._handle: asyncio.Handle | None = None
         self._closed = False
+        self.system: int | None = None
         self.failed = 0
         """Chunks the link refused (tried again later)."""
 
@@ -279,7 +286,7 @@ class StatusTextSender:
         q = self.queue
         now_s = self._now()
         while (chunk := q.peek(now_s)) is not None:
-            if not self.link.send(chunk.message()):
+            if not self._send(chunk):
                 self.failed += 1
                 return  # down after all: link_up() calls again
             q.take()
@@ -295,7 +302,13 @@ class StatusTextSender:
         self._closed = True
         if self.link.up:
             for chunk in self.queue.drain():
-                self.link.send(chunk.message())
+                self._send(chunk)
+
+    def _send(self, chunk: Chunk) -> bool:
+        msg = chunk.message()
+        if self.system is None:
+            return self.link.send(msg)
+        return self.link.send_as(msg, self.system)
 
     @property
     def counts(self) -> dict[str, int]:

@@ -188,6 +188,7 @@ class MavlinkTransport(Reconnecting):
             str, list[tuple[Callable[[Message], bool] | None, asyncio.Future[Message]]]
         ] = {}
         self._heartbeat_handle: asyncio.Handle | None = None
+        self._alias_seq: dict[int, int] = {}  # send_as: each other system id's own sequence
         self._closing = False
         # what we are: a companion computer (not a ground station), from our own system id
         self._heartbeat_msg = mavlink2.MAVLink_heartbeat_message(
@@ -436,6 +437,23 @@ class MavlinkTransport(Reconnecting):
             raise ValueError(f"cannot pack {msg.get_type()}: {e}") from e
         mav.seq = (mav.seq + 1) & 0xFF
         return self._write(buf)
+
+    def send_as(self, msg: Message, source_system: int) -> bool:
+        """Send ``msg`` as system ``source_system`` with our component id, in a sequence of
+        its own (``send`` otherwise). A companion's news goes as a component of the vehicle's
+        system: ground stations show a vehicle's STATUSTEXT only from the vehicle's system
+        id (QGroundControl drops every other system's), while overrides must come from the
+        GCS id."""
+        mav = self._mav
+        if mav is None or source_system == self.source_system:
+            return self.send(msg)
+        own = (mav.srcSystem, mav.seq)
+        mav.srcSystem, mav.seq = source_system, self._alias_seq.get(source_system, 0)
+        try:
+            return self.send(msg)
+        finally:
+            self._alias_seq[source_system] = mav.seq
+            mav.srcSystem, mav.seq = own
 
     def _write(self, buf: bytes) -> bool:
         if self._datagram:

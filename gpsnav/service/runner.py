@@ -161,6 +161,7 @@ class Service:
             log.info("waiting for a vehicle heartbeat on %s", c.connect)
             hb = await self.link.wait_heartbeat(c.heartbeat_timeout_s)
             self.target = self.target or (hb.system, hb.component)
+            self.texts.system = self.target[0]  # our texts as a component of the vehicle
             log.info(
                 "vehicle %d/%d: MAV_TYPE %d, autopilot %d",
                 hb.system,
