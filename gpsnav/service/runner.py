@@ -374,6 +374,8 @@ class Service:
             self.target = (msg.get_srcSystem(), msg.get_srcComponent())
         if msg.get_srcSystem() != self.target[0]:
             return
+        if msg.get_srcComponent() == self.config.source_component != self.target[1]:
+            return  # our own texts (sent as the vehicle's component), routed back: not news
         now = self._observe_clock(msg, arrival_s)
         if self._navigating:
             self.nav.heard(now)  # any message proves the link, as MAVProxy judges it
