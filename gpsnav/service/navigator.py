@@ -20,6 +20,8 @@ this order of precedence:
 
 Every change of state is logged with its reason. A target circled without getting closer
 (gpsnav.guidance.orbit) is given up, logged and listed in ``given_up``: never an endless orbit.
+``on_transition`` hears each change, ``on_event`` each target reached or given up (the
+service tells the ground station both: gcs_report.py).
 """
 
 from __future__ import annotations

@@ -6,7 +6,8 @@ overrides, then answer every fix with an override and refresh it at a steady rat
 mission is complete or we are told to stop — and always hand the servo back on the way out.
 
 The service's parts, one job each: ``navigator.py`` (the state machine: what to send),
-``sending.py`` (what goes out, when), ``startup.py`` (the GPS source, the steering output,
+``sending.py`` (what goes out, when), ``gcs_report.py`` (what the ground station is told,
+in STATUSTEXT), ``startup.py`` (the GPS source, the steering output,
 the start-up work beside steering), ``vehicle_setup.py`` (what the vehicle's parameters and
 modes decide), ``summary.py`` (the ``--json`` fields), ``clock.py`` and ``pacing.py`` (time).
 """
