@@ -76,6 +76,11 @@ def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int
     for n in range(1, NUM_PARAM_CHANNELS + 1):
         # the dead zone either side of trim: the model has one on the throttle only (eq. M2)
         params[f"RC{n}_DZ"] = (THROTTLE_DEAD_ZONE_US if n == 3 else 0, i16)
+    if p.throttle_driven:
+        # ArduPilot Rover's speed feed-forward pair: CRUISE_THROTTLE % gives CRUISE_SPEED
+        # (eq. M2: the speed is the throttle fraction of the top speed)
+        params["CRUISE_SPEED"] = (p.cruise_speed_mps, f32)
+        params["CRUISE_THROTTLE"] = (round(100.0 * p.cruise_speed_mps / p.max_speed_mps), i8)
     if cfg.profile != "plane" and p.wheelbase_m is not None and p.max_steer_deg is not None:
         # ArduPilot Rover's turn radius at 100 % steering (SITL's: 0.9 m, as its model turns)
         params["TURN_RADIUS"] = (p.wheelbase_m / math.tan(math.radians(p.max_steer_deg)), f32)

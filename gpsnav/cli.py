@@ -353,7 +353,11 @@ def mission_text(name: str, r: dict[str, Any]) -> str:
     home = r["home"]
     where = "none" if home is None else f"{home['lat_deg']:.7f}, {home['lon_deg']:.7f}"
     lines = [f"mission {name}", f"home: {where}", f"waypoints ({len(r['waypoints'])}):"]
-    lines += [f"  #{w['seq']:<4} {w['lat_deg']:12.7f} {w['lon_deg']:13.7f}" for w in r["waypoints"]]
+    lines += [
+        f"  #{w['seq']:<4} {w['lat_deg']:12.7f} {w['lon_deg']:13.7f}"
+        + (f"  {w['speed_mps']:g} m/s" if "speed_mps" in w else "")
+        for w in r["waypoints"]
+    ]
     lines.append(f"skipped ({len(r['skipped'])}):")
     lines += [
         f"  {'#' + str(k['seq']) if k['seq'] is not None else '-':<5} {k['command']}: {k['reason']}"

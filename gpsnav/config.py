@@ -35,6 +35,8 @@ from gpsnav.guidance.law import GuidanceParams
 from gpsnav.guidance.track import TrackParams
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
+from gpsnav.pwm.speed import GROUP as SPEED_GROUP
+from gpsnav.pwm.speed import SpeedParams
 from gpsnav.pwm.takeover import MANUAL_THRESHOLD_US, VALID_PULSE_US
 from gpsnav.tunable import check_ranges, tunable
 
@@ -138,12 +140,31 @@ class Config:
         flag="--throttle-channel", metavar="N", group="output",
         default_text="RCMAP_THROTTLE",
     )  # fmt: skip
-    """RC channel of the throttle; None = RCMAP_THROTTLE when ``throttle_pwm_us`` is set."""
+    """RC channel of the throttle; None = RCMAP_THROTTLE when the throttle is driven
+    (``throttle_pwm_us`` or ``speed_mps``)."""
     throttle_pwm_us: int | None = tunable(
         None, help="cruise throttle", units="µs", min=PULSE_MIN_US, max=PULSE_MAX_US,
         flag="--throttle-pwm", metavar="US", group="output", default_text="the pilot's",
     )  # fmt: skip
-    """Cruise throttle (µs) held while navigating; None = leave throttle to the pilot."""
+    """Cruise throttle (µs) held while navigating, open loop; None = leave throttle to the
+    pilot. Given with ``speed_mps``: the throttle taken to give that speed, the speed
+    controller's first guess (its feed-forward), as ArduPilot's CRUISE_THROTTLE is to
+    CRUISE_SPEED."""
+    speed_mps: float | None = tunable(
+        None, help="hold this speed: ground speed by a PI on the throttle (a plane in "
+        "FBWB/CRUISE: its airspeed demand); the mission's DO_CHANGE_SPEED items change it",
+        units="m/s", min=0, min_open=True, flag="--speed", metavar="MPS", group=SPEED_GROUP,
+        default_text="none: --throttle-pwm, or the pilot's throttle",
+    )  # fmt: skip
+    """Speed (m/s) held while navigating, closed loop (gpsnav.pwm.speed): a rover's or
+    boat's GPS ground speed through the throttle (PX4: MANUAL_CONTROL z or its throttle
+    channel); ArduPlane in FBWB / CRUISE: the airspeed the throttle stick demands. A
+    mission's DO_CHANGE_SPEED sets it from that item on. None = open loop (``throttle_pwm_us``)
+    or the pilot's throttle."""
+    speed: SpeedParams = tunable(
+        default_factory=SpeedParams, help="the speed controller's knobs",
+        no_flag="a table: [speed] in --config",
+    )  # fmt: skip
     turn_throttle_pwm_us: int | None = tunable(
         None, help="throttle in sharp turns", units="µs", min=PULSE_MIN_US, max=PULSE_MAX_US,
         flag="--turn-throttle-pwm", metavar="US", group="output", default_text="the cruise one",
@@ -281,10 +302,15 @@ class Config:
         if self.throttle_channel is not None:
             if self.throttle_channel == self.channel:
                 raise ConfigError("throttle_channel must differ from the steering channel")
-            if self.throttle_pwm_us is None:
-                raise ConfigError("throttle_channel needs throttle_pwm_us")
+            if not self.drives_throttle:
+                raise ConfigError("throttle_channel needs throttle_pwm_us or speed_mps")
         if self.turn_throttle_pwm_us is not None and self.throttle_pwm_us is None:
             raise ConfigError("turn_throttle_pwm_us needs throttle_pwm_us")
+        if self.turn_throttle_pwm_us is not None and self.speed_mps is not None:
+            raise ConfigError(
+                "turn_throttle_pwm_us is the open-loop turn throttle; with speed_mps the "
+                "speed is held in the turns too: give one"
+            )
         if self.gps != "mavlink" and self.gps != "gpsd" and not self.gps.startswith("gpsd:"):
             raise ConfigError(f"gps = {self.gps!r}: mavlink or gpsd[:HOST[:PORT]]")
         if self.nmea and self.gps != "mavlink":
@@ -297,13 +323,18 @@ class Config:
                 )
             if not self.external_gps:
                 raise ConfigError("output duty-serial has no autopilot: GPS from nmea or gpsd")
-            if self.throttle_pwm_us is not None:
+            if self.drives_throttle:
                 raise ConfigError(
-                    "output duty-serial drives one servo, the steering: throttle_pwm_us "
-                    "cannot go out on it"
+                    "output duty-serial drives one servo, the steering: throttle_pwm_us / "
+                    "speed_mps cannot go out on it"
                 )
         if self.require_signed and not self.signing_key:
             raise ConfigError("require_signed needs a signing_key")
+
+    @property
+    def drives_throttle(self) -> bool:
+        """True when gpsnav drives the throttle: open loop or holding a speed."""
+        return self.throttle_pwm_us is not None or self.speed_mps is not None
 
     @property
     def external_gps(self) -> bool:
@@ -328,6 +359,7 @@ _NESTED: dict[str, type] = {
     "guidance": GuidanceParams,
     "track": TrackParams,
     "servo": ServoChannel,
+    "speed": SpeedParams,
 }
 
 

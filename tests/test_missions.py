@@ -37,9 +37,10 @@ def test_mission_planner_waypoints_home_do_commands_and_rtl() -> None:
     assert [str(s) for s in m.skipped] == [
         "line 3: NAV_TAKEOFF #1 skipped: at 0, 0: ArduPilot flies it where the vehicle is when "
         "it becomes active",
-        "line 5: DO_CHANGE_SPEED #3 skipped: not a position",
         "line 9: DO_SET_SERVO #7 skipped: not a position",
     ]
+    # DO_CHANGE_SPEED #3 (ground speed 6 m/s) sets the speed from the next waypoint on
+    assert [w.speed_mps for w in m.waypoints] == [None, 6.0, 6.0, 6.0, 6.0]
 
 
 def test_qgc_plan_with_planned_home() -> None:
@@ -53,9 +54,8 @@ def test_qgc_plan_with_planned_home() -> None:
     ]
     assert m.waypoints[2].alt_m == 2.0
     assert [w.seq for w in m.waypoints] == [1, 3, 4, 5]  # doJumpId, as QGC numbers them
-    assert [str(s) for s in m.skipped] == [
-        "line 36 (mission.items[1]): DO_CHANGE_SPEED #2 skipped: not a position",
-    ]
+    assert m.skipped == ()  # the DO_CHANGE_SPEED #2 (4 m/s) is applied
+    assert [w.speed_mps for w in m.waypoints] == [None, 4.0, 4.0, 4.0]
 
 
 def test_gpx_route_wins_over_waypoints_and_track() -> None:

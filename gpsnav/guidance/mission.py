@@ -19,6 +19,9 @@ class Waypoint:
     alt_m: float = 0.0
     seq: int | None = field(default=None, compare=False)
     """The file's own number for it (INDEX, doJumpId, …), as planners show it; None: unknown."""
+    speed_mps: float | None = field(default=None, compare=False)
+    """The speed (m/s) of the leg to it, set by a DO_CHANGE_SPEED before it in the mission
+    (and on until the next one); None: the run's own (``--speed``)."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.lat_deg) and -90.0 <= self.lat_deg <= 90.0):
@@ -27,6 +30,10 @@ class Waypoint:
             raise ValueError(f"longitude {self.lon_deg!r} outside -180..180")
         if not math.isfinite(self.alt_m):
             raise ValueError(f"altitude {self.alt_m!r} is not finite")
+        if self.speed_mps is not None and not (
+            math.isfinite(self.speed_mps) and self.speed_mps > 0.0
+        ):
+            raise ValueError(f"speed {self.speed_mps!r} m/s is not a positive number")
 
 
 @dataclass(frozen=True)
@@ -159,6 +166,7 @@ def describe(
         "home": None if home is None else {"lat_deg": home.lat_deg, "lon_deg": home.lon_deg},
         "waypoints": [
             {"seq": mission.seq(k), "lat_deg": w.lat_deg, "lon_deg": w.lon_deg}
+            | ({} if w.speed_mps is None else {"speed_mps": w.speed_mps})
             for k, w in enumerate(wps)
         ],
         "skipped": [

@@ -32,6 +32,7 @@ log = logging.getLogger("gpsnav.missions")
 _MAV_CMD = mavutil.mavlink.enums["MAV_CMD"]
 MAV_CMD_NAV_RETURN_TO_LAUNCH = mavutil.mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
 MAV_CMD_DO_JUMP = mavutil.mavlink.MAV_CMD_DO_JUMP
+MAV_CMD_DO_CHANGE_SPEED = mavutil.mavlink.MAV_CMD_DO_CHANGE_SPEED
 MAV_CMD_NAV_LAST = mavutil.mavlink.MAV_CMD_NAV_LAST
 """NAV commands are the MAV_CMDs up to this one (ArduPilot's AP_Mission::is_nav_cmd)."""
 NOT_DESTINATIONS = frozenset(
@@ -145,20 +146,45 @@ def _skip_reason(it: _Item) -> str:
     return "not a position"
 
 
+SPEED_TYPES = {0: "airspeed", 1: "ground speed", 2: "climb speed", 3: "descent speed"}
+"""DO_CHANGE_SPEED param1 (SPEED_TYPE). gpsnav holds one speed: a rover's ground speed, a
+plane's airspeed, so 0 and 1 both set it (ArduPilot Rover too ignores the type)."""
+
+
+def change_speed(
+    params: tuple[float, float], speed_mps: float | None
+) -> tuple[float | None, str | None]:
+    """A DO_CHANGE_SPEED (param1 speed type, param2 speed m/s; −1, −2: no change) on the
+    speed so far: the speed from it on, and why it changes nothing (None: it does)."""
+    kind, value = int(params[0]), params[1]
+    if kind not in (0, 1):
+        return speed_mps, f"{SPEED_TYPES.get(kind, f'speed type {kind}')}: not a speed gpsnav holds"
+    if not (math.isfinite(value) and value > 0.0):
+        return speed_mps, f"speed {value:g}: no change (−1 and −2 keep the speed, 0 is none)"
+    return value, None
+
+
 def _build(path: str, home: Waypoint | None, items: list[_Item]) -> Mission:
     """Items → Mission: NAV commands with a location are targets, RTL appends home, the rest
     skipped (each with the file's number and why)."""
     targets: list[Waypoint] = []
     skipped: list[Skipped] = []
+    speed_mps: float | None = None  # the last DO_CHANGE_SPEED's, carried onto what follows
     for it in items:
         name = command_name(it.command)
 
         def skip(reason: str, it: _Item = it, name: str = name) -> None:
             skipped.append(Skipped(it.seq, name, reason, it.label))
 
+        if it.command == MAV_CMD_DO_CHANGE_SPEED:
+            speed_mps, why = change_speed(it.params, speed_mps)
+            if why is not None:
+                skip(why)
+            continue
+
         if it.command == MAV_CMD_NAV_RETURN_TO_LAUNCH:
             if home is not None:
-                targets.append(replace(home, seq=it.seq))
+                targets.append(replace(home, seq=it.seq, speed_mps=speed_mps))
             else:
                 skip("home unknown")
             continue
@@ -176,7 +202,7 @@ def _build(path: str, home: Waypoint | None, items: list[_Item]) -> Mission:
             )
         alt = 0.0 if math.isnan(it.alt) else it.alt  # QGC writes null; not used for steering
         point = _point(path, it.line, it.fields, it.lat, it.lon, alt)
-        targets.append(replace(point, seq=it.seq))
+        targets.append(replace(point, seq=it.seq, speed_mps=speed_mps))
     if not targets:
         raise MissionError(path, "no waypoints: the file holds no position to steer to")
     return Mission(tuple(targets), home, Path(path).name, tuple(skipped))

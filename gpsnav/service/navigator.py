@@ -43,6 +43,7 @@ from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.servo import BYTE_MAX, ServoChannel
+from gpsnav.pwm.speed import SpeedHold
 from gpsnav.pwm.takeover import pilot_has_taken_over
 
 log = logging.getLogger("gpsnav.service")
@@ -157,7 +158,13 @@ class Navigator:
         self._refresh_between_fixes = refresh_between_fixes
         self._standby = standby  # why the vehicle cannot be steered now; None = it can
         self._pending_fix: tuple[Fix, float] | None = None  # last fix seen in standby
+        self.speed_hold: SpeedHold | None = None
+        """Holds ``speed_mps`` through the throttle (gpsnav.service.speed_setup); None: the
+        throttle is open loop (``throttle_pwm_us``) or the pilot's."""
+        self.demand_mps: float | None = None
+        """The speed held now (m/s): the active waypoint's (DO_CHANGE_SPEED) or speed_mps."""
         self.set_outputs(config)
+        self._warn_unheld_speeds()
         self._last_heartbeat_s: float | None = None
         self._last_fix_s: float | None = None
         self._fix_lost_s: float | None = None  # when the fix was lost; None while it is good
@@ -226,7 +233,7 @@ class Navigator:
             self.last_step = step
             duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
             self.steer_byte, self.steer_us = duty, self.servo.byte_to_us(duty)
-            self.throttle_us = self._throttle_for(step)
+            self.throttle_us = self._throttle_for(step, fix.speed_mps, law_s)
             self._drive = self._drive_command()
         return self._update(now_s, answer=True)
 
@@ -407,13 +414,43 @@ class Navigator:
     def _drive_command(self) -> Values:
         return Command(self.steer_byte, self.throttle_us)
 
-    def _throttle_for(self, step: Step) -> int | None:
-        """Cruise throttle (µs), or the turn throttle while |heading error| ≥ turn_error_deg."""
+    def _throttle_for(self, step: Step, speed_mps: float, law_s: float) -> int | None:
+        """The speed hold's throttle (µs) for the active waypoint's speed at ground speed
+        ``speed_mps`` (m/s) at ``law_s`` (s, FixClock); open loop: the cruise throttle, or
+        the turn throttle while |heading error| ≥ turn_error_deg."""
         c = self.config
+        if self.speed_hold is not None and c.speed_mps is not None:
+            demand = self._speed_demand(step.wp_index, c.speed_mps, law_s)
+            return self.speed_hold.update(demand, speed_mps, law_s)
         turning = step.error_deg is not None and abs(step.error_deg) >= c.turn_error_deg
         if turning and c.turn_throttle_pwm_us is not None:
             return c.turn_throttle_pwm_us
         return c.throttle_pwm_us
+
+    def _warn_unheld_speeds(self) -> None:
+        """The mission sets speeds (DO_CHANGE_SPEED) that no --speed will hold: say so."""
+        c = self.config
+        at = [self.mission.label(k) for k, w in enumerate(self.mission.waypoints) if w.speed_mps]
+        if at and c.speed_mps is None:
+            throttle = "open loop" if c.throttle_pwm_us is not None else "the pilot's"
+            log.warning(
+                "the mission sets speeds (DO_CHANGE_SPEED) from %s on: not held without "
+                "--speed (the throttle stays %s)", at[0], throttle,
+            )  # fmt: skip
+
+    def _speed_demand(self, wp_index: int | None, default_mps: float, now_s: float) -> float:
+        """The speed (m/s) of the leg to waypoint ``wp_index``: its own (a DO_CHANGE_SPEED
+        before it), else ``default_mps``; the last one once no waypoint is active. Logged
+        when it changes."""
+        demand = self.demand_mps if self.demand_mps is not None else default_mps
+        if wp_index is not None:
+            own = self.mission.waypoints[wp_index].speed_mps
+            demand = default_mps if own is None else own
+        if demand != self.demand_mps:
+            where = "" if wp_index is None else f" on the leg to {self.mission.label(wp_index)}"
+            log.info("%.2f s: speed %g m/s%s", now_s, demand, where)
+            self.demand_mps = demand
+        return demand
 
     @property
     def turn_radius_m(self) -> float | None:

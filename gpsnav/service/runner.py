@@ -36,6 +36,7 @@ from gpsnav.service.navigator import Navigator, Transition, Values
 from gpsnav.service.pacing import Pacing, RealTime
 from gpsnav.service.records import RunRecord, TelemetryCsv
 from gpsnav.service.sending import Sender
+from gpsnav.service.speed_setup import read_speed_hold
 from gpsnav.service.startup import (
     is_armed,
     keep_arming,
@@ -242,6 +243,8 @@ class Service:
             c, channel=out.channel, servo=out.servo, throttle_channel=out.throttle_channel
         )
         self.nav.set_outputs(c)
+        if c.speed_mps is not None:
+            self.nav.speed_hold = await read_speed_hold(link, c, out, mode)
         assert c.channel is not None and c.servo is not None
         output = self._given_output
         if output is None:

@@ -189,11 +189,16 @@ def choose_outputs(
         default = f", default {d.min_us}/{d.trim_us}/{d.max_us} µs"
         notes.append(f"steering limits: {why}" + ("" if read else default))
     throttle: int | None = config.throttle_channel
+    at = (
+        f"holding {config.speed_mps:g} m/s"
+        if config.speed_mps is not None
+        else f"at {config.throttle_pwm_us} µs"
+    )
     if throttle is not None:
-        notes.append(f"throttle channel {throttle} at {config.throttle_pwm_us} µs: given")
-    elif config.throttle_pwm_us is not None:
+        notes.append(f"throttle channel {throttle} {at}: given")
+    elif config.drives_throttle:
         throttle, src = _rc_channel(params, "RCMAP_THROTTLE")
-        notes.append(f"throttle channel {throttle} at {config.throttle_pwm_us} µs ({src})")
+        notes.append(f"throttle channel {throttle} {at} ({src})")
     elif vehicle_family(mav_type) == "rover":
         ch, _ = _rc_channel(params, "RCMAP_THROTTLE")
         notes.append(
@@ -206,7 +211,6 @@ def choose_outputs(
         trim = params.get(f"RC{throttle}_TRIM")
         trim_us = int(trim) if trim is not None else ServoChannel.trim_us
         pwm = config.throttle_pwm_us
-        assert pwm is not None  # Config refuses a throttle channel without a throttle
         for what, us in (("throttle", pwm), ("turn throttle", config.turn_throttle_pwm_us)):
             if us is not None and abs(us - trim_us) <= THROTTLE_DEAD_ZONE_US:
                 warnings.append(
@@ -265,7 +269,7 @@ async def read_outputs(
     def limits_wanted(p: Params) -> list[str]:
         channel, _ = steering_channel(config, mav_type, p, mode)
         names = list(rc_limit_params(channel)) if config.servo is None else []
-        if config.throttle_pwm_us is not None:
+        if config.drives_throttle:
             throttle = config.throttle_channel or _rc_channel(p, "RCMAP_THROTTLE")[0]
             names.append(f"RC{throttle}_TRIM")
         return names
@@ -306,7 +310,7 @@ async def read_px4_outputs(link: MavlinkLink, config: Config, mav_type: int) -> 
 
 def choose_px4_outputs(config: Config, mav_type: int, params: Params) -> Outputs:
     """Outputs for a PX4 with ``params`` (pure): the output PX4 takes, its channels, why."""
-    throttle = config.throttle_pwm_us is not None
+    throttle = config.drives_throttle
     choice = px4.choose_output(config.output, params, throttle)
     if choice.kind is None:
         raise ConfigError(choice.notes[0])
