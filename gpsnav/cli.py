@@ -355,7 +355,7 @@ def mission_text(name: str, r: dict[str, Any]) -> str:
     lines = [f"mission {name}", f"home: {where}", f"waypoints ({len(r['waypoints'])}):"]
     lines += [
         f"  #{w['seq']:<4} {w['lat_deg']:12.7f} {w['lon_deg']:13.7f}"
-        + (f"  {w['speed_mps']:g} m/s" if "speed_mps" in w else "")
+        + (f"  {w['speed_mps']:g} m/s" if w["speed_mps"] is not None else "")
         for w in r["waypoints"]
     ]
     lines.append(f"skipped ({len(r['skipped'])}):")

@@ -131,7 +131,8 @@ def describe(
     vehicle: str = "vehicle",
 ) -> dict[str, Any]:
     """What will be flown, as ``gpsnav mission --json`` prints it: home (or None), every
-    waypoint by the file's number, every skipped item, the legs' total length (m, from home
+    waypoint by the file's number (with the speed of the leg to it, m/s, a DO_CHANGE_SPEED's;
+    None: the run's), every skipped item, the legs' total length (m, from home
     when known) and warnings (far first waypoint, duplicates, a point inside the turn circle
     of radius ``turn_radius_m`` of a ``vehicle``)."""
     wps = mission.waypoints
@@ -165,8 +166,12 @@ def describe(
     return {
         "home": None if home is None else {"lat_deg": home.lat_deg, "lon_deg": home.lon_deg},
         "waypoints": [
-            {"seq": mission.seq(k), "lat_deg": w.lat_deg, "lon_deg": w.lon_deg}
-            | ({} if w.speed_mps is None else {"speed_mps": w.speed_mps})
+            {
+                "seq": mission.seq(k),
+                "lat_deg": w.lat_deg,
+                "lon_deg": w.lon_deg,
+                "speed_mps": w.speed_mps,
+            }
             for k, w in enumerate(wps)
         ],
         "skipped": [

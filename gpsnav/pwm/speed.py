@@ -82,6 +82,9 @@ class SpeedParams:
 DEFAULT_FF_PER_MPS = 0.1
 """k_ff (1/(m/s)) when neither the vehicle nor the config says: 10 m/s at full throttle.
 The integrator takes up the rest (k_i 0.2: a 1 m/s shortfall adds 0.2 a second)."""
+SHORT_FOR_S = 5.0
+"""Full throttle and still below the demand for this long (s): the vehicle cannot go that
+fast (``SpeedController.short_of``)."""
 MAX_STEP_S = 1.0
 """A gap between updates longer than this (s) restarts the integration (dt = 0), as
 AR_AttitudeControl's AR_ATTCONTROL_TIMEOUT_MS: a fix loss, a hand-back."""
@@ -131,6 +134,10 @@ class SpeedHold(Protocol):
         """One line for the log: what is held and how."""
         ...
 
+    def short_of(self, time_s: float) -> bool:
+        """True once the throttle has been at full for SHORT_FOR_S below the demand."""
+        ...
+
 
 class SpeedController:
     """The PI speed controller of the module doc (S1–S5) on one ThrottleChannel.
@@ -149,6 +156,7 @@ class SpeedController:
         self.i = 0.0
         self.fraction = 0.0
         self._last_s: float | None = None
+        self._full_since_s: float | None = None  # at full throttle below the demand since
 
     def update(self, demand_mps: float, speed_mps: float, time_s: float) -> int:
         """S1–S5 for one fix; the throttle µs."""
@@ -163,7 +171,16 @@ class SpeedController:
         if not self._winds_up(base + self.i, error):
             self.i = i
         self.fraction = min(1.0, max(0.0, base + self.i))
+        short = self.fraction == 1.0 and error > 0.0
+        if not short:
+            self._full_since_s = None
+        elif self._full_since_s is None:
+            self._full_since_s = time_s
         return self.channel.us(self.fraction)
+
+    def short_of(self, time_s: float) -> bool:
+        since = self._full_since_s
+        return since is not None and time_s - since >= SHORT_FOR_S
 
     def _slewed(self, demand_mps: float, dt: float) -> float:
         """S1: the demand moved towards ``demand_mps`` by at most a_max · dt (a first
@@ -210,6 +227,10 @@ class AirspeedStick:
         u = (demand_mps - self.min_mps) / (self.max_mps - self.min_mps)
         u = min(1.0, max(0.0, u))
         return round(self.min_us + u * (self.max_us - self.min_us))
+
+    def short_of(self, time_s: float) -> bool:
+        """Never: the plane's own speed loop answers for the airspeed."""
+        return False
 
     def clamped(self, demand_mps: float) -> float:
         """The airspeed (m/s) the stick can ask for, nearest to ``demand_mps``."""

@@ -161,6 +161,7 @@ class Navigator:
         self.speed_hold: SpeedHold | None = None
         """Holds ``speed_mps`` through the throttle (gpsnav.service.speed_setup); None: the
         throttle is open loop (``throttle_pwm_us``) or the pilot's."""
+        self._speed_short = False  # the "cannot go that fast" warning given
         self.demand_mps: float | None = None
         """The speed held now (m/s): the active waypoint's (DO_CHANGE_SPEED) or speed_mps."""
         self.set_outputs(config)
@@ -421,7 +422,14 @@ class Navigator:
         c = self.config
         if self.speed_hold is not None and c.speed_mps is not None:
             demand = self._speed_demand(step.wp_index, c.speed_mps, law_s)
-            return self.speed_hold.update(demand, speed_mps, law_s)
+            us = self.speed_hold.update(demand, speed_mps, law_s)
+            if self.speed_hold.short_of(law_s) and not self._speed_short:
+                self._speed_short = True
+                log.warning(
+                    "%.2f s: full throttle and %.2f m/s, short of the %g m/s asked: the "
+                    "vehicle cannot go that fast (said once)", law_s, speed_mps, demand,
+                )  # fmt: skip
+            return us
         turning = step.error_deg is not None and abs(step.error_deg) >= c.turn_error_deg
         if turning and c.turn_throttle_pwm_us is not None:
             return c.turn_throttle_pwm_us

@@ -1,0 +1,119 @@
+"""``--speed`` on the real autopilots: ArduPilot Rover SITL and PX4 SIH rover hold 3 m/s
+±10 % on the straight legs, measured from an independent observer's track (its
+GLOBAL_POSITION_INT, the autopilot's own position estimate), not from gpsnav's log.
+
+PX4's SIH rover (airframe 10045) tops out at 2.7 m/s at full throttle in MANUAL with its
+linear drag SIH_KDV = 50 N/(m/s) (measured), so the PX4 test boots it with SIH_KDV = 20: a
+rover that can go faster than the demand, as a real one set up for 3 m/s would.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+from px4_sitl import MANUAL, ROVER, Px4, needs_px4, px4_mode
+from sitl import MISSION, WATCH, Sitl, needs_sitl, track
+from speed_legs import straight_leg_speeds, worst_error
+
+from gpsnav.guidance.geodesy import destination
+from gpsnav.link.missions import load_mission
+
+pytestmark = pytest.mark.sitl
+
+SPEED_MPS = 3.0
+TOLERANCE = 0.10
+"""±10 % of the demand, every window of every straight leg."""
+DATA = Path(__file__).parent / "data" / "missions"
+PX4_HOME = (15.5, 32.53)
+PX4_PARAMS = {"SIH_KDV": 20.0}
+"""SIH's linear drag (N per m/s) for a rover whose full throttle is above 3 m/s."""
+
+
+def report(name: str, legs: list[dict[str, Any]], demand: Any, tmp_path: Path) -> float:
+    """Print and keep the per-leg numbers; the worst |speed − demand| (m/s)."""
+    worst = worst_error(legs, demand)
+    means = [leg["mean_mps"] for leg in legs]
+    out = {"vehicle": name, "demand_mps": demand, "legs": legs, "worst_error_mps": worst}
+    out["mean_of_legs_mps"] = round(sum(means) / len(means), 3)
+    print(f"speed {name}: {json.dumps(out)}")
+    (tmp_path / f"{name}-speed.json").write_text(json.dumps(out, indent=2))
+    return worst
+
+
+@pytest.mark.timeout(400)
+@needs_sitl("ardurover")
+def test_ardupilot_rover_holds_3_mps_on_the_straight_legs(tmp_path: Path) -> None:
+    mission = load_mission(MISSION)
+    assert mission.home is not None
+    with Sitl("ardurover", "rover", tmp_path) as sitl:
+        run = sitl.gpsnav(
+            "--mission", str(MISSION), "--mode", "MANUAL", "--arm", "--speed", f"{SPEED_MPS:g}"
+        )
+        obs = sitl.observer()
+        obs.streams(WATCH)
+        summary = run.wait(300)
+        log = run.log.text()
+    assert summary["all_reached"], log[-2000:]
+    assert "held as ground speed by PI on the throttle" in log
+    assert "CRUISE_THROTTLE 30 % / CRUISE_SPEED 5 m/s" in log  # rover.parm's
+    wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
+    legs = straight_leg_speeds(track(obs), (mission.home.lat_deg, mission.home.lon_deg), wps)
+    assert len(legs) == len(wps), legs
+    assert report("ardupilot-rover", legs, SPEED_MPS, tmp_path) <= TOLERANCE * SPEED_MPS, legs
+
+
+@pytest.mark.timeout(400)
+@needs_sitl("ardurover")
+def test_ardupilot_rover_flies_do_change_speed_item_by_item(tmp_path: Path) -> None:
+    path = DATA / "do_change_speed.waypoints"
+    mission = load_mission(path)
+    assert mission.home is not None
+    demand = [w.speed_mps or SPEED_MPS for w in mission.waypoints]
+    with Sitl("ardurover", "rover", tmp_path) as sitl:
+        run = sitl.gpsnav(
+            "--mission", str(path), "--mode", "MANUAL", "--arm", "--speed", f"{SPEED_MPS:g}"
+        )
+        obs = sitl.observer()
+        obs.streams(WATCH)
+        summary = run.wait(300)
+    assert summary["all_reached"], run.log.text()[-2000:]
+    wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
+    legs = straight_leg_speeds(track(obs), (mission.home.lat_deg, mission.home.lon_deg), wps)
+    assert [leg["leg"] for leg in legs] == list(range(1, len(wps) + 1)), legs
+    worst = report("ardupilot-rover-do-change-speed", legs, demand, tmp_path)
+    assert worst <= TOLERANCE * max(demand), legs
+    for leg, d in zip(legs, demand, strict=True):
+        assert abs(leg["mean_mps"] - d) <= TOLERANCE * d, (leg, d)
+
+
+@pytest.mark.timeout(400)
+@needs_px4
+def test_px4_rover_holds_3_mps_on_the_straight_legs(tmp_path: Path) -> None:
+    legs_m = [(0, 120), (90, 120), (180, 120), (270, 100)]
+    points, here = [], PX4_HOME
+    for bearing, dist in legs_m:
+        here = destination(*here, bearing, dist)
+        points.append(here)
+    csv = tmp_path / "mission.csv"
+    csv.write_text("lat,lon\n" + "".join(f"{a:.7f},{b:.7f}\n" for a, b in points))
+    with Px4(ROVER, tmp_path, PX4_HOME, params=PX4_PARAMS) as px4:
+        obs = px4.observer()
+        since = obs.mark()
+        run = px4.gpsnav(
+            "--mission", str(csv), "--mode", "MANUAL", "--arm", "--speed", f"{SPEED_MPS:g}"
+        )
+        obs.heartbeat(
+            lambda m: m.base_mode & 128 and px4_mode(m.custom_mode) == (MANUAL, 0), 30, "armed"
+        )
+        summary = run.wait(300)
+        log = run.log.text()
+        rows = obs.history("GLOBAL_POSITION_INT", since)
+    assert summary["all_reached"], log[-2000:]
+    assert "output MANUAL_CONTROL" in log and "held as ground speed by PI" in log
+    points_t = [(m.time_boot_ms * 1e-3, m.lat * 1e-7, m.lon * 1e-7) for _, m in rows]
+    legs = straight_leg_speeds(points_t, PX4_HOME, points)
+    assert len(legs) == len(points), legs
+    assert report("px4-rover", legs, SPEED_MPS, tmp_path) <= TOLERANCE * SPEED_MPS, legs
