@@ -114,7 +114,6 @@ def _navigator_flags(p: argparse.ArgumentParser, command: str) -> None:
     """Flags shared by ``run`` and ``sim``: every Config flag, then the records and logging."""
     p.add_argument("--config", metavar="FILE", help="TOML file with any Config field")
     _add_config_flags(p, command)
-    p.add_argument("--json", metavar="OUT", help="write the summary as JSON")
     p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     p.add_argument("-q", "--quiet", action="store_true", help="warnings only")
 
@@ -224,8 +223,16 @@ def config_from_args(args: argparse.Namespace) -> Config:
         raise ConfigError(str(exc)) from None
 
 
-def _setup_logging(args: argparse.Namespace) -> None:
-    level = logging.WARNING if args.quiet else logging.DEBUG if args.verbose > 1 else logging.INFO
+LOG_LEVELS = {"debug": logging.DEBUG, "info": logging.INFO, "warning": logging.WARNING}
+"""Config.log_level → the logging level."""
+
+
+def _setup_logging(args: argparse.Namespace, config: Config | None = None) -> None:
+    """Log to stderr at -q / -v -v, else at ``config.log_level`` (INFO without a config)."""
+    level = LOG_LEVELS[config.log_level] if config is not None else logging.INFO
+    if args.quiet or args.verbose > 1:
+        level = logging.WARNING if args.quiet else logging.DEBUG
+    logging.getLogger().setLevel(level)
     logging.basicConfig(
         level=level,
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
@@ -311,8 +318,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "mission":
             return _mission(args)
         config = config_from_args(args)
+        _setup_logging(args, config)
         check_output_paths({
-            "--json": args.json, "--telemetry": config.telemetry_csv, "--tlog": config.tlog,
+            "--json": config.summary_json, "--telemetry": config.telemetry_csv,
+            "--tlog": config.tlog,
             "--plot": getattr(args, "plot", None), "--gpx": getattr(args, "gpx", None),
         })  # fmt: skip
         if args.command == "run":
@@ -320,7 +329,7 @@ def main(argv: list[str] | None = None) -> int:
         from gpsnav.sim import run_sim
 
         summary = asyncio.run(run_sim(args, config))
-        _write_json(args.json, summary)
+        _write_json(config.summary_json, summary)
         return 0 if summary.get("all_reached") else 1
     except (ConfigError, MissionError, LinkError, ValueError, OSError) as exc:
         print(f"gpsnav: error: {exc}", file=sys.stderr)
@@ -375,7 +384,7 @@ def _run(args: argparse.Namespace, config: Config) -> int:
 
     mission = load_mission(args.mission)
     summary = asyncio.run(Service(config, mission).run())
-    _write_json(args.json, summary)
+    _write_json(config.summary_json, summary)
     log.info("summary: %s", json.dumps({k: v for k, v in summary.items() if k != "events"}))
     return 2 if str(summary.get("stopped_because", "")).startswith("refused") else 0
 

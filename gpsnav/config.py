@@ -35,7 +35,6 @@ from gpsnav.guidance.law import GuidanceParams
 from gpsnav.guidance.track import TrackParams
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
-from gpsnav.pwm.speed import GROUP as SPEED_GROUP
 from gpsnav.pwm.speed import SpeedParams
 from gpsnav.pwm.takeover import MANUAL_THRESHOLD_US, VALID_PULSE_US
 from gpsnav.tunable import check_ranges, tunable
@@ -153,7 +152,7 @@ class Config:
     speed_mps: float | None = tunable(
         None, help="hold this speed: ground speed by a PI on the throttle (a plane in "
         "FBWB/CRUISE: its airspeed demand); the mission's DO_CHANGE_SPEED items change it",
-        units="m/s", min=0, min_open=True, flag="--speed", metavar="MPS", group=SPEED_GROUP,
+        units="m/s", min=0, min_open=True, flag="--speed", metavar="MPS", group="output",
         default_text="none: --throttle-pwm, or the pilot's throttle",
     )  # fmt: skip
     """Speed (m/s) held while navigating, closed loop (gpsnav.pwm.speed): a rover's or
@@ -296,6 +295,17 @@ class Config:
         group="records", default_text="none",
     )  # fmt: skip
     """Write the MAVLink traffic, both directions, as a .tlog here."""
+    summary_json: str | None = tunable(
+        None, help="write the summary as JSON", flag="--json", metavar="OUT", group="records",
+        default_text="none",
+    )  # fmt: skip
+    """Write the run's summary (waypoints reached, events, counts) as JSON here at the end."""
+    log_level: str = tunable(
+        "info", help="log detail (-v -v: debug, -q: warning)",
+        choices=("debug", "info", "warning"), flag="--log-level", group="records",
+    )  # fmt: skip
+    """What is logged (to stderr: the journal under systemd): "info" says every state change
+    and the set-up's choices; "warning" only problems; "debug" every message."""
 
     def __post_init__(self) -> None:
         check_ranges(self, ConfigError)

@@ -15,7 +15,7 @@ from typing import Any
 
 import pytest
 from px4_sitl import MANUAL, ROVER, Px4, needs_px4, px4_mode
-from sitl import MISSION, WATCH, Sitl, needs_sitl, track
+from sitl import MISSION, WATCH, Sitl, needs_sitl, take_off_plane, track
 from speed_legs import straight_leg_speeds, worst_error
 
 from gpsnav.guidance.geodesy import destination
@@ -117,3 +117,39 @@ def test_px4_rover_holds_3_mps_on_the_straight_legs(tmp_path: Path) -> None:
     legs = straight_leg_speeds(points_t, PX4_HOME, points)
     assert len(legs) == len(points), legs
     assert report("px4-rover", legs, SPEED_MPS, tmp_path) <= TOLERANCE * SPEED_MPS, legs
+
+
+PLANE_MISSION = Path(__file__).parent / "data" / "sitl" / "plane_loop.waypoints"
+PLANE_SPEED_MPS = 16.0
+"""Between plane.parm's AIRSPEED_MIN 10 and AIRSPEED_MAX 30, well off its cruise 22."""
+
+
+@pytest.mark.timeout(300)
+@needs_sitl("arduplane")
+def test_ardupilot_plane_in_fbwb_holds_the_airspeed_the_stick_asks(tmp_path: Path) -> None:
+    mission = load_mission(PLANE_MISSION)
+    assert mission.home is not None
+    with Sitl("arduplane", "plane", tmp_path) as sitl:
+        obs = sitl.observer(serial=0)
+        obs.streams({"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 10.0})
+        take_off_plane(obs, sitl, "FBWB")
+        since = obs.mark()
+        run = sitl.gpsnav("--mission", str(PLANE_MISSION), "--speed", f"{PLANE_SPEED_MPS:g}",
+                          serial=1)  # fmt: skip
+        summary = run.wait(200)
+        log = run.log.text()
+        huds = [m for _, m in obs.history("VFR_HUD", since)]
+    assert summary["all_reached"], log[-2000:]
+    assert "held as airspeed" in log and "10…30 m/s on 1000…2000 µs" in log
+    wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
+    home = (mission.home.lat_deg, mission.home.lon_deg)
+    # the plane needs a few hundred metres to slow from 22 to 16 m/s: legs 2 on
+    legs = straight_leg_speeds(track(obs), home, wps, margin_m=150.0, window_s=5.0)
+    settled = [leg for leg in legs if leg["leg"] >= 2]
+    air = [m.airspeed for m in huds[len(huds) // 3 :]]
+    air_mean = sum(air) / len(air)
+    report("ardupilot-plane-fbwb", legs, PLANE_SPEED_MPS, tmp_path)
+    print(f"speed ardupilot-plane-fbwb: VFR_HUD airspeed mean {air_mean:.2f} m/s (last 2/3)")
+    assert len(settled) >= 2, legs
+    assert worst_error(settled, PLANE_SPEED_MPS) <= TOLERANCE * PLANE_SPEED_MPS, legs
+    assert abs(air_mean - PLANE_SPEED_MPS) <= TOLERANCE * PLANE_SPEED_MPS, air_mean

@@ -34,9 +34,6 @@ from typing import Protocol
 
 from gpsnav.tunable import check_ranges, tunable
 
-GROUP = "speed (--speed)"
-"""--help section of the speed controller's flags."""
-
 
 @dataclass(frozen=True)
 class SpeedParams:
