@@ -249,6 +249,16 @@ def test_save_then_load_round_trip(tmp_path: Path) -> None:
     assert load_mission(f).home is None
 
 
+def test_save_then_load_keeps_the_speeds(tmp_path: Path) -> None:
+    m = load_mission(DATA / "do_change_speed.waypoints")
+    f = tmp_path / "out.waypoints"
+    save_waypoints(m, f)
+    back = load_mission(f)
+    assert [w.speed_mps for w in back.waypoints] == [None, 2.0, 2.0, 4.0]
+    # one DO_CHANGE_SPEED before each change (#2, #5), none where the speed stays
+    assert [w.seq for w in back.waypoints] == [1, 3, 4, 6] and back.skipped == ()
+
+
 coordinate = st.tuples(
     st.integers(-89_999_999, 89_999_999),
     st.integers(-179_999_999, 179_999_999),

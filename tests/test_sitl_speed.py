@@ -15,7 +15,16 @@ from typing import Any
 
 import pytest
 from px4_sitl import MANUAL, ROVER, Px4, needs_px4, px4_mode
-from sitl import MISSION, WATCH, Sitl, needs_sitl, take_off_plane, track
+from sitl import (
+    MISSION,
+    PILOT_US,
+    WATCH,
+    Sitl,
+    assert_released_at_once,
+    needs_sitl,
+    take_off_plane,
+    track,
+)
 from speed_legs import straight_leg_speeds, worst_error
 
 from gpsnav.guidance.geodesy import destination
@@ -56,6 +65,8 @@ def test_ardupilot_rover_holds_3_mps_on_the_straight_legs(tmp_path: Path) -> Non
         obs.streams(WATCH)
         summary = run.wait(300)
         log = run.log.text()
+        # steering and throttle back to the pilot's at once, as with --throttle-pwm
+        assert_released_at_once(obs, PILOT_US)
     assert summary["all_reached"], log[-2000:]
     assert "held as ground speed by PI on the throttle" in log
     assert "CRUISE_THROTTLE 30 % / CRUISE_SPEED 5 m/s" in log  # rover.parm's

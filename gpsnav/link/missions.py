@@ -294,19 +294,31 @@ def _load_waypoints(path: str, text: str) -> Mission:
 
 
 def save_waypoints(mission: Mission, path: str | os.PathLike[str]) -> None:
-    """Write ``mission`` as QGC WPL 110 via mavwp: home row 0 (0, 0 if unknown), NAV_WAYPOINTs.
+    """Write ``mission`` as QGC WPL 110 via mavwp: home row 0 (0, 0 if unknown), NAV_WAYPOINTs,
+    and a DO_CHANGE_SPEED (ground speed) before each waypoint whose speed changes.
 
     Coordinates keep 6 decimals (≈ 0.1 m, mavwp's format); ``skipped`` items are not written.
     """
     loader = mavwp.MAVWPLoader()
     home = mission.home or Waypoint(0.0, 0.0, 0.0)
-    rows = [(0, home)] + [(3, w) for w in mission.waypoints]  # frame 0 GLOBAL, 3 RELATIVE_ALT
-    for seq, (frame, w) in enumerate(rows):
+    mav = mavutil.mavlink
+
+    def add(frame: int, command: int, p1: float, p2: float, w: Waypoint) -> None:
+        seq = loader.count()
         loader.add(
-            mavutil.mavlink.MAVLink_mission_item_message(
-                0, 0, seq, frame, 16, int(seq == 0), 1, 0, 0, 0, 0, w.lat_deg, w.lon_deg, w.alt_m
+            mav.MAVLink_mission_item_message(
+                0, 0, seq, frame, command, int(seq == 0), 1, p1, p2, 0, 0, w.lat_deg, w.lon_deg,
+                w.alt_m,
             )
-        )
+        )  # fmt: skip
+
+    add(0, mav.MAV_CMD_NAV_WAYPOINT, 0, 0, home)  # frame 0 GLOBAL, 3 RELATIVE_ALT
+    speed_mps: float | None = None
+    for w in mission.waypoints:
+        if w.speed_mps is not None and w.speed_mps != speed_mps:
+            speed_mps = w.speed_mps
+            add(3, MAV_CMD_DO_CHANGE_SPEED, 1, speed_mps, Waypoint(0.0, 0.0))
+        add(3, mav.MAV_CMD_NAV_WAYPOINT, 0, 0, w)
     loader.save(os.fspath(path))
 
 
