@@ -208,3 +208,13 @@ def test_do_change_speed_rules(
         assert reason is None
     else:
         assert reason is not None and why in reason
+
+
+def test_px4_rc_override_holds_on_its_throttle_channel() -> None:
+    params = {"RC3_MIN": 1000.0, "RC3_TRIM": 1500.0, "RC3_MAX": 2000.0, "RC3_DZ": 10.0}
+    hold, notes, _ = choose(
+        Config(speed_mps=3.0), ROVER, PX4, outputs("rc-override", 3), "MANUAL", params
+    )
+    assert isinstance(hold, SpeedController)
+    assert hold.channel == ThrottleChannel(1500, 2000, 10, 1000)
+    assert hold.ff_per_mps == 0.1 and "not read" in notes[0]  # no RO_MAX_THR_SPEED
