@@ -54,10 +54,11 @@ def report(name: str, legs: list[dict[str, Any]], demand: Any, tmp_path: Path) -
 
 @pytest.mark.timeout(400)
 @needs_sitl("ardurover")
-def test_ardupilot_rover_holds_3_mps_on_the_straight_legs(tmp_path: Path) -> None:
+@pytest.mark.parametrize("model", ["rover", "motorboat"])
+def test_ardupilot_rover_holds_3_mps_on_the_straight_legs(tmp_path: Path, model: str) -> None:
     mission = load_mission(MISSION)
     assert mission.home is not None
-    with Sitl("ardurover", "rover", tmp_path) as sitl:
+    with Sitl("ardurover", model, tmp_path) as sitl:
         run = sitl.gpsnav(
             "--mission", str(MISSION), "--mode", "MANUAL", "--arm", "--speed", f"{SPEED_MPS:g}"
         )
@@ -73,7 +74,7 @@ def test_ardupilot_rover_holds_3_mps_on_the_straight_legs(tmp_path: Path) -> Non
     wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
     legs = straight_leg_speeds(track(obs), (mission.home.lat_deg, mission.home.lon_deg), wps)
     assert len(legs) == len(wps), legs
-    assert report("ardupilot-rover", legs, SPEED_MPS, tmp_path) <= TOLERANCE * SPEED_MPS, legs
+    assert report(f"ardupilot-{model}", legs, SPEED_MPS, tmp_path) <= TOLERANCE * SPEED_MPS, legs
 
 
 @pytest.mark.timeout(400)
