@@ -146,6 +146,16 @@ def build_parser() -> argparse.ArgumentParser:
         default="rover",
         help="whose turn circle the warnings use (default: %(default)s)",
     )
+    mission.add_argument(
+        "--route", metavar="NAME|N", help="GPX: the route (or track) to show (default: the first)"
+    )
+    mission.add_argument(
+        "--gpx-points",
+        choices=("auto", "route", "waypoints", "track"),
+        default="auto",
+        help="GPX: which points are the mission (default: %(default)s: the route, else the "
+        "waypoints, else the track)",
+    )
     mission.add_argument("--json", action="store_true", help="print one JSON object")
     mission.set_defaults(quiet=True, verbose=0)
 
@@ -334,7 +344,8 @@ def _mission(args: argparse.Namespace) -> int:
     from gpsnav.link.missions import load_mission
     from gpsnav.sim import parse_home
 
-    mission = load_mission(args.file)
+    logging.getLogger("gpsnav.missions").setLevel(logging.ERROR)  # the report says it all
+    mission = load_mission(args.file, route=args.route, gpx_points=args.gpx_points)
     home = mission.home
     if args.home:
         lat, lon, _, _ = parse_home(args.home)
@@ -353,7 +364,11 @@ def mission_text(name: str, r: dict[str, Any]) -> str:
     home = r["home"]
     where = "none" if home is None else f"{home['lat_deg']:.7f}, {home['lon_deg']:.7f}"
     lines = [f"mission {name}", f"home: {where}", f"waypoints ({len(r['waypoints'])}):"]
-    lines += [f"  #{w['seq']:<4} {w['lat_deg']:12.7f} {w['lon_deg']:13.7f}" for w in r["waypoints"]]
+    lines += [
+        f"  #{w['seq']:<4} {w['lat_deg']:12.7f} {w['lon_deg']:13.7f}"
+        + (f"  from {w['from']}" if w.get("from") else "")
+        for w in r["waypoints"]
+    ]
     lines.append(f"skipped ({len(r['skipped'])}):")
     lines += [
         f"  {'#' + str(k['seq']) if k['seq'] is not None else '-':<5} {k['command']}: {k['reason']}"
@@ -369,7 +384,7 @@ def _run(args: argparse.Namespace, config: Config) -> int:
     from gpsnav.link.missions import load_mission
     from gpsnav.service.runner import Service
 
-    mission = load_mission(args.mission)
+    mission = load_mission(args.mission, route=config.gpx_route, gpx_points=config.gpx_points)
     summary = asyncio.run(Service(config, mission).run())
     _write_json(args.json, summary)
     log.info("summary: %s", json.dumps({k: v for k, v in summary.items() if k != "events"}))

@@ -276,6 +276,21 @@ class Config:
     )  # fmt: skip
     """Write the MAVLink traffic, both directions, as a .tlog here."""
 
+    # --- mission file -------------------------------------------------------------------
+    gpx_route: str | None = tunable(
+        None, help="the GPX route (or track) to fly, by name or number from 1",
+        flag="--route", metavar="NAME|N", group="mission file", default_text="the first",
+    )  # fmt: skip
+    """Which route of a GPX file with several to fly (its ``<name>`` or its number, 1 the
+    first); with ``gpx_points`` = track, which track. Not used by other formats."""
+    gpx_points: str = tunable(
+        "auto", help="what a GPX file flies: auto = the route, else the waypoints, else "
+        "the track", choices=("auto", "route", "waypoints", "track"), flag="--gpx-points",
+        group="mission file",
+    )  # fmt: skip
+    """Which points of a GPX file are the mission: ``auto`` (route points, else waypoints,
+    else track points), or one kind (refused when the file has none)."""
+
     def __post_init__(self) -> None:
         check_ranges(self, ConfigError)
         if self.throttle_channel is not None:

@@ -154,7 +154,7 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     if args.plot:
         _need("matplotlib", "--plot")
     mission_path = Path(args.mission) if args.mission else bundled_mission_path()
-    mission = load_mission(mission_path)
+    mission = load_mission(mission_path, route=config.gpx_route, gpx_points=config.gpx_points)
     home = start_point(args.home, mission, mission_path, config)
     start = Waypoint(*home[:3])
     duty_serial = getattr(args, "output", "rc-override") == "duty-serial"

@@ -32,7 +32,7 @@ def test_gpsnav_mission_shows_every_file_of_the_corpus(
     assert list(r) == ["home", "waypoints", "skipped", "legs_m", "warnings"]
     m = load_mission(path)
     assert r["waypoints"] == [
-        {"seq": m.seq(k), "lat_deg": w.lat_deg, "lon_deg": w.lon_deg}
+        {"seq": m.seq(k), "lat_deg": w.lat_deg, "lon_deg": w.lon_deg, "from": w.origin or None}
         for k, w in enumerate(m.waypoints)
     ]
     assert r["skipped"] == [

@@ -131,7 +131,7 @@ def test_csv_row_errors(tmp_path: Path) -> None:
         ("lat_out_of_range.csv", 3, "lat", "155.1 is outside -90..90"),
         ("notes.txt", 1, "Hello", "not understood"),
         ("syntax_error.plan", 6, None, "JSON syntax: Expecting property name"),
-        ("complex_item.plan", 14, "mission.items[1]", "ComplexItem (survey)"),
+        ("complex_item.plan", 14, "mission.items[1]", "is a Survey: it holds no generated"),
         ("no_points.gpx", None, None, "no route (rtept), waypoint (wpt) or track (trkpt)"),
         ("bad_lat.gpx", 5, "lat", "'15.53x' is not a number"),
         ("syntax_error.gpx", 5, None, "GPX/XML syntax"),
@@ -171,7 +171,6 @@ HOME_ROW = "0\t1\t0\t16\t0\t0\t0\t0\t15.5\t32.5\t381\t1\n"
         ),
         ("1\t0\t3\t16\t0\t0\t0\t0\t15.5\t181\t0\t1", "y", "181 is outside -180..180"),
         ("1\t0\t3\t16.0\t0\t0\t0\t0\t15.5\t32.5\t0\t1", "command", "'16.0' is not an integer"),
-        ("1\t0\t1\t16\t0\t0\t0\t0\t15.5\t32.5\t0\t1", "frame", "in frame 1: x, y are not latitude"),
     ],
 )
 def test_waypoints_row_errors(tmp_path: Path, row: str, field: str, words: str) -> None:

@@ -21,6 +21,7 @@ from gpsnav.guidance.mission import Mission, Skipped, Waypoint
 log = logging.getLogger("gpsnav.missions")
 
 _MAV_CMD = mavutil.mavlink.enums["MAV_CMD"]
+_MAV_FRAME = mavutil.mavlink.enums["MAV_FRAME"]
 MAV_CMD_NAV_RETURN_TO_LAUNCH = mavutil.mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
 MAV_CMD_DO_JUMP = mavutil.mavlink.MAV_CMD_DO_JUMP
 MAV_CMD_NAV_LAST = mavutil.mavlink.MAV_CMD_NAV_LAST
@@ -91,6 +92,8 @@ class _Item:
     """param1, param2 (DO_JUMP: target item, repeat count)."""
     fields: tuple[_Field, ...]
     """Fields holding the frame, latitude, longitude, altitude (for messages)."""
+    origin: str = ""
+    """The complex item that generated it (a QGC Survey's ``Items``), "" for a plain item."""
 
 
 def _point(
@@ -123,6 +126,12 @@ def command_name(command: int) -> str:
     """``DO_JUMP`` for 177: the MAV_CMD's name without its prefix; ``MAV_CMD 9999`` unknown."""
     entry = _MAV_CMD.get(command)
     return entry.name.removeprefix("MAV_CMD_") if entry is not None else f"MAV_CMD {command}"
+
+
+def frame_name(frame: int) -> str:
+    """``LOCAL_NED (1)`` for 1: the MAV_FRAME's name without its prefix, and its number."""
+    entry = _MAV_FRAME.get(frame)
+    return f"{entry.name.removeprefix('MAV_FRAME_')} ({frame})" if entry else f"{frame}"
 
 
 def _skip_reason(it: _Item) -> str:
@@ -162,12 +171,11 @@ def _build(path: str, home: Waypoint | None, items: list[_Item]) -> Mission:
             skip("at 0, 0: ArduPilot flies it where the vehicle is when it becomes active")
             continue
         if it.frame not in GLOBAL_FRAMES:
-            raise it.fields[0].error(
-                path, it.line, f"{name} in frame {it.frame}: x, y are not latitude, longitude"
-            )
+            skip(f"in frame {frame_name(it.frame)}: x, y are not latitude, longitude")
+            continue
         alt = 0.0 if math.isnan(it.alt) else it.alt  # QGC writes null; not used for steering
         point = _point(path, it.line, it.fields, it.lat, it.lon, alt)
-        targets.append(replace(point, seq=it.seq))
+        targets.append(replace(point, seq=it.seq, command=name, origin=it.origin))
     if not targets:
         raise MissionError(path, "no waypoints: the file holds no position to steer to")
     return Mission(tuple(targets), home, Path(path).name, tuple(skipped))
@@ -286,8 +294,32 @@ def _lines(text: str) -> list[str]:
 _NOT_A_MISSION = "not a mission file: expected QGC WPL 110, .plan JSON, GPX or lat,lon CSV text"
 
 
-def load_mission(path: str | os.PathLike[str]) -> Mission:
-    """Read a mission file (QGC WPL 110, QGC .plan, GPX or CSV, sniffed) → Mission.
+_FORMAT_OF_SUFFIX = {
+    ".waypoints": "QGC WPL 110", ".plan": ".plan JSON", ".mission": ".plan JSON", ".gpx": "GPX",
+    ".csv": "CSV",
+}  # fmt: skip
+"""The format a file's extension promises, only to explain a refusal (the content decides)."""
+
+
+def _sniff(text: str) -> str:
+    """The format of a mission file from its first characters: the extension never decides
+    (a CSV named .gpx is a CSV)."""
+    head = text.lstrip()
+    if head.startswith("QGC WPL"):
+        return "QGC WPL 110"
+    if head.startswith("{"):
+        return ".plan JSON"
+    if head.startswith("<"):
+        return "GPX"
+    return "CSV"
+
+
+def load_mission(
+    path: str | os.PathLike[str], *, route: str | None = None, gpx_points: str = "auto"
+) -> Mission:
+    """Read a mission file (QGC WPL 110, QGC .plan or .mission, GPX or CSV, recognised from
+    the content) → Mission. ``route`` (a name or 1-based number) and ``gpx_points`` (auto,
+    route, waypoints, track) choose what a GPX file flies.
 
     Raises MissionError naming the file, line and field of the first problem found.
     """
@@ -305,20 +337,31 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     except UnicodeDecodeError as e:
         raise MissionError(name, f"byte {e.start} is not UTF-8 text, {_NOT_A_MISSION}") from None
     bare = text.removeprefix("\ufeff")  # a byte-order mark (Windows editors): not content
-    head = bare.lstrip()
-    suffix = Path(name).suffix.lower()
     from gpsnav.link.csv_file import _load_csv  # they import this module's helpers
     from gpsnav.link.gpx_file import _load_gpx
     from gpsnav.link.plan_file import _load_plan
 
-    if head.startswith("QGC WPL") or (suffix == ".waypoints" and not head.startswith(("{", "<"))):
-        mission = _load_waypoints(name, bare)
-    elif head.startswith("{") or suffix == ".plan":
-        mission = _load_plan(name, bare)
-    elif head.startswith("<") or suffix == ".gpx":
-        mission = _load_gpx(name, bare)
-    else:
-        mission = _load_csv(name, bare)
+    kind = _sniff(bare)
+    try:
+        if kind == "QGC WPL 110":
+            mission = _load_waypoints(name, bare)
+        elif kind == ".plan JSON":
+            mission = _load_plan(name, bare)
+        elif kind == "GPX":
+            mission = _load_gpx(name, bare, route, gpx_points)
+        else:
+            mission = _load_csv(name, bare)
+    except MissionError as e:
+        promised = _FORMAT_OF_SUFFIX.get(Path(name).suffix.lower())
+        if promised is None or promised == kind:
+            raise
+        hint = f" (named {Path(name).suffix}, but the content is not {promised}: read as {kind})"
+        raise MissionError(name, e.reason + hint, e.line, e.field) from None
+    if route is not None and kind != "GPX":
+        unused = f"--route {route!r} is for GPX files: not used"
+        mission = replace(mission, notes=(*mission.notes, unused))
     for item in mission.skipped:  # once, at load
         log.info("%s: %s", mission.name, item)
+    for note in mission.notes:
+        log.warning("%s: %s", mission.name, note)
     return mission
