@@ -173,7 +173,7 @@ def _load_csv(path: str, text: str) -> Mission:
         if not raw.strip() or raw.lstrip().startswith("#"):
             continue
         try:
-            values = [v.strip() for v in next(csv.reader([raw]))]
+            values = [v.strip() for v in next(csv.reader([raw], strict=True))]
         except csv.Error as e:
             raise MissionError(path, f"CSV: {e}", number) from None
         words = not any(_is_number(v) for v in values) and any(c.isalpha() for c in raw)

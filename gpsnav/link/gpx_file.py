@@ -134,14 +134,14 @@ def _load_gpx(path: str, text: str, route: str | None = None, gpx_points: str = 
     if gpx_points not in GPX_POINTS:
         raise MissionError(path, f"--gpx-points {gpx_points!r}: not one of {GPX_POINTS}")
     if gpx_points == "auto":
-        tag = next((t for t, _ in _GPX_KINDS if groups[t]), None)
+        tag = next((t for t, _ in _GPX_KINDS if any(p for _, p in groups[t])), None)
         if tag is None:
             raise MissionError(
                 path, "GPX holds no route (rtept), waypoint (wpt) or track (trkpt) points"
             )
     else:
         tag = _KIND_OF[gpx_points]
-        if not groups[tag]:
+        if not any(p for _, p in groups[tag]):
             raise MissionError(path, f"--gpx-points {gpx_points}: the file holds no <{tag}> points")
     what = dict(_GPX_KINDS)[tag]
     notes: list[str] = []
@@ -151,6 +151,8 @@ def _load_gpx(path: str, text: str, route: str | None = None, gpx_points: str = 
     elif route is not None:
         notes.append(f"--route {route!r} is not used: the waypoints (<wpt>) are flown")
     points = groups[tag][k][1]
+    if not points:
+        raise MissionError(path, f"{_named(tag, k, *groups[tag][k])} holds no <{tag}> points")
     lines = [line for line, _ in _gpx_tags(text, tag)]
     before = sum(len(p) for _, p in groups[tag][:k])
     if len(lines) != sum(len(p) for _, p in groups[tag]):
