@@ -229,6 +229,22 @@ def test_the_old_qgc_mission_json_is_read() -> None:
     assert [(s.seq, s.command) for s in m.skipped] == [(2, "DO_CHANGE_SPEED")]
 
 
+def test_the_old_mission_json_of_version_2_is_read(tmp_path: Path) -> None:
+    # fileType "Mission", version 2: SimpleItems with params[4] beside a coordinate
+    item = (
+        '{"autoContinue": true, "command": 16, "coordinate": [15.5801, 32.5501, 10], '
+        '"doJumpId": 1, "frame": 3, "params": [0, 0, 0, 0], "type": "SimpleItem"}'
+    )
+    f = tmp_path / "v2.mission"
+    f.write_text(
+        '{"fileType": "Mission", "version": 2, "firmwareType": 3,\n'
+        f'"items": [\n{item}\n], "plannedHomePosition": [15.58, 32.55, 381]}}'
+    )
+    m = load_mission(f)
+    assert m.home is not None and (m.home.lat_deg, m.home.lon_deg) == (15.58, 32.55)
+    assert points(m) == [(1, 15.5801, 32.5501, 10.0)]
+
+
 # --- 3. GPX -------------------------------------------------------------------------------
 
 
@@ -301,6 +317,20 @@ def test_route_and_gpx_points_reach_the_loader_from_every_command(
         argv = [command, "--mission", "x.gpx", "--route", "Jebel Aulia", "--gpx-points", "route"]
         config = config_from_args(parser.parse_args(argv))
         assert (config.gpx_route, config.gpx_points) == ("Jebel Aulia", "route")
+
+
+def test_the_gpx_points_choices_agree_everywhere() -> None:
+    from dataclasses import fields
+
+    from gpsnav.config import Config
+    from gpsnav.link.gpx_file import GPX_POINTS
+    from gpsnav.tunable import spec_of
+
+    spec = spec_of(next(f for f in fields(Config) if f.name == "gpx_points"))
+    assert spec is not None and spec.choices == GPX_POINTS
+    mission = build_parser()._subparsers._group_actions[0].choices["mission"]
+    (action,) = [a for a in mission._actions if a.dest == "gpx_points"]
+    assert tuple(action.choices) == GPX_POINTS
 
 
 @pytest.mark.timeout(120)
