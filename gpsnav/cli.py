@@ -344,8 +344,13 @@ def _mission(args: argparse.Namespace) -> int:
     from gpsnav.link.missions import load_mission
     from gpsnav.sim import parse_home
 
-    logging.getLogger("gpsnav.missions").setLevel(logging.ERROR)  # the report says it all
-    mission = load_mission(args.file, route=args.route, gpx_points=args.gpx_points)
+    loader_log = logging.getLogger("gpsnav.missions")
+    level = loader_log.level
+    loader_log.setLevel(logging.ERROR)  # its warnings and skipped items are in the report
+    try:
+        mission = load_mission(args.file, route=args.route, gpx_points=args.gpx_points)
+    finally:
+        loader_log.setLevel(level)
     home = mission.home
     if args.home:
         lat, lon, _, _ = parse_home(args.home)
