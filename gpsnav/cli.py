@@ -145,6 +145,16 @@ def build_parser() -> argparse.ArgumentParser:
         default="rover",
         help="whose turn circle the warnings use (default: %(default)s)",
     )
+    mission.add_argument(
+        "--route", metavar="NAME|N", help="GPX: the route (or track) to show (default: the first)"
+    )
+    mission.add_argument(
+        "--gpx-points",
+        choices=("auto", "route", "waypoints", "track"),
+        default="auto",
+        help="GPX: which points are the mission (default: %(default)s: the route, else the "
+        "waypoints, else the track)",
+    )
     mission.add_argument("--json", action="store_true", help="print one JSON object")
     mission.set_defaults(quiet=True, verbose=0)
 
@@ -343,7 +353,13 @@ def _mission(args: argparse.Namespace) -> int:
     from gpsnav.link.missions import load_mission
     from gpsnav.sim import parse_home
 
-    mission = load_mission(args.file)
+    loader_log = logging.getLogger("gpsnav.missions")
+    level = loader_log.level
+    loader_log.setLevel(logging.ERROR)  # its warnings and skipped items are in the report
+    try:
+        mission = load_mission(args.file, route=args.route, gpx_points=args.gpx_points)
+    finally:
+        loader_log.setLevel(level)
     home = mission.home
     if args.home:
         lat, lon, _, _ = parse_home(args.home)
@@ -365,6 +381,7 @@ def mission_text(name: str, r: dict[str, Any]) -> str:
     lines += [
         f"  #{w['seq']:<4} {w['lat_deg']:12.7f} {w['lon_deg']:13.7f}"
         + (f"  {w['speed_mps']:g} m/s" if w["speed_mps"] is not None else "")
+        + (f"  from {w['from']}" if w.get("from") else "")
         for w in r["waypoints"]
     ]
     lines.append(f"skipped ({len(r['skipped'])}):")
@@ -382,7 +399,7 @@ def _run(args: argparse.Namespace, config: Config) -> int:
     from gpsnav.link.missions import load_mission
     from gpsnav.service.runner import Service
 
-    mission = load_mission(args.mission)
+    mission = load_mission(args.mission, route=config.gpx_route, gpx_points=config.gpx_points)
     summary = asyncio.run(Service(config, mission).run())
     _write_json(config.summary_json, summary)
     log.info("summary: %s", json.dumps({k: v for k, v in summary.items() if k != "events"}))

@@ -7,22 +7,13 @@ line and the field; a file is either loaded whole or refused.
 
 from __future__ import annotations
 
-import bisect
-import csv
 import io
-import json
-import json.decoder
-import json.scanner
 import logging
 import math
 import os
-import re
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
 
-import gpxpy
-import gpxpy.gpx
 from pymavlink import mavutil, mavwp
 
 from gpsnav.guidance.mission import Mission, Skipped, Waypoint
@@ -30,6 +21,7 @@ from gpsnav.guidance.mission import Mission, Skipped, Waypoint
 log = logging.getLogger("gpsnav.missions")
 
 _MAV_CMD = mavutil.mavlink.enums["MAV_CMD"]
+_MAV_FRAME = mavutil.mavlink.enums["MAV_FRAME"]
 MAV_CMD_NAV_RETURN_TO_LAUNCH = mavutil.mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
 MAV_CMD_DO_JUMP = mavutil.mavlink.MAV_CMD_DO_JUMP
 MAV_CMD_DO_CHANGE_SPEED = mavutil.mavlink.MAV_CMD_DO_CHANGE_SPEED
@@ -101,6 +93,8 @@ class _Item:
     """param1, param2 (DO_JUMP: target item, repeat count)."""
     fields: tuple[_Field, ...]
     """Fields holding the frame, latitude, longitude, altitude (for messages)."""
+    origin: str = ""
+    """The complex item that generated it (a QGC Survey's ``Items``), "" for a plain item."""
 
 
 def _point(
@@ -133,6 +127,12 @@ def command_name(command: int) -> str:
     """``DO_JUMP`` for 177: the MAV_CMD's name without its prefix; ``MAV_CMD 9999`` unknown."""
     entry = _MAV_CMD.get(command)
     return entry.name.removeprefix("MAV_CMD_") if entry is not None else f"MAV_CMD {command}"
+
+
+def frame_name(frame: int) -> str:
+    """``LOCAL_NED (1)`` for 1: the MAV_FRAME's name without its prefix, and its number."""
+    entry = _MAV_FRAME.get(frame)
+    return f"{entry.name.removeprefix('MAV_FRAME_')} ({frame})" if entry else f"{frame}"
 
 
 def _skip_reason(it: _Item) -> str:
@@ -197,12 +197,13 @@ def _build(path: str, home: Waypoint | None, items: list[_Item]) -> Mission:
             skip("at 0, 0: ArduPilot flies it where the vehicle is when it becomes active")
             continue
         if it.frame not in GLOBAL_FRAMES:
-            raise it.fields[0].error(
-                path, it.line, f"{name} in frame {it.frame}: x, y are not latitude, longitude"
-            )
+            skip(f"in frame {frame_name(it.frame)}: x, y are not latitude, longitude")
+            continue
         alt = 0.0 if math.isnan(it.alt) else it.alt  # QGC writes null; not used for steering
         point = _point(path, it.line, it.fields, it.lat, it.lon, alt)
-        targets.append(replace(point, seq=it.seq, speed_mps=speed_mps))
+        targets.append(
+            replace(point, seq=it.seq, speed_mps=speed_mps, command=name, origin=it.origin)
+        )
     if not targets:
         raise MissionError(path, "no waypoints: the file holds no position to steer to")
     return Mission(tuple(targets), home, Path(path).name, tuple(skipped))
@@ -322,289 +323,6 @@ def save_waypoints(mission: Mission, path: str | os.PathLike[str]) -> None:
     loader.save(os.fspath(path))
 
 
-# --- QGC .plan (JSON) ---------------------------------------------------------------------
-
-
-class _LinedDict(dict[str, Any]):
-    """A JSON object that remembers the line (1-based) of its opening brace."""
-
-    line: int = 0
-
-
-def _json_with_lines(text: str) -> Any:
-    """json.loads whose objects are :class:`_LinedDict` (pure-Python scanner, small files)."""
-    newlines = [m.start() for m in re.finditer("\n", text)]
-
-    def parse_object(s_and_end: tuple[str, int], *args: Any) -> tuple[_LinedDict, int]:
-        obj, end = json.decoder.JSONObject(s_and_end, *args)  # type: ignore[attr-defined]
-        lined = _LinedDict(obj)
-        lined.line = bisect.bisect_left(newlines, s_and_end[1]) + 1
-        return lined, end
-
-    decoder = json.JSONDecoder()
-    decoder.parse_object = parse_object  # type: ignore[attr-defined]
-    decoder.scan_once = json.scanner.py_make_scanner(decoder)  # type: ignore[attr-defined]
-    return decoder.decode(text)
-
-
-def _plan_number(path: str, line: int, field: _Field, value: Any) -> float:
-    """A .plan number: null → NaN (QGC writes unused params as null)."""
-    if value is None:
-        return math.nan
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise field.error(path, line, f"{value!r} is not a number")
-    return float(value)
-
-
-def _plan_int(path: str, item: _LinedDict, where: str, key: str) -> int:
-    value = item.get(key)
-    if isinstance(value, bool) or not isinstance(value, int):
-        field = _Field(f"{where}.{key}", f"MAV_{key.upper()}")
-        raise field.error(path, item.line, f"{value!r} is not an integer")
-    return value
-
-
-def _load_plan(path: str, text: str) -> Mission:
-    """QGC .plan: SimpleItems (params[4..6] or coordinate), plannedHomePosition as home."""
-    try:
-        top = _json_with_lines(text)
-    except json.JSONDecodeError as e:
-        raise MissionError(path, f"JSON syntax: {e.msg} (column {e.colno})", e.lineno) from None
-    if isinstance(top, _LinedDict) and top.get("fileType", "Plan") != "Plan":
-        raise MissionError(
-            path, f"fileType {top['fileType']!r} is not 'Plan'", top.line, "fileType"
-        )
-    mission = top.get("mission") if isinstance(top, _LinedDict) else None
-    if not isinstance(mission, _LinedDict):
-        line = top.line if isinstance(top, _LinedDict) else 1
-        raise MissionError(path, "mission: missing or not an object", line, "mission")
-    raw_items = mission.get("items")
-    if not isinstance(raw_items, list):
-        raise MissionError(
-            path, "mission.items: missing or not a list", mission.line, "mission.items"
-        )
-    home = None
-    planned = mission.get("plannedHomePosition")
-    if planned is not None:
-        f_home = tuple(
-            _Field(f"mission.plannedHomePosition[{i}]", w)
-            for i, w in enumerate(("latitude", "longitude", "altitude"))
-        )
-        if not isinstance(planned, list) or len(planned) != 3:
-            raise f_home[0].error(path, mission.line, "expected [latitude, longitude, altitude]")
-        lat, lon, alt = (
-            _plan_number(path, mission.line, f, v) for f, v in zip(f_home, planned, strict=True)
-        )
-        home = _home(path, mission.line, f_home, lat, lon, 0.0 if math.isnan(alt) else alt)
-    items = []
-    for i, item in enumerate(raw_items):
-        where = f"mission.items[{i}]"
-        if not isinstance(item, _LinedDict):
-            raise MissionError(path, f"{where} is not an object", mission.line, where)
-        kind = item.get("type")
-        if kind == "ComplexItem":
-            raise MissionError(
-                path,
-                f"{where} is a ComplexItem ({item.get('complexItemType', '?')}): this navigator "
-                "flies waypoints only; convert it to waypoints in QGroundControl",
-                item.line,
-                where,
-            )
-        if kind != "SimpleItem":
-            raise MissionError(path, f"{where}: type {kind!r} is not SimpleItem", item.line, where)
-        command, frame = (_plan_int(path, item, where, key) for key in ("command", "frame"))
-        if "coordinate" in item:
-            names = [f"{where}.coordinate[{k}]" for k in range(3)]
-            values = item["coordinate"]
-        else:
-            names = [f"{where}.params[{k}]" for k in (4, 5, 6)]
-            params = item.get("params")
-            values = params[4:7] if isinstance(params, list) and len(params) == 7 else None
-        fields = (_Field(f"{where}.frame", "MAV_FRAME"),) + tuple(
-            _Field(n, w) for n, w in zip(names, ("latitude", "longitude", "altitude"), strict=True)
-        )
-        if not isinstance(values, list) or len(values) != 3:
-            raise fields[1].error(path, item.line, "expected params (7 values) or coordinate (3)")
-        lat, lon, alt = (
-            _plan_number(path, item.line, f, v) for f, v in zip(fields[1:], values, strict=True)
-        )
-        label = f"line {item.line} ({where})"
-        seq = item.get("doJumpId")  # the number QGC shows; home is 0, the first item 1
-        seq = seq if isinstance(seq, int) and not isinstance(seq, bool) else i + 1
-        params = item.get("params")
-        p12 = tuple(
-            float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
-            for v in (params[:2] if isinstance(params, list) and len(params) >= 2 else (0, 0))
-        )
-        items.append(
-            _Item(item.line, label, seq, command, frame, lat, lon, alt, (p12[0], p12[1]), fields)
-        )
-    return _build(path, home, items)
-
-
-# --- GPX ----------------------------------------------------------------------------------
-
-_GPX_KINDS = (("rtept", "route point"), ("wpt", "waypoint"), ("trkpt", "track point"))
-
-
-def _gpx_tags(text: str, tag: str) -> list[tuple[int, str]]:
-    """(line, attributes) of every ``<tag ...>`` in document order (gpxpy keeps no lines)."""
-    pattern = re.compile(rf"<(?:[\w.-]+:)?{tag}\b([^>]*)>")
-    newlines = [m.start() for m in re.finditer("\n", text)]
-    return [
-        (bisect.bisect_left(newlines, m.start()) + 1, m.group(1)) for m in pattern.finditer(text)
-    ]
-
-
-def _load_gpx(path: str, text: str) -> Mission:
-    """GPX: the route points of every route, else the waypoints, else every track point."""
-    try:
-        gpx = gpxpy.parse(text)
-    except gpxpy.gpx.GPXXMLSyntaxException as e:
-        position = getattr(e.__cause__, "position", None)
-        line = position[0] if position else None
-        raise MissionError(path, f"GPX/XML syntax: {e.__cause__ or e}", line) from None
-    except gpxpy.gpx.GPXException as e:
-        for tag, _ in _GPX_KINDS:  # find the point gpxpy refused, to name its line
-            for line, attrs in _gpx_tags(text, tag):
-                for name in ("lat", "lon"):
-                    m = re.search(rf"\b{name}\s*=\s*[\"']([^\"']*)[\"']", attrs)
-                    try:
-                        float(m.group(1) if m else "")
-                    except ValueError:
-                        value = repr(m.group(1)) if m else "missing"
-                        what = "latitude" if name == "lat" else "longitude"
-                        raise _Field(name, f"<{tag}> {what}").error(
-                            path, line, f"{value} is not a number"
-                        ) from None
-        raise MissionError(path, f"GPX: {e}") from None
-    candidates: list[
-        list[gpxpy.gpx.GPXWaypoint | gpxpy.gpx.GPXRoutePoint | gpxpy.gpx.GPXTrackPoint]
-    ] = [
-        [p for r in gpx.routes for p in r.points],
-        list(gpx.waypoints),
-        [p for t in gpx.tracks for s in t.segments for p in s.points],
-    ]
-    for (tag, what), points in zip(_GPX_KINDS, candidates, strict=True):
-        if not points:
-            continue
-        lines = [line for line, _ in _gpx_tags(text, tag)]
-        fields = (
-            _Field("lat", f"<{tag}> latitude"),
-            _Field("lon", f"<{tag}> longitude"),
-            _Field("ele", f"<{tag}> elevation"),
-        )
-        targets: list[Waypoint] = []
-        for i, p in enumerate(points):
-            line = lines[i] if len(lines) == len(points) else None
-            point = _point(path, line, fields, p.latitude, p.longitude, p.elevation or 0.0)
-            targets.append(replace(point, seq=i + 1))
-        notes = [
-            Skipped(None, f"{len(other)} <{t}>", f"the {what}s (<{tag}>) are flown")
-            for (t, _), other in zip(_GPX_KINDS, candidates, strict=True)
-            if other and t != tag
-        ]
-        return Mission(tuple(targets), None, Path(path).name, tuple(notes))
-    raise MissionError(path, "GPX holds no route (rtept), waypoint (wpt) or track (trkpt) points")
-
-
-# --- CSV ----------------------------------------------------------------------------------
-
-_CSV_NAMES = {
-    "lat": "lat", "latitude": "lat", "lat_deg": "lat", "y": "lat",
-    "lon": "lon", "lng": "lon", "long": "lon", "longitude": "lon", "lon_deg": "lon", "x": "lon",
-    "alt": "alt", "altitude": "alt", "alt_m": "alt", "ele": "alt", "elevation": "alt",
-    "seq": "seq", "id": "seq", "pid": "seq", "index": "seq", "wp": "seq", "no": "seq", "#": "seq",
-}  # fmt: skip
-"""Header names (lower case, units in brackets dropped: ``Latitude (deg)``) → column role."""
-_CSV_WHAT = {"lat": "latitude", "lon": "longitude", "alt": "altitude", "seq": "number"}
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def _csv_role(name: str) -> str | None:
-    """A header cell → its role (lat, lon, alt, seq) or None for a column not used."""
-    bare = re.sub(r"[\(\[].*?[\)\]]", "", name).strip().lower()
-    return _CSV_NAMES.get(bare)
-
-
-def _csv_header(path: str, number: int, values: list[str]) -> dict[str, int]:
-    """Header cells → {role: column}; other columns are not used; ambiguity is refused."""
-    columns: dict[str, int] = {}
-    for k, value in enumerate(values):
-        role = _csv_role(value)
-        if role is None:
-            continue
-        if role in columns:
-            raise MissionError(
-                path,
-                f"header: columns {values[columns[role]]!r} and {value!r} both name the "
-                f"{_CSV_WHAT[role]}: keep one",
-                number,
-                value,
-            )
-        columns[role] = k
-    missing = [_CSV_WHAT[r] for r in ("lat", "lon") if r not in columns]
-    if missing:
-        raise MissionError(
-            path,
-            f"header {','.join(values)[:60]!r} not understood: no {' or '.join(missing)} column "
-            "(expected names such as lat, lon, Latitude (deg); a file that is not QGC WPL 110, "
-            ".plan JSON or GPX is read as CSV)",
-            number,
-            values[0] if values else None,
-        )
-    return columns
-
-
-def _load_csv(path: str, text: str) -> Mission:
-    """``lat,lon[,alt]`` rows, or any columns a header names (lat, Latitude (deg), lon, alt,
-    pid/seq…; other columns not used); ``#`` lines skipped."""
-    columns: dict[str, int] | None = None
-    header: list[str] = []
-    width = 0
-    targets: list[Waypoint] = []
-    for number, raw in enumerate(_lines(text), start=1):
-        if not raw.strip() or raw.lstrip().startswith("#"):
-            continue
-        values = [v.strip() for v in next(csv.reader([raw]))]
-        words = not any(_is_number(v) for v in values) and any(c.isalpha() for c in raw)
-        if columns is None and not targets and words:
-            columns, header, width = _csv_header(path, number, values), values, len(values)
-            continue
-        if columns is None and len(values) in (2, 3):
-            wanted = dict(zip(("lat", "lon", "alt"), range(len(values)), strict=False))
-        elif columns is not None and len(values) == width:
-            wanted = columns
-        else:
-            want = width if columns is not None else "2 or 3"
-            raise MissionError(
-                path,
-                f"{len(values)} comma-separated fields, expected {want} (lat,lon[,alt])",
-                number,
-            )
-        row: dict[str, float] = {}
-        for role, k in wanted.items():
-            if not _is_number(values[k]):
-                field = _Field(header[k] if header else role, _CSV_WHAT[role])
-                raise field.error(path, number, f"{values[k]!r} is not a number")
-            row[role] = float(values[k])
-        fields = tuple(_Field(n, _CSV_WHAT[n]) for n in ("lat", "lon", "alt"))
-        point = _point(path, number, fields, row["lat"], row["lon"], row.get("alt", 0.0))
-        seq = row.get("seq")
-        number_in_file = int(seq) if seq is not None and seq.is_integer() else len(targets) + 1
-        targets.append(replace(point, seq=number_in_file))
-    if not targets:
-        raise MissionError(path, "no waypoints: the CSV holds no lat,lon row")
-    return Mission(tuple(targets), None, Path(path).name)
-
-
 # --- dispatch -----------------------------------------------------------------------------
 
 
@@ -616,8 +334,32 @@ def _lines(text: str) -> list[str]:
 _NOT_A_MISSION = "not a mission file: expected QGC WPL 110, .plan JSON, GPX or lat,lon CSV text"
 
 
-def load_mission(path: str | os.PathLike[str]) -> Mission:
-    """Read a mission file (QGC WPL 110, QGC .plan, GPX or CSV, sniffed) → Mission.
+_FORMAT_OF_SUFFIX = {
+    ".waypoints": "QGC WPL 110", ".plan": ".plan JSON", ".mission": ".plan JSON", ".gpx": "GPX",
+    ".csv": "CSV",
+}  # fmt: skip
+"""The format a file's extension promises, only to explain a refusal (the content decides)."""
+
+
+def _sniff(text: str) -> str:
+    """The format of a mission file from its first characters: the extension never decides
+    (a CSV named .gpx is a CSV)."""
+    head = text.lstrip()
+    if head.startswith("QGC WPL"):
+        return "QGC WPL 110"
+    if head.startswith("{"):
+        return ".plan JSON"
+    if head.startswith("<"):
+        return "GPX"
+    return "CSV"
+
+
+def load_mission(
+    path: str | os.PathLike[str], *, route: str | None = None, gpx_points: str = "auto"
+) -> Mission:
+    """Read a mission file (QGC WPL 110, QGC .plan or .mission, GPX or CSV, recognised from
+    the content) → Mission. ``route`` (a name or 1-based number) and ``gpx_points`` (auto,
+    route, waypoints, track) choose what a GPX file flies.
 
     Raises MissionError naming the file, line and field of the first problem found.
     """
@@ -635,16 +377,31 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     except UnicodeDecodeError as e:
         raise MissionError(name, f"byte {e.start} is not UTF-8 text, {_NOT_A_MISSION}") from None
     bare = text.removeprefix("\ufeff")  # a byte-order mark (Windows editors): not content
-    head = bare.lstrip()
-    suffix = Path(name).suffix.lower()
-    if head.startswith("QGC WPL") or (suffix == ".waypoints" and not head.startswith(("{", "<"))):
-        mission = _load_waypoints(name, bare)
-    elif head.startswith("{") or suffix == ".plan":
-        mission = _load_plan(name, bare)
-    elif head.startswith("<") or suffix == ".gpx":
-        mission = _load_gpx(name, bare)
-    else:
-        mission = _load_csv(name, bare)
+    from gpsnav.link.csv_file import _load_csv  # they import this module's helpers
+    from gpsnav.link.gpx_file import _load_gpx
+    from gpsnav.link.plan_file import _load_plan
+
+    kind = _sniff(bare)
+    try:
+        if kind == "QGC WPL 110":
+            mission = _load_waypoints(name, bare)
+        elif kind == ".plan JSON":
+            mission = _load_plan(name, bare)
+        elif kind == "GPX":
+            mission = _load_gpx(name, bare, route, gpx_points)
+        else:
+            mission = _load_csv(name, bare)
+    except MissionError as e:
+        promised = _FORMAT_OF_SUFFIX.get(Path(name).suffix.lower())
+        if promised is None or promised == kind:
+            raise
+        hint = f" (named {Path(name).suffix}, but the content is not {promised}: read as {kind})"
+        raise MissionError(name, e.reason + hint, e.line, e.field) from None
+    if route is not None and kind != "GPX":
+        unused = f"--route {route!r} is for GPX files: not used"
+        mission = replace(mission, notes=(*mission.notes, unused))
     for item in mission.skipped:  # once, at load
         log.info("%s: %s", mission.name, item)
+    for note in mission.notes:
+        log.warning("%s: %s", mission.name, note)
     return mission
