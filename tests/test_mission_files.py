@@ -226,7 +226,8 @@ def test_the_old_qgc_mission_json_is_read() -> None:
         (3, 15.5712, 32.5413, 20.0),
         (4, 15.5705, 32.5426, 20.0),
     ]
-    assert [(s.seq, s.command) for s in m.skipped] == [(2, "DO_CHANGE_SPEED")]
+    assert m.skipped == ()  # its DO_CHANGE_SPEED (item 2) sets the speed of the legs after it
+    assert [w.speed_mps for w in m.waypoints] == [None, 2.5, 2.5]
 
 
 def test_the_old_mission_json_of_version_2_is_read(tmp_path: Path) -> None:
