@@ -48,14 +48,15 @@ class GroundStations:
         self.last_gcs_s: float | None = None
         self.failsafe = False
 
-    def heard(self, msg: Any, peer: Peer, now_s: float, gcs_sysid: int) -> None:
-        """Any message from ``peer``: learn its route; a heartbeat is forwarded and, from the
-        ground-station id, keeps the GCS alive."""
+    def heard(self, msg: Any, peer: Peer, now_s: float, gcs_sysid: int) -> bool:
+        """Any message from ``peer``: learn its route. A heartbeat is forwarded here (True;
+        every other message is the wire's to route) and, from the ground-station id, keeps
+        the GCS alive."""
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         self._peers[id(peer)] = peer
         self._routes.setdefault(src, set()).add(id(peer))
         if msg.get_type() != "HEARTBEAT":
-            return
+            return False
         sources = self._routes[src]
         data = bytes(msg.get_msgbuf())
         for key, other in self._peers.items():
@@ -63,6 +64,7 @@ class GroundStations:
                 other.send(data)
         if src[0] == gcs_sysid:
             self.seen(now_s)
+        return True
 
     def seen(self, now_s: float) -> None:
         """The ground station was heard at ``now_s`` (a heartbeat or an accepted override)."""

@@ -87,6 +87,11 @@ def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int
             "MIS_DONE_BEHAVE": (0, i8), "FS_GCS_ENABLE": (0, i8),
             "FS_GCS_TIMEOUT": (5.0, f32), "FS_ACTION": (2, i8),
         })  # fmt: skip
+    if p.throttle_driven:
+        # ArduPilot Rover's speed feed-forward pair: CRUISE_THROTTLE % gives CRUISE_SPEED
+        # (eq. M2: the speed is the throttle fraction of the top speed)
+        params["CRUISE_SPEED"] = (p.cruise_speed_mps, f32)
+        params["CRUISE_THROTTLE"] = (round(100.0 * p.cruise_speed_mps / p.max_speed_mps), i8)
     if cfg.profile != "plane" and p.wheelbase_m is not None and p.max_steer_deg is not None:
         # ArduPilot Rover's turn radius at 100 % steering (SITL's: 0.9 m, as its model turns)
         params["TURN_RADIUS"] = (p.wheelbase_m / math.tan(math.radians(p.max_steer_deg)), f32)

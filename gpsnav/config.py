@@ -35,6 +35,7 @@ from gpsnav.guidance.law import GuidanceParams
 from gpsnav.guidance.track import TrackParams
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
+from gpsnav.pwm.speed import SpeedParams
 from gpsnav.pwm.takeover import MANUAL_THRESHOLD_US, VALID_PULSE_US
 from gpsnav.tunable import check_ranges, tunable
 
@@ -104,9 +105,11 @@ class Config:
     )  # fmt: skip
     """Our MAVLink system id: ArduPilot accepts overrides only from SYSID_MYGCS (255)."""
     source_component: int = tunable(
-        190, help="our MAVLink component id", min=1, max=255, flag="--compid", group="output",
+        191, help="our MAVLink component id", min=1, max=255, flag="--compid", group="output",
     )  # fmt: skip
-    """Our MAVLink component id (MAV_COMP_ID_MISSIONPLANNER, as a GCS)."""
+    """Our MAVLink component id: MAV_COMP_ID_ONBOARD_COMPUTER (191), a companion computer; the
+    heartbeat says MAV_TYPE_ONBOARD_CONTROLLER. ArduPilot and PX4 take the override by the
+    system id alone, so the component is free to say what gpsnav is."""
     signing_key: str | None = tunable(
         None, help="MAVLink 2 signing key", flag="--signing-key",
         metavar="HEX|@FILE|PASSPHRASE", group="safety", default_text="unsigned",
@@ -138,12 +141,31 @@ class Config:
         flag="--throttle-channel", metavar="N", group="output",
         default_text="RCMAP_THROTTLE",
     )  # fmt: skip
-    """RC channel of the throttle; None = RCMAP_THROTTLE when ``throttle_pwm_us`` is set."""
+    """RC channel of the throttle; None = RCMAP_THROTTLE when the throttle is driven
+    (``throttle_pwm_us`` or ``speed_mps``)."""
     throttle_pwm_us: int | None = tunable(
         None, help="cruise throttle", units="µs", min=PULSE_MIN_US, max=PULSE_MAX_US,
         flag="--throttle-pwm", metavar="US", group="output", default_text="the pilot's",
     )  # fmt: skip
-    """Cruise throttle (µs) held while navigating; None = leave throttle to the pilot."""
+    """Cruise throttle (µs) held while navigating, open loop; None = leave throttle to the
+    pilot. Given with ``speed_mps``: the throttle taken to give that speed, the speed
+    controller's first guess (its feed-forward), as ArduPilot's CRUISE_THROTTLE is to
+    CRUISE_SPEED."""
+    speed_mps: float | None = tunable(
+        None, help="hold this speed: ground speed by a PI on the throttle (a plane in "
+        "FBWB/CRUISE: its airspeed demand); the mission's DO_CHANGE_SPEED items change it",
+        units="m/s", min=0, min_open=True, flag="--speed", metavar="MPS", group="output",
+        default_text="none: --throttle-pwm, or the pilot's throttle",
+    )  # fmt: skip
+    """Speed (m/s) held while navigating, closed loop (gpsnav.pwm.speed): a rover's or
+    boat's GPS ground speed through the throttle (PX4: MANUAL_CONTROL z or its throttle
+    channel); ArduPlane in FBWB / CRUISE: the airspeed the throttle stick demands. A
+    mission's DO_CHANGE_SPEED sets it from that item on. None = open loop (``throttle_pwm_us``)
+    or the pilot's throttle."""
+    speed: SpeedParams = tunable(
+        default_factory=SpeedParams, help="the speed controller's knobs",
+        no_flag="a table: [speed] in --config",
+    )  # fmt: skip
     turn_throttle_pwm_us: int | None = tunable(
         None, help="throttle in sharp turns", units="µs", min=PULSE_MIN_US, max=PULSE_MAX_US,
         flag="--turn-throttle-pwm", metavar="US", group="output", default_text="the cruise one",
@@ -298,16 +320,47 @@ class Config:
         group="records", default_text="none",
     )  # fmt: skip
     """Write the MAVLink traffic, both directions, as a .tlog here."""
+    summary_json: str | None = tunable(
+        None, help="write the summary as JSON", flag="--json", metavar="OUT", group="records",
+        default_text="none",
+    )  # fmt: skip
+    """Write the run's summary (waypoints reached, events, counts) as JSON here at the end."""
+    log_level: str = tunable(
+        "info", help="log detail (-v -v: debug, -q: warning)",
+        choices=("debug", "info", "warning"), flag="--log-level", group="records",
+    )  # fmt: skip
+    """What is logged (to stderr: the journal under systemd): "info" says every state change
+    and the set-up's choices; "warning" only problems; "debug" every message."""
+
+    # --- mission file -------------------------------------------------------------------
+    gpx_route: str | None = tunable(
+        None, help="the GPX route (or track) to fly, by name or number from 1",
+        flag="--route", metavar="NAME|N", group="mission file", default_text="the first",
+    )  # fmt: skip
+    """Which route of a GPX file with several to fly (its ``<name>`` or its number, 1 the
+    first); with ``gpx_points`` = track, which track. Not used by other formats."""
+    gpx_points: str = tunable(
+        "auto", help="what a GPX file flies: auto = the route, else the waypoints, else "
+        "the track", choices=("auto", "route", "waypoints", "track"), flag="--gpx-points",
+        group="mission file",
+    )  # fmt: skip
+    """Which points of a GPX file are the mission: ``auto`` (route points, else waypoints,
+    else track points), or one kind (refused when the file has none)."""
 
     def __post_init__(self) -> None:
         check_ranges(self, ConfigError)
         if self.throttle_channel is not None:
             if self.throttle_channel == self.channel:
                 raise ConfigError("throttle_channel must differ from the steering channel")
-            if self.throttle_pwm_us is None:
-                raise ConfigError("throttle_channel needs throttle_pwm_us")
+            if not self.drives_throttle:
+                raise ConfigError("throttle_channel needs throttle_pwm_us or speed_mps")
         if self.turn_throttle_pwm_us is not None and self.throttle_pwm_us is None:
             raise ConfigError("turn_throttle_pwm_us needs throttle_pwm_us")
+        if self.turn_throttle_pwm_us is not None and self.speed_mps is not None:
+            raise ConfigError(
+                "turn_throttle_pwm_us is the open-loop turn throttle; with speed_mps the "
+                "speed is held in the turns too: give one"
+            )
         if self.gps != "mavlink" and self.gps != "gpsd" and not self.gps.startswith("gpsd:"):
             raise ConfigError(f"gps = {self.gps!r}: mavlink or gpsd[:HOST[:PORT]]")
         if self.nmea and self.gps != "mavlink":
@@ -320,13 +373,18 @@ class Config:
                 )
             if not self.external_gps:
                 raise ConfigError("output duty-serial has no autopilot: GPS from nmea or gpsd")
-            if self.throttle_pwm_us is not None:
+            if self.drives_throttle:
                 raise ConfigError(
-                    "output duty-serial drives one servo, the steering: throttle_pwm_us "
-                    "cannot go out on it"
+                    "output duty-serial drives one servo, the steering: throttle_pwm_us / "
+                    "speed_mps cannot go out on it"
                 )
         if self.require_signed and not self.signing_key:
             raise ConfigError("require_signed needs a signing_key")
+
+    @property
+    def drives_throttle(self) -> bool:
+        """True when gpsnav drives the throttle: open loop or holding a speed."""
+        return self.throttle_pwm_us is not None or self.speed_mps is not None
 
     @property
     def external_gps(self) -> bool:
@@ -351,6 +409,7 @@ _NESTED: dict[str, type] = {
     "guidance": GuidanceParams,
     "track": TrackParams,
     "servo": ServoChannel,
+    "speed": SpeedParams,
 }
 
 

@@ -370,7 +370,9 @@ def test_mode_and_arm_flags_set_them_at_start() -> None:
     summary, _, fake = fly(vehicle={"armed": False, "mode": "HOLD"}, set_mode="MANUAL", arm=True)
     assert summary["all_reached"], summary["stopped_because"]
     snap = fake.snapshot()
-    assert snap.armed and snap.mode == "MANUAL"
+    # MANUAL from the start, to the mission's end; then the end mode (--on-complete auto)
+    assert snap.armed and snap.mode == summary["on_complete"]["mode"] == "HOLD"
+    assert any(e["to"] == "steering" for e in summary["events"])
 
 
 # --- a vehicle clock faster than the wall ----------------------------------------------------

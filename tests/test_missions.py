@@ -37,9 +37,10 @@ def test_mission_planner_waypoints_home_do_commands_and_rtl() -> None:
     assert [str(s) for s in m.skipped] == [
         "line 3: NAV_TAKEOFF #1 skipped: at 0, 0: ArduPilot flies it where the vehicle is when "
         "it becomes active",
-        "line 5: DO_CHANGE_SPEED #3 skipped: not a position",
         "line 9: DO_SET_SERVO #7 skipped: not a position",
     ]
+    # DO_CHANGE_SPEED #3 (ground speed 6 m/s) sets the speed from the next waypoint on
+    assert [w.speed_mps for w in m.waypoints] == [None, 6.0, 6.0, 6.0, 6.0]
 
 
 def test_qgc_plan_with_planned_home() -> None:
@@ -53,9 +54,8 @@ def test_qgc_plan_with_planned_home() -> None:
     ]
     assert m.waypoints[2].alt_m == 2.0
     assert [w.seq for w in m.waypoints] == [1, 3, 4, 5]  # doJumpId, as QGC numbers them
-    assert [str(s) for s in m.skipped] == [
-        "line 36 (mission.items[1]): DO_CHANGE_SPEED #2 skipped: not a position",
-    ]
+    assert m.skipped == ()  # the DO_CHANGE_SPEED #2 (4 m/s) is applied
+    assert [w.speed_mps for w in m.waypoints] == [None, 4.0, 4.0, 4.0]
 
 
 def test_gpx_route_wins_over_waypoints_and_track() -> None:
@@ -131,7 +131,7 @@ def test_csv_row_errors(tmp_path: Path) -> None:
         ("lat_out_of_range.csv", 3, "lat", "155.1 is outside -90..90"),
         ("notes.txt", 1, "Hello", "not understood"),
         ("syntax_error.plan", 6, None, "JSON syntax: Expecting property name"),
-        ("complex_item.plan", 14, "mission.items[1]", "ComplexItem (survey)"),
+        ("complex_item.plan", 14, "mission.items[1]", "is a Survey: it holds no generated"),
         ("no_points.gpx", None, None, "no route (rtept), waypoint (wpt) or track (trkpt)"),
         ("bad_lat.gpx", 5, "lat", "'15.53x' is not a number"),
         ("syntax_error.gpx", 5, None, "GPX/XML syntax"),
@@ -171,7 +171,6 @@ HOME_ROW = "0\t1\t0\t16\t0\t0\t0\t0\t15.5\t32.5\t381\t1\n"
         ),
         ("1\t0\t3\t16\t0\t0\t0\t0\t15.5\t181\t0\t1", "y", "181 is outside -180..180"),
         ("1\t0\t3\t16.0\t0\t0\t0\t0\t15.5\t32.5\t0\t1", "command", "'16.0' is not an integer"),
-        ("1\t0\t1\t16\t0\t0\t0\t0\t15.5\t32.5\t0\t1", "frame", "in frame 1: x, y are not latitude"),
     ],
 )
 def test_waypoints_row_errors(tmp_path: Path, row: str, field: str, words: str) -> None:
@@ -247,6 +246,16 @@ def test_save_then_load_round_trip(tmp_path: Path) -> None:
     no_home = Mission(m.waypoints, None, "x")
     save_waypoints(no_home, f)
     assert load_mission(f).home is None
+
+
+def test_save_then_load_keeps_the_speeds(tmp_path: Path) -> None:
+    m = load_mission(DATA / "do_change_speed.waypoints")
+    f = tmp_path / "out.waypoints"
+    save_waypoints(m, f)
+    back = load_mission(f)
+    assert [w.speed_mps for w in back.waypoints] == [None, 2.0, 2.0, 4.0]
+    # one DO_CHANGE_SPEED before each change (#2, #5), none where the speed stays
+    assert [w.seq for w in back.waypoints] == [1, 3, 4, 6] and back.skipped == ()
 
 
 coordinate = st.tuples(

@@ -3,7 +3,8 @@
 The rover's GCS failsafe is on (FS_GCS_ENABLE 1, FS_GCS_TIMEOUT 3 s, FS_ACTION 2 = Hold, a
 defaults file at boot); the operator's ground station (system 255, component 190, as Mission
 Planner and QGroundControl) heartbeats on SERIAL1 at 1 Hz; ``gpsnav run`` steers on SERIAL0
-as component 191; an observer watches on SERIAL2. Then the ground station falls silent.
+as component 191 (its default); an observer watches on SERIAL2. Then the ground station
+falls silent.
 
 ArduPilot alone would hold within its timeout, but gpsnav's own heartbeats (system 255) keep
 its GCS alive: with ``--on-gcs-loss ignore`` the rover drives on in MANUAL. With the default,
@@ -34,9 +35,9 @@ GCS_IDS = (255, mav2.MAV_COMP_ID_MISSIONPLANNER)
 """The operator's ground station: the GCS id ArduPilot takes, Mission Planner's component."""
 GPSNAV_FLAGS = (
     "--mission", str(MISSION), "--mode", "MANUAL", "--arm", "--throttle-pwm", "1650",
-    "--compid", str(mav2.MAV_COMP_ID_ONBOARD_COMPUTER),
 )  # fmt: skip
-"""The README's rover flags, as the companion computer's component (not the GCS's)."""
+"""The README's rover flags; gpsnav is the companion computer's component 191 (not the
+GCS's 190) by default."""
 IGNORED_WATCH_S = 10.0
 """Wall seconds the rover is watched after the GCS fell silent, with the loss ignored."""
 

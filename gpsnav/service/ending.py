@@ -32,6 +32,7 @@ from gpsnav.link.output import Command
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.service import px4
 from gpsnav.service.gcs_failsafe import GcsWatch, gcs_failsafe, params_for
+from gpsnav.service.gcs_report import GcsReport
 from gpsnav.service.navigator import Navigator
 from gpsnav.service.sending import NEUTRAL_THROTTLE_US
 from gpsnav.service.vehicle_setup import (
@@ -58,6 +59,20 @@ MIS_DONE_BEHAVE = {0: "HOLD", 1: "LOITER", 2: "HOLD", 3: None}
 """ArduPilot Rover's MIS_DONE_BEHAVE (what its AUTO does after the last item: 0 Hold,
 1 Loiter, 2 Acro, 3 Manual) → the end mode; Acro is no mode to leave a vehicle in without
 a pilot (HOLD instead), Manual is the release."""
+
+
+def outcome_text(key: str, out: Outcome) -> tuple[int, str]:
+    """(MAV_SEVERITY, text) telling the ground station how end ``key`` went."""
+    if key == "on_gcs_loss":  # the release is told as the run stops (gcs_report.stopped)
+        said = "releasing" if out.mode is None else f"{out.mode} set"
+        if out.mode is not None and not out.confirmed:
+            said = f"{out.mode} NOT set ({out.note})"
+        return mavlink2.MAV_SEVERITY_WARNING, f"operator's GCS lost: {said}"
+    if out.mode is None:
+        return mavlink2.MAV_SEVERITY_NOTICE, "servo released, mode left alone"
+    said = f"{out.mode} set" if out.confirmed else f"{out.mode} NOT set ({out.note})"
+    severity = mavlink2.MAV_SEVERITY_NOTICE if out.confirmed else mavlink2.MAV_SEVERITY_WARNING
+    return severity, f"{said}, servo released"
 
 
 Spawn = Callable[[Coroutine[Any, Any, None]], None]
@@ -324,6 +339,7 @@ class SafeEnd:
         send: Callable[[Command], None],
         stop: Callable[[str], None],
         spawn: Spawn,
+        report: GcsReport | None = None,
     ) -> None:
         self.config = config
         self.link = link
@@ -335,6 +351,15 @@ class SafeEnd:
         self.params: dict[str, float | None] = {}
         self.watch: GcsWatch | None = None
         nav.hold_at_end = config.on_complete != "release"
+        self.report = report
+        """The ground station's texts: how each end went (gcs_report.py's ``say``)."""
+        if report is not None:
+            report.end_mode_follows = nav.hold_at_end
+        self.ending.on_outcome = self._tell
+
+    def _tell(self, key: str, out: Outcome) -> None:
+        if self.report is not None and self.report.say is not None:
+            self.report.say(*outcome_text(key, out))
 
     async def read_params(self) -> None:
         """Read what decides the ends (MIS_DONE_BEHAVE, the GCS failsafe's parameters) and
