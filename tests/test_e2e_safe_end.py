@@ -10,14 +10,26 @@ operator's ground station, heartbeating until it falls silent.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import pytest
-from helpers import HOME, PILOT_STEER_US, STEER_CH, TRIM_US, fly, short_mission, udp_client
+from helpers import (
+    HOME,
+    PILOT_STEER_US,
+    STEER_CH,
+    TRIM_US,
+    VehicleLink,
+    fly,
+    recv,
+    short_mission,
+    udp_client,
+)
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from fake_vehicle.vehicle import FakeVehicle, VehicleConfig
@@ -203,3 +215,58 @@ def test_with_no_gcs_ever_heard_nothing_changes(tmp_path: Path) -> None:
     assert s["all_reached"] and s["stopped_because"] == "mission complete"
     assert "on_gcs_loss" not in s
     assert s["gcs_watched"] == {"timeout_s": 2.0, "action": "hold", "heard": [], "lost_s": None}
+
+
+# --- the fake vehicle as SITL measured it ------------------------------------------------------
+
+
+@pytest.mark.timeout(30)
+def test_the_fake_vehicle_fails_safe_when_its_gcs_falls_silent(
+    vehicle_factory: Callable[..., VehicleLink],
+) -> None:
+    """As Rover SITL without gpsnav: HOLD within FS_GCS_TIMEOUT of the GCS's last heartbeat,
+    "GCS Failsafe"; the GCS back: "GCS Failsafe Cleared", still in HOLD."""
+    link = vehicle_factory(speedup=1.0)
+    fake, gcs = link.vehicle, link.client  # the client is system 255: the GCS id
+    for name, value in FS_ON.items():
+        assert fake.set_param(name, value)
+    for _ in range(3):
+        gcs.mav.heartbeat_send(mav2.MAV_TYPE_GCS, mav2.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        recv(gcs, "HEARTBEAT")  # the vehicle's, 1 s apart
+    silent_s = fake.snapshot().time_s
+    text = recv(gcs, "STATUSTEXT", timeout_s=5.0)
+    snap = fake.snapshot()
+    assert text.text == "GCS Failsafe" and snap.mode == "HOLD", (text, snap.mode)
+    assert FS_ON["FS_GCS_TIMEOUT"] - 1.0 <= snap.time_s - silent_s <= FS_ON["FS_GCS_TIMEOUT"] + 0.5
+    gcs.mav.heartbeat_send(mav2.MAV_TYPE_GCS, mav2.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    assert recv(gcs, "STATUSTEXT").text == "GCS Failsafe Cleared"
+    assert fake.snapshot().mode == "HOLD"
+
+
+@pytest.mark.timeout(30)
+@pytest.mark.parametrize(("compid", "heard"), [(191, True), (190, False)])
+def test_the_fake_vehicle_forwards_a_heartbeat_but_not_to_the_same_ids(
+    vehicle_factory: Callable[..., VehicleLink], compid: int, heard: bool
+) -> None:
+    """ArduPilot's routing, measured on Rover SITL: a GCS's heartbeat (255/190) reaches
+    another client as 255/191, not one as 255/190 itself."""
+    gcs, gcs_port = udp_client(255, mav2.MAV_COMP_ID_MISSIONPLANNER)
+    other, other_port = udp_client(255, compid)
+    vehicle_factory(outs=(f"udpout:127.0.0.1:{gcs_port}", f"udpout:127.0.0.1:{other_port}"))
+    try:
+        for conn in (gcs, other):
+            recv(conn, "HEARTBEAT")  # a udpin client answers whoever it heard last
+        other.mav.heartbeat_send(
+            mav2.MAV_TYPE_ONBOARD_CONTROLLER, mav2.MAV_AUTOPILOT_INVALID, 0, 0, 0
+        )
+        # a reply to a later request: the vehicle has read that heartbeat, a route of other's
+        other.mav.param_request_read_send(1, 1, b"FS_ACTION", -1)
+        recv(other, "PARAM_VALUE")
+        gcs.mav.heartbeat_send(mav2.MAV_TYPE_GCS, mav2.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        got = None
+        with contextlib.suppress(AssertionError):
+            got = recv(other, "HEARTBEAT", timeout_s=2.0, type=mav2.MAV_TYPE_GCS)
+        assert (got is not None) == heard, got
+    finally:
+        gcs.close()
+        other.close()
