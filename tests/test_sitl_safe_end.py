@@ -29,6 +29,7 @@ from sitl import (
     Observer,
     Sitl,
     assert_released_at_once,
+    is_autopilot,
     needs_sitl,
     take_off_plane,
 )
@@ -82,7 +83,7 @@ def vehicle_s_at(obs: Observer, wall_s: float) -> float:
 def first_in_mode(obs: Observer, name: str) -> float:
     """Wall arrival (s) of the first vehicle heartbeat in mode ``name``."""
     for t, m in obs.history("HEARTBEAT"):
-        if m.type != 6 and mode_of(m) == name:
+        if is_autopilot(m) and mode_of(m) == name:
             return t
     raise AssertionError(f"no heartbeat in {name}")
 
