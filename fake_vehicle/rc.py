@@ -8,7 +8,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from fake_vehicle.model import Profile
+from fake_vehicle.model import GRAVITY_MPS2, Profile
 from gpsnav.pwm.servo import ServoChannel
 
 NUM_RC = 18
@@ -77,7 +77,7 @@ class RcMixer:
         self.override_timeout_s = 3.0
         self.loiter_deflection = 0.0
         """A plane's roll output (−1 … 1, right +) that flies a circle of WP_LOITER_RAD at
-        cruise speed: ω = v / R over the coordinated turn's ω_max at full deflection."""
+        cruise speed: the bank of that turn over the roll stick's bank limit."""
         self._rudder_ch = self._roll_ch = 1
         self.throttle_ch = 3
         self._rc_cal: list[ServoChannel] = []
@@ -105,10 +105,14 @@ class RcMixer:
                 bool(param(f"{kind}{n}_REVERSED")),
             )
 
-        if self._plane and self.profile.max_yaw_rate_dps:
-            # ω = v / R (rad/s) as a fraction of the turn rate at full deflection
-            rate_dps = math.degrees(self.profile.cruise_speed_mps / param("WP_LOITER_RAD"))
-            self.loiter_deflection = min(1.0, rate_dps / self.profile.max_yaw_rate_dps)
+        p = self.profile
+        if self._plane and p.bank_limit_deg:
+            # on the roll stick (eq. M3): ω = v / R = c · g · tan φ / v, φ = d · φ_max
+            v_mps, radius_m = p.cruise_speed_mps, param("WP_LOITER_RAD")
+            bank_deg = math.degrees(
+                math.atan(v_mps**2 / (p.bank_turn_ratio * GRAVITY_MPS2 * radius_m))
+            )
+            self.loiter_deflection = min(1.0, bank_deg / p.bank_limit_deg)
         steer_dz = f"RC{self._roll_ch}_DZ"
         self.steer_dead_zone_us = 0 if self._plane else int(param(steer_dz))
         self._rc_cal = [channel("RC", n) for n in range(1, NUM_RC + 1)]

@@ -29,11 +29,13 @@ from helpers import (
     recv,
     short_mission,
     udp_client,
+    wait_until,
 )
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from fake_vehicle.vehicle import FakeVehicle, VehicleConfig
 from gpsnav.config import Config
+from gpsnav.guidance.geodesy import distance_m
 from gpsnav.guidance.mission import Waypoint
 from gpsnav.link.mavlink import MavlinkLink
 from gpsnav.link.missions import load_mission
@@ -270,3 +272,28 @@ def test_the_fake_vehicle_forwards_a_heartbeat_but_not_to_the_same_ids(
     finally:
         gcs.close()
         other.close()
+
+
+@pytest.mark.timeout(30)
+def test_the_fake_plane_circles_where_loiter_was_set(
+    vehicle_factory: Callable[..., VehicleLink],
+) -> None:
+    """As ArduPlane: LOITER circles the spot where it was set, WP_LOITER_RAD (80 m) round,
+    where centred sticks in FBWB would fly on."""
+    fake = vehicle_factory(profile="plane").vehicle
+    fake.set_mode("LOITER")
+    start = fake.snapshot().state
+    states = []
+
+    def a_full_circle() -> bool:
+        states.append(fake.snapshot().state)
+        turned = sum(
+            (b.heading_deg - a.heading_deg + 180.0) % 360.0 - 180.0
+            for a, b in zip(states, states[1:], strict=False)
+        )
+        return turned >= 360.0
+
+    wait_until(a_full_circle, 20.0, "a full circle in LOITER")
+    dists = [distance_m(start.lat_deg, start.lon_deg, s.lat_deg, s.lon_deg) for s in states]
+    assert 120.0 <= max(dists) <= 2 * 80.0 + 10.0, max(dists)  # the circle's diameter
+    assert distance_m(start.lat_deg, start.lon_deg, states[-1].lat_deg, states[-1].lon_deg) < 30
