@@ -3,13 +3,23 @@ GCS failsafe does for which parameters (--on-gcs-loss), and the watch of its hea
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
+from gpsnav.config import Config
 from gpsnav.link.mavlink import mavlink2 as mav
 from gpsnav.service import px4
-from gpsnav.service.ending import end_plan
+from gpsnav.service.ending import (
+    ON_COMPLETE_CHOICES,
+    Outcome,
+    end_plan,
+    outcome_text,
+    px4_end_warning,
+)
 from gpsnav.service.gcs_failsafe import (
     DEFAULT_TIMEOUT_S,
+    ON_GCS_LOSS_CHOICES,
     GcsFailsafe,
     GcsWatch,
     gcs_failsafe,
@@ -146,3 +156,42 @@ def test_the_watch_needs_a_gcs_heard_and_says_once_per_silence() -> None:
     assert w.lost(20.0) is None  # said once
     w.heartbeat((255, 190), mav.MAV_TYPE_GCS, 30.0)  # back: a new silence is told again
     assert w.lost(33.5) is not None
+
+
+def test_the_choices_are_the_config_flags_choices() -> None:
+    choices = {f.name: f.metadata["tunable"].choices for f in dataclasses.fields(Config)}
+    assert choices["on_complete"] == ON_COMPLETE_CHOICES
+    assert choices["on_gcs_loss"] == ON_GCS_LOSS_CHOICES
+
+
+def test_what_the_ground_station_is_told() -> None:
+    ok = Outcome("mission complete", "HOLD", accepted=True, confirmed=True)
+    assert outcome_text("on_complete", ok) == (mav.MAV_SEVERITY_NOTICE, "HOLD set, servo released")
+    no = Outcome("mission complete", "RTL", accepted=False, note="refused: MAV_RESULT 4")
+    assert outcome_text("on_complete", no) == (
+        mav.MAV_SEVERITY_WARNING,
+        "RTL NOT set (refused: MAV_RESULT 4), servo released",
+    )
+    lost = Outcome("operator's GCS lost: …", "HOLD", accepted=True, confirmed=True)
+    assert outcome_text("on_gcs_loss", lost) == (
+        mav.MAV_SEVERITY_WARNING,
+        "operator's GCS lost: HOLD set",
+    )
+
+
+@pytest.mark.parametrize(
+    ("params", "warns"),
+    [
+        ({"COM_RCL_EXCEPT": 0.0, "NAV_RCL_ACT": 2.0}, True),  # PX4's defaults: Return
+        ({"COM_RCL_EXCEPT": 2.0, "NAV_RCL_ACT": 2.0}, False),  # Hold exempt
+        ({"COM_RCL_EXCEPT": 7.0, "NAV_RCL_ACT": 2.0}, False),
+        ({"COM_RCL_EXCEPT": 0.0, "NAV_RCL_ACT": 0.0}, False),  # no action on the loss
+        ({}, True),  # not read: say so
+    ],
+)
+def test_px4_leaves_hold_when_the_stick_stops_unless_exempt(
+    params: dict[str, float | None], warns: bool
+) -> None:
+    warning = px4_end_warning("AUTO.LOITER", params)
+    assert (warning is not None) == warns, warning
+    assert px4_end_warning("AUTO.RTL", params) is None
