@@ -27,6 +27,7 @@ from helpers import (
     VehicleLink,
     fly,
     recv,
+    run_sim,
     short_mission,
     udp_client,
     wait_until,
@@ -35,7 +36,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from fake_vehicle.vehicle import FakeVehicle, VehicleConfig
 from gpsnav.config import Config
-from gpsnav.guidance.geodesy import distance_m
+from gpsnav.guidance.geodesy import destination, distance_m
 from gpsnav.guidance.mission import Waypoint
 from gpsnav.link.mavlink import MavlinkLink
 from gpsnav.link.missions import load_mission
@@ -297,3 +298,24 @@ def test_the_fake_plane_circles_where_loiter_was_set(
     dists = [distance_m(start.lat_deg, start.lon_deg, s.lat_deg, s.lon_deg) for s in states]
     assert 120.0 <= max(dists) <= 2 * 80.0 + 10.0, max(dists)  # the circle's diameter
     assert distance_m(start.lat_deg, start.lon_deg, states[-1].lat_deg, states[-1].lon_deg) < 30
+
+
+@pytest.mark.timeout(120)
+def test_the_last_target_given_up_ends_in_the_end_mode_too(tmp_path: Path) -> None:
+    """gpsnav sim, a plane with passing off: the last target 12 m to the side of the first,
+    inside its turn circle, is given up by the orbit guard; the plane is then left in LOITER
+    as after a complete mission."""
+    (tmp_path / "nopass.toml").write_text("[guidance]\nreach_by_passing = false\n")
+    a = destination(*HOME, 0.0, 300.0)
+    b = destination(*a, 90.0, 12.0)
+    csv = tmp_path / "tight.csv"
+    csv.write_text(f"lat,lon\n{a[0]:.7f},{a[1]:.7f}\n{b[0]:.7f},{b[1]:.7f}\n", encoding="utf-8")
+    s = run_sim(
+        tmp_path, "--profile", "plane", "--config", str(tmp_path / "nopass.toml"),
+        "--mission", str(csv), f"--home={HOME[0]},{HOME[1]}", "--time-limit", "600",
+        expect_rc=1,
+    )  # fmt: skip
+    assert [g["seq"] for g in s["given_up"]] == [2] and [r["seq"] for r in s["reached"]] == [1]
+    assert s["stopped_because"] == "mission complete"
+    end = s["on_complete"]
+    assert (end["mode"], end["confirmed"]) == ("LOITER", True), end
