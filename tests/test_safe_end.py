@@ -128,6 +128,10 @@ def test_plane_and_px4_failsafes() -> None:
     assert vehicle_failsafe(PX4, ROVER, {"NAV_DLL_ACT": 0.0, "COM_DL_LOSS_T": 10.0}) is None
     hold = vehicle_failsafe(PX4, ROVER, {"NAV_DLL_ACT": 1.0, "COM_DL_LOSS_T": 10.0})
     assert hold is not None and (hold.action, hold.timeout_s) == ("hold", 10.0)
+    # PX4's own failsafe is not hidden by gpsnav (no GCS heartbeat): auto leaves it to PX4
+    assert gcs_failsafe("auto", None, PX4, ROVER, {"NAV_DLL_ACT": 1.0}) is None
+    asked = gcs_failsafe("hold", None, PX4, ROVER, {"NAV_DLL_ACT": 1.0, "COM_DL_LOSS_T": 10.0})
+    assert asked is not None and (asked.action, asked.timeout_s) == ("hold", 10.0)
     rtl = vehicle_failsafe(PX4, PLANE, {"NAV_DLL_ACT": 2.0, "COM_DL_LOSS_T": None})
     assert rtl is not None and (rtl.action, rtl.timeout_s) == ("rtl", DEFAULT_TIMEOUT_S)
 

@@ -24,6 +24,11 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from px4_sitl import AUTO as PX4_AUTO
+from px4_sitl import AUTO_LOITER as PX4_AUTO_LOITER
+from px4_sitl import ROVER as PX4_ROVER
+from px4_sitl import Observer as Px4Observer
+from px4_sitl import Px4, needs_px4, px4_mode
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 from sitl import MISSION, MODELS_DEFAULTS, Sitl, needs_sitl
@@ -141,3 +146,65 @@ def test_the_operator_gcs_falls_silent_while_gpsnav_steers(
         assert lost_s + end["time_s"] - last_beat_s <= FS_TIMEOUT_S + 1.0, numbers
         assert seen_s <= FS_TIMEOUT_S + 1.0 + 1.0, numbers
         obs.wait("RC_CHANNELS", lambda m: m.chan3_raw == 1500 and m.chan1_raw == 1500, 10)
+
+
+class SilentableObserver(Px4Observer):
+    """PX4's observer (its ground station on the GCS link) that can fall silent."""
+
+    beating = True
+
+    def _tick(self) -> None:
+        if self.beating:
+            super()._tick()
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.sitl
+@needs_px4
+@pytest.mark.parametrize("on_gcs_loss", ["auto", "hold"])
+def test_px4_data_link_loss_while_gpsnav_steers(tmp_path: Path, on_gcs_loss: str) -> None:
+    """PX4 SIH rover, NAV_DLL_ACT 1 (Hold) after COM_DL_LOSS_T 3 s: its ground station (the
+    observer) falls silent while gpsnav steers by MANUAL_CONTROL. gpsnav heartbeats as an
+    onboard controller, which PX4 does not count as its GCS: auto leaves the failsafe to PX4,
+    which holds by itself (measured 6.0 s); ``--on-gcs-loss hold`` has gpsnav hold after the
+    3 s itself (measured 3.1 s), then release and exit."""
+    from gpsnav.guidance.geodesy import destination
+
+    far = destination(15.5, 32.53, 0.0, 500.0)
+    csv = tmp_path / "far.csv"
+    csv.write_text(f"lat,lon\n{far[0]:.7f},{far[1]:.7f}\n")
+    params = {"NAV_DLL_ACT": 1, "COM_DL_LOSS_T": 3}
+    with Px4(PX4_ROVER, tmp_path, (15.5, 32.53), params) as px4:
+        obs = px4._watch(SilentableObserver(px4.ports["gcs"], px4.sysid))
+        run = px4.gpsnav(
+            "--mission", str(csv), "--mode", "MANUAL", "--arm", "--throttle-pwm", "2000",
+            "--on-gcs-loss", on_gcs_loss,
+        )  # fmt: skip
+        run.log.wait_for("→ steering", 60)
+        if on_gcs_loss == "hold":
+            run.log.wait_for("operator's GCS heard", 10)
+        silent_s = time.monotonic()
+        obs.beating = False
+        hold = obs.heartbeat(
+            lambda m: px4_mode(m.custom_mode) == (PX4_AUTO, PX4_AUTO_LOITER), 15, "in Hold"
+        )
+        held_after_s = time.monotonic() - silent_s
+        summary = run.wait(15) if on_gcs_loss == "hold" else run.stop()  # hold: it ends itself
+        obs.beating = True
+        assert summary is not None
+        numbers = {
+            "on_gcs_loss": on_gcs_loss,
+            "hold_seen_after_s": round(held_after_s, 2),
+            "gpsnav_end": summary.get("on_gcs_loss"),
+            "stopped_because": summary["stopped_because"],
+            "texts": obs.statustext()[-4:],
+        }
+        print(json.dumps({"px4_gcs_loss": numbers}))
+        assert hold.base_mode & mav2.MAV_MODE_FLAG_SAFETY_ARMED
+        if on_gcs_loss == "auto":
+            assert summary.get("on_gcs_loss") is None and "not watched" in run.log.text()
+            assert held_after_s <= 3.0 + 5.0, numbers  # PX4: COM_DL_LOSS_T, then its delay
+            return
+        end = summary["on_gcs_loss"]
+        assert (end["mode"], end["confirmed"]) == ("AUTO.LOITER", True), end
+        assert held_after_s <= 3.0 + 1.0, numbers

@@ -378,6 +378,8 @@ class SafeEnd:
         )
         if fs is None:
             said = ", ".join(f"{k} = {v:g}" for k, v in self.params.items() if v is not None)
+            if self.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and c.on_gcs_loss == "auto":
+                said += "; PX4's own data-link failsafe still sees its GCS go: gpsnav is no GCS"
             log.info("operator's GCS not watched (--on-gcs-loss %s; %s)", c.on_gcs_loss, said)
             return
         self.watch = GcsWatch((c.source_system, c.source_component), fs)

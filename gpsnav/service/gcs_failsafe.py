@@ -112,14 +112,16 @@ def gcs_failsafe(
     """What gpsnav does when the operator's GCS falls silent; None: nothing (watch off).
 
     ``choice`` (ON_GCS_LOSS_CHOICES): auto follows the vehicle's failsafe (off when it is
-    off); ignore never acts; hold / rtl / release act even when the vehicle's is off.
-    ``timeout_s`` (the flag) overrides the vehicle's timeout."""
+    off) on ArduPilot, whose failsafe gpsnav's heartbeats hide; on PX4, whose own data-link
+    failsafe counts MAV_TYPE_GCS heartbeats only and so still acts (measured on SIH), auto
+    leaves it to PX4. ignore never acts; hold / rtl / release act even when the vehicle's is
+    off. ``timeout_s`` (the flag) overrides the vehicle's timeout."""
     if choice == "ignore":
         return None
     own = vehicle_failsafe(autopilot, mav_type, params)
     if choice == "auto":
-        if own is None:
-            return None
+        if own is None or autopilot == mavlink2.MAV_AUTOPILOT_PX4:
+            return None  # PX4 counts MAV_TYPE_GCS heartbeats only: gpsnav hides nothing
         if timeout_s is not None:
             return GcsFailsafe(timeout_s, own.action, f"{own.why}; --gcs-timeout {timeout_s:g} s")
         return own
