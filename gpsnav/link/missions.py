@@ -11,12 +11,17 @@ import io
 import logging
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pymavlink import mavutil, mavwp
 
 from gpsnav.guidance.mission import Mission, Skipped, Waypoint
+
+if TYPE_CHECKING:
+    from gpsnav.link.mission_protocol import MissionItem
 
 log = logging.getLogger("gpsnav.missions")
 
@@ -164,9 +169,11 @@ def change_speed(
     return value, None
 
 
-def _build(path: str, home: Waypoint | None, items: list[_Item]) -> Mission:
+def _build(
+    path: str, home: Waypoint | None, items: list[_Item], mission_name: str | None = None
+) -> Mission:
     """Items → Mission: NAV commands with a location are targets, RTL appends home, the rest
-    skipped (each with the file's number and why)."""
+    skipped (each with the file's number and why). ``mission_name``: None = the file's."""
     targets: list[Waypoint] = []
     skipped: list[Skipped] = []
     speed_mps: float | None = None  # the last DO_CHANGE_SPEED's, carried onto what follows
@@ -205,8 +212,77 @@ def _build(path: str, home: Waypoint | None, items: list[_Item]) -> Mission:
             replace(point, seq=it.seq, speed_mps=speed_mps, command=name, origin=it.origin)
         )
     if not targets:
-        raise MissionError(path, "no waypoints: the file holds no position to steer to")
-    return Mission(tuple(targets), home, Path(path).name, tuple(skipped))
+        what = "the file" if mission_name is None else "the mission"
+        raise MissionError(path, f"no waypoints: {what} holds no position to steer to")
+    title = Path(path).name if mission_name is None else mission_name
+    return Mission(tuple(targets), home, title, tuple(skipped))
+
+
+# --- a vehicle's mission (MISSION_ITEM_INT) -----------------------------------------------
+
+_ITEM_FIELDS = (
+    _Field("frame", "MAV_FRAME"),
+    _Field("x", "latitude"),
+    _Field("y", "longitude"),
+    _Field("z", "altitude"),
+)
+
+
+def mission_from_items(name: str, items: Sequence[MissionItem], *, home_first: bool) -> Mission:
+    """A vehicle's mission items (MISSION_ITEM_INT, downloaded) → Mission, by the rules a file
+    gets: NAV commands with a location are targets, DO_CHANGE_SPEED sets the speed of what
+    follows, 0, 0 items and the rest skipped and listed. ``home_first``: item 0 is home
+    (ArduPilot), not a target. ``Waypoint.seq`` is the item's seq on the vehicle. ``name``
+    names the mission in messages ("vehicle 1"). MissionError when it holds no waypoint (an
+    empty mission too)."""
+    if not items or (home_first and len(items) == 1):
+        raise MissionError(
+            name,
+            "the vehicle holds no mission (no items"
+            + (" but home" if items else "")
+            + "): upload one from the ground station, or give --mission FILE",
+        )
+    rows = [
+        _Item(
+            None, f"item {it.seq}", it.seq, it.command, it.frame, it.x * 1e-7, it.y * 1e-7,
+            it.z, (it.param1, it.param2), _ITEM_FIELDS,
+        )
+        for it in items
+    ]  # fmt: skip
+    home = None
+    if home_first:
+        first = rows.pop(0)
+        home = _home(name, None, _ITEM_FIELDS, first.lat, first.lon, first.alt)
+    mission = _build(name, home, rows, mission_name=name)
+    for item in mission.skipped:
+        log.info("%s: %s", mission.name, item)
+    return mission
+
+
+def mission_items(mission: Mission, *, home_first: bool) -> list[MissionItem]:
+    """``mission``'s targets as items to upload: NAV_WAYPOINTs (frame GLOBAL_RELATIVE_ALT)
+    and a DO_CHANGE_SPEED (ground speed) before each whose speed changes, after home as item 0
+    when ``home_first`` (ArduPilot; 0, 0 if unknown). Skipped items are not written: the
+    vehicle numbers the items 1, 2, … (0, 1, … without home)."""
+    from gpsnav.link.mission_protocol import MissionItem
+
+    mav = mavutil.mavlink
+    rel = mav.MAV_FRAME_GLOBAL_RELATIVE_ALT
+    rows: list[MissionItem] = []
+
+    def add(frame: int, command: int, w: Waypoint, p1: float = 0.0, p2: float = 0.0) -> None:
+        x, y = round(w.lat_deg * 1e7), round(w.lon_deg * 1e7)
+        rows.append(MissionItem(len(rows), frame, command, p1, p2, x=x, y=y, z=w.alt_m))
+
+    if home_first:
+        add(mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_NAV_WAYPOINT, mission.home or Waypoint(0.0, 0.0))
+    speed_mps: float | None = None
+    for w in mission.waypoints:
+        if w.speed_mps is not None and w.speed_mps != speed_mps:
+            speed_mps = w.speed_mps
+            add(rel, MAV_CMD_DO_CHANGE_SPEED, Waypoint(0.0, 0.0), 1.0, speed_mps)
+        add(rel, mav.MAV_CMD_NAV_WAYPOINT, w)
+    return rows
 
 
 # --- QGC WPL 110 (.waypoints) -------------------------------------------------------------

@@ -511,12 +511,13 @@ class MavlinkTransport(Reconnecting):
 
     async def wait_message(
         self,
-        msg_type: str,
+        msg_type: str | tuple[str, ...],
         predicate: Callable[[Message], bool] | None = None,
         timeout_s: float = 1.0,
         send: Message | Sequence[Message] | None = None,
     ) -> Message | None:
-        """Next ``msg_type`` message passing ``predicate`` within ``timeout_s`` (None if none).
+        """Next ``msg_type`` message (or one of several types) passing ``predicate`` within
+        ``timeout_s`` (None if none).
 
         ``send`` (one message or a list) is sent after the waiter is in place, so a fast answer
         cannot be missed. The ``on_message`` callback keeps receiving everything meanwhile.
@@ -524,7 +525,9 @@ class MavlinkTransport(Reconnecting):
         loop = asyncio.get_running_loop()
         fut: asyncio.Future[Message] = loop.create_future()
         entry = (predicate, fut)
-        self._waiters.setdefault(msg_type, []).append(entry)
+        types = (msg_type,) if isinstance(msg_type, str) else msg_type
+        for t in types:
+            self._waiters.setdefault(t, []).append(entry)
         try:
             if send is not None:
                 for msg in send if isinstance(send, list | tuple) else (send,):
@@ -533,7 +536,8 @@ class MavlinkTransport(Reconnecting):
         except asyncio.TimeoutError:
             return None
         finally:
-            entries = self._waiters[msg_type]
-            entries.remove(entry)
-            if not entries:
-                del self._waiters[msg_type]
+            for t in types:
+                entries = self._waiters[t]
+                entries.remove(entry)
+                if not entries:
+                    del self._waiters[t]
