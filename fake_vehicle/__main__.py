@@ -149,6 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="M",
         help="horizontal GPS σ per axis (m, default %(default)s)",
     )
+    a("--mission", metavar="FILE", help="QGC WPL 110 file: the vehicle's mission at start")
     a(
         "--rate",
         type=_rate,
@@ -223,6 +224,7 @@ def config_from_args(args: argparse.Namespace) -> VehicleConfig:
         rc_in_port=args.rc_in,
         signing_key=args.signing_key,
         faults=tuple(args.fault),
+        mission=args.mission,
     )
 
 

@@ -1,5 +1,5 @@
 """How the fake vehicle answers commands: COMMAND_LONG / COMMAND_INT (with COMMAND_ACK),
-SET_MODE, REQUEST_DATA_STREAM and the mission protocol (it flies no mission of its own).
+SET_MODE and REQUEST_DATA_STREAM (the mission protocol: ``missions.py``).
 """
 
 from __future__ import annotations
@@ -61,6 +61,9 @@ class Commands:
             msg_id = int(p1) if cmd == mav2.MAV_CMD_REQUEST_MESSAGE else 148
             then = self._one_shot(msg_id)
             if then is None:
+                result = mav2.MAV_RESULT_DENIED
+        elif cmd == mav2.MAV_CMD_DO_SET_MISSION_CURRENT:  # ArduPilot: in any mode
+            if not v.missions.set_current(round(p1)):
                 result = mav2.MAV_RESULT_DENIED
         elif cmd == mav2.MAV_CMD_COMPONENT_ARM_DISARM:
             v.armed = p1 >= 0.5
@@ -148,33 +151,3 @@ class Commands:
         for stream in streams.all:
             if stream.name in names:
                 streams.set_interval(stream, 1.0 / rate if rate > 0 else math.inf)
-
-    def on_mission_request_list(self, msg: Any, peer: Peer) -> None:
-        """MISSION_REQUEST_LIST: an empty mission."""
-        if msg.target_system == self._wire.sysid:
-            self._wire.send(
-                mav2.MAVLink_mission_count_message(
-                    msg.get_srcSystem(), msg.get_srcComponent(), 0, msg.mission_type
-                )
-            )
-
-    def _mission_ack(self, msg: Any, result: int) -> None:
-        self._wire.send(
-            mav2.MAVLink_mission_ack_message(
-                msg.get_srcSystem(), msg.get_srcComponent(), result, msg.mission_type
-            )
-        )
-
-    def on_mission_count(self, msg: Any, peer: Peer) -> None:
-        """MISSION_COUNT: an empty upload is accepted, others refused."""
-        if msg.target_system == self._wire.sysid:
-            # it flies no mission of its own: an empty one is accepted, others refused
-            ok = msg.count == 0
-            self._mission_ack(
-                msg, mav2.MAV_MISSION_ACCEPTED if ok else mav2.MAV_MISSION_UNSUPPORTED
-            )
-
-    def on_mission_clear_all(self, msg: Any, peer: Peer) -> None:
-        """MISSION_CLEAR_ALL: accepted."""
-        if msg.target_system == self._wire.sysid:
-            self._mission_ack(msg, mav2.MAV_MISSION_ACCEPTED)

@@ -77,6 +77,8 @@ class VehicleConfig:
     """UTC at simulation time 0 (SYSTEM_TIME, NMEA); None = the wall clock at start."""
     duration_s: float | None = None
     """Stop after this much simulation time (s); None = run until stopped."""
+    mission: str | None = None
+    """A QGC WPL 110 file stored as the vehicle's mission at start (home first); None = none."""
 
     def __post_init__(self) -> None:
         if self.profile not in PROFILES:

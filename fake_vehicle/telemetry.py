@@ -28,6 +28,7 @@ DEFAULT_RATES_HZ: dict[str, float] = {
     "SYSTEM_TIME": 1.0,
     "RC_CHANNELS": 5.0,
     "SERVO_OUTPUT_RAW": 10.0,
+    "MISSION_CURRENT": 1.0,
 }
 """Stream rates (Hz of simulation time); GPS_RAW_INT goes out with every fix (GPS rate)."""
 

@@ -19,7 +19,8 @@ file               job
 ``parameters.py``  the parameter table, its range checks and the PARAM_* messages
 ``rc.py``          pilot sticks, RC_CHANNELS_OVERRIDE and RC_OVERRIDE_TIME, RCn → SERVOn
 ``telemetry.py``   the streams, the GPS fix (GPS_RAW_INT, NMEA), one-shot messages
-``commands.py``    COMMAND_LONG/INT, SET_MODE, REQUEST_DATA_STREAM, mission protocol
+``commands.py``    COMMAND_LONG/INT, SET_MODE, REQUEST_DATA_STREAM
+``missions.py``    the mission store: upload, download, the current item (MISSION_CURRENT)
 ``model.py``       the physics and the GPS receiver model
 ``links.py``       the byte transports (UDP, TCP, pty)
 ``mcu.py``         the firmware on a simulated chip (duty-serial input instead of overrides)
@@ -53,6 +54,7 @@ from fake_vehicle.faults import FAULT_CODES, Faults, FaultSpec, parse_fault  # n
 from fake_vehicle.links import Endpoint, Peer, open_endpoint  # noqa: E402
 from fake_vehicle.mcu import FRAME_S as MCU_FRAME_S  # noqa: E402
 from fake_vehicle.mcu import McuUnavailable, PtyServoController  # noqa: E402
+from fake_vehicle.missions import MissionStore, load_waypoints  # noqa: E402
 from fake_vehicle.model import PROFILES, GpsFix, State, VehicleModel  # noqa: E402
 from fake_vehicle.parameters import (  # noqa: E402
     PILOT_START_US,
@@ -198,6 +200,12 @@ class FakeVehicle:
         self._model_armed = True
         self.telemetry = Telemetry(self)
         self.commands = Commands(self)
+        self.missions = MissionStore(
+            self.wire.send,
+            lambda: self.wire.sysid,
+            load_waypoints(cfg.mission) if cfg.mission else None,
+        )
+        self.telemetry.senders["MISSION_CURRENT"] = self.missions.send_current
         self._handlers: dict[int, Callable[[Any, Peer], None]] = {
             mav2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE: self._on_override,
             mav2.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self.params.on_request_list,
@@ -207,9 +215,15 @@ class FakeVehicle:
             mav2.MAVLINK_MSG_ID_COMMAND_INT: self.commands.on_command,
             mav2.MAVLINK_MSG_ID_SET_MODE: self.commands.on_set_mode,
             mav2.MAVLINK_MSG_ID_REQUEST_DATA_STREAM: self.commands.on_request_data_stream,
-            mav2.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self.commands.on_mission_request_list,
-            mav2.MAVLINK_MSG_ID_MISSION_COUNT: self.commands.on_mission_count,
-            mav2.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self.commands.on_mission_clear_all,
+            mav2.MAVLINK_MSG_ID_MISSION_REQUEST_LIST: self.missions.on_request_list,
+            mav2.MAVLINK_MSG_ID_MISSION_REQUEST_INT: self.missions.on_request,
+            mav2.MAVLINK_MSG_ID_MISSION_REQUEST: self.missions.on_request,
+            mav2.MAVLINK_MSG_ID_MISSION_ACK: self.missions.on_ack,
+            mav2.MAVLINK_MSG_ID_MISSION_COUNT: self.missions.on_count,
+            mav2.MAVLINK_MSG_ID_MISSION_ITEM_INT: self.missions.on_item,
+            mav2.MAVLINK_MSG_ID_MISSION_ITEM: self.missions.on_item,
+            mav2.MAVLINK_MSG_ID_MISSION_CLEAR_ALL: self.missions.on_clear_all,
+            mav2.MAVLINK_MSG_ID_MISSION_SET_CURRENT: self.missions.on_set_current,
         }
         self._boot(first=True)
         self.nmea_eps: list[Endpoint] = []

@@ -308,9 +308,9 @@ def test_mission_protocol_answers(vehicle_link: VehicleLink) -> None:
     client = vehicle_link.client
     client.mav.mission_request_list_send(1, 1)
     assert recv(client, "MISSION_COUNT").count == 0
-    client.mav.mission_count_send(1, 1, 3)
-    assert recv(client, "MISSION_ACK").type == mav2.MAV_MISSION_UNSUPPORTED
-    client.mav.mission_count_send(1, 1, 0)
+    client.mav.mission_count_send(1, 1, 3)  # an upload: the first item is asked for (ArduPilot)
+    assert recv(client, "MISSION_REQUEST").seq == 0
+    client.mav.mission_count_send(1, 1, 0)  # an empty one clears it
     assert recv(client, "MISSION_ACK").type == mav2.MAV_MISSION_ACCEPTED
 
 
