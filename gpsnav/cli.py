@@ -20,6 +20,7 @@ from typing import Any
 
 from gpsnav import __version__
 from gpsnav.config import Config, ConfigError, load_config
+from gpsnav.guidance.mission import mission_text
 from gpsnav.tunable import Tunable, spec_of
 
 log = logging.getLogger("gpsnav")
@@ -129,15 +130,20 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="navigate a real autopilot (or SITL)")
-    run.add_argument(
-        "--mission", required=True, metavar="FILE", help=".waypoints, .plan, .gpx or lat,lon .csv"
-    )
     _navigator_flags(run, "run")
 
     mission = sub.add_parser(
-        "mission", help="show what the navigator will fly from a mission file, and warnings"
-    )
-    mission.add_argument("file", metavar="FILE", help=".waypoints, .plan, .gpx or lat,lon .csv")
+        "mission", help="show what the navigator will fly from a mission file (or the "
+        "vehicle's mission), and warnings",
+    )  # fmt: skip
+    mission.add_argument(
+        "file", metavar="FILE|vehicle",
+        help=".waypoints, .plan, .gpx or lat,lon .csv; vehicle: download it from --connect",
+    )  # fmt: skip
+    mission.add_argument(
+        "--connect", metavar="URL", default=Config.connect,
+        help="with vehicle: the autopilot's connection string (default: %(default)s)",
+    )  # fmt: skip
     mission.add_argument("--home", metavar="LAT,LON", help="default: the file's home, if any")
     mission.add_argument(
         "--profile",
@@ -159,7 +165,6 @@ def build_parser() -> argparse.ArgumentParser:
     mission.set_defaults(quiet=True, verbose=0)
 
     sim = sub.add_parser("sim", help="dry-run a mission against the bundled fake vehicle")
-    sim.add_argument("--mission", metavar="FILE", help="default: the bundled Khartoum loop")
     sim.add_argument("--home", metavar="LAT,LON[,ALT,HDG]", help="default: the mission's home")
     sim.add_argument(
         "--profile",
@@ -357,7 +362,13 @@ def _mission(args: argparse.Namespace) -> int:
     level = loader_log.level
     loader_log.setLevel(logging.ERROR)  # its warnings and skipped items are in the report
     try:
-        mission = load_mission(args.file, route=args.route, gpx_points=args.gpx_points)
+        if args.file == "vehicle":
+            from gpsnav.service.vehicle_mission import fetch_vehicle_mission
+
+            config = replace(Config(), connect=args.connect)
+            mission = asyncio.run(fetch_vehicle_mission(config))
+        else:
+            mission = load_mission(args.file, route=args.route, gpx_points=args.gpx_points)
     finally:
         loader_log.setLevel(level)
     home = mission.home
@@ -373,33 +384,20 @@ def _mission(args: argparse.Namespace) -> int:
     return 0
 
 
-def mission_text(name: str, r: dict[str, Any]) -> str:
-    """The ``gpsnav mission`` report as lines of text."""
-    home = r["home"]
-    where = "none" if home is None else f"{home['lat_deg']:.7f}, {home['lon_deg']:.7f}"
-    lines = [f"mission {name}", f"home: {where}", f"waypoints ({len(r['waypoints'])}):"]
-    lines += [
-        f"  #{w['seq']:<4} {w['lat_deg']:12.7f} {w['lon_deg']:13.7f}"
-        + (f"  {w['speed_mps']:g} m/s" if w["speed_mps"] is not None else "")
-        + (f"  from {w['from']}" if w.get("from") else "")
-        for w in r["waypoints"]
-    ]
-    lines.append(f"skipped ({len(r['skipped'])}):")
-    lines += [
-        f"  {'#' + str(k['seq']) if k['seq'] is not None else '-':<5} {k['command']}: {k['reason']}"
-        for k in r["skipped"]
-    ]
-    lines.append(f"legs: {r['legs_m']:.1f} m" + (" from home" if home is not None else ""))
-    lines.append(f"warnings ({len(r['warnings'])}):")
-    lines += [f"  {w}" for w in r["warnings"]]
-    return "\n".join(lines)
-
-
 def _run(args: argparse.Namespace, config: Config) -> int:
     from gpsnav.link.missions import load_mission
     from gpsnav.service.runner import Service
 
-    mission = load_mission(args.mission, route=config.gpx_route, gpx_points=config.gpx_points)
+    vehicle = config.mission in (None, "vehicle")
+    if vehicle and config.output.startswith("duty-serial:"):
+        raise ConfigError(
+            "--output duty-serial has no autopilot to hold a mission: give --mission FILE"
+        )
+    mission = (
+        None
+        if vehicle or config.mission is None
+        else load_mission(config.mission, route=config.gpx_route, gpx_points=config.gpx_points)
+    )
     summary = asyncio.run(Service(config, mission).run())
     _write_json(config.summary_json, summary)
     log.info("summary: %s", json.dumps({k: v for k, v in summary.items() if k != "events"}))

@@ -125,6 +125,24 @@ class Config:
     )  # fmt: skip
     """How long to wait for the autopilot's first heartbeat at start (s)."""
 
+    # --- the mission ----------------------------------------------------------------
+    mission: str | None = tunable(
+        None, help="what to fly: a .waypoints, .plan, .gpx or lat,lon .csv file, or "
+        "'vehicle': the autopilot's own mission, downloaded at start", flag="--mission",
+        metavar="FILE|vehicle", group="mission",
+        default_text="vehicle (run); the bundled Khartoum loop (sim)",
+    )  # fmt: skip
+    """A mission file, or ``"vehicle"`` / None: the autopilot's mission (MAVLink mission
+    protocol), downloaded after the first heartbeat and followed when a new one is uploaded
+    (``gpsnav sim``: None is the bundled loop, uploaded to the fake vehicle first)."""
+    start_at: int | None = tunable(
+        None, help="the vehicle's mission: start at this item (its seq on the vehicle)",
+        min=0, flag="--start-at", metavar="N", group="mission",
+        default_text="the autopilot's current item",
+    )  # fmt: skip
+    """First item (seq on the vehicle) of the vehicle's mission to fly; None = the autopilot's
+    current item (MISSION_CURRENT: resume where the pilot left AUTO). A file ignores it."""
+
     # --- what to drive --------------------------------------------------------------
     channel: int | None = tunable(
         None, help="steering/rudder RC channel", min=1, max=OVERRIDE_CHANNELS,

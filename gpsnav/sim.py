@@ -25,7 +25,8 @@ from typing import Any
 from gpsnav.config import Config
 from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.guidance.track import TrackLaw
-from gpsnav.link.missions import load_mission
+from gpsnav.link.mission_protocol import upload_mission
+from gpsnav.link.missions import load_mission, mission_items
 from gpsnav.link.output import DutySerialOutput
 from gpsnav.service.clock import Clock, VehicleClock
 from gpsnav.service.runner import Service
@@ -153,7 +154,8 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     _need("numpy", "gpsnav sim (the fake vehicle)")
     if args.plot:
         _need("matplotlib", "--plot")
-    mission_path = Path(args.mission) if args.mission else bundled_mission_path()
+    given = config.mission not in (None, "vehicle")
+    mission_path = Path(config.mission) if given and config.mission else bundled_mission_path()
     mission = load_mission(mission_path, route=config.gpx_route, gpx_points=config.gpx_points)
     home = start_point(args.home, mission, mission_path, config)
     start = Waypoint(*home[:3])
@@ -162,9 +164,10 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
     limit = _TimeLimit(args.time_limit, _Progress(args.quiet))
     # the service binds a port the OS chooses; the vehicle is told it once it is bound
+    vehicle.upload = mission  # the service downloads it from the vehicle, as gpsnav run does
     service = Service(
         replace(config, connect="udpin:127.0.0.1:0"),
-        mission,
+        None,
         pacing=SimPacing(clock, lockstep=not args.realtime),
         start=start,
         progress=limit.at_fix,
@@ -253,6 +256,8 @@ class SimVehicle:
         self.want_mcu = want_mcu
         self._procs: list[asyncio.subprocess.Process] = []
         self._outputs: list[DutySerialOutput] = []
+        self.upload: Mission | None = None
+        """Uploaded to the vehicle once it runs (its mission store), as a ground station does."""
 
     async def start(self, service: Service) -> str | None:
         """Start the vehicle sending to the service's bound port; the NMEA pty, if any."""
@@ -272,6 +277,8 @@ class SimVehicle:
             await out.start()
             self._outputs.append(out)
             service.use_output(out)
+        if self.upload is not None:
+            await _upload(service, self.upload)
         return nmea_path
 
     async def stop(self) -> None:
@@ -280,6 +287,16 @@ class SimVehicle:
             out.close()
         for proc in self._procs:
             await _stop_vehicle(proc)
+
+
+async def _upload(service: Service, mission: Mission) -> None:
+    """Upload ``mission`` to the fake vehicle over the service's link (its first heartbeat
+    tells where the vehicle is)."""
+    link = service.link
+    assert link is not None
+    hb = await link.wait_heartbeat(VEHICLE_READY_TIMEOUT_S)
+    items = mission_items(mission, home_first=True)  # the fake vehicle keeps home as ArduPilot
+    await upload_mission(link, (hb.system, hb.component), items)
 
 
 class _TimeLimit:

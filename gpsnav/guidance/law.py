@@ -270,6 +270,15 @@ class GuidanceLaw:
         self._next_leg((lat_deg, lon_deg))
         return index
 
+    def go_to(self, index: int, lat_deg: float, lon_deg: float) -> None:
+        """Make target ``index`` the active one now, unreached (the pilot chose it on the
+        ground station): the leg to it starts where the vehicle is (deg)."""
+        if not 0 <= index < len(self.waypoints):
+            raise ValueError(f"target {index} outside 0..{len(self.waypoints) - 1}")
+        self._leg = None
+        self._next_leg((lat_deg, lon_deg))
+        self.index = index
+
     @property
     def leg_start(self) -> tuple[float, float] | None:
         """Start of the active leg (lat_deg, lon_deg): previous target, or the first fix."""

@@ -218,3 +218,25 @@ def _far_takeoff_or_land(mission: Mission, home: Waypoint) -> list[str]:
             f"{FAR_FROM_HOME_M:g} m): {why}"
         )
     return out
+
+
+def mission_text(name: str, r: dict[str, Any]) -> str:
+    """The ``gpsnav mission`` report as lines of text."""
+    home = r["home"]
+    where = "none" if home is None else f"{home['lat_deg']:.7f}, {home['lon_deg']:.7f}"
+    lines = [f"mission {name}", f"home: {where}", f"waypoints ({len(r['waypoints'])}):"]
+    lines += [
+        f"  #{w['seq']:<4} {w['lat_deg']:12.7f} {w['lon_deg']:13.7f}"
+        + (f"  {w['speed_mps']:g} m/s" if w["speed_mps"] is not None else "")
+        + (f"  from {w['from']}" if w.get("from") else "")
+        for w in r["waypoints"]
+    ]
+    lines.append(f"skipped ({len(r['skipped'])}):")
+    lines += [
+        f"  {'#' + str(k['seq']) if k['seq'] is not None else '-':<5} {k['command']}: {k['reason']}"
+        for k in r["skipped"]
+    ]
+    lines.append(f"legs: {r['legs_m']:.1f} m" + (" from home" if home is not None else ""))
+    lines.append(f"warnings ({len(r['warnings'])}):")
+    lines += [f"  {w}" for w in r["warnings"]]
+    return "\n".join(lines)

@@ -697,6 +697,14 @@ class TrackLaw:
         self.index += 1
         return index
 
+    def go_to(self, index: int, lat_deg: float, lon_deg: float) -> None:
+        """Make waypoint ``index`` the active one now, unreached (the pilot chose it on the
+        ground station): the next plan starts where the vehicle is (deg)."""
+        if not 0 <= index < len(self.waypoints):
+            raise ValueError(f"waypoint {index} outside 0..{len(self.waypoints) - 1}")
+        self.skip_target(lat_deg, lon_deg)
+        self.index = index
+
     def update(
         self,
         lat_deg: float,

@@ -92,8 +92,9 @@ class GcsReport:
     """The navigator's news to ``say`` (None: nobody to tell). ``target()`` gives the active
     waypoint's index at the time of a transition (None when there is none)."""
 
-    def __init__(self, mission: Mission, target: Callable[[], int | None]) -> None:
+    def __init__(self, mission: Mission | None, target: Callable[[], int | None]) -> None:
         self.mission = mission
+        """The mission flown (None until the vehicle's is downloaded: nothing to tell yet)."""
         self.say: Say | None = None
         """Set once there is a MAVLink link to the ground station (the service)."""
         self._target = target
@@ -106,7 +107,7 @@ class GcsReport:
         The link-lost text is kept until the link is back (what is sent into a dead link,
         a silent radio or a UDP peer gone, is lost): then it goes first, with how long."""
         old_reason, self._last_reason = self._last_reason, t.reason
-        if self.say is None:
+        if self.say is None or self.mission is None:
             return
         said = transition_text(t, old_reason, self.mission, self._target())
         if t.new == "link-lost" and said is not None:
@@ -127,7 +128,7 @@ class GcsReport:
 
     def event(self, e: NavEvent) -> None:
         """A target was reached or given up (Navigator ``on_event``)."""
-        if self.say is not None:
+        if self.say is not None and self.mission is not None:
             self.say(*event_text(e, self.mission))
 
     def refused(self, why: str) -> None:

@@ -138,12 +138,9 @@ class Navigator:
         on_event: Callable[[NavEvent], None] | None = None,
     ) -> None:
         self.mission = mission
-        # the first leg starts at the first fix, not at the file's home (it may be stale)
-        self.law: GuidanceLaw | TrackLaw = (
-            TrackLaw(mission.waypoints, config.guidance, config.track)
-            if config.law == "track"
-            else GuidanceLaw(mission.waypoints, config.guidance)
-        )
+        self.law = _make_law(config, mission)
+        self._law_facts: list[Callable[[], object]] = []  # what the vehicle told the law
+        self._where: tuple[float, float] | None = None  # the last fix steered on (deg)
         self._radius_logged_m: float | None = None
         self._wind_logged: WindFit | None = None
         self.orbit = OrbitGuard(OrbitParams(config.orbit_turn_deg, config.orbit_progress_m))
@@ -233,6 +230,7 @@ class Navigator:
         elif self._refuse_far_start(fix):
             pass
         elif self._may_steer():
+            self._where = where
             step = self.law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, law_s)
             for r in step.reached:
                 self._log_reached(r)
@@ -287,6 +285,27 @@ class Navigator:
     def release_values(self) -> Values:
         """The command that gives everything we drive back to the pilot."""
         return self._release
+
+    def go_to(self, index: int, now_s: float, why: str) -> None:
+        """Make target ``index`` the active one now, unreached, the leg from where the vehicle
+        is (before the first fix: from the first fix); ``why`` is logged."""
+        if self._where is None:
+            self.law.index = index
+        else:
+            self.law.go_to(index, *self._where)
+        self.orbit.reset()
+        log.info("%.2f s: going to waypoint %s: %s", now_s, self.mission.label(index), why)
+
+    def set_mission(self, mission: Mission, index: int, now_s: float) -> None:
+        """Fly ``mission`` from target ``index`` instead (a new upload): a new law, told what
+        the vehicle told the old one; the fix gate, the law's clock and the state go on."""
+        self.mission = mission
+        self.law = _make_law(self.config, mission)
+        facts, self._law_facts = self._law_facts, []
+        for fact in facts:  # each tells the new law and is kept again
+            fact()
+        self.given_up = []
+        self.go_to(index, now_s, f"new mission {mission.name} ({len(mission.waypoints)} waypoints)")
 
     # --- state ---------------------------------------------------------------------------
 
@@ -481,6 +500,7 @@ class Navigator:
         if isinstance(self.law, TrackLaw):
             self.law.set_vehicle_type(mav_type, stick)
             self._log_turn_radius(None)
+            self._law_facts.append(lambda: self.vehicle_type(mav_type, stick))
 
     def steering_dead_zone(self, dead_zone_us: int, servo: ServoChannel) -> float:
         """The steering channel's dead zone (µs either side of trim, RCn_DZ) on ``servo``:
@@ -490,6 +510,7 @@ class Navigator:
         right, left = (servo.us_to_steps(servo.trim_us + s * dead_zone_us) for s in (1, -1))
         steps = (abs(right) + abs(left)) / 2.0  # both sides' mean
         self.law.set_dead_zone(steps)
+        self._law_facts.append(lambda: self.steering_dead_zone(dead_zone_us, servo))
         return steps
 
     def vehicle_turn_radius(
@@ -508,6 +529,7 @@ class Navigator:
             return None
         before = law.turn_radius_m
         law.set_vehicle_radius(radius_at_limit_m(full_lock_m, min(1.0, limit_us / full_us)))
+        self._law_facts.append(lambda: self.vehicle_turn_radius(full_lock_m, dead_zone_us, servo))
         if law.turn_radius_m == before:
             return None
         self._log_turn_radius(None)
@@ -567,3 +589,11 @@ class Navigator:
         )
         if self._on_event is not None:
             self._on_event(r)
+
+
+def _make_law(config: Config, mission: Mission) -> GuidanceLaw | TrackLaw:
+    """The law of ``config`` over ``mission``; the first leg starts at the first fix, not at
+    the file's home (it may be stale)."""
+    if config.law == "track":
+        return TrackLaw(mission.waypoints, config.guidance, config.track)
+    return GuidanceLaw(mission.waypoints, config.guidance)

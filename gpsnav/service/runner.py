@@ -30,7 +30,8 @@ from gpsnav.link.fix import Fix
 from gpsnav.link.gps import fix_from_gps_raw_int
 from gpsnav.link.heartbeat import is_vehicle_heartbeat
 from gpsnav.link.mavlink import MavlinkLink, mavlink2, signing_key_from_arg
-from gpsnav.link.output import DutySerialOutput, RcOverrideOutput, SteeringOutput
+from gpsnav.link.missions import MissionError
+from gpsnav.link.output import RELEASE, DutySerialOutput, RcOverrideOutput, SteeringOutput
 from gpsnav.link.signing import signing_advice
 from gpsnav.link.statustext import StatusTextSender
 from gpsnav.service.clock import Clock, MonotonicClock
@@ -49,6 +50,7 @@ from gpsnav.service.startup import (
     steering_output,
 )
 from gpsnav.service.summary import active_leg, run_summary
+from gpsnav.service.vehicle_mission import VehicleMission
 from gpsnav.service.vehicle_setup import (
     GROUND_TYPES,
     ClockRatio,
@@ -70,7 +72,7 @@ class Service:
     def __init__(
         self,
         config: Config,
-        mission: Mission,
+        mission: Mission | None,
         *,
         pacing: Pacing | None = None,
         start: Waypoint | None = None,
@@ -79,21 +81,19 @@ class Service:
         keep_track: bool = False,
     ) -> None:
         self.config = config
-        self.mission = mission
+        self._mission = mission
+        self.mission_from_vehicle = mission is None
+        """The mission is the vehicle's (downloaded at start; None given), not a file's."""
+        self.vehicle_mission: VehicleMission | None = None
         self.pacing: Pacing = pacing or RealTime()
         """How time runs: the wall clock (``gpsnav run``) or a simulation (gpsnav.sim)."""
         self.clock: Clock = self.pacing.clock
         self.start = start
         """Where the vehicle starts, when known before the first fix (``gpsnav sim``)."""
-        self.gcs = GcsReport(mission, lambda: None if self.nav.law.done else self.nav.law.index)
+        self._refresh_period_s: float | None = None  # on the vehicle's clock rate, once known
+        self.gcs = GcsReport(mission, self._active_index)
         """What the ground station is told (STATUSTEXT once there is a MAVLink link)."""
-        self.nav = Navigator(
-            config,
-            mission,
-            on_transition=self._on_transition,
-            refresh_between_fixes=self.pacing.refresh_between_fixes,
-            on_event=self.gcs.event,
-        )
+        self._nav = None if mission is None else self._navigator(mission)
         self.record = RunRecord(keep_track=keep_track)
         self.progress = progress
         self.link: MavlinkLink | None = None
@@ -126,6 +126,57 @@ class Service:
         self._plane_stick: str | None = None  # the plane's stick gpsnav chose at start
         self._stop = asyncio.Event()
         self._stop_reason = ""
+
+    @property
+    def mission(self) -> Mission:
+        """The mission being flown (the vehicle's: once downloaded, the latest upload)."""
+        if self._mission is None:
+            raise RuntimeError("the vehicle's mission is not downloaded yet")
+        return self._mission
+
+    @property
+    def nav(self) -> Navigator:
+        """The navigator (for the vehicle's mission: once it is downloaded)."""
+        if self._nav is None:
+            raise RuntimeError("the vehicle's mission is not downloaded yet")
+        return self._nav
+
+    def _navigator(self, mission: Mission) -> Navigator:
+        nav = Navigator(
+            self.config,
+            mission,
+            on_transition=self._on_transition,
+            refresh_between_fixes=self.pacing.refresh_between_fixes,
+            on_event=self.gcs.event,
+        )
+        if self._refresh_period_s is not None:  # measured before the vehicle's mission came
+            nav.refresh_period_s = self._refresh_period_s
+        return nav
+
+    def _active_index(self) -> int | None:
+        """The active target's index (None: no navigator yet, or none left)."""
+        nav = self._nav
+        return None if nav is None or nav.law.done else nav.law.index
+
+    async def _download_mission(self) -> None:
+        """The vehicle's mission (``mission`` None): download, start at its current item."""
+        link, target = self.link, self.target
+        assert link is not None and target is not None and link.vehicle is not None
+        vm = self.vehicle_mission = VehicleMission(
+            link, target, link.vehicle.autopilot, self._new_mission, self._go_to
+        )
+        self._mission = self.gcs.mission = await vm.download()
+        self._nav = self._navigator(self._mission)
+        index, why = await vm.first_index(self.config.start_at)
+        if index:
+            self.nav.go_to(index, self.clock.now(), why)
+
+    def _new_mission(self, mission: Mission, index: int) -> None:
+        self._mission = self.gcs.mission = mission
+        self.nav.set_mission(mission, index, self.clock.now())
+
+    def _go_to(self, index: int, why: str) -> None:
+        self.nav.go_to(index, self.clock.now(), why)
 
     # --- the task --------------------------------------------------------------------------
 
@@ -161,7 +212,8 @@ class Service:
             # every input open before the vehicle is waited for: no first fix is missed
             nmea = await open_gps(self.config, self._on_gps_fix, self._on_gps_state)
             log.info("waiting for a vehicle heartbeat on %s", c.connect)
-            hb = await self.link.wait_heartbeat(c.heartbeat_timeout_s)
+            # (gpsnav sim may have found the vehicle already, to upload the mission to it)
+            hb = self.link.vehicle or await self.link.wait_heartbeat(c.heartbeat_timeout_s)
             self.target = self.target or (hb.system, hb.component)
             self.texts.system = self.target[0]  # our texts as a component of the vehicle
             log.info(
@@ -172,8 +224,10 @@ class Service:
                 hb.autopilot,
             )
             try:
+                if self._nav is None:
+                    await self._download_mission()
                 await self._configure_vehicle()
-            except ConfigError as e:
+            except (ConfigError, MissionError) as e:
                 self.gcs.refused(str(e))
                 raise
             await self._steer_until_stopped()
@@ -213,7 +267,7 @@ class Service:
         if path:
             # open for the whole run; closed in _release_and_close
             self._telemetry_file = Path(path).open("w", newline="", encoding="utf-8")  # noqa: SIM115
-            self._telemetry = TelemetryCsv(self._telemetry_file, self.mission.seq)
+            self._telemetry = TelemetryCsv(self._telemetry_file, lambda i: self.mission.seq(i))
 
     async def _steer_until_stopped(self) -> None:
         ticker = asyncio.create_task(self._ticker())
@@ -320,8 +374,9 @@ class Service:
 
     def _on_clock_ratio(self, ratio: float) -> None:
         """The vehicle's clock runs ``ratio`` × wall time: refresh often enough in its time."""
-        period_s = refresh_period_for(self.config.rate_hz, ratio)
-        self.nav.refresh_period_s = period_s
+        period_s = self._refresh_period_s = refresh_period_for(self.config.rate_hz, ratio)
+        if self._nav is not None:  # (else the navigator takes it when it is made)
+            self._nav.refresh_period_s = period_s
         self._tick_period_s = self._tick_period_given_s or min(0.05, period_s / 2)
         log.info(
             "vehicle clock runs %.2f× wall time (time_boot_ms): override refresh %.0f Hz "
@@ -350,14 +405,17 @@ class Service:
         link = self.link
         await _cancel([t for t in self._tasks if not t.done()])  # a start-up refused half-way
         c = self.config
-        await self.sender.release(self.nav.release_values(), c.release_repeats, c.release_spacing_s)
+        release = self._nav.release_values() if self._nav is not None else RELEASE
+        await self.sender.release(release, c.release_repeats, c.release_spacing_s)
+        if self.vehicle_mission is not None:
+            self.vehicle_mission.close()
         if nmea is not None:
             self.nmea_counts = dict(nmea.counts)
             nmea.close()
         if self._serial_out is not None:
             self.output_counts = dict(self._serial_out.counts)
         if self.texts is not None:
-            if self._stop_reason and not self.nav.done:
+            if self._stop_reason and self._nav is not None and not self._nav.done:
                 self.gcs.stopped(self._stop_reason)
             self.texts.close()  # the last texts (the end, the release) before the link goes
         if link is not None:
@@ -388,6 +446,8 @@ class Service:
         if kind == "STATUSTEXT":
             log.info("vehicle says: %s", msg.text)
             return
+        if kind == "MISSION_CURRENT" and self.vehicle_mission is not None:
+            self.vehicle_mission.observe(msg, now)
         if kind == "GPS_RAW_INT" and not self.config.external_gps:
             self._on_fix(fix_from_gps_raw_int(msg), now, arrival_s)
             return
@@ -423,7 +483,8 @@ class Service:
         self.clock.observe(msg)
         now = self.clock.now()
         for t_s in self.pacing.skipped_ticks(before_s, now, self._tick_period_s):
-            self._send(self.nav.tick(t_s))
+            if self._nav is not None:
+                self._send(self._nav.tick(t_s))
         return now
 
     def _on_gps_fix(self, fix: Fix, arrival_s: float) -> None:
@@ -442,6 +503,8 @@ class Service:
         nav = self.nav
         self.sender.fix_read()
         out = nav.on_fix(fix, now)
+        if self.vehicle_mission is not None:
+            self.vehicle_mission.on_active(None if nav.law.done else nav.law.index, now)
         self.pacing.fix_owed(out is None and fix.valid)
         self._send(out, arrival_s)
         rec = self.record
@@ -509,6 +572,9 @@ class Service:
             out["statustext_counts"] = self.texts.counts
         if self.clock_ratio is not None and self.clock_ratio.ratio is not None:
             out["vehicle_clock_ratio"] = round(self.clock_ratio.ratio, 3)
+        if self.vehicle_mission is not None:
+            out["mission_source"] = "vehicle"
+            out["missions_downloaded"] = self.vehicle_mission.missions
         return out
 
 
