@@ -18,6 +18,14 @@ TIMEOUT_S = 1.5
 ATTEMPTS = 5
 
 
+class Refused(AssertionError):
+    """The vehicle's MISSION_ACK refused the upload: ``result`` (MAV_MISSION_RESULT)."""
+
+    def __init__(self, result: int) -> None:
+        self.result = result
+        super().__init__(f"upload refused: {mav2.enums['MAV_MISSION_RESULT'][result].name}")
+
+
 def items(
     points: Sequence[tuple[float, float]], home: tuple[float, float] | None
 ) -> list[tuple[int, int, float, float]]:
@@ -60,7 +68,8 @@ def upload_rows(
                 _item(conn, target, last, rows[last])
             continue
         if msg.get_type() == "MISSION_ACK":
-            assert msg.type == mav2.MAV_MISSION_ACCEPTED, f"upload refused: {msg}"
+            if msg.type != mav2.MAV_MISSION_ACCEPTED:
+                raise Refused(int(msg.type))
             return
         misses = 0
         last = int(msg.seq)
