@@ -70,6 +70,8 @@ class MissionStore:
         self.current = 1 if len(self.items) > 1 else 0
         self.uploads = 0
         """Uploads completed (a test counts them)."""
+        self.history: list[int] = [self.current]
+        """Every current item in turn (a test reads what its clients made current)."""
         self._upload: tuple[tuple[int, int], int, list[Item]] | None = None
         # (uploader system, component), count, items received so far
         self._uploader: tuple[int, int] | None = None  # who uploaded the items last
@@ -167,6 +169,7 @@ class MissionStore:
         self.items = items
         if self.current >= len(items):
             self.current = 0
+            self.history.append(0)
         self.send_current()
 
     # --- the current item -----------------------------------------------------------------
@@ -180,6 +183,8 @@ class MissionStore:
         """Make ``seq`` current (False: no such item); MISSION_CURRENT says so at once."""
         if not 0 <= seq < len(self.items):
             return False
+        if seq != self.current:
+            self.history.append(seq)
         self.current = seq
         self.send_current()
         return True

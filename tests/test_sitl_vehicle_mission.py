@@ -134,3 +134,25 @@ def test_px4_rover_flies_the_ground_stations_mission_and_a_second_upload(tmp_pat
         summary, seqs, log = fly_two_uploads(obs, obs, run, target, home=False)
         assert f"mission vehicle {px4.sysid}" in log and "home: none" in log
         assert_flown(summary, log, obs, seqs, last=3)
+
+
+@pytest.mark.timeout(600)
+@needs_sitl("ardurover")
+def test_rover_goes_to_the_current_item_the_ground_station_sets(tmp_path: Path) -> None:
+    points = offsets(HOME, (0, 60), (90, 60), (180, 60), (270, 60), (0, 60))
+    with Sitl("ardurover", "rover", tmp_path) as sitl:
+        gcs = sitl.observer(0)
+        upload_after_boot(gcs, points)
+        obs = sitl.observer(1)
+        obs.streams({**WATCH, "MISSION_CURRENT": 5.0})
+        run = sitl.gpsnav(*ROVER_ARGS, serial=2)
+        obs.wait("MISSION_CURRENT", lambda m: m.seq == 2, 200, since=0, what="#2 active")
+        gcs.conn.mav.mission_set_current_send(1, 1, 4)  # the pilot skips #2 and #3
+        summary = run.wait(300)
+        log = run.log.text()
+        assert "the ground station set the current item #4" in log, log[-3000:]
+        assert [r["seq"] for r in summary["reached"]] == [1, 4, 5]
+        flown = track(obs)
+        for k in (0, 3, 4):
+            assert closest_approach_m(flown, *points[k]) <= 2 * REACH_RADIUS_M
+        assert current_seqs(obs)[-1] == 5

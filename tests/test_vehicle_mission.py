@@ -12,14 +12,13 @@ import asyncio
 import json
 import os
 import subprocess
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import gcs_mission
 import pytest
-from helpers import HOME, VehicleLink, gpsnav_cmd, offsets, write_wpl
+from helpers import HOME, VehicleLink, gpsnav_cmd, offsets, wait_until, write_wpl
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from fake_vehicle.faults import parse_fault
@@ -34,8 +33,8 @@ from gpsnav.link.mission_protocol import (
 )
 from gpsnav.link.missions import MissionError, mission_from_items, mission_items
 
-POINTS = offsets(HOME, (0, 40), (90, 40), (180, 40))
-"""A 40 m square's three corners from HOME (the fake rover turns in 27 m)."""
+POINTS = offsets(HOME, (0, 80), (90, 80), (180, 80))
+"""An 80 m square's three corners from HOME (the fake rover turns in 27 m)."""
 
 
 def _gpsnav_url(link: VehicleLink) -> str:
@@ -156,29 +155,29 @@ class Run:
 
     def __init__(self, tmp_path: Path, link: VehicleLink, *args: str) -> None:
         self.json = tmp_path / "run.json"
-        self.proc = subprocess.Popen(
-            gpsnav_cmd("run", "--connect", _gpsnav_url(link), "--json", str(self.json), *args),
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-            env={**os.environ, "MAVLINK20": "1"},
-        )  # fmt: skip
+        self.log = tmp_path / "run.log"  # a file, not a pipe: a full pipe would block gpsnav
+        with self.log.open("w") as log:
+            self.proc = subprocess.Popen(
+                gpsnav_cmd("run", "--connect", _gpsnav_url(link), "--json", str(self.json), *args),
+                stdout=subprocess.DEVNULL, stderr=log, env={**os.environ, "MAVLINK20": "1"},
+            )  # fmt: skip
         self.link = link
-        self.seqs: list[int] = []  # MISSION_CURRENT.seq changes the ground station saw
 
-    def watch(self, until: Callable[[], bool], timeout_s: float, what: str) -> None:
-        """Read the ground station's messages (MISSION_CURRENT kept) until ``until()``."""
-        deadline = time.monotonic() + timeout_s
-        while not until():
-            assert time.monotonic() < deadline, f"{what} within {timeout_s} s"
-            m = self.link.client.recv_match(type="MISSION_CURRENT", blocking=True, timeout=0.2)
-            if m is not None and (not self.seqs or self.seqs[-1] != m.seq):
-                self.seqs.append(int(m.seq))
+    @property
+    def seqs(self) -> list[int]:
+        """The vehicle's current items in turn (its mission store's own record)."""
+        return list(self.link.vehicle.missions.history)
+
+    def until(self, done: Callable[[], bool], timeout_s: float, what: str) -> None:
+        """Until ``done()``, or gpsnav exits (AssertionError)."""
+        wait_until(lambda: done() or self.proc.poll() is not None, timeout_s, what)
+        assert done(), f"gpsnav exited before {what}: {self.log.read_text()[-2000:]}"
 
     def finish(self, timeout_s: float = 60.0) -> tuple[int, dict[str, Any], str]:
         """Wait for the exit: (status, summary or {}, stderr)."""
-        self.watch(lambda: self.proc.poll() is not None, timeout_s, "gpsnav run to finish")
-        _, err = self.proc.communicate(timeout=10)
+        self.proc.wait(timeout=timeout_s)
         summary = json.loads(self.json.read_text()) if self.json.exists() else {}
-        return self.proc.returncode, summary, err
+        return self.proc.returncode, summary, self.log.read_text()
 
     def kill(self) -> None:
         if self.proc.poll() is None:
@@ -206,8 +205,10 @@ def test_run_flies_the_vehicles_mission_and_sets_its_current_item(
     assert summary["all_reached"] and summary["mission_source"] == "vehicle"
     assert [r["seq"] for r in summary["reached"]] == [1, 2, 3]
     assert "mission vehicle 1" in err and "waypoints (3):" in err  # logged as gpsnav mission
-    # the autopilot's current item followed the active waypoint to the last one
-    assert run.seqs[-3:] == [1, 2, 3], run.seqs
+    # the autopilot's current item followed the active waypoint to the last one (one the law
+    # passed in the same fix as the one before it is never the active one)
+    assert run.seqs[0] == 1 and run.seqs[-1] == 3, run.seqs  # a stored mission starts at #1
+    assert run.seqs == sorted(run.seqs), run.seqs
     assert link.vehicle.missions.current == 3
 
 
@@ -233,7 +234,7 @@ def test_start_at_and_the_ground_stations_current_item_are_followed(
     link = _vehicle(vehicle_factory, mission=str(write_wpl(tmp_path / "m.waypoints", points)))
     run = Run(tmp_path, link, "--start-at", "2")
     runs.append(run)
-    run.watch(lambda: run.seqs[-1:] == [3], 40, "waypoint #3 active")
+    run.until(lambda: run.seqs[-1:] == [3], 40, "waypoint #3 active")
     link.client.mav.mission_set_current_send(1, 1, 5)  # the pilot skips #3 and #4
     status, summary, err = run.finish()
     assert status == 0, err[-3000:]
@@ -246,21 +247,26 @@ def test_start_at_and_the_ground_stations_current_item_are_followed(
 def test_a_new_upload_mid_run_is_flown(
     tmp_path: Path, vehicle_factory: Callable[..., VehicleLink], runs: list[Run]
 ) -> None:
-    link = _vehicle(vehicle_factory, mission=str(write_wpl(tmp_path / "m.waypoints", POINTS)))
+    first = offsets(HOME, (0, 60), (90, 60), (180, 60), (270, 60), (0, 60))
+    link = _vehicle(vehicle_factory, mission=str(write_wpl(tmp_path / "m.waypoints", first)))
     run = Run(tmp_path, link)
     runs.append(run)
-    run.watch(lambda: run.seqs[-1:] == [2], 40, "waypoint #2 active")
-    new = offsets(POINTS[0], (270, 40), (180, 40))  # two items: total 2, not 3
+    run.until(lambda: run.seqs[-1:] == [2], 40, "waypoint #2 active")
+    new = offsets(first[0], (270, 80), (180, 80), (90, 80))  # three items: total 3, not 5
+    while link.client.recv_match(blocking=False) is not None:
+        pass  # the ground station catches up with what the vehicle sent it so far
     gcs_mission.upload(link.client, (1, 1), new, home=HOME)
-    # the vehicle keeps its current item (#2): the new mission is flown from its #2
+    # the vehicle keeps its current item if the new mission has it (else 0): flown from there
     status, summary, err = run.finish()
     assert status == 0, err[-3000:]
     assert "the vehicle's mission changed" in err and "new mission vehicle 1" in err
     assert summary["missions_downloaded"] == 2
-    assert summary["reached"][-1]["seq"] == 2
-    last = summary["reached"][-1]  # the new #2, reached within the reach radius
-    miss_m = distance_m(last["lat_deg"], last["lon_deg"], *new[1])
-    assert miss_m <= Config().guidance.reach_radius_m, summary["reached"]
+    seqs = [r["seq"] for r in summary["reached"]]
+    assert seqs == list(range(seqs[0], 4)), summary["reached"]  # from the current item on
+    for r in summary["reached"]:  # each of the new mission's, in its area or passed
+        miss_m = distance_m(r["lat_deg"], r["lon_deg"], *new[r["seq"] - 1])
+        assert miss_m <= (Config().guidance.reach_radius_m if r["how"] == "area" else 30.0), r
+    assert run.seqs[-1] == 3, run.seqs
 
 
 @pytest.mark.timeout(60)

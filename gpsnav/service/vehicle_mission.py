@@ -108,6 +108,7 @@ class VehicleMission:
         self._total: int | None = None  # MISSION_CURRENT.total last seen
         self._mission_id: int | None = None  # MISSION_CURRENT.mission_id (PX4) last seen
         self._wanted: int | None = None  # the seq gpsnav set current
+        self._ours: set[int] = set()  # seqs gpsnav set that MISSION_CURRENT may still show
         self._sent_s = float("-inf")
         self._reload: asyncio.Task[None] | None = None
 
@@ -159,10 +160,13 @@ class VehicleMission:
             self._reload = asyncio.get_running_loop().create_task(self._download_new(now_s))
             return
         wanted = self._wanted
+        if seq == wanted:
+            self._ours = {seq}  # confirmed: the earlier ones will not be shown again
         if wanted is None or seq == wanted or self.mission is None:
             return
-        if before is not None and seq != before:  # moved, not by us: the ground station
-            self._wanted = seq
+        if before is not None and seq != before and seq not in self._ours:
+            self._wanted = seq  # moved, not to one of ours: the ground station chose it
+            self._ours = {seq}
             k = target_at(self.mission, seq)
             if k is None:
                 log.warning(
@@ -185,6 +189,7 @@ class VehicleMission:
 
     def _send(self, seq: int, now_s: float) -> None:
         self._sent_s = now_s
+        self._ours.add(seq)
         set_current(self._link, self._target, seq)
 
     async def _download_new(self, now_s: float) -> None:
@@ -199,6 +204,7 @@ class VehicleMission:
         seq = self._seq
         k = target_at(mission, seq) if seq is not None else None
         self._wanted = None
+        self._ours = set()
         self._on_mission(mission, k or 0)
 
     def close(self) -> None:
