@@ -144,6 +144,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--connect", metavar="URL", default=Config.connect,
         help="with vehicle: the autopilot's connection string (default: %(default)s)",
     )  # fmt: skip
+    mission.add_argument(
+        "--baud", type=int, default=Config.baud, help="with vehicle: serial baud rate of --connect"
+    )
     mission.add_argument("--home", metavar="LAT,LON", help="default: the file's home, if any")
     mission.add_argument(
         "--profile",
@@ -365,7 +368,7 @@ def _mission(args: argparse.Namespace) -> int:
         if args.file == "vehicle":
             from gpsnav.service.vehicle_mission import fetch_vehicle_mission
 
-            config = replace(Config(), connect=args.connect)
+            config = replace(Config(), connect=args.connect, baud=args.baud)
             mission = asyncio.run(fetch_vehicle_mission(config))
         else:
             mission = load_mission(args.file, route=args.route, gpx_points=args.gpx_points)

@@ -3,7 +3,9 @@
 The vehicle is started as ``python -m fake_vehicle`` and talks to the navigator over real
 UDP on 127.0.0.1, exactly as ``gpsnav run`` talks to an autopilot; the service runs on the
 vehicle's clock, lock-step by default, so a run is deterministic and as fast as the link
-allows.
+allows. Without ``--mission`` the bundled mission is uploaded to the vehicle first (as a
+ground station would) and flown from there, as ``gpsnav run`` without ``--mission`` flies
+the autopilot's; ``--mission FILE`` is flown as ``gpsnav run --mission FILE`` flies it.
 """
 
 from __future__ import annotations
@@ -164,10 +166,13 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
     limit = _TimeLimit(args.time_limit, _Progress(args.quiet))
     # the service binds a port the OS chooses; the vehicle is told it once it is bound
-    vehicle.upload = mission  # the service downloads it from the vehicle, as gpsnav run does
+    # no --mission: the bundled mission is uploaded to the vehicle (as a ground station does)
+    # and the service downloads and flies it, as gpsnav run without --mission does; a file is
+    # flown as gpsnav run --mission FILE flies it (its own numbers and skipped items)
+    vehicle.upload = None if given else mission
     service = Service(
         replace(config, connect="udpin:127.0.0.1:0"),
-        None,
+        mission if given else None,
         pacing=SimPacing(clock, lockstep=not args.realtime),
         start=start,
         progress=limit.at_fix,

@@ -25,10 +25,6 @@ CLI_ONLY = {
     "--config": "names the config file itself",
     "--verbose": "a shortcut of log_level (-v -v = debug)",
     "--quiet": "a shortcut of log_level (warning)",
-    # PENDING (lead, at merge): engineer A's branch vmission adds Config.mission (flag
-    # --mission, None = the vehicle's mission); then delete this entry and the test holds
-    # --mission to the config like every other flag.
-    "--mission": "pending: Config.mission comes with the vehicle-mission branch",
 }
 """``gpsnav run`` flags with no Config field, each with the reason."""
 

@@ -136,10 +136,13 @@ def test_vehicle_items_are_judged_as_a_files() -> None:
     # PX4: no home item, seq 0 is the first waypoint
     px4 = mission_from_items("vehicle 2", items[1:], home_first=False)
     assert px4.home is None and px4.waypoints[0].seq == 1
-    # a frame whose x, y are not latitude, longitude is refused, naming the item
-    local = [*items[:2], _item(2, mav2.MAV_CMD_NAV_WAYPOINT, *b, frame=mav2.MAV_FRAME_LOCAL_NED)]
-    with pytest.raises(MissionError, match="vehicle 1: field 'frame'.*NAV_WAYPOINT in frame 1"):
-        mission_from_items("vehicle 1", local, home_first=True)
+    # a frame whose x, y are not latitude, longitude is skipped; DO_CHANGE_SPEED sets the
+    # speed of the waypoints after it, as in a file
+    local = _item(2, mav2.MAV_CMD_NAV_WAYPOINT, *b, frame=mav2.MAV_FRAME_LOCAL_NED)
+    speed = MissionItem(3, 0, mav2.MAV_CMD_DO_CHANGE_SPEED, 1.0, 2.5)
+    m = mission_from_items("vehicle 1", [*items[:2], local, speed, items[4]], home_first=True)
+    assert [(w.seq, w.speed_mps) for w in m.waypoints] == [(1, None), (4, 2.5)]
+    assert m.skipped[0].seq == 2 and "x, y are not latitude, longitude" in m.skipped[0].reason
     for empty in ([], items[:1]):
         with pytest.raises(MissionError, match="the vehicle holds no mission"):
             mission_from_items("vehicle 1", empty, home_first=True)

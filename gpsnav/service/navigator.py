@@ -310,6 +310,11 @@ class Navigator:
     # --- state ---------------------------------------------------------------------------
 
     @property
+    def active_index(self) -> int | None:
+        """The active target's index; None when none is left."""
+        return None if self.law.done else self.law.index
+
+    @property
     def done(self) -> bool:
         """True when the navigator has nothing more to do (mission complete or stopped)."""
         return self.state == "done"

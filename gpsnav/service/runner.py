@@ -22,7 +22,7 @@ import time
 from collections.abc import Awaitable, Callable, Coroutine, Iterable
 from dataclasses import replace
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 from gpsnav.config import Config, ConfigError
 from gpsnav.guidance.mission import Mission, Waypoint
@@ -64,6 +64,7 @@ from gpsnav.service.vehicle_setup import (
 log = logging.getLogger("gpsnav.service")
 
 Progress = Callable[["Service", float], None]
+_T = TypeVar("_T")
 
 
 class Service:
@@ -82,8 +83,7 @@ class Service:
     ) -> None:
         self.config = config
         self._mission = mission
-        self.mission_from_vehicle = mission is None
-        """The mission is the vehicle's (downloaded at start; None given), not a file's."""
+        self.mission_from_vehicle = mission is None  # the vehicle's (downloaded), not a file's
         self.vehicle_mission: VehicleMission | None = None
         self.pacing: Pacing = pacing or RealTime()
         """How time runs: the wall clock (``gpsnav run``) or a simulation (gpsnav.sim)."""
@@ -91,7 +91,7 @@ class Service:
         self.start = start
         """Where the vehicle starts, when known before the first fix (``gpsnav sim``)."""
         self._refresh_period_s: float | None = None  # on the vehicle's clock rate, once known
-        self.gcs = GcsReport(mission, self._active_index)
+        self.gcs = GcsReport(mission, lambda: self._nav.active_index if self._nav else None)
         """What the ground station is told (STATUSTEXT once there is a MAVLink link)."""
         self._nav = None if mission is None else self._navigator(mission)
         self.record = RunRecord(keep_track=keep_track)
@@ -129,54 +129,42 @@ class Service:
 
     @property
     def mission(self) -> Mission:
-        """The mission being flown (the vehicle's: once downloaded, the latest upload)."""
-        if self._mission is None:
-            raise RuntimeError("the vehicle's mission is not downloaded yet")
-        return self._mission
+        """The mission flown (the vehicle's: once downloaded, then the latest upload)."""
+        return _known(self._mission)
 
     @property
     def nav(self) -> Navigator:
         """The navigator (for the vehicle's mission: once it is downloaded)."""
-        if self._nav is None:
-            raise RuntimeError("the vehicle's mission is not downloaded yet")
-        return self._nav
+        return _known(self._nav)
 
     def _navigator(self, mission: Mission) -> Navigator:
         nav = Navigator(
-            self.config,
-            mission,
-            on_transition=self._on_transition,
-            refresh_between_fixes=self.pacing.refresh_between_fixes,
-            on_event=self.gcs.event,
-        )
-        if self._refresh_period_s is not None:  # measured before the vehicle's mission came
-            nav.refresh_period_s = self._refresh_period_s
+            self.config, mission, on_transition=self._on_transition,
+            refresh_between_fixes=self.pacing.refresh_between_fixes, on_event=self.gcs.event,
+        )  # fmt: skip
+        nav.refresh_period_s = self._refresh_period_s or nav.refresh_period_s  # (clock ratio)
         return nav
-
-    def _active_index(self) -> int | None:
-        """The active target's index (None: no navigator yet, or none left)."""
-        nav = self._nav
-        return None if nav is None or nav.law.done else nav.law.index
 
     async def _download_mission(self) -> None:
         """The vehicle's mission (``mission`` None): download, start at its current item."""
-        link, target = self.link, self.target
-        assert link is not None and target is not None and link.vehicle is not None
+        link = self.link
+        assert link is not None and self.target is not None and link.vehicle is not None
         vm = self.vehicle_mission = VehicleMission(
-            link, target, link.vehicle.autopilot, self._new_mission, self._go_to
-        )
-        self._mission = self.gcs.mission = await vm.download()
-        self._nav = self._navigator(self._mission)
-        index, why = await vm.first_index(self.config.start_at)
-        if index:
-            self.nav.go_to(index, self.clock.now(), why)
+            link, self.target, link.vehicle.autopilot, self._use_mission,
+            lambda index, why: self.nav.go_to(index, self.clock.now(), why), self._spawn,
+        )  # fmt: skip
+        mission = await vm.download()
+        self._use_mission(mission, *await vm.first_index(self.config.start_at))
 
-    def _new_mission(self, mission: Mission, index: int) -> None:
+    def _use_mission(self, mission: Mission, index: int, why: str = "") -> None:
+        """Fly ``mission`` from target ``index``: the vehicle's, downloaded or a new upload."""
         self._mission = self.gcs.mission = mission
-        self.nav.set_mission(mission, index, self.clock.now())
-
-    def _go_to(self, index: int, why: str) -> None:
-        self.nav.go_to(index, self.clock.now(), why)
+        if self._nav is not None:
+            self._nav.set_mission(mission, index, self.clock.now())
+            return
+        self._nav = self._navigator(mission)
+        if index:
+            self._nav.go_to(index, self.clock.now(), why)
 
     # --- the task --------------------------------------------------------------------------
 
@@ -407,8 +395,6 @@ class Service:
         c = self.config
         release = self._nav.release_values() if self._nav is not None else RELEASE
         await self.sender.release(release, c.release_repeats, c.release_spacing_s)
-        if self.vehicle_mission is not None:
-            self.vehicle_mission.close()
         if nmea is not None:
             self.nmea_counts = dict(nmea.counts)
             nmea.close()
@@ -573,9 +559,15 @@ class Service:
         if self.clock_ratio is not None and self.clock_ratio.ratio is not None:
             out["vehicle_clock_ratio"] = round(self.clock_ratio.ratio, 3)
         if self.vehicle_mission is not None:
-            out["mission_source"] = "vehicle"
-            out["missions_downloaded"] = self.vehicle_mission.missions
+            out.update(self.vehicle_mission.summary())
         return out
+
+
+def _known(value: _T | None) -> _T:
+    """``value``, known once the vehicle's mission is downloaded (RuntimeError before)."""
+    if value is None:
+        raise RuntimeError("the vehicle's mission is not downloaded yet")
+    return value
 
 
 async def _cancel(tasks: Iterable[asyncio.Task[None]]) -> None:

@@ -16,9 +16,8 @@ the first heartbeat, its current item kept in step both ways, a new upload follo
 
 from __future__ import annotations
 
-import asyncio
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
 from typing import Any
 
 from gpsnav.config import Config
@@ -56,10 +55,17 @@ def target_at(mission: Mission, seq: int) -> int | None:
     return next((k for k in range(len(mission.waypoints)) if mission.seq(k) >= seq), None)
 
 
-def log_mission(mission: Mission, vehicle: str = "rover") -> None:
-    """Log what will be flown, as ``gpsnav mission`` prints it."""
-    radius_m = TURN_RADIUS_PRIOR_M.get(mavlink2.MAV_TYPE_GROUND_ROVER, 2.0)
-    report = describe(mission, mission.home, radius_m, Config().far_start_m, vehicle)
+_KIND = {mavlink2.MAV_TYPE_FIXED_WING: "plane", mavlink2.MAV_TYPE_SURFACE_BOAT: "boat"}
+
+
+def log_mission(mission: Mission, mav_type: int) -> None:
+    """Log what will be flown, as ``gpsnav mission`` prints it (the turn-circle warnings for
+    a vehicle of HEARTBEAT type ``mav_type``, a rover's when not one gpsnav knows)."""
+    rover = mavlink2.MAV_TYPE_GROUND_ROVER
+    radius_m = TURN_RADIUS_PRIOR_M.get(mav_type, TURN_RADIUS_PRIOR_M[rover])
+    report = describe(
+        mission, mission.home, radius_m, Config().far_start_m, _KIND.get(mav_type, "rover")
+    )
     for line in mission_text(mission.name, report).splitlines():
         log.info("%s", line)
 
@@ -95,12 +101,17 @@ class VehicleMission:
         autopilot: int,
         on_mission: OnMission,
         on_go_to: OnGoTo,
+        spawn: Callable[[Coroutine[Any, Any, None]], None],
     ) -> None:
+        """``on_mission`` flies a new upload, ``on_go_to`` the ground station's current item;
+        ``spawn`` runs a download beside steering (cancelled when the run ends)."""
         self._link = link
         self._target = target
         self._autopilot = autopilot
         self._on_mission = on_mission
         self._on_go_to = on_go_to
+        self._spawn = spawn
+        self._mav_type = link.vehicle.mav_type if link.vehicle else mavlink2.MAV_TYPE_GROUND_ROVER
         self.mission: Mission | None = None
         self.missions = 0
         """Missions downloaded in this run (1 + the new uploads flown)."""
@@ -110,14 +121,14 @@ class VehicleMission:
         self._wanted: int | None = None  # the seq gpsnav set current
         self._ours: set[int] = set()  # seqs gpsnav set that MISSION_CURRENT may still show
         self._sent_s = float("-inf")
-        self._reload: asyncio.Task[None] | None = None
+        self._reloading = False  # a new upload being downloaded
 
     async def download(self) -> Mission:
         """Download the vehicle's mission (start-up); logged."""
         mission = await download(self._link, self._target, self._autopilot)
         self.mission = mission
         self.missions += 1
-        log_mission(mission)
+        log_mission(mission, self._mav_type)
         return mission
 
     async def first_index(self, start_at: int | None) -> tuple[int, str]:
@@ -153,11 +164,12 @@ class VehicleMission:
         )
         self._total, self._mission_id = total, mission_id
         before, self._seq = self._seq, seq
-        if self._reload is not None and not self._reload.done():
+        if self._reloading:
             return
         if changed and self.mission is not None:
             log.info("%.2f s: the vehicle's mission changed (MISSION_CURRENT): downloading", now_s)
-            self._reload = asyncio.get_running_loop().create_task(self._download_new(now_s))
+            self._reloading = True
+            self._spawn(self._download_new())
             return
         wanted = self._wanted
         if seq == wanted:
@@ -179,7 +191,7 @@ class VehicleMission:
 
     def on_active(self, index: int | None, now_s: float) -> None:
         """The law's active target after a fix (None: done): make it the vehicle's current."""
-        if index is None or self.mission is None or (self._reload and not self._reload.done()):
+        if index is None or self.mission is None or self._reloading:
             return
         seq = self.mission.seq(index)
         if seq != self._wanted:
@@ -192,22 +204,23 @@ class VehicleMission:
         self._ours.add(seq)
         set_current(self._link, self._target, seq)
 
-    async def _download_new(self, now_s: float) -> None:
+    async def _download_new(self) -> None:
         try:
             mission = await download(self._link, self._target, self._autopilot)
         except (MissionError, LinkError) as e:
             log.warning("the new mission is not flown (%s): flying the one before", e)
             return
+        finally:
+            self._reloading = False
         self.mission = mission
         self.missions += 1
-        log_mission(mission)
+        log_mission(mission, self._mav_type)
         seq = self._seq
         k = target_at(mission, seq) if seq is not None else None
         self._wanted = None
         self._ours = set()
         self._on_mission(mission, k or 0)
 
-    def close(self) -> None:
-        """Cancel a download under way."""
-        if self._reload is not None:
-            self._reload.cancel()
+    def summary(self) -> dict[str, Any]:
+        """The ``--json`` fields of the vehicle's mission."""
+        return {"mission_source": "vehicle", "missions_downloaded": self.missions}
