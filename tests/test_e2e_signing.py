@@ -162,6 +162,12 @@ BROKEN = {
     "syntax_error.gpx": 5,
     "syntax_error.plan": 6,
     "too_few_fields.waypoints": 3,
+    "bad_hemisphere.csv": 2,
+    "bad_namespace.gpx": 3,
+    "contradicting_hemisphere.csv": 3,
+    "old_survey.mission": 1,
+    "plan_version_2.plan": 1,
+    "structure_scan.plan": 31,
     # whole-file problems: no line to name
     "empty.waypoints": None,
     "image.png": None,
