@@ -3,7 +3,9 @@
 The vehicle is started as ``python -m fake_vehicle`` and talks to the navigator over real
 UDP on 127.0.0.1, exactly as ``gpsnav run`` talks to an autopilot; the service runs on the
 vehicle's clock, lock-step by default, so a run is deterministic and as fast as the link
-allows.
+allows. Without ``--mission`` the bundled mission is uploaded to the vehicle first (as a
+ground station would) and flown from there, as ``gpsnav run`` without ``--mission`` flies
+the autopilot's; ``--mission FILE`` is flown as ``gpsnav run --mission FILE`` flies it.
 """
 
 from __future__ import annotations
@@ -25,7 +27,8 @@ from typing import Any
 from gpsnav.config import Config
 from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.guidance.track import TrackLaw
-from gpsnav.link.missions import load_mission
+from gpsnav.link.mission_protocol import upload_mission
+from gpsnav.link.missions import load_mission, mission_items
 from gpsnav.link.output import DutySerialOutput
 from gpsnav.service.clock import Clock, VehicleClock
 from gpsnav.service.runner import Service
@@ -153,7 +156,8 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     _need("numpy", "gpsnav sim (the fake vehicle)")
     if args.plot:
         _need("matplotlib", "--plot")
-    mission_path = Path(args.mission) if args.mission else bundled_mission_path()
+    given = config.mission not in (None, "vehicle")
+    mission_path = Path(config.mission) if given and config.mission else bundled_mission_path()
     mission = load_mission(mission_path, route=config.gpx_route, gpx_points=config.gpx_points)
     home = start_point(args.home, mission, mission_path, config)
     start = Waypoint(*home[:3])
@@ -162,9 +166,13 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
     limit = _TimeLimit(args.time_limit, _Progress(args.quiet))
     # the service binds a port the OS chooses; the vehicle is told it once it is bound
+    # no --mission: the bundled mission is uploaded to the vehicle (as a ground station does)
+    # and the service downloads and flies it, as gpsnav run without --mission does; a file is
+    # flown as gpsnav run --mission FILE flies it (its own numbers and skipped items)
+    vehicle.upload = None if given else mission
     service = Service(
         replace(config, connect="udpin:127.0.0.1:0"),
-        mission,
+        mission if given else None,
         pacing=SimPacing(clock, lockstep=not args.realtime),
         start=start,
         progress=limit.at_fix,
@@ -253,6 +261,8 @@ class SimVehicle:
         self.want_mcu = want_mcu
         self._procs: list[asyncio.subprocess.Process] = []
         self._outputs: list[DutySerialOutput] = []
+        self.upload: Mission | None = None
+        """Uploaded to the vehicle once it runs (its mission store), as a ground station does."""
 
     async def start(self, service: Service) -> str | None:
         """Start the vehicle sending to the service's bound port; the NMEA pty, if any."""
@@ -272,6 +282,8 @@ class SimVehicle:
             await out.start()
             self._outputs.append(out)
             service.use_output(out)
+        if self.upload is not None:
+            await _upload(service, self.upload)
         return nmea_path
 
     async def stop(self) -> None:
@@ -280,6 +292,16 @@ class SimVehicle:
             out.close()
         for proc in self._procs:
             await _stop_vehicle(proc)
+
+
+async def _upload(service: Service, mission: Mission) -> None:
+    """Upload ``mission`` to the fake vehicle over the service's link (its first heartbeat
+    tells where the vehicle is)."""
+    link = service.link
+    assert link is not None
+    hb = await link.wait_heartbeat(VEHICLE_READY_TIMEOUT_S)
+    items = mission_items(mission, home_first=True)  # the fake vehicle keeps home as ArduPilot
+    await upload_mission(link, (hb.system, hb.component), items)
 
 
 class _TimeLimit:

@@ -325,46 +325,61 @@ class Ending:
 
 
 class SafeEnd:
-    """The service's hooks for the end of a run: the parameters read at start (beside
-    steering), the operator's GCS watched in every message, the mission's end and the GCS
-    loss both run through one ``Ending``; the summary's fields."""
+    """The service's hooks for the end of a run, each one line there: ``start`` once the
+    vehicle is known (the parameters read beside steering), ``on_message`` for every message
+    (the operator's GCS, the end mode's confirmation), ``tick`` (the GCS's silence),
+    ``holding`` (the answer to a fix while an end is under way), ``finish`` when the
+    navigator is done, ``summary``. Without a vehicle (duty-serial) ``finish`` just stops."""
 
     def __init__(
         self,
         config: Config,
-        link: MavlinkLink,
-        target: tuple[int, int],
-        vehicle: tuple[int, int],
-        nav: Navigator,
         send: Callable[[Command], None],
         stop: Callable[[str], None],
         spawn: Spawn,
         report: GcsReport | None = None,
     ) -> None:
         self.config = config
-        self.link = link
-        self.target = target
-        self.mav_type, self.autopilot = vehicle
-        self.nav = nav
-        ground = vehicle_family(self.mav_type) == "rover"
-        self.ending = Ending(link, target, ground, send, stop, spawn)
-        self.params: dict[str, float | None] = {}
-        self.watch: GcsWatch | None = None
-        nav.hold_at_end = config.on_complete != "release"
+        self.nav: Navigator | None = None
+        self._send, self._stop, self._spawn = send, stop, spawn
         self.report = report
         """The ground station's texts: how each end went (gcs_report.py's ``say``)."""
-        if report is not None:
-            report.end_mode_follows = nav.hold_at_end
+        self.link: MavlinkLink | None = None
+        self.mav_type = self.autopilot = 0
+        self.ending: Ending | None = None
+        """The end's steps, once the vehicle is known (``start``)."""
+        self.params: dict[str, float | None] = {}
+        self.watch: GcsWatch | None = None
+        self._released_only = False  # a complete mission with --on-complete release
+
+    def start(
+        self,
+        link: MavlinkLink,
+        target: tuple[int, int],
+        vehicle: tuple[int, int],
+        nav: Navigator,
+    ) -> Coroutine[Any, Any, None]:
+        """The vehicle (MAV_TYPE, MAV_AUTOPILOT) and its ``nav`` are known: the end mode will
+        follow a complete mission (unless --on-complete release); returns the parameter read
+        to run beside steering."""
+        self.link, (self.mav_type, self.autopilot), self.nav = link, vehicle, nav
+        ground = vehicle_family(self.mav_type) == "rover"
+        self.ending = Ending(link, target, ground, self._send, self._stop, self._spawn)
         self.ending.on_outcome = self._tell
+        nav.hold_at_end = self.config.on_complete != "release"
+        if self.report is not None:
+            self.report.end_mode_follows = nav.hold_at_end
+        return self._read_params()
 
     def _tell(self, key: str, out: Outcome) -> None:
         if self.report is not None and self.report.say is not None:
             self.report.say(*outcome_text(key, out))
 
-    async def read_params(self) -> None:
+    async def _read_params(self) -> None:
         """Read what decides the ends (MIS_DONE_BEHAVE, the GCS failsafe's parameters) and
-        start watching the operator's GCS when its failsafe is on; run beside steering."""
-        c = self.config
+        start watching the operator's GCS when its failsafe is on."""
+        c, link = self.config, self.link
+        assert link is not None
         names = list(params_for(self.autopilot, self.mav_type))
         if self.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and c.on_complete != "release":
             names += PX4_END_PARAMS
@@ -372,7 +387,7 @@ class SafeEnd:
         if ardupilot and vehicle_family(self.mav_type) == "rover" and c.on_complete == "auto":
             names.append("MIS_DONE_BEHAVE")
         if names:
-            self.params = await self.link.read_params(names, PARAM_READ_TIMEOUT_S)
+            self.params = await link.read_params(names, PARAM_READ_TIMEOUT_S)
         fs = gcs_failsafe(
             c.on_gcs_loss, c.gcs_timeout_s, self.autopilot, self.mav_type, self.params
         )
@@ -398,7 +413,7 @@ class SafeEnd:
     def on_message(self, msg: Any, now_s: float) -> None:
         """Every message from the link: the vehicle's heartbeat may confirm an end mode; a
         GCS heartbeat that is not ours is the operator's."""
-        if self.ending.busy:
+        if self.ending is not None and self.ending.busy:
             self.ending.on_message(msg)
         if self.watch is None or msg.get_type() != "HEARTBEAT":
             return
@@ -410,35 +425,42 @@ class SafeEnd:
     def tick(self, now_s: float) -> None:
         """Timers: the operator's GCS silent for the timeout → its failsafe's end."""
         why = self.watch.lost(now_s) if self.watch is not None else None
-        if why is None or self.ending.busy:
+        if why is None or self.ending is None or self.ending.busy:
             return
-        assert self.watch is not None
+        assert self.watch is not None and self.nav is not None
         plan = end_plan(self.watch.failsafe.action, self.mav_type, self.autopilot, self.params)
         self.ending.begin("on_gcs_loss", plan, why, self.nav.throttle_us)
 
-    def done(self) -> bool:
-        """The navigator is done: True when an end is under way (it stops the run itself),
-        False when the run stops now (not a complete mission, or release only)."""
-        if self.ending.busy:
-            return True
-        if not self.nav.law.done:
-            return False
-        if not self.nav.hold_at_end:
-            self.ending.outcomes["on_complete"] = Outcome("mission complete", None, note="release")
-            return False
+    def holding(self) -> Command | None:
+        """The answer to a fix while an end is under way (None: the navigator's)."""
+        return self.ending.holding() if self.ending is not None else None
+
+    def finish(self, nav: Navigator) -> None:
+        """``nav`` is done: a complete mission's end mode first (it stops the run once set or
+        failed), else the run stops now (refused, the pilot's, release only)."""
+        ending = self.ending
+        if ending is not None and ending.busy:
+            return
+        if ending is None or not nav.law.done or not nav.hold_at_end:
+            if ending is not None and nav.law.done and not self._released_only:
+                self._released_only = True
+                ending.outcomes["on_complete"] = Outcome(nav.reason, None, note="release")
+            self._stop(nav.reason)
+            return
         plan = end_plan(self.config.on_complete, self.mav_type, self.autopilot, self.params)
-        self.ending.begin("on_complete", plan, self.nav.reason, self.nav.throttle_us)
+        ending.begin("on_complete", plan, nav.reason, nav.throttle_us)
         warning = None
         if self.autopilot == mavlink2.MAV_AUTOPILOT_PX4:
             warning = px4_end_warning(plan.name, self.params)
         if warning is not None:
             log.warning("%s", warning)
-            self.ending.outcomes["on_complete"].warning = warning
-        return True
+            ending.outcomes["on_complete"].warning = warning
 
     def summary(self) -> dict[str, Any]:
-        """The summary's ``on_complete`` / ``on_gcs_loss`` fields (those that happened)."""
-        out: dict[str, Any] = {k: o.as_dict() for k, o in self.ending.outcomes.items()}
+        """The summary's ``on_complete`` / ``on_gcs_loss`` fields (those that happened) and
+        ``gcs_watched`` (when the operator's GCS was watched)."""
+        ends = self.ending.outcomes if self.ending is not None else {}
+        out: dict[str, Any] = {k: o.as_dict() for k, o in ends.items()}
         if self.watch is not None:
             out["gcs_watched"] = {
                 "timeout_s": self.watch.failsafe.timeout_s,

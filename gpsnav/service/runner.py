@@ -22,7 +22,7 @@ import time
 from collections.abc import Awaitable, Callable, Coroutine, Iterable
 from dataclasses import replace
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 from gpsnav.config import Config, ConfigError
 from gpsnav.guidance.mission import Mission, Waypoint
@@ -30,7 +30,8 @@ from gpsnav.link.fix import Fix
 from gpsnav.link.gps import fix_from_gps_raw_int
 from gpsnav.link.heartbeat import is_vehicle_heartbeat
 from gpsnav.link.mavlink import MavlinkLink, mavlink2, signing_key_from_arg
-from gpsnav.link.output import DutySerialOutput, RcOverrideOutput, SteeringOutput
+from gpsnav.link.missions import MissionError
+from gpsnav.link.output import RELEASE, DutySerialOutput, RcOverrideOutput, SteeringOutput
 from gpsnav.link.signing import signing_advice
 from gpsnav.link.statustext import StatusTextSender
 from gpsnav.service.clock import Clock, MonotonicClock
@@ -50,6 +51,7 @@ from gpsnav.service.startup import (
     steering_output,
 )
 from gpsnav.service.summary import active_leg, run_summary
+from gpsnav.service.vehicle_mission import VehicleMission
 from gpsnav.service.vehicle_setup import (
     GROUND_TYPES,
     ClockRatio,
@@ -63,6 +65,7 @@ from gpsnav.service.vehicle_setup import (
 log = logging.getLogger("gpsnav.service")
 
 Progress = Callable[["Service", float], None]
+_T = TypeVar("_T")
 
 
 class Service:
@@ -71,7 +74,7 @@ class Service:
     def __init__(
         self,
         config: Config,
-        mission: Mission,
+        mission: Mission | None,
         *,
         pacing: Pacing | None = None,
         start: Waypoint | None = None,
@@ -80,21 +83,18 @@ class Service:
         keep_track: bool = False,
     ) -> None:
         self.config = config
-        self.mission = mission
+        self._mission = mission
+        self.mission_from_vehicle = mission is None  # the vehicle's (downloaded), not a file's
+        self.vehicle_mission: VehicleMission | None = None
         self.pacing: Pacing = pacing or RealTime()
         """How time runs: the wall clock (``gpsnav run``) or a simulation (gpsnav.sim)."""
         self.clock: Clock = self.pacing.clock
         self.start = start
         """Where the vehicle starts, when known before the first fix (``gpsnav sim``)."""
-        self.gcs = GcsReport(mission, lambda: None if self.nav.law.done else self.nav.law.index)
+        self._refresh_period_s: float | None = None  # on the vehicle's clock rate, once known
+        self.gcs = GcsReport(mission, lambda: self._nav.active_index if self._nav else None)
         """What the ground station is told (STATUSTEXT once there is a MAVLink link)."""
-        self.nav = Navigator(
-            config,
-            mission,
-            on_transition=self._on_transition,
-            refresh_between_fixes=self.pacing.refresh_between_fixes,
-            on_event=self.gcs.event,
-        )
+        self._nav = None if mission is None else self._navigator(mission)
         self.record = RunRecord(keep_track=keep_track)
         self.progress = progress
         self.link: MavlinkLink | None = None
@@ -125,10 +125,48 @@ class Service:
         self._tasks: list[asyncio.Task[None]] = []
         """Start-up work running beside steering (streams, arming, dead zone)."""
         self._plane_stick: str | None = None  # the plane's stick gpsnav chose at start
-        self.safe_end: SafeEnd | None = None
-        """The end of the run: --on-complete's mode, the operator's GCS watch (ending.py)."""
+        self.safe_end = SafeEnd(config, self._send, self.stop, self._spawn, self.gcs)
         self._stop = asyncio.Event()
         self._stop_reason = ""
+
+    @property
+    def mission(self) -> Mission:
+        """The mission flown (the vehicle's: once downloaded, then the latest upload)."""
+        return _known(self._mission)
+
+    @property
+    def nav(self) -> Navigator:
+        """The navigator (for the vehicle's mission: once it is downloaded)."""
+        return _known(self._nav)
+
+    def _navigator(self, mission: Mission) -> Navigator:
+        nav = Navigator(
+            self.config, mission, on_transition=self._on_transition,
+            refresh_between_fixes=self.pacing.refresh_between_fixes, on_event=self.gcs.event,
+        )  # fmt: skip
+        nav.refresh_period_s = self._refresh_period_s or nav.refresh_period_s  # (clock ratio)
+        return nav
+
+    async def _download_mission(self) -> None:
+        """The vehicle's mission (``mission`` None): download, start at its current item."""
+        link = self.link
+        assert link is not None and self.target is not None and link.vehicle is not None
+        vm = self.vehicle_mission = VehicleMission(
+            link, self.target, link.vehicle.autopilot, self._use_mission,
+            lambda index, why: self.nav.go_to(index, self.clock.now(), why), self._spawn,
+        )  # fmt: skip
+        mission = await vm.download()
+        self._use_mission(mission, *await vm.first_index(self.config.start_at))
+
+    def _use_mission(self, mission: Mission, index: int, why: str = "") -> None:
+        """Fly ``mission`` from target ``index``: the vehicle's, downloaded or a new upload."""
+        self._mission = self.gcs.mission = mission
+        if self._nav is not None:
+            self._nav.set_mission(mission, index, self.clock.now())
+            return
+        self._nav = self._navigator(mission)
+        if index:
+            self._nav.go_to(index, self.clock.now(), why)
 
     # --- the task --------------------------------------------------------------------------
 
@@ -164,7 +202,8 @@ class Service:
             # every input open before the vehicle is waited for: no first fix is missed
             nmea = await open_gps(self.config, self._on_gps_fix, self._on_gps_state)
             log.info("waiting for a vehicle heartbeat on %s", c.connect)
-            hb = await self.link.wait_heartbeat(c.heartbeat_timeout_s)
+            # (gpsnav sim may have found the vehicle already, to upload the mission to it)
+            hb = self.link.vehicle or await self.link.wait_heartbeat(c.heartbeat_timeout_s)
             self.target = self.target or (hb.system, hb.component)
             self.texts.system = self.target[0]  # our texts as a component of the vehicle
             log.info(
@@ -175,8 +214,10 @@ class Service:
                 hb.autopilot,
             )
             try:
+                if self._nav is None:
+                    await self._download_mission()
                 await self._configure_vehicle()
-            except ConfigError as e:
+            except (ConfigError, MissionError) as e:
                 self.gcs.refused(str(e))
                 raise
             await self._steer_until_stopped()
@@ -216,7 +257,7 @@ class Service:
         if path:
             # open for the whole run; closed in _release_and_close
             self._telemetry_file = Path(path).open("w", newline="", encoding="utf-8")  # noqa: SIM115
-            self._telemetry = TelemetryCsv(self._telemetry_file, self.mission.seq)
+            self._telemetry = TelemetryCsv(self._telemetry_file, lambda i: self.mission.seq(i))
 
     async def _steer_until_stopped(self) -> None:
         ticker = asyncio.create_task(self._ticker())
@@ -283,10 +324,7 @@ class Service:
             # PX4 arms and enters a stick mode only while it has stick input
             self.sender.hold_centred(c.refresh_period_s)
         kind = (vehicle.mav_type, vehicle.autopilot)
-        self.safe_end = SafeEnd(
-            c, link, target, kind, self.nav, self._send, self.stop, self._spawn, self.gcs
-        )
-        self._spawn(self.safe_end.read_params())
+        self._spawn(self.safe_end.start(link, target, kind, self.nav))  # end mode, GCS watch
         self._vehicle_modes = await mode_and_arm(link, c, target, kind, self._vehicle_modes)
         if c.arm and not is_armed(self._vehicle_modes[0]):
             self._spawn(keep_arming(link, target, c.arm_timeout_s))
@@ -327,8 +365,9 @@ class Service:
 
     def _on_clock_ratio(self, ratio: float) -> None:
         """The vehicle's clock runs ``ratio`` × wall time: refresh often enough in its time."""
-        period_s = refresh_period_for(self.config.rate_hz, ratio)
-        self.nav.refresh_period_s = period_s
+        period_s = self._refresh_period_s = refresh_period_for(self.config.rate_hz, ratio)
+        if self._nav is not None:  # (else the navigator takes it when it is made)
+            self._nav.refresh_period_s = period_s
         self._tick_period_s = self._tick_period_given_s or min(0.05, period_s / 2)
         log.info(
             "vehicle clock runs %.2f× wall time (time_boot_ms): override refresh %.0f Hz "
@@ -349,24 +388,24 @@ class Service:
             if self._navigating and self.link is None and out is not None and out.up:
                 self.nav.heard(now)  # the serial line to the controller is the link
             self._send(self.nav.tick(now))
-            if self.safe_end is not None:
-                self.safe_end.tick(now)
+            self.safe_end.tick(now)
             if self.nav.done:
-                self._done()
+                self.safe_end.finish(self.nav)
 
     async def _release_and_close(self, nmea: Any) -> None:
         """Hand every driven channel back (several times), then close everything."""
         link = self.link
         await _cancel([t for t in self._tasks if not t.done()])  # a start-up refused half-way
         c = self.config
-        await self.sender.release(self.nav.release_values(), c.release_repeats, c.release_spacing_s)
+        release = self._nav.release_values() if self._nav is not None else RELEASE
+        await self.sender.release(release, c.release_repeats, c.release_spacing_s)
         if nmea is not None:
             self.nmea_counts = dict(nmea.counts)
             nmea.close()
         if self._serial_out is not None:
             self.output_counts = dict(self._serial_out.counts)
         if self.texts is not None:
-            if self._stop_reason and not self.nav.done:
+            if self._stop_reason and self._nav is not None and not self._nav.done:
                 self.gcs.stopped(self._stop_reason)
             self.texts.close()  # the last texts (the end, the release) before the link goes
         if link is not None:
@@ -380,8 +419,7 @@ class Service:
     def _on_message(self, msg: Any, arrival_s: float) -> None:
         if self._stop.is_set():
             return  # stopping: nothing more is steered, the release is the last word
-        if self.safe_end is not None:
-            self.safe_end.on_message(msg, self.clock.now())
+        self.safe_end.on_message(msg, self.clock.now())
         if self.target is None:
             if not is_vehicle_heartbeat(msg):
                 return
@@ -399,6 +437,8 @@ class Service:
         if kind == "STATUSTEXT":
             log.info("vehicle says: %s", msg.text)
             return
+        if kind == "MISSION_CURRENT" and self.vehicle_mission is not None:
+            self.vehicle_mission.observe(msg, now)
         if kind == "GPS_RAW_INT" and not self.config.external_gps:
             self._on_fix(fix_from_gps_raw_int(msg), now, arrival_s)
             return
@@ -434,7 +474,8 @@ class Service:
         self.clock.observe(msg)
         now = self.clock.now()
         for t_s in self.pacing.skipped_ticks(before_s, now, self._tick_period_s):
-            self._send(self.nav.tick(t_s))
+            if self._nav is not None:
+                self._send(self._nav.tick(t_s))
         return now
 
     def _on_gps_fix(self, fix: Fix, arrival_s: float) -> None:
@@ -452,8 +493,9 @@ class Service:
             return
         nav = self.nav
         self.sender.fix_read()
-        ending = self.safe_end.ending.holding() if self.safe_end is not None else None
-        out = nav.on_fix(fix, now) if ending is None else ending
+        out = self.safe_end.holding() or nav.on_fix(fix, now)  # (an end under way: neutral)
+        if self.vehicle_mission is not None:
+            self.vehicle_mission.on_active(None if nav.law.done else nav.law.index, now)
         self.pacing.fix_owed(out is None and fix.valid)
         self._send(out, arrival_s)
         rec = self.record
@@ -466,12 +508,7 @@ class Service:
         if self.progress is not None:
             self.progress(self, now)
         if nav.done:
-            self._done()
-
-    def _done(self) -> None:
-        """The navigator is done: the end mode first when one is due (ending.py), then stop."""
-        if self.safe_end is None or not self.safe_end.done():
-            self.stop(self.nav.reason)
+            self.safe_end.finish(nav)  # the end mode first when one is due, then it stops
 
     def _on_transition(self, t: Transition) -> None:
         self.events.append(
@@ -526,9 +563,17 @@ class Service:
             out["statustext_counts"] = self.texts.counts
         if self.clock_ratio is not None and self.clock_ratio.ratio is not None:
             out["vehicle_clock_ratio"] = round(self.clock_ratio.ratio, 3)
-        if self.safe_end is not None:
-            out.update(self.safe_end.summary())
+        out.update(self.safe_end.summary())
+        if self.vehicle_mission is not None:
+            out.update(self.vehicle_mission.summary())
         return out
+
+
+def _known(value: _T | None) -> _T:
+    """``value``, known once the vehicle's mission is downloaded (RuntimeError before)."""
+    if value is None:
+        raise RuntimeError("the vehicle's mission is not downloaded yet")
+    return value
 
 
 async def _cancel(tasks: Iterable[asyncio.Task[None]]) -> None:
