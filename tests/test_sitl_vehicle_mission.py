@@ -1,7 +1,8 @@
 """The vehicle's own mission on real autopilots: a ground station (pymavlink, tests/gcs_mission.py)
 uploads a mission, ``gpsnav run`` without ``--mission`` downloads and flies it, the observer sees
-MISSION_CURRENT follow it to the last item, and a second upload mid-run is flown from the
-vehicle's current item. ArduPilot Rover SITL (home is item 0) and PX4 SIH (no home item).
+MISSION_CURRENT follow it to the last item and gpsnav's STATUSTEXT for every waypoint, a second
+upload mid-run is flown from the vehicle's current item, and the vehicle is held at the end
+(Rover HOLD, PX4 AUTO.LOITER). ArduPilot Rover SITL (home is item 0) and PX4 SIH (no home item).
 """
 
 from __future__ import annotations
@@ -89,11 +90,13 @@ def fly_two_uploads(
 
 
 def assert_flown(
-    summary: dict[str, Any], log: str, obs: Observer, seqs: list[int], last: int
+    summary: dict[str, Any], log: str, obs: Observer, seqs: list[int], last: int, hold: str
 ) -> None:
     """Both missions flown: the first's first waypoint reached, the second's from the vehicle's
-    current item to its last, each passed within 2 R on the observer's track, and
-    MISSION_CURRENT advanced to the last item."""
+    current item to its last, each passed within 2 R on the observer's track, MISSION_CURRENT
+    advanced to the last item, the ground station told of every waypoint reached (STATUSTEXT,
+    forwarded by the autopilot from gpsnav's link), and the vehicle held at the end: the
+    ``hold`` mode set, seen in its heartbeat, then the servo released."""
     assert "the vehicle's mission changed" in log and summary["missions_downloaded"] == 2, log
     reached = summary["reached"]
     assert reached and reached[-1]["seq"] == last, reached
@@ -105,6 +108,12 @@ def assert_flown(
     assert closest_approach_m(flown, *FIRST[0]) <= 2 * REACH_RADIUS_M
     assert seqs[-1] == last, seqs
     assert "waypoint #" in log and "reached" in log
+    texts = [t for t in obs.statustext() if t.startswith("gpsnav: ")]
+    for r in reached:
+        assert any(t.startswith(f"gpsnav: waypoint #{r['seq']} reached") for t in texts), texts
+    end = summary["on_complete"]
+    assert (end["mode"], end["accepted"], end["confirmed"]) == (hold, True, True), end
+    assert texts[-1] == f"gpsnav: {hold} set, servo released", texts[-3:]
 
 
 @pytest.mark.timeout(600)
@@ -119,7 +128,7 @@ def test_rover_flies_the_ground_stations_mission_and_a_second_upload(tmp_path: P
         summary, seqs, log = fly_two_uploads(gcs, obs, run, (1, 1), home=True)
         assert "mission vehicle 1" in log and "waypoints (3):" in log
         assert "waypoints (4):" in log  # the second, logged as gpsnav mission prints it
-        assert_flown(summary, log, obs, seqs, last=4)
+        assert_flown(summary, log, obs, seqs, last=4, hold="HOLD")
 
 
 @pytest.mark.timeout(600)
@@ -133,7 +142,7 @@ def test_px4_rover_flies_the_ground_stations_mission_and_a_second_upload(tmp_pat
         run = px4.gpsnav(*PX4_ARGS)
         summary, seqs, log = fly_two_uploads(obs, obs, run, target, home=False)
         assert f"mission vehicle {px4.sysid}" in log and "home: none" in log
-        assert_flown(summary, log, obs, seqs, last=3)
+        assert_flown(summary, log, obs, seqs, last=3, hold="AUTO.LOITER")
 
 
 @pytest.mark.timeout(600)
