@@ -20,7 +20,8 @@ from benchmarks.quality import MISSIONS, turn_radius_m
 from fake_vehicle.model import PROFILES, VehicleModel
 from gpsnav.guidance.law import GuidanceParams
 from gpsnav.guidance.mission import Waypoint
-from gpsnav.guidance.track import TrackLaw, _Plan
+from gpsnav.guidance.track import TrackLaw
+from gpsnav.guidance.track_follow import Path
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.servo import ServoChannel
 
@@ -36,7 +37,7 @@ class _TimedLaw(TrackLaw):
         super().__init__(*args, **kwargs)
         self.plan_ms: list[float] = []
 
-    def _make_plan(self, lat: float, lon: float, course_deg: float) -> _Plan:
+    def _make_plan(self, lat: float, lon: float, course_deg: float) -> Path:
         t0 = time.perf_counter()
         plan = super()._make_plan(lat, lon, course_deg)
         self.plan_ms.append(1e3 * (time.perf_counter() - t0))

@@ -471,7 +471,7 @@ def test_the_position_filter_starts_as_the_mean_of_the_fixes_so_far() -> None:
             true = destination(*HOME, 0.0, speed_mps * 0.2 * i)
             e, n = rng.normal(0.0, sigma_m, 2)
             fix = destination(*destination(*true, 90.0, e), 0.0, n)
-            est = law._filter(*fix, 0.0, speed_mps, 0.2 * i)  # noqa: SLF001 - the filter itself
+            est = law._fixes.position(*fix, 0.0, speed_mps, 0.2 * i)  # noqa: SLF001 - the filter
         errors.append(math.hypot(*enu_offset_m(*true, *est)))
     rms_m = math.sqrt(sum(x * x for x in errors) / len(errors))
     assert rms_m < 0.6 * math.sqrt(2.0) * sigma_m  # √(1/5) = 0.45 of the raw fix's DRMS

@@ -1,0 +1,300 @@
+"""The track law's planner: the path into the active waypoint W_k, as pure functions.
+
+In a flat east/north frame (m) at W_k: the leg line runs from the previous waypoint (or the
+start) ``prev`` to W_k on course c_k; the vehicle is at ``p0`` on ``course_deg``; the next
+waypoint, if any, is at ``nxt``. With r_p the planning radius (m) the path is
+
+- a leg of at least ``line_min_r`` · r_p: a Dubins path (gpsnav.guidance.dubins) from the
+  pose onto the leg line (none from a pose on it within replan_m and ON_LINE_DEG), the line
+  itself, and a Dubins path from the line (at most ``line_join_r`` · r_p before W_k) into
+  W_k on the arrival course ψ_k;
+- a shorter leg: one Dubins path from the pose into W_k on ψ_k (a loop when W_k is inside
+  the turn circle).
+
+ψ_k minimises the length into W_k plus what it costs the legs after it (``corner``): the
+next leg's first piece when that leg holds its line (which decouples the courses), else the
+whole mission's cost-to-go (gpsnav.guidance.track_mission). With
+``cut_corners`` a corner between two held legs is an arc of r_p tangent to both lines: the
+turn starts d = r_p · tan(|Δc| / 2) before W_k and misses it by r_p · (1 / cos(Δc / 2) − 1).
+
+Pure: numbers in, segments out; no state.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
+
+from gpsnav.guidance.dubins import (
+    Segment,
+    dubins_length_m,
+    dubins_path,
+    dubins_path_free_course,
+    line_segment,
+)
+from gpsnav.guidance.geodesy import wrap180, wrap360
+from gpsnav.guidance.track_params import TrackParams
+from gpsnav.guidance.wind import WindFit
+
+Vec = tuple[float, float]
+Tail = Callable[[float, float], Callable[[float], float] | None]
+"""(radius m, hold-from m) → the cost (m) of the legs after W_k for an arrival course (deg)."""
+
+ON_LINE_DEG = 10.0
+"""A pose within replan_m of a leg line and this close (deg) to its course joins it by the
+line itself (L1), not by a Dubins S-turn (fewer rudder reversals at the start of a leg)."""
+_COARSE_DEG = 10.0
+"""Arrival courses tried first (deg apart) for ψ_k; then _ARRIVAL_GRID_DEG, then 1°."""
+_KEEP = 3
+"""Coarse courses whose neighbourhoods are searched at _ARRIVAL_GRID_DEG."""
+_ARRIVAL_GRID_DEG = 5.0
+"""The middle grid (deg) of the search for ψ_k."""
+JOIN_STEP_R = 0.25
+"""Join points on the leg line tried (in r_p apart)."""
+
+
+class LegPlan(NamedTuple):
+    """A planned path into W_k (frame at W_k, m)."""
+
+    segments: list[Segment]
+    cut_miss_m: float | None
+    """The planned miss (m) when the path ends where a cut corner's turn begins."""
+    holds_line: bool
+    """The path holds the leg line."""
+
+
+def plan_leg(
+    p0: Vec,
+    course_deg: float,
+    prev: Vec,
+    nxt: Vec | None,
+    r_p: float,
+    track: TrackParams,
+    final_m: float,
+    reach_radius_m: float,
+    line_scale: float = 1.0,
+    tail: Tail | None = None,
+) -> LegPlan:
+    """The path from the pose (p0 m, course_deg deg) into W_k (the origin) with arcs of r_p
+    (m); which legs hold their line is decided at line_scale · r_p (the radius_margin's
+    radius). ``tail``: the whole mission's cost of the legs after W_k, given the planning
+    radius of the legs ahead and the leg length (m) from which a line is held
+    (gpsnav.guidance.track_mission); None = one leg ahead."""
+    t = track
+    leg_m = math.hypot(prev[0], prev[1])
+    c_k = course(prev, (0.0, 0.0)) if leg_m > 0.0 else course_deg
+    line_r_p = line_scale * r_p
+    hold = leg_m >= t.line_min_r * line_r_p
+    a_k = min(t.line_join_r * r_p, leg_m / 2.0)
+    cut_miss: float | None = None
+    leave_m = 0.0  # distance before W_k where the held line ends
+    psi: float | None = None
+    if nxt is not None:
+        next_m = math.hypot(*nxt)
+        c_next = course((0.0, 0.0), nxt) if next_m > 0.0 else c_k
+        hold_next = next_m >= t.line_min_r * line_r_p
+        turn = wrap180(c_next - c_k)
+        d_cut = r_p * math.tan(math.radians(abs(turn)) / 2.0) if abs(turn) < 179.0 else math.inf
+        fits = d_cut <= min(leg_m - a_k, next_m / 2.0)
+        if t.cut_corners and hold and hold_next and fits and d_cut > reach_radius_m:
+            leave_m = d_cut
+            cut_miss = r_p * (1.0 / math.cos(math.radians(turn) / 2.0) - 1.0)
+        if cut_miss is None:
+            psi, leave_m = corner(
+                p0, course_deg, hold, c_k, a_k, nxt, c_next, r_p, line_r_p, t, final_m, tail
+            )
+            leave_m = leave_m if hold else 0.0
+    segments: list[Segment] = []
+    if hold:
+        segments = line_plan(p0, course_deg, prev, c_k, leg_m, leave_m, psi, r_p, t, final_m)
+    held = bool(segments)
+    if not segments:  # a short leg, or too far along it: one Dubins path through W_k
+        if psi is None:
+            segments = dubins_path(p0, course_deg, (0.0, 0.0), None, r_p)
+        else:
+            segments = into(p0, course_deg, psi, r_p, final_m)
+        cut_miss = None
+    return LegPlan(segments, cut_miss, held)
+
+
+def corner(
+    p0: Vec,
+    course_deg: float,
+    hold: bool,
+    c_k: float,
+    a_max: float,
+    nxt: Vec,
+    c_next: float,
+    r_p: float,
+    line_r_p: float,
+    track: TrackParams,
+    final_m: float,
+    tail: Tail | None = None,
+) -> tuple[float, float]:
+    """Arrival course ψ_k (deg) and where the held line is left (m before W_k).
+
+    ψ_k minimises (into W_k) + (the next leg's first piece), each less the
+    line it replaces: into W_k from the held line left a before it (a on a grid up to
+    ``a_max``), or from the pose when the line is not held; then onto the next line b after
+    W_k when that is held, or else the whole mission's cost of the legs after W_k
+    (``tail``; without it, the path to the next waypoint), at ``lookahead_margin`` wider
+    arcs: robust to an arrival a little off. a is the shortest within ``join_slack_r`` of the
+    best.
+
+    Each piece less its line is non-increasing in a (in b): from further back the path can
+    follow the line to where a shorter one starts (Dubins paths are shortest), so the
+    course's cost takes the largest a and b, two lengths a course instead of one per a and b.
+    """
+    t = track
+    next_m = math.hypot(*nxt)
+    hold_next = next_m >= t.line_min_r * line_r_p
+    r_next = r_p * (1.0 + t.lookahead_margin)
+    step = JOIN_STEP_R * 2.0 * r_p
+    a_grid = [min(a_max, step * (i + 1)) for i in range(max(1, math.ceil(a_max / step)))]
+    b_max = min(t.line_join_r * r_p, next_m / 2.0) if hold_next else 0.0
+    ue, un = u(c_k)
+    ve, vn = u(c_next)
+    after = None if hold_next or tail is None else tail(r_next, t.line_min_r * line_r_p)
+
+    def into_a(psi: float, a: float) -> float:
+        if not hold:
+            return into_m(p0, course_deg, psi, r_p, final_m)
+        return into_m((-a * ue, -a * un), c_k, psi, r_p, final_m) - a
+
+    def out(psi: float) -> float:
+        if after is not None:
+            return after(psi)
+        if not hold_next:
+            return dubins_path_free_course(0.0, 0.0, psi, *nxt, r_next)[0]
+        return dubins_length_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
+
+    def cost(psi: float) -> float:
+        return into_a(psi, a_grid[-1]) + out(psi)
+
+    psi = argmin_course(cost)
+    extras = [into_a(psi, a) for a in a_grid]
+    best = min(extras)
+    a = next(a for a, x in zip(a_grid, extras, strict=True) if x <= best + t.join_slack_r * r_p)
+    return psi, a
+
+
+def line_plan(
+    p0: Vec,
+    course_deg: float,
+    prev: Vec,
+    c_k: float,
+    leg_m: float,
+    leave_m: float,
+    psi: float | None,
+    r_p: float,
+    track: TrackParams,
+    final_m: float,
+) -> list[Segment]:
+    """Onto the leg line, along it, and off it ``leave_m`` before W_k into ψ (None: along
+    the line to W_k). Empty when the vehicle is too far along the leg for that."""
+    ue, un = u(c_k)
+    s0 = (p0[0] - prev[0]) * ue + (p0[1] - prev[1]) * un  # vehicle's position along
+    s_max = leg_m - leave_m
+    s_lo = max(s0, 0.0) + JOIN_STEP_R * r_p
+    if s_lo > s_max:
+        return []
+
+    def at(s: float) -> Vec:
+        return prev[0] + s * ue, prev[1] + s * un
+
+    # on the line already, within the GPS noise: the line itself (L1 converges with a step
+    # or two), not a full-lock S-turn onto it (2 reversals, and the noise followed)
+    off_m = (p0[0] - prev[0]) * un - (p0[1] - prev[1]) * ue
+    if abs(off_m) < track.replan_m and abs(wrap180(course_deg - c_k)) < ON_LINE_DEG:
+        s_on = max(s0, 0.0)
+        segments = [line_segment(at(s_on), c_k, s_max - s_on)]
+        if psi is not None:
+            segments += into(at(s_max), c_k, psi, r_p, final_m)
+        return segments
+
+    steps = max(1, math.ceil((s_max - s_lo) / (JOIN_STEP_R * r_p)))
+    cands = [s_lo + (s_max - s_lo) * i / steps for i in range(steps + 1)]
+    for turn in (1, -1):  # one arc from the pose tangent to the line (a cut corner's)
+        ce, cn = (
+            p0[0] + r_p * u(course_deg + 90 * turn)[0],
+            p0[1] + r_p * u(course_deg + 90 * turn)[1],
+        )
+        off = (ce - prev[0]) * un - (cn - prev[1]) * ue  # centre right of the line (m)
+        s_t = (ce - prev[0]) * ue + (cn - prev[1]) * un
+        if abs(abs(off) - r_p) < 0.02 * r_p and s_lo - JOIN_STEP_R * r_p <= s_t <= s_max:
+            cands = sorted({*cands, max(s_t, 0.0)})
+
+    def extra(s: float) -> float:  # the join to s, less the line it replaces
+        return dubins_length_m(*p0, course_deg, *at(s), c_k, r_p) - (s - s0)
+
+    # non-increasing in s (a later join can follow an earlier one and the line), so the
+    # best is the last and the first within join_slack_r of it is found by bisection
+    limit = extra(cands[-1]) + track.join_slack_r * r_p
+    lo, hi = 0, len(cands) - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if extra(cands[mid]) <= limit else (mid + 1, hi)
+    s_join = cands[lo]
+    segments = dubins_path(p0, course_deg, at(s_join), c_k, r_p)
+    if s_max - s_join > 1e-6:
+        segments.append(line_segment(at(s_join), c_k, s_max - s_join))
+    if psi is not None:
+        segments += into(at(s_max), c_k, psi, r_p, final_m)
+    return segments
+
+
+def needed_radius_m(segments: Sequence[Segment], wind: WindFit, radius_m: float) -> float:
+    """The radius (m) arcs like these can be flown at: r times the largest f(χ) over the
+    courses they sweep (gpsnav.guidance.wind), at least r. r itself in calm."""
+    f = max(
+        (wind.arc_factor(s.course_deg, s.turn * math.degrees(s.length_m / s.radius_m))
+         for s in segments if s.turn != 0),
+        default=1.0,
+    )  # fmt: skip
+    return radius_m * max(1.0, f)
+
+
+def into(
+    start: Vec, course_deg: float, psi_deg: float, r_p: float, final_m: float
+) -> list[Segment]:
+    """A Dubins path from a pose to the origin arriving on ψ, its last ``final_m`` straight."""
+    ue, un = u(psi_deg)
+    pre = (-final_m * ue, -final_m * un)
+    return [*dubins_path(start, course_deg, pre, psi_deg, r_p), line_segment(pre, psi_deg, final_m)]
+
+
+def into_m(start: Vec, course_deg: float, psi_deg: float, r_p: float, final_m: float) -> float:
+    """Length (m) of ``into``."""
+    ue, un = u(psi_deg)
+    return dubins_length_m(*start, course_deg, -final_m * ue, -final_m * un, psi_deg, r_p) + final_m
+
+
+def u(course_deg: float) -> Vec:
+    """Unit vector (east, north) of a course (deg)."""
+    c = math.radians(course_deg)
+    return math.sin(c), math.cos(c)
+
+
+def course(a: Vec, b: Vec) -> float:
+    """Course (deg, [0, 360)) of a → b in the flat frame."""
+    return wrap360(math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])))
+
+
+def argmin_course(cost: Callable[[float], float]) -> float:
+    """The course (deg) of least cost: a _COARSE_DEG grid, then _ARRIVAL_GRID_DEG around its
+    _KEEP best (cost has more than one valley: loops either way), then 1° around the best
+    (~45 evaluations)."""
+    seen: dict[float, float] = {}
+
+    def c(course_deg: float) -> float:
+        key = round(course_deg % 360.0, 6)
+        if key not in seen:
+            seen[key] = cost(key)
+        return seen[key]
+
+    coarse = sorted((i * _COARSE_DEG for i in range(round(360.0 / _COARSE_DEG))), key=c)
+    steps = round(_COARSE_DEG / _ARRIVAL_GRID_DEG)
+    mid = [b + k * _ARRIVAL_GRID_DEG for b in coarse[:_KEEP] for k in range(-steps + 1, steps)]
+    best = min(mid, key=c)
+    return wrap360(min((best + d for d in range(-4, 5)), key=c))
