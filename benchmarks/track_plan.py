@@ -6,28 +6,39 @@ plan it makes is timed. A plan runs inside one fix's update, so its worst time i
 the old command stands (a Raspberry Pi is ~10× slower than a desktop core; at SITL speedup
 20 each 50 ms is a second of vehicle time). Reference: the median update of a fix without a
 plan. Target: the worst plan ≤ 10 ms here.
+
+Also the whole-mission plan (gpsnav.guidance.track_mission) of a long mission: the arrival
+courses of every waypoint of a seeded random mission of MISSION_WAYPOINTS waypoints (legs
+0.7–10 turn radii, turns up to ±170°) chosen together in one dynamic programme over the
+whole mission (the law itself plans ``plan_legs`` legs ahead, so this bounds its cost), and
+the per-fix cost while following (the median update of a fix without a plan, above).
 """
 
 from __future__ import annotations
 
+import random
 import statistics
 import sys
 import time
 from typing import Any
 
-from benchmarks._stats import REPEATS, emit, result
+from benchmarks._stats import REPEATS, emit, result, scaled
 from benchmarks.quality import MISSIONS, turn_radius_m
 from fake_vehicle.model import PROFILES, VehicleModel
+from gpsnav.guidance.geodesy import destination
 from gpsnav.guidance.law import GuidanceParams
 from gpsnav.guidance.mission import Waypoint
-from gpsnav.guidance.track import TrackLaw
+from gpsnav.guidance.track import TrackLaw, TrackParams
 from gpsnav.guidance.track_follow import Path
+from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.servo import ServoChannel
 
 FLIGHTS = tuple((m, p) for m in ("square", "zigzag", "uturn", "inside") for p in ("rover", "plane"))
 TARGET_MS = 10.0
 FIX_DT_S = 0.2
+MISSION_WAYPOINTS = scaled(100, 20)
+"""Waypoints of the long mission planned whole."""
 
 
 class _TimedLaw(TrackLaw):
@@ -69,9 +80,27 @@ def fly(mission: str, profile: str) -> tuple[list[float], list[float]]:
     return law.plan_ms, fix_ms
 
 
+def plan_whole_mission_ms(count: int, radius_m: float = 27.0, seed: int = 1) -> float:
+    """ms to choose the arrival course at every waypoint of a seeded random mission of
+    ``count`` waypoints together (one programme over the whole mission)."""
+    rng = random.Random(seed)
+    point, course, wps = (15.5, 32.53), 0.0, []
+    for _ in range(count):
+        course = (course + rng.uniform(-170.0, 170.0)) % 360.0
+        point = destination(*point, course, rng.uniform(0.7, 10.0) * radius_m)
+        wps.append(point)
+    t = TrackParams()
+    plan = MissionPlan(wps, t.line_join_r, horizon=count)
+    hold_m = t.line_min_r * (1.0 + t.radius_margin) * radius_m
+    t0 = time.perf_counter()
+    plan.values(0, (1.0 + t.short_margin) * radius_m, hold_m)
+    return 1e3 * (time.perf_counter() - t0)
+
+
 def run(repeats: int = REPEATS) -> dict[str, object]:
     """Measure and return the JSON object."""
     worst, median, fix = [], [], []
+    whole = [plan_whole_mission_ms(MISSION_WAYPOINTS, seed=i + 1) for i in range(repeats)]
     count = 0
     for i in range(repeats):
         plans: list[float] = []
@@ -95,6 +124,8 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
         target=f"≤ {TARGET_MS:g} ms",
         met=statistics.median(worst) <= TARGET_MS,
         median_plan_ms=statistics.median(median),
+        whole_mission_plan_ms=statistics.median(whole),
+        whole_mission_waypoints=MISSION_WAYPOINTS,
         plans=count,
         python=sys.version.split()[0],
     )

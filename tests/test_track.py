@@ -176,7 +176,7 @@ def test_points_inside_the_turn_circle_within_2_percent_of_the_shortest_path(
     profile: str,
 ) -> None:
     # issue 12's goal on its "inside" mission over seeds: the loops planned nearly at r
-    # (short_margin), the next point not left on the turn circle's edge (lookahead_margin),
+    # (short_margin), the arrival courses chosen for the whole mission (track_mission),
     # arc ends commanded for their part of a fix: no loop back, every point inside R
     r = true_radius_m(profile)
     square = chain(HOME, [(0.0, 4 * r), (90.0, 0.8 * r), (180.0, 0.8 * r), (270.0, 0.8 * r)])

@@ -62,6 +62,19 @@ def _fixed_length_m(p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, r: float) ->
     track law's planning evaluates thousands a plan)."""
     starts = (_centre(p0, c0_deg, 1, r), _centre(p0, c0_deg, -1, r))
     ends = (_centre(p1, c1_deg, 1, r), _centre(p1, c1_deg, -1, r))
+    return fixed_length_from_centres_m(starts, c0_deg, ends, c1_deg, r)
+
+
+def turn_centres(p: Vec, course_deg: float, r: float) -> tuple[Vec, Vec]:
+    """The centres (m) of the right and the left turn circle of a pose (``_centre``)."""
+    return _centre(p, course_deg, 1, r), _centre(p, course_deg, -1, r)
+
+
+def fixed_length_from_centres_m(
+    starts: tuple[Vec, Vec], c0_deg: float, ends: tuple[Vec, Vec], c1_deg: float, r: float
+) -> float:
+    """``_fixed_length_m`` from the poses' turn centres (right, left: ``turn_centres``), for
+    a caller that reuses them over many lengths (the whole-mission plan)."""
     best = math.inf
     for s1, ca in zip((1, -1), starts, strict=True):
         for s2, cb in zip((1, -1), ends, strict=True):

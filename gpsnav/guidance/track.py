@@ -15,16 +15,18 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    did not, the path is planned again from where the vehicle is (a loop back), at most
    ``max_misses`` times, then it counts as "passed". A waypoint whose area the vehicle is
    already inside when it becomes active (a duplicate) is reached at once.
-4. Plan (gpsnav.guidance.track_planner). When a waypoint becomes active: the path from
-   the pose into W_k, its arcs of r_p = (1 + radius_margin) · r ((1 + short_margin) · r on
-   a leg too short to hold its line), on the arrival course chosen one leg ahead. In wind
-   an arc of ground radius ρ on course χ is flyable only if ρ ≥ r_g(χ) = f(χ) · r: the
-   plan is made again as wide as its arcs need. Replanned (``_replan``) when the radius
-   estimate moves by REPLAN_RADIUS_CHANGE, when the first measured wind makes the path
-   unflyable, and when the vehicle is ``replan_m`` off it, unless the new path is a loop
-   the old one is not. A leg's first plan (the mission's start) waits, the rudder neutral,
-   until the position filter has averaged ``start_fixes`` fixes when the vehicle is on the
-   leg line already.
+4. Plan (gpsnav.guidance.track_planner, gpsnav.guidance.track_mission). When a waypoint
+   becomes active: the path from the pose into W_k, its arcs of r_p = (1 + radius_margin) · r
+   ((1 + short_margin) · r on a leg too short to hold its line), on the arrival course that
+   is best for the legs after it too (the whole mission's dynamic programme, over
+   ``plan_legs`` legs). In wind an arc of ground radius ρ on course χ is flyable only if
+   ρ ≥ r_g(χ) = f(χ) · r: the plan is made again as wide as its arcs need. Replanned
+   (``_replan``) when the radius estimate moves by REPLAN_RADIUS_CHANGE, when the first
+   measured wind makes the path unflyable, and when the vehicle is ``replan_m`` off it,
+   unless the new path is a loop the old one is not; every plan uses the radius and wind
+   of now. A leg's first plan (the mission's start) waits, the rudder neutral, until the
+   position filter has averaged ``start_fixes`` fixes when the vehicle is on the line of a
+   leg that holds it.
 5. Follow (gpsnav.guidance.track_follow). L1 onto the current segment:
    κ = 4 ζ² / L1 · sin(clamp(η, ±90°)) + κ̄_p [1/m]; a settled line is held by heading
    trims instead (gpsnav.guidance.track_hold).
@@ -40,7 +42,7 @@ estimates. Pure: numbers in, numbers out.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from gpsnav.guidance.dubins import Segment, path_length_m
 from gpsnav.guidance.geodesy import bearing_deg, distance_m, enu_offset_m, wrap180
@@ -57,6 +59,7 @@ from gpsnav.guidance.track_follow import (
     offset,
 )
 from gpsnav.guidance.track_hold import LineHold, Rudder
+from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.guidance.track_params import GROUP, TrackParams
 from gpsnav.guidance.track_planner import course, needed_radius_m, plan_leg, u
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
@@ -138,6 +141,13 @@ class TrackLaw:
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
         self._fix_s: float | None = None  # time (s) of the last steering fix
         self._interval_s = 0.2  # the last interval (s) between fixes (5 Hz until measured)
+        self._mission = (
+            None
+            if t.plan_legs == 0
+            else MissionPlan(
+                [(w.lat_deg, w.lon_deg) for w in self.waypoints], t.line_join_r, t.plan_legs
+            )
+        )  # the whole mission's arrival courses (track_mission)
         self._fixes = FixFilter(t.position_tau_s, t.course_tau_m2ps)
         self._l1 = L1Lateral(t, self.params.indecision_deg)
         self._line = LineHold(t)
@@ -405,8 +415,10 @@ class TrackLaw:
     def _start_hold(self, lat: float, lon: float, course_deg: float) -> bool:
         """Hold neutral before a leg's first plan (not a resumed one) until the position filter
         has averaged ``start_fixes`` fixes, if the vehicle is on the leg line already (within
-        2 · replan_m and capture_deg of it): a plan from a fix or two is a full-lock S-turn
-        onto a line that is only the GPS noise away."""
+        2 · replan_m and capture_deg of it) and the leg holds its line: a plan from a fix or
+        two is a full-lock S-turn onto a line that is only the GPS noise away. A shorter leg
+        is planned at once (driven straight, a waypoint near the start ends up inside the
+        turn circle: a loop)."""
         t = self.track
         if self._plan is not None or self._resume is not None or self._fixes.count >= t.start_fixes:
             return False
@@ -414,7 +426,8 @@ class TrackLaw:
         wp = self.waypoints[self.index]
         leg_start = self._start.estimate(self._leg_start) if self._leg_from_fix else self._leg_start
         start = enu_offset_m(wp.lat_deg, wp.lon_deg, *leg_start)
-        if math.hypot(*start) < 2.0 * t.replan_m:
+        line_m = t.line_min_r * (1.0 + t.radius_margin) * self.turn_radius_m
+        if math.hypot(*start) < max(2.0 * t.replan_m, line_m):  # a leg whose line is not held
             return False
         here = enu_offset_m(wp.lat_deg, wp.lon_deg, lat, lon)
         line_deg = course(start, (0.0, 0.0))
@@ -576,8 +589,11 @@ class TrackLaw:
         if k + 1 < len(self.waypoints):
             nxt = en((self.waypoints[k + 1].lat_deg, self.waypoints[k + 1].lon_deg))
 
+        def tail(r_m: float, hold_m: float) -> Callable[[float], float] | None:
+            return self._mission.tail(k, r_m, hold_m) if self._mission is not None else None
+
         leg = plan_leg(
             en((lat, lon)), course_deg, en(self._leg_start), nxt, r_p, self.track,
-            FINAL_M, self.params.reach_radius_m, line_scale,
+            FINAL_M, self.params.reach_radius_m, line_scale, tail,
         )  # fmt: skip
         return Path(anchor, leg.segments, leg.cut_miss_m, holds_line=leg.holds_line)

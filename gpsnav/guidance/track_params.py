@@ -58,14 +58,14 @@ class TrackParams:
     planning radii: one Dubins path into W_k, a loop when W_k is inside the turn circle),
     nearly all arc. Raise it if such loops loop back (too little authority left to correct);
     lower it if they fly wide of the optimum (benchmarks.quality, the "inside" mission)."""
-    lookahead_margin: float = tunable(
-        0.06, help="the next short leg is costed this much wider when choosing ψ_k", min=0,
-        max=1, no_flag=_IN_CONFIG,
+    plan_legs: int = tunable(
+        3, help="legs after the active one whose arrival courses are planned together",
+        min=0, no_flag=_IN_CONFIG,
     )  # fmt: skip
-    """In the choice of an arrival course, a next leg that holds no line is costed with arcs this
-    much (-) wider than the plan's, so the next waypoint is not left on the turn circle's
-    edge, where an arrival a little off needs a loop. Raise it if such legs loop back; it
-    costs path on tight missions."""
+    """Legs after the active waypoint whose arrival courses are chosen together with its
+    own (dynamic programming, gpsnav.guidance.track_mission): a course that looks cheap one
+    leg ahead can force a loop two legs on. 0 = one leg ahead only. More costs plan time
+    (benchmarks.track_plan) on missions of many short legs."""
     line_min_r: float = tunable(
         6.0, help="legs of at least this many planning radii hold their line", min=0,
         min_open=True, no_flag=_IN_CONFIG,

@@ -138,9 +138,8 @@ def corner(
     line it replaces: into W_k from the held line left a before it (a on a grid up to
     ``a_max``), or from the pose when the line is not held; then onto the next line b after
     W_k when that is held, or else the whole mission's cost of the legs after W_k
-    (``tail``; without it, the path to the next waypoint), at ``lookahead_margin`` wider
-    arcs: robust to an arrival a little off. a is the shortest within ``join_slack_r`` of the
-    best.
+    (``tail``; without it, the path to the next waypoint). a is the shortest within
+    ``join_slack_r`` of the best.
 
     Each piece less its line is non-increasing in a (in b): from further back the path can
     follow the line to where a shorter one starts (Dubins paths are shortest), so the
@@ -149,13 +148,12 @@ def corner(
     t = track
     next_m = math.hypot(*nxt)
     hold_next = next_m >= t.line_min_r * line_r_p
-    r_next = r_p * (1.0 + t.lookahead_margin)
     step = JOIN_STEP_R * 2.0 * r_p
     a_grid = [min(a_max, step * (i + 1)) for i in range(max(1, math.ceil(a_max / step)))]
     b_max = min(t.line_join_r * r_p, next_m / 2.0) if hold_next else 0.0
     ue, un = u(c_k)
     ve, vn = u(c_next)
-    after = None if hold_next or tail is None else tail(r_next, t.line_min_r * line_r_p)
+    after = None if hold_next or tail is None else tail(r_p, t.line_min_r * line_r_p)
 
     def into_a(psi: float, a: float) -> float:
         if not hold:
@@ -166,13 +164,16 @@ def corner(
         if after is not None:
             return after(psi)
         if not hold_next:
-            return dubins_path_free_course(0.0, 0.0, psi, *nxt, r_next)[0]
+            return dubins_path_free_course(0.0, 0.0, psi, *nxt, r_p)[0]
         return dubins_length_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
     def cost(psi: float) -> float:
         return into_a(psi, a_grid[-1]) + out(psi)
 
-    psi = argmin_course(cost)
+    seeds = []
+    if not hold:  # into W_k from the pose: its free-course arrival, in a valley maybe narrow
+        seeds.append(dubins_path_free_course(*p0, course_deg, 0.0, 0.0, r_p)[1])
+    psi = argmin_course(cost, seeds)
     extras = [into_a(psi, a) for a in a_grid]
     best = min(extras)
     a = next(a for a, x in zip(a_grid, extras, strict=True) if x <= best + t.join_slack_r * r_p)
@@ -281,10 +282,11 @@ def course(a: Vec, b: Vec) -> float:
     return wrap360(math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])))
 
 
-def argmin_course(cost: Callable[[float], float]) -> float:
+def argmin_course(cost: Callable[[float], float], seeds: Sequence[float] = ()) -> float:
     """The course (deg) of least cost: a _COARSE_DEG grid, then _ARRIVAL_GRID_DEG around its
     _KEEP best (cost has more than one valley: loops either way), then 1° around the best
-    (~45 evaluations)."""
+    (~45 evaluations). ``seeds``: courses tried besides the grid, each with 1° around it (a
+    valley narrower than the grid: the arrival of a waypoint near the turn circle)."""
     seen: dict[float, float] = {}
 
     def c(course_deg: float) -> float:
@@ -297,4 +299,7 @@ def argmin_course(cost: Callable[[float], float]) -> float:
     steps = round(_COARSE_DEG / _ARRIVAL_GRID_DEG)
     mid = [b + k * _ARRIVAL_GRID_DEG for b in coarse[:_KEEP] for k in range(-steps + 1, steps)]
     best = min(mid, key=c)
+    near = [x + d for x in seeds for d in range(-2, 3)]
+    if near:
+        best = min([best, *near], key=c)
     return wrap360(min((best + d for d in range(-4, 5)), key=c))

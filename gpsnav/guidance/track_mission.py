@@ -1,0 +1,197 @@
+"""The track law's whole-mission plan: what an arrival course at a waypoint costs the legs after it.
+
+Dynamic programming over arrival courses, as the report's optimum is computed
+(gpsnav.guidance.dubins.dubins_mission_optimum_m), on the law's own leg model. Waypoints
+W_0 … W_{n−1}; leg j runs from W_{j−1} to W_j, d_j (m) its offset in the flat frame at
+W_{j−1}, c_j its course. With ψ the arrival course at W_{j−1} and ψ' at W_j (deg), leg j
+costs (m, at the planning radius r of the legs ahead)
+
+- a leg the law holds as a line (|d_j| ≥ ``hold_m``): out_j(ψ) + in_j(ψ'), the Dubins path
+  from W_{j−1} onto the line b = min(line_join_r · r, |d_j| / 2) after it, less b, and from
+  the line a before W_j into W_j on ψ', less a (the two ends do not interact: a held line
+  decouples the courses before it from those after);
+- a shorter leg: the Dubins path from (W_{j−1}, ψ) to (W_j, ψ');
+- into the last waypoint, ψ' is free: along the held line (in_j = 0), or the shortest
+  free-course Dubins path.
+
+The cost-to-go after W_j on the course grid G (``GRID_DEG``) is
+
+    V_j(ψ) = min over ψ' ∈ G of [cost_{j+1}(ψ, ψ') + V_{j+1}(ψ')],   V_{n−1} = 0,
+
+over a receding horizon of ``horizon`` legs (V = 0 beyond). ``MissionPlan.tail(k, …)`` is
+V_k for any ψ (not only on the grid), for the planner's choice of the arrival course at
+the active waypoint W_k (gpsnav.guidance.track_planner.corner). The minimum over ψ' is a
+branch and bound: ψ' in increasing V_{j+1}, stopped once V_{j+1}(ψ') + |d_{j+1}| (no path
+is shorter than the chord) cannot beat the best; exact, and a few Dubins lengths a course.
+
+Pure: numbers in, numbers out. State: the legs, and the last horizon's values (reused by
+every plan of the same waypoint at the same radius).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from itertools import pairwise
+from typing import NamedTuple
+
+from gpsnav.guidance.dubins import (
+    dubins_length_m,
+    dubins_path_free_course,
+    fixed_length_from_centres_m,
+    turn_centres,
+)
+from gpsnav.guidance.geodesy import enu_offset_m, wrap180
+from gpsnav.guidance.track_planner import course, u
+
+GRID_DEG = 10.0
+"""Arrival courses (deg apart) of the dynamic programme: the report's optimum's grid."""
+HORIZON_LEGS = 8
+"""Legs after the active one whose courses are planned together (V = 0 beyond)."""
+
+_CENTRES = 20000
+"""Turn centres kept (of waypoint poses on the grid; cleared when full)."""
+_CACHED = 8
+"""Horizons' values kept (a plan tries a few planning radii)."""
+
+Vec = tuple[float, float]
+
+
+class _Values(NamedTuple):
+    """V on the course grid (m), and its (V, course deg) pairs in increasing V."""
+
+    v: list[float]
+    order: list[tuple[float, float]]
+
+
+class MissionPlan:
+    """The legs of a mission and the cost-to-go of an arrival course at each waypoint."""
+
+    def __init__(
+        self,
+        waypoints: Sequence[tuple[float, float]],
+        line_join_r: float,
+        horizon: int = HORIZON_LEGS,
+    ) -> None:
+        self.legs: list[Vec] = [enu_offset_m(*a, *b) for a, b in pairwise(waypoints)]
+        """Leg j + 1's offset (m, east, north) from W_j to W_{j+1}, in the frame at W_j."""
+        self.line_join_r = line_join_r
+        self.horizon = horizon
+        self.grid = [i * GRID_DEG for i in range(round(360.0 / GRID_DEG))]
+        self._cache: dict[tuple[int, float, float], _Values] = {}
+        self._centres: dict[tuple[int, float, float], tuple[Vec, Vec]] = {}
+        self.evaluations = 0
+        """Dubins lengths computed so far (for the benchmark)."""
+
+    @property
+    def count(self) -> int:
+        """Waypoints in the mission."""
+        return len(self.legs) + 1
+
+    def tail(self, k: int, r_m: float, hold_m: float) -> Callable[[float], float] | None:
+        """V_k: the cost (m, up to a constant) of the legs after W_k for an arrival course at
+        W_k (deg), planned at radius r_m (m) with lines held on legs of at least hold_m (m);
+        None at the last waypoint."""
+        if k + 1 >= self.count:
+            return None
+        after = self._values(k + 1, r_m, hold_m)
+        return lambda psi_deg: self._leg_cost(k + 1, psi_deg, after, r_m, hold_m)
+
+    def values(self, k: int, r_m: float, hold_m: float) -> list[float]:
+        """V_k on the grid (m): the cost-to-go after arriving at W_k on each grid course."""
+        if k + 1 >= self.count:
+            return [0.0] * len(self.grid)
+        after = self._values(k + 1, r_m, hold_m)
+        return [self._leg_cost(k + 1, a, after, r_m, hold_m) for a in self.grid]
+
+    def _values(self, j: int, r_m: float, hold_m: float) -> _Values | None:
+        """V_j on the grid over the horizon from the active leg j − 1; None at the last
+        waypoint (nothing follows it)."""
+        if j + 1 >= self.count:
+            return None
+        key = (j, r_m, hold_m)
+        if key in self._cache:
+            return self._cache[key]
+        last = min(self.count - 1, j + self.horizon)
+        values: _Values | None = None  # V beyond the horizon: 0 (or none: the end)
+        if last < self.count - 1:
+            values = self._of([0.0] * len(self.grid))
+        for i in range(last, j, -1):  # V_{i−1} from V_i
+            values = self._of([self._leg_cost(i, a, values, r_m, hold_m) for a in self.grid])
+        assert values is not None
+        if len(self._cache) >= _CACHED:
+            self._cache.pop(next(iter(self._cache)))
+        self._cache[key] = values
+        return values
+
+    def _of(self, v: list[float]) -> _Values:
+        return _Values(v, sorted(zip(v, self.grid, strict=True)))
+
+    def _leg_cost(
+        self, j: int, psi_deg: float, after: _Values | None, r_m: float, hold_m: float
+    ) -> float:
+        """min over ψ' of cost_j(ψ, ψ') + V_j(ψ') (m): leg j from W_{j−1} left on ψ (deg);
+        ``after`` is V_j on the grid, None when W_j is the last waypoint (ψ' free)."""
+        d = self.legs[j - 1]
+        leg_m = math.hypot(*d)
+        if leg_m <= 0.0:  # a duplicate: reached at once, on the same course
+            return 0.0 if after is None else _interpolate(self.grid, after.v, psi_deg)
+        c = course((0.0, 0.0), d)
+        held = leg_m >= hold_m
+        if held:
+            b = min(self.line_join_r * r_m, leg_m / 2.0)
+            ue, un = u(c)
+            self.evaluations += 1
+            out = dubins_length_m(0.0, 0.0, psi_deg, b * ue, b * un, c, r_m) - b
+            if after is None:
+                return out  # along the line into the last waypoint
+            return out + self._best_into(j, d, c, leg_m, after, r_m)
+        if after is None:
+            self.evaluations += 1
+            return dubins_path_free_course(0.0, 0.0, psi_deg, *d, r_m)[0]
+        best = math.inf
+        starts = turn_centres((0.0, 0.0), psi_deg, r_m)
+        for v, b_deg in after.order:
+            if v + leg_m >= best:  # no path is shorter than the chord: none better
+                break
+            # nor turns less than from ψ to ψ' (curvature at most 1 / r)
+            if v + r_m * math.radians(abs(wrap180(b_deg - psi_deg))) >= best:
+                continue
+            self.evaluations += 1
+            ends = self._ends(j, b_deg, r_m)
+            best = min(best, v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m))
+        return best
+
+    def _ends(self, j: int, b_deg: float, r_m: float) -> tuple[Vec, Vec]:
+        """The turn centres (m) of the pose (W_j, b_deg) in the frame at W_{j−1}, kept."""
+        key = (j, b_deg, r_m)
+        out = self._centres.get(key)
+        if out is None:
+            if len(self._centres) > _CENTRES:
+                self._centres.clear()
+            out = self._centres[key] = turn_centres(self.legs[j - 1], b_deg, r_m)
+        return out
+
+    def _best_into(
+        self, j: int, d: Vec, c: float, leg_m: float, after: _Values, r_m: float
+    ) -> float:
+        """min over ψ' of in_j(ψ') + V_j(ψ') (m) on a held leg j."""
+        a = min(self.line_join_r * r_m, leg_m / 2.0)
+        ue, un = u(c)
+        start = (d[0] - a * ue, d[1] - a * un)
+        best = math.inf
+        for v, b_deg in after.order:
+            if v >= best:  # in_j ≥ 0: none better
+                break
+            self.evaluations += 1
+            best = min(best, v + dubins_length_m(*start, c, *d, b_deg, r_m) - a)
+        return best
+
+
+def _interpolate(grid: list[float], values: list[float], psi_deg: float) -> float:
+    """values (on the course grid) at ψ (deg), linearly between grid courses."""
+    step = grid[1] - grid[0] if len(grid) > 1 else 360.0
+    x = (psi_deg % 360.0) / step
+    i = math.floor(x)
+    f = x - i
+    return (1.0 - f) * values[i % len(values)] + f * values[(i + 1) % len(values)]
