@@ -84,6 +84,8 @@ def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int
     if cfg.profile != "plane" and p.wheelbase_m is not None and p.max_steer_deg is not None:
         # ArduPilot Rover's turn radius at 100 % steering (SITL's: 0.9 m, as its model turns)
         params["TURN_RADIUS"] = (p.wheelbase_m / math.tan(math.radians(p.max_steer_deg)), f32)
+    if cfg.profile == "plane" and p.bank_limit_deg is not None:
+        params["ROLL_LIMIT_DEG"] = (p.bank_limit_deg, f32)  # the roll stick's full bank
     profile_numbers = {
         "FAKE_CRUISE_SPD": p.cruise_speed_mps,
         "FAKE_MAX_SPD": p.max_speed_mps,

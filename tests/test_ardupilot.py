@@ -27,6 +27,7 @@ from gpsnav.service.navigator import Navigator
 from gpsnav.service.runner import Service
 from gpsnav.service.vehicle_setup import (
     ClockRatio,
+    bank_limit,
     choose_outputs,
     gcs_id_warnings,
     mode_number,
@@ -270,6 +271,25 @@ def test_a_plane_steers_on_the_roll_stick_where_that_turns_it(mode: str | None) 
     why = steer_block(PLANE, ARDUPILOT, armed, manual, "roll")
     assert why is not None and "rudder stick" in why
     assert steer_block(PLANE, ARDUPILOT, armed, manual, None) is None
+
+
+def test_a_plane_on_the_roll_stick_is_limited_as_a_bank() -> None:
+    # ArduPlane banks stick fraction × ROLL_LIMIT_DEG: 30° of SITL's 65° is 127 ± 58 (29.7°),
+    # never above the autopilot's own limit; the rudder and the paper's law keep ±20
+    assert bank_limit(30.0, 65.0) == (58, pytest.approx(58 / 127 * 65.0))
+    assert bank_limit(50.0, 45.0) == (127, pytest.approx(45.0))
+    params = {"RCMAP_ROLL": 1.0, "ROLL_LIMIT_DEG": 65.0}
+    o = choose_outputs(Config(law="track"), PLANE, params, "FBWB")
+    assert o.bank == (58, pytest.approx(29.69, abs=0.01))
+    assert any(
+        "bank limit 29.7° on the roll stick" in n and "ROLL_LIMIT_DEG 65" in n for n in o.notes
+    )
+    old = choose_outputs(
+        Config(law="track"), PLANE, {"RCMAP_ROLL": 1.0, "LIM_ROLL_CD": 4500.0}, "FBWA"
+    )
+    assert old.bank is not None and old.bank[0] == 84  # 30 / 45 of 127
+    assert choose_outputs(Config(law="track"), PLANE, params, "MANUAL").bank is None  # rudder
+    assert choose_outputs(Config(), PLANE, params, "FBWB").bank is None  # the paper's law
 
 
 def test_plane_gets_the_rudder_channel_from_mav_type() -> None:

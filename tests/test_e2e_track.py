@@ -86,10 +86,11 @@ def test_a_plane_in_fbwa_is_flown_on_the_roll_stick_and_its_radius_measured(
     tmp_path: Path,
 ) -> None:
     """The fake plane in FBWA banks on the roll stick as ArduPlane does: gpsnav steers channel
-    1 and measures the turn at the limit from a 300 m prior to the fake's own
-    v² / (0.72 · g · tan(0.157 · 65°)) ≈ 177 m at 15 m/s."""
+    1 with its deflection limit a bank (--bank-limit-deg 30 of the fake's ROLL_LIMIT_DEG 65:
+    127 ± 58) and measures the turn at it, from the coordinated turn's v² / (g tan φ), to the
+    fake's own v² / (0.72 · g · tan φ) ≈ 56 m at 15 m/s."""
     summary = run_sim(tmp_path, "--profile", "plane", "--mode", "FBWA", "--law", "track")
     assert [r["how"] for r in summary["reached"]] == ["area"] * summary["waypoints"]
-    bank = math.radians(0.157 * 65.0)  # ±20 of the byte on the fake's 1100/1500/1900 µs
+    bank = math.radians(58 / 127 * 65.0)  # ±58 of the byte on the fake's 1100/1500/1900 µs
     true_m = 15.0**2 / (0.72 * 9.80665 * math.tan(bank))
     assert summary["turn_radius_m"] == pytest.approx(true_m, rel=0.05)  # on the rudder: 61 m

@@ -1,5 +1,6 @@
 """The track law on real ArduPlane SITL: a 1 km square in FBWB at cruise throttle, every
-corner within 10 m (issue 12's plane goal).
+corner within 10 m (issue 12's plane goal), its deflection limit a 30° bank (issue 21): no
+loop-back, nothing given up.
 
 The test's ground station (the observer, SERIAL0) arms the plane in FBWA, takes off in
 TAKEOFF, sets the pilot's throttle stick to cruise (22 m/s, AIRSPEED_CRUISE) and switches to
@@ -32,11 +33,14 @@ from gpsnav.link.missions import load_mission
 
 SQUARE = REPO / "tests" / "data" / "sitl" / "plane_square.waypoints"
 """A 1 km square north-east of home, flown clockwise, its first corner again at the end."""
+PATH_OVER_LEGS = 1.05
+"""Path ÷ legs from home through every corner (measured 1.014–1.036 in 4 runs; ArduPlane's
+AUTO, cutting each corner by 11–14 m: 0.954)."""
 CORNER_LIMIT_M = 10.0
 """Issue 12: every corner within this (m) of the observer's track (measured: ≤ 1.4 m)."""
-RADIUS_RANGE_M = (300.0, 500.0)
-"""The turn radius gpsnav measures at the ±20 limit (a ~7° bank at 22 m/s; measured 388–408 m),
-from a prior of 300 m for a plane on the roll stick."""
+RADIUS_RANGE_M = (100.0, 150.0)
+"""The turn radius gpsnav measures at its bank limit (30° of ROLL_LIMIT_DEG 65: 127 ± 58, a
+29.7° bank; measured 121.9–124.1 m at 21.6 m/s, from the prior V² / (g tan φ) ≈ 85 m)."""
 
 
 @pytest.mark.timeout(240)
@@ -51,7 +55,9 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
         ended = time.monotonic()
         assert_released_at_once(obs, {1: 1500})
         assert "roll channel 1: MAV_TYPE 1 in FBWB" in run.log.text()
+        assert "bank limit 29.7° on the roll stick" in run.log.text()
         assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
+        assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
         assert RADIUS_RANGE_M[0] <= summary["turn_radius_m"] <= RADIUS_RANGE_M[1], summary
         mission = load_mission(str(SQUARE))
         assert mission.home is not None
@@ -60,4 +66,5 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
         window = (driven_window(obs, {1: 1500})[0], last_position_s(obs, ended))
         numbers = mission_numbers(track(obs, window), wps, home, ordered=True)
         print(json.dumps({"track": numbers, "turn_radius_m": summary["turn_radius_m"]}))
+        assert numbers["path_over_legs"] <= PATH_OVER_LEGS, numbers
         assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 from gpsnav.guidance.dubins import Segment, path_length_m
 from gpsnav.guidance.geodesy import bearing_deg, distance_m, enu_offset_m, wrap180
@@ -100,6 +101,8 @@ more than the reach radius: it is replaced when the wind is measured, even by a 
 FINAL_M = 0.0
 """Straight (m) each path into a waypoint ends with: none (a straight before a waypoint
 inside the turn circle costs a loop more often than it helps the arrival)."""
+GRAVITY_MPS2 = 9.80665
+"""g (m/s²), for a banked turn's radius V² / (g tan φ)."""
 _WIND_PLAN_STEPS = 3
 """Plans tried in wind, each as wide as the last one's arcs need, before the widest."""
 
@@ -154,6 +157,8 @@ class TrackLaw:
         self._rudder = Rudder(t, self.params.limit)
         self._radius = self._estimator(t.turn_radius_m or DEFAULT_TURN_RADIUS_M)
         self._told = False  # the prior radius is the vehicle's own (set_vehicle_radius)
+        self._bank_deg = 0.0  # the bank (deg) the deflection limit commands (set_bank_limit)
+        self._bank_prior = False  # the prior radius is the bank's, at the next fix's speed
         self._drifts = True  # wind or current can move the track (not NO_DRIFT_TYPES)
         self._wind_known = False  # a wind has been measured (the radius estimate restarted)
         self._wind = WindEstimate(
@@ -225,6 +230,19 @@ class TrackLaw:
         if self._plan is not None:
             self._plan.radius_m = math.inf  # _radius_moved: planned again at the next fix
 
+    def set_bank_limit(self, steps: int, bank_deg: float) -> None:
+        """The stick commands a bank (a plane on its roll stick): the deflection limit is
+        ``steps`` byte steps, which bank the vehicle ``bank_deg``. The prior radius at it is
+        the coordinated turn's V² / (g tan φ) at the first steering fix's speed, unless one
+        was configured or a turn measured."""
+        self.params = replace(self.params, limit=steps)
+        self._rudder.limit = steps
+        self._rudder.bank_deg = bank_deg
+        self._bank_deg = bank_deg
+        if self.track.turn_radius_m is None and self._radius.samples == 0:
+            self._radius = self._estimator(self._radius.prior_m)  # at the new limit
+            self._bank_prior = True
+
     def set_dead_zone(self, steps: float) -> None:
         """The steering's dead zone (byte steps either side of 127; ArduPilot's RCn_DZ):
         offsets inside it do not turn the vehicle, so a command starts at its edge and the
@@ -263,6 +281,10 @@ class TrackLaw:
         wind_changed = self._estimate_wind(time_s, course_deg, speed_mps)  # 1. estimate
         lat, lon = self._fixes.position(lat_deg, lon_deg, course_deg, speed_mps, time_s)  # 2.
         steerable = course_deg is not None and speed_mps >= p.min_speed_mps
+        if steerable and self._bank_prior:  # a bank limit's prior, at the speed of now
+            self._bank_prior = False
+            bank_m = speed_mps**2 / (GRAVITY_MPS2 * math.tan(math.radians(self._bank_deg)))
+            self._radius = self._estimator(bank_m)
         raw_deg = course_deg
         course_deg = self._fixes.course(course_deg, speed_mps, time_s, self._last_kappa)
         lead, lead_deg = (lat, lon), course_deg
@@ -303,11 +325,11 @@ class TrackLaw:
         steps = rudder.steps((kappa + kappa_path) * r_g)
         raw_err = None if raw_deg is None else wrap180(raw_deg - path_deg)
         held = self._line.offset(
-            plan, xt_m, raw_err, speed_mps, hold_s, rudder.span * r_g, l1_m, rudder, self.index
+            plan, xt_m, raw_err, speed_mps, hold_s, rudder.m_per_step(r_g), l1_m, rudder, self.index
         )
         duty = rudder.byte(steps if held is None else held, self.index)
         self._last_kappa = rudder.curvature(duty, r_g)
-        self._radius_update(time_s, raw_deg, speed_mps, duty)
+        self._radius_update(time_s, raw_deg, speed_mps, self._turning_duty(duty))
         eta_deg = math.degrees(eta)
         status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
         return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
@@ -450,6 +472,17 @@ class TrackLaw:
             prior_m, self.params.limit, dead_zone_steps=self._rudder.dead_zone_steps
         )
 
+    def _turning_duty(self, duty: int) -> int:
+        """The byte the estimate is given: on a bank stick the byte whose offset is the
+        linear equivalent of this one's bank (``Rudder.linear_steps``: κ ∝ tan φ), so a
+        steady turn at any command reads the same radius; else the byte itself."""
+        if self._rudder.bank_deg is None or duty == NEUTRAL_BYTE:
+            return duty
+        steps = self._rudder.linear_steps(duty) + math.copysign(
+            self._rudder.dead_zone_steps, NEUTRAL_BYTE - duty
+        )
+        return NEUTRAL_BYTE - round(steps)
+
     def _radius_update(
         self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None
     ) -> None:
@@ -535,10 +568,12 @@ class TrackLaw:
         last one can otherwise turn a tight path it chose into a loop."""
         t = self.track
         line_scale = 1.0  # hold the line as at radius_margin, whichever margin the arcs get
-        m = 1.0 + t.radius_margin
+        bank = self._rudder.bank_deg is not None  # the roll response lags: a wider margin
+        m = 1.0 + (t.bank_radius_margin if bank else t.radius_margin)
         if self._leg_m() < t.line_min_r * m * self.turn_radius_m:
-            line_scale = m / (1.0 + t.short_margin)
-            m = 1.0 + t.short_margin
+            short = t.bank_radius_margin if bank else t.short_margin
+            line_scale = m / (1.0 + short)
+            m = 1.0 + short
         r_p = m * self.turn_radius_m
         plan = self._plan_at(lat, lon, course_deg, r_p, line_scale)
         for _ in range(_WIND_PLAN_STEPS):  # in wind: as wide as its arcs need

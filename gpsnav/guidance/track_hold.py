@@ -9,7 +9,9 @@ fixes, n = |Δψ| · span · r_g / (V Δt), Δψ = −atan(e / D) − mean(χ_GP
 ``trim_reverse_m``.
 
 Byte. κ (1/m) is normalised by the ground curvature at the limit, x = κ · r_g (-), and
-mapped past the steering dead zone z (steps): offset = sign(x) · (z + |x| · (limit − z)),
+mapped past the steering dead zone z (steps): offset = sign(x) · (z + |x| · (limit − z));
+on a stick that commands a bank (φ_m at the limit) a banked turn's curvature is ∝ tan φ,
+so |x| is first the bank of that curvature, atan(|x| · tan φ_m) / φ_m;
 duty = 127 − round(offset), clamped to 127 ± limit (gpsnav.pwm.duty_byte). A command under
 ``dead_band_steps`` is neutral, and one to the other side of the last byte off neutral is
 neutral under ``reverse_steps`` (hysteresis against noise flips).
@@ -73,6 +75,9 @@ class Rudder:
         self.leg_index = 0
         """The leg (active index) ``leg_reversals`` counts on."""
         self.leg_reversals = 0
+        self.bank_deg: float | None = None
+        """The bank (deg) the limit commands on a stick that commands a bank; None: the
+        stick turns the vehicle in proportion (a rudder, ground steering)."""
 
     @property
     def span(self) -> float:
@@ -80,8 +85,32 @@ class Rudder:
         return self.limit - self.dead_zone_steps
 
     def steps(self, x: float) -> float:
-        """The byte offset (steps, + = right) of a normalised curvature x = κ · r_g."""
+        """The byte offset (steps, + = right) of a normalised curvature x = κ · r_g: x · span,
+        or on a stick that commands a bank φ_m at the limit (``bank_deg``) the bank of that
+        curvature, φ = atan(x · tan φ_m) (a banked turn's κ ∝ tan φ), as φ / φ_m · span."""
+        if self.bank_deg is not None:
+            tan_m = math.tan(math.radians(self.bank_deg))
+            x = math.degrees(math.atan(x * tan_m)) / self.bank_deg
         return max(-1e3, min(1e3, x * self.span))
+
+    def linear_steps(self, duty: int) -> float:
+        """The offset (steps, + = right) a byte turns as, on the linear scale of ``steps``
+        (κ = offset / (span · r_g)): the byte's own offset past the dead zone, or on a bank
+        stick span · tan(φ) / tan(φ_m) of the bank φ it commands."""
+        offset = NEUTRAL_BYTE - duty
+        turning = math.copysign(max(0.0, abs(offset) - self.dead_zone_steps), offset)
+        if self.bank_deg is None:
+            return turning
+        phi = math.radians(turning / self.span * self.bank_deg)
+        return self.span * math.tan(phi) / math.tan(math.radians(self.bank_deg))
+
+    def m_per_step(self, r_g: float) -> float:
+        """The path (m) over which one step off neutral turns one radian, at ground radius
+        r_g (m) at the limit: span · r_g, on a bank stick span · r_g · tan φ_m / φ_m."""
+        if self.bank_deg is None:
+            return self.span * r_g
+        rad = math.radians(self.bank_deg)
+        return self.span * r_g * rad / math.tan(rad)
 
     def byte(self, steps: float, index: int) -> int:
         """The duty byte of an offset (steps, + = right) on leg ``index``: dead band,
@@ -102,9 +131,7 @@ class Rudder:
 
     def curvature(self, duty: int, r_g: float) -> float:
         """The ground curvature (1/m, + = right) a byte commands at ground radius r_g (m)."""
-        offset = NEUTRAL_BYTE - duty
-        turning = math.copysign(max(0.0, abs(offset) - self.dead_zone_steps), offset)
-        return turning / (self.span * r_g)
+        return self.linear_steps(duty) / (self.span * r_g)
 
     def reversals_after(self, side: float, index: int, plan: Path) -> int:
         """The rudder reversals leg ``index`` makes in all if the rudder goes to ``side`` now

@@ -50,6 +50,14 @@ class TrackParams:
         no_flag=_IN_CONFIG,
     )  # fmt: skip
     """Arcs are planned at (1 + margin) · r, so the law keeps authority to correct on them."""
+    bank_radius_margin: float = tunable(
+        0.15, help="radius_margin (and short_margin) where the stick commands a bank",
+        min=0, max=1, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """``radius_margin`` and ``short_margin`` of a vehicle whose stick commands a bank (a plane
+    on its roll stick, --bank-limit-deg): the bank follows the command with the roll
+    controller's lag, so its arcs keep more authority to correct. Raise it if a plane loops
+    back at corners; lower it for a shorter path (tests/test_sitl_plane_track.py)."""
     short_margin: float = tunable(
         0.02, help="the same on a leg too short to hold its line (one Dubins path)", min=0,
         max=1, no_flag=_IN_CONFIG,

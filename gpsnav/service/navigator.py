@@ -475,11 +475,16 @@ class Navigator:
         """The track law's turn radius (m) at the deflection limit now; None for the paper's."""
         return self.law.turn_radius_m if isinstance(self.law, TrackLaw) else None
 
-    def vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
+    def vehicle_type(
+        self, mav_type: int, stick: str | None = None, bank: tuple[int, float] | None = None
+    ) -> None:
         """The vehicle's HEARTBEAT type (and a plane's stick, "roll" or "rudder") is known:
-        the track law takes its prior turn radius."""
+        the track law takes its prior turn radius; on a stick that commands a bank, ``bank``
+        (its limit in byte steps, the bank in deg it commands: vehicle_setup.bank_limit)."""
         if isinstance(self.law, TrackLaw):
             self.law.set_vehicle_type(mav_type, stick)
+            if bank is not None:
+                self.law.set_bank_limit(*bank)
             self._log_turn_radius(None)
 
     def steering_dead_zone(self, dead_zone_us: int, servo: ServoChannel) -> float:

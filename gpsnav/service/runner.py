@@ -252,7 +252,7 @@ class Service:
         if advice is not None:
             log.warning(advice)
         self._plane_stick = out.plane_stick
-        self.nav.vehicle_type(vehicle.mav_type, out.plane_stick)
+        self.nav.vehicle_type(vehicle.mav_type, out.plane_stick, out.bank)
         self.config = c = replace(
             c, channel=out.channel, servo=out.servo, throttle_channel=out.throttle_channel
         )

@@ -12,12 +12,14 @@ be steered by MANUAL_CONTROL (gpsnav.service.px4). Two small coroutines send the
 from __future__ import annotations
 
 import logging
+import math
 from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 from gpsnav.config import DEFAULT_CHANNEL, Config, ConfigError
 from gpsnav.link.mavlink import MavlinkLink, mavlink2, mavutil
+from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
 from gpsnav.service import px4
@@ -94,6 +96,32 @@ class Outputs:
     """The steering output: rc-override or manual-control (gpsnav.link.output)."""
     hold: tuple[tuple[int, int], ...] = ()
     """RC override to PX4: (channel, µs) of the other sticks, held centred."""
+    bank: tuple[int, float] | None = None
+    """On a stick that commands a bank: (the deflection limit in byte steps, the bank in
+    deg it commands); None: the paper's limit."""
+
+
+ROLL_LIMIT_PARAMS = ("ROLL_LIMIT_DEG", "LIM_ROLL_CD")
+"""ArduPlane's bank limit: ROLL_LIMIT_DEG (deg, 4.5 on), LIM_ROLL_CD (centidegrees, before)."""
+
+
+def roll_limit_deg(params: Params) -> tuple[float | None, str]:
+    """ArduPlane's own bank limit (deg) from its parameters, and which one said so."""
+    deg, cd = (params.get(n) for n in ROLL_LIMIT_PARAMS)
+    if deg is not None and deg > 0.0:
+        return deg, "ROLL_LIMIT_DEG"
+    if cd is not None and cd > 0.0:
+        return cd / 100.0, "LIM_ROLL_CD"
+    return None, ""
+
+
+def bank_limit(bank_deg: float, autopilot_deg: float) -> tuple[int, float]:
+    """The byte limit (steps) of a bank limit on a stick whose full deflection banks
+    ``autopilot_deg`` (ArduPlane: bank = stick fraction × ROLL_LIMIT_DEG), and the bank
+    (deg) that limit commands: φ = min(bank_deg, autopilot_deg), steps = ⌊127 · φ / limit⌋."""
+    phi = min(bank_deg, autopilot_deg)
+    steps = max(1, min(NEUTRAL_BYTE, math.floor(NEUTRAL_BYTE * phi / autopilot_deg + 1e-9)))
+    return steps, steps * autopilot_deg / NEUTRAL_BYTE
 
 
 def plane_stick(mode: str | None) -> str:
@@ -218,14 +246,23 @@ def choose_outputs(
                     f"trim {trim_us}: ArduPilot's dead zone, the vehicle will not move"
                 )
     chosen = vehicle_family(mav_type) == "plane" and config.channel is None
-    if chosen:
+    stick = plane_stick(mode) if chosen else None
+    bank = None
+    limit_deg, limit_src = roll_limit_deg(params)
+    if stick == "roll" and config.law == "track" and limit_deg is not None:
+        bank = lim, phi = bank_limit(config.bank_limit_deg, limit_deg)
+        notes.append(
+            f"bank limit {phi:.1f}° on the roll stick (--bank-limit-deg "
+            f"{config.bank_limit_deg:g}, {limit_src} {limit_deg:g}): duty 127 ± {lim} = "
+            f"{servo.byte_to_us(127 + lim)}…{servo.byte_to_us(127 - lim)} µs"
+        )
+    elif chosen:
         lim = config.guidance.limit
         notes.append(
             f"the paper's deflection limit on that stick: duty 127 ± {lim} = "
             f"{servo.byte_to_us(127 + lim)}…{servo.byte_to_us(127 - lim)} µs"
         )
-    stick = plane_stick(mode) if chosen else None
-    return Outputs(channel, servo, throttle, tuple(notes), tuple(warnings), stick)
+    return Outputs(channel, servo, throttle, tuple(notes), tuple(warnings), stick, bank=bank)
 
 
 def switch_refusal(config: Config, mav_type: int, params: Params) -> str | None:
@@ -274,6 +311,8 @@ async def read_outputs(
             names.append(f"RC{throttle}_TRIM")
         return names
 
+    if family == "plane" and config.law == "track":
+        extra += ROLL_LIMIT_PARAMS  # the bank limit (choose_outputs)
     first = [*GCS_ID_PARAMS, *RCMAP_PARAMS, *extra, *limits_wanted({})]
     params = await read_params(link, list(dict.fromkeys(first)))
     for warning in gcs_id_warnings(params, config.source_system):
