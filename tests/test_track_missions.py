@@ -38,12 +38,13 @@ SERVO = ServoChannel()
 KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
 """70 missions a profile, 210 flown in all (200 a profile, 600, take ~4 min on a loaded 2-core
-machine: ``python tests/test_track_missions.py 200`` prints their numbers)."""
-WORST_RATIO = 1.10
-"""Worst path / optimum a profile may fly. Measured, seeds 1–70: rover 1.033, plane 1.069,
-boat 1.094 (seeds 1–200: 1.14, 1.29 with one loop-back, 1.24: zigzags of 150° on legs of
-1–2 r, and a start just inside the turn circle at the planning radius). The issue's goal,
-1.02 in the worst case, is not met: 11–14 of 70 a profile are over it."""
+machine: ``python tests/test_track_missions.py 200`` prints their numbers; there the worst
+are 1.08 rover, 1.29 plane with one loop-back, 1.24 boat: docs/quality.md)."""
+WORST_RATIO = 1.05
+"""Worst path / optimum a profile may fly. Measured, seeds 1–70: rover 1.033 (a hairpin:
+its held lines' arcs planned 5 % wide), plane 1.031, boat 1.032. The issue's goal, 1.02 in
+the worst case, is not met: 9–13 of 70 a profile are over it (arcs planned 2–5 % wider than
+the radius the optimum is taken at cost that much on missions that are mostly arc)."""
 MEDIAN_RATIO = 1.015
 """Median path / optimum a profile may fly (measured, seeds 1–70: 1.0073–1.0103)."""
 

@@ -67,13 +67,14 @@ class TrackParams:
     nearly all arc. Raise it if such loops loop back (too little authority left to correct);
     lower it if they fly wide of the optimum (benchmarks.quality, the "inside" mission)."""
     plan_legs: int = tunable(
-        3, help="legs after the active one whose arrival courses are planned together",
+        8, help="legs after the active one whose arrival courses are planned together",
         min=0, no_flag=_IN_CONFIG,
     )  # fmt: skip
     """Legs after the active waypoint whose arrival courses are chosen together with its
     own (dynamic programming, gpsnav.guidance.track_mission): a course that looks cheap one
-    leg ahead can force a loop two legs on. 0 = one leg ahead only. More costs plan time
-    (benchmarks.track_plan) on missions of many short legs."""
+    leg ahead can force a loop several short legs on (zigzags). 0 = one leg ahead only.
+    Each leg costs plan time on missions of short legs (benchmarks.track_plan); a held leg
+    ends the dependence (the courses after it are free of those before)."""
     line_min_r: float = tunable(
         6.0, help="legs of at least this many planning radii hold their line", min=0,
         min_open=True, no_flag=_IN_CONFIG,
