@@ -624,7 +624,7 @@ class TrackLaw:
         if k + 1 < len(self.waypoints):
             nxt = en((self.waypoints[k + 1].lat_deg, self.waypoints[k + 1].lon_deg))
 
-        def tail(r_m: float, hold_m: float) -> Callable[[float], float] | None:
+        def tail(r_m: float, hold_m: float) -> Callable[[float, float], float] | None:
             return self._mission.tail(k, r_m, hold_m) if self._mission is not None else None
 
         leg = plan_leg(

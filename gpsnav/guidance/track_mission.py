@@ -88,14 +88,14 @@ class MissionPlan:
         """Waypoints in the mission."""
         return len(self.legs) + 1
 
-    def tail(self, k: int, r_m: float, hold_m: float) -> Callable[[float], float] | None:
+    def tail(self, k: int, r_m: float, hold_m: float) -> Callable[[float, float], float] | None:
         """V_k: the cost (m, up to a constant) of the legs after W_k for an arrival course at
-        W_k (deg), planned at radius r_m (m) with lines held on legs of at least hold_m (m);
-        None at the last waypoint."""
+        W_k (deg), planned at radius r_m (m) with lines held on legs of at least hold_m (m),
+        inf when it is not below a cap (m, the second argument); None at the last waypoint."""
         if k + 1 >= self.count:
             return None
         after = self._values(k + 1, r_m, hold_m)
-        return lambda psi_deg: self._leg_cost(k + 1, psi_deg, after, r_m, hold_m)
+        return lambda psi_deg, cap: self._leg_cost(k + 1, psi_deg, after, r_m, hold_m, cap)
 
     def values(self, k: int, r_m: float, hold_m: float) -> list[float]:
         """V_k on the grid (m): the cost-to-go after arriving at W_k on each grid course."""
@@ -128,7 +128,13 @@ class MissionPlan:
         return _Values(v, sorted(zip(v, self.grid, strict=True)))
 
     def _leg_cost(
-        self, j: int, psi_deg: float, after: _Values | None, r_m: float, hold_m: float
+        self,
+        j: int,
+        psi_deg: float,
+        after: _Values | None,
+        r_m: float,
+        hold_m: float,
+        cap: float = math.inf,
     ) -> float:
         """min over ψ' of cost_j(ψ, ψ') + V_j(ψ') (m): leg j from W_{j−1} left on ψ (deg);
         ``after`` is V_j on the grid, None when W_j is the last waypoint (ψ' free)."""
@@ -149,7 +155,7 @@ class MissionPlan:
         if after is None:
             self.evaluations += 1
             return dubins_path_free_course(0.0, 0.0, psi_deg, *d, r_m)[0]
-        best = math.inf
+        best = cap  # none below it: inf
         starts = turn_centres((0.0, 0.0), psi_deg, r_m)
         for v, b_deg in after.order:
             if v + leg_m >= best:  # no path is shorter than the chord: none better
@@ -160,7 +166,7 @@ class MissionPlan:
             self.evaluations += 1
             ends = self._ends(j, b_deg, r_m)
             best = min(best, v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m))
-        return best
+        return best if best < cap else math.inf
 
     def _ends(self, j: int, b_deg: float, r_m: float) -> tuple[Vec, Vec]:
         """The turn centres (m) of the pose (W_j, b_deg) in the frame at W_{j−1}, kept."""

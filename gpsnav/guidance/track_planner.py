@@ -38,8 +38,12 @@ from gpsnav.guidance.track_params import TrackParams
 from gpsnav.guidance.wind import WindFit
 
 Vec = tuple[float, float]
-Tail = Callable[[float, float], Callable[[float], float] | None]
-"""(radius m, hold-from m) → the cost (m) of the legs after W_k for an arrival course (deg)."""
+After = Callable[[float, float], float]
+"""(arrival course deg, cap m) → the cost (m) of the legs after W_k; inf if not below cap."""
+Tail = Callable[[float, float], After | None]
+"""(radius m, hold-from m) → the cost of the legs after W_k (``After``)."""
+Cost = Callable[[float, float], float]
+"""(course deg, bound m) → a cost (m); inf if it is not below bound."""
 
 ON_LINE_DEG = 10.0
 """A pose within replan_m of a leg line and this close (deg) to its course joins it by the
@@ -160,15 +164,16 @@ def corner(
             return into_m(p0, course_deg, psi, r_p, final_m)
         return into_m((-a * ue, -a * un), c_k, psi, r_p, final_m) - a
 
-    def out(psi: float) -> float:
+    def out(psi: float, cap: float = math.inf) -> float:
         if after is not None:
-            return after(psi)
+            return after(psi, cap)
         if not hold_next:
             return dubins_path_free_course(0.0, 0.0, psi, *nxt, r_p)[0]
         return dubins_length_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
-    def cost(psi: float) -> float:
-        return into_a(psi, a_grid[-1]) + out(psi)
+    def cost(psi: float, bound: float = math.inf) -> float:
+        first = into_a(psi, a_grid[-1])
+        return first + out(psi, bound - first)
 
     seeds = []
     if not hold:  # into W_k from the pose: its free-course arrival, in a valley maybe narrow
@@ -282,20 +287,28 @@ def course(a: Vec, b: Vec) -> float:
     return wrap360(math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])))
 
 
-def argmin_course(cost: Callable[[float], float], seeds: Sequence[float] = ()) -> float:
+def argmin_course(cost: Cost, seeds: Sequence[float] = ()) -> float:
     """The course (deg) of least cost: a _COARSE_DEG grid, then _ARRIVAL_GRID_DEG around its
     _KEEP best (cost has more than one valley: loops either way), then 1° around the best
     (~45 evaluations). ``seeds``: courses tried besides the grid, each with 1° around it (a
-    valley narrower than the grid: the arrival of a waypoint near the turn circle)."""
+    valley narrower than the grid: the arrival of a waypoint near the turn circle).
+
+    ``cost(course, bound)`` may answer inf for a course whose cost is not below ``bound``
+    (it is not the answer): the grid's courses are bounded by the _KEEP-th best so far, the
+    rest by the best; bounds only tighten, so an inf stays true."""
     seen: dict[float, float] = {}
+    kept: list[float] = []  # the _KEEP least costs so far
 
     def c(course_deg: float) -> float:
         key = round(course_deg % 360.0, 6)
         if key not in seen:
-            seen[key] = cost(key)
+            bound = kept[-1] if len(kept) >= _KEEP else math.inf
+            seen[key] = value = cost(key, bound)
+            kept[:] = sorted([*kept, value])[:_KEEP]
         return seen[key]
 
     coarse = sorted((i * _COARSE_DEG for i in range(round(360.0 / _COARSE_DEG))), key=c)
+    kept[:] = kept[:1]  # from here the best bounds every course
     steps = round(_COARSE_DEG / _ARRIVAL_GRID_DEG)
     mid = [b + k * _ARRIVAL_GRID_DEG for b in coarse[:_KEEP] for k in range(-steps + 1, steps)]
     best = min(mid, key=c)
