@@ -49,20 +49,20 @@ from gpsnav.guidance.dubins import Segment, path_length_m
 from gpsnav.guidance.geodesy import bearing_deg, distance_m, enu_offset_m, wrap180
 from gpsnav.guidance.law import GuidanceParams, Reached, ReachHow, Step, StepStatus
 from gpsnav.guidance.mission import Waypoint
-from gpsnav.guidance.reach import in_reach_box
 from gpsnav.guidance.track_filter import FixFilter, StartEstimate
 from gpsnav.guidance.track_follow import (
     L1Lateral,
     Path,
-    dist_to_chord_m,
+    approach,
     follow,
+    inside,
     mean_curvature,
     offset,
 )
 from gpsnav.guidance.track_hold import LineHold, Rudder
 from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.guidance.track_params import GROUP, TrackParams
-from gpsnav.guidance.track_planner import course, needed_radius_m, plan_leg, u
+from gpsnav.guidance.track_planner import needed_radius_m, on_line, plan_leg
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.guidance.wind import WindEstimate, WindFit
 from gpsnav.pwm.duty import NEUTRAL_BYTE
@@ -329,7 +329,7 @@ class TrackLaw:
         )
         duty = rudder.byte(steps if held is None else held, self.index)
         self._last_kappa = rudder.curvature(duty, r_g)
-        self._radius_update(time_s, raw_deg, speed_mps, self._turning_duty(duty))
+        self._radius_update(time_s, raw_deg, speed_mps, rudder.estimate_duty(duty))
         eta_deg = math.degrees(eta)
         status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
         return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
@@ -401,7 +401,7 @@ class TrackLaw:
                 self._leg_from_fix = False
                 pose = resume or (*lead, lead_deg)
                 self._plan = self._make_plan(*pose)
-                self._approach(self._plan, lat, lon, self.waypoints[self.index], lead)
+                approach(self._plan, lat, lon, self.waypoints[self.index], lead, self.params)
             followed = follow(self._plan, *lead)
         plan = self._plan
         ahead = plan.segments[plan.index :]
@@ -452,11 +452,7 @@ class TrackLaw:
         if math.hypot(*start) < max(2.0 * t.replan_m, line_m):  # a leg whose line is not held
             return False
         here = enu_offset_m(wp.lat_deg, wp.lon_deg, lat, lon)
-        line_deg = course(start, (0.0, 0.0))
-        ue, un = u(line_deg)
-        xt_m = (here[0] - start[0]) * un - (here[1] - start[1]) * ue
-        on_line = abs(xt_m) < 2.0 * t.replan_m
-        return on_line and abs(wrap180(course_deg - line_deg)) < t.capture_deg
+        return on_line(start, here, course_deg, 2.0 * t.replan_m, t.capture_deg)
 
     def _radius_moved(self) -> bool:
         """The estimate has moved more than REPLAN_RADIUS_CHANGE from the plan's."""
@@ -472,17 +468,6 @@ class TrackLaw:
             prior_m, self.params.limit, dead_zone_steps=self._rudder.dead_zone_steps
         )
 
-    def _turning_duty(self, duty: int) -> int:
-        """The byte the estimate is given: on a bank stick the byte whose offset is the
-        linear equivalent of this one's bank (``Rudder.linear_steps``: κ ∝ tan φ), so a
-        steady turn at any command reads the same radius; else the byte itself."""
-        if self._rudder.bank_deg is None or duty == NEUTRAL_BYTE:
-            return duty
-        steps = self._rudder.linear_steps(duty) + math.copysign(
-            self._rudder.dead_zone_steps, NEUTRAL_BYTE - duty
-        )
-        return NEUTRAL_BYTE - round(steps)
-
     def _radius_update(
         self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None
     ) -> None:
@@ -496,30 +481,6 @@ class TrackLaw:
 
     # --- reaching --------------------------------------------------------------------------
 
-    def _inside(self, lat: float, lon: float, wp: Waypoint) -> bool:
-        p = self.params
-        if p.reach_area == "box":
-            return in_reach_box(lat, lon, wp.lat_deg, wp.lon_deg, p.reach_radius_m)
-        return distance_m(lat, lon, wp.lat_deg, wp.lon_deg) < p.reach_radius_m
-
-    def _approach(
-        self, plan: Path, lat: float, lon: float, wp: Waypoint, lead: tuple[float, float]
-    ) -> bool:
-        """Track the closest approach to the waypoint (the plan's origin), between fixes too
-        (a plane at 15 m/s moves 3 m a fix) and on to the led point (the path's end is
-        judged there); True once it came inside the reach area."""
-        en = enu_offset_m(plan.anchor[0], plan.anchor[1], lat, lon)
-        ahead = enu_offset_m(plan.anchor[0], plan.anchor[1], *lead)
-        if self.params.reach_area == "box":
-            if self._inside(lat, lon, wp) or self._inside(*lead, wp):
-                plan.closest_m = 0.0
-        else:
-            a = plan.last_en or en
-            near = min(dist_to_chord_m(a, en), dist_to_chord_m(en, ahead))
-            plan.closest_m = min(plan.closest_m, near)
-        plan.last_en = en
-        return plan.closest_m < self.params.reach_radius_m
-
     def _advance(
         self, lat: float, lon: float, time_s: float, lead: tuple[float, float]
     ) -> tuple[Reached, ...]:
@@ -531,15 +492,15 @@ class TrackLaw:
             how: ReachHow
             miss: float | None = None
             if plan is None:
-                if not self._inside(lat, lon, wp):
+                if not inside(lat, lon, wp, self.params):
                     break
                 how = "area"  # inside at activation: a duplicate, or the start
             elif not plan.over:
-                self._approach(plan, lat, lon, wp, lead)
+                approach(plan, lat, lon, wp, lead, self.params)
                 break
             elif plan.cut_miss_m is not None:
                 how, miss = "cut", plan.cut_miss_m
-            elif self._approach(plan, lat, lon, wp, lead):
+            elif approach(plan, lat, lon, wp, lead, self.params):
                 how = "area"
             elif self._misses < self.track.max_misses:
                 self._misses += 1

@@ -24,7 +24,10 @@ import math
 from dataclasses import dataclass
 
 from gpsnav.guidance.dubins import Segment, line_segment
-from gpsnav.guidance.geodesy import EARTH_RADIUS_M, enu_offset_m, wrap180, wrap360
+from gpsnav.guidance.geodesy import EARTH_RADIUS_M, distance_m, enu_offset_m, wrap180, wrap360
+from gpsnav.guidance.law import GuidanceParams
+from gpsnav.guidance.mission import Waypoint
+from gpsnav.guidance.reach import in_reach_box
 from gpsnav.guidance.track_params import TrackParams
 from gpsnav.guidance.track_planner import u
 
@@ -197,6 +200,37 @@ class L1Lateral:
         if abs(eta) > limit and eta * self.last_Nu < 0.0:
             return eta + 2.0 * math.pi if eta < 0.0 else eta - 2.0 * math.pi
         return eta
+
+
+def inside(lat: float, lon: float, wp: Waypoint, params: GuidanceParams) -> bool:
+    """Whether a point (deg) is inside the waypoint's reach area (the paper's circle or box)."""
+    if params.reach_area == "box":
+        return in_reach_box(lat, lon, wp.lat_deg, wp.lon_deg, params.reach_radius_m)
+    return distance_m(lat, lon, wp.lat_deg, wp.lon_deg) < params.reach_radius_m
+
+
+def approach(
+    plan: Path,
+    lat: float,
+    lon: float,
+    wp: Waypoint,
+    lead: tuple[float, float],
+    params: GuidanceParams,
+) -> bool:
+    """Track the closest approach to the waypoint (the plan's origin), between fixes too
+    (a plane at 15 m/s moves 3 m a fix) and on to the led point (the path's end is judged
+    there); True once it came inside the reach area."""
+    en = enu_offset_m(plan.anchor[0], plan.anchor[1], lat, lon)
+    ahead = enu_offset_m(plan.anchor[0], plan.anchor[1], *lead)
+    if params.reach_area == "box":
+        if inside(lat, lon, wp, params) or inside(*lead, wp, params):
+            plan.closest_m = 0.0
+    else:
+        a = plan.last_en or en
+        near = min(dist_to_chord_m(a, en), dist_to_chord_m(en, ahead))
+        plan.closest_m = min(plan.closest_m, near)
+    plan.last_en = en
+    return plan.closest_m < params.reach_radius_m
 
 
 def shift(lat: float, lon: float, de_m: float, dn_m: float) -> tuple[float, float]:

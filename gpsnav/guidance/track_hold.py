@@ -104,6 +104,15 @@ class Rudder:
         phi = math.radians(turning / self.span * self.bank_deg)
         return self.span * math.tan(phi) / math.tan(math.radians(self.bank_deg))
 
+    def estimate_duty(self, duty: int) -> int:
+        """The byte the radius estimate is given for this one: on a bank stick the byte whose
+        offset is the linear equivalent of its bank (``linear_steps``: κ ∝ tan φ), so a
+        steady turn at any command reads the same radius; else the byte itself."""
+        if self.bank_deg is None or duty == NEUTRAL_BYTE:
+            return duty
+        zone = math.copysign(self.dead_zone_steps, NEUTRAL_BYTE - duty)
+        return NEUTRAL_BYTE - round(self.linear_steps(duty) + zone)
+
     def m_per_step(self, r_g: float) -> float:
         """The path (m) over which one step off neutral turns one radian, at ground radius
         r_g (m) at the limit: span · r_g, on a bank stick span · r_g · tan φ_m / φ_m."""

@@ -276,6 +276,15 @@ def into_m(start: Vec, course_deg: float, psi_deg: float, r_p: float, final_m: f
     return dubins_length_m(*start, course_deg, -final_m * ue, -final_m * un, psi_deg, r_p) + final_m
 
 
+def on_line(start: Vec, here: Vec, course_deg: float, within_m: float, within_deg: float) -> bool:
+    """Whether a pose (``here`` m, ``course_deg``) is on the leg line from ``start`` (m) to
+    the origin: within ``within_m`` of it and ``within_deg`` of its course."""
+    line_deg = course(start, (0.0, 0.0))
+    ue, un = u(line_deg)
+    xt_m = (here[0] - start[0]) * un - (here[1] - start[1]) * ue
+    return abs(xt_m) < within_m and abs(wrap180(course_deg - line_deg)) < within_deg
+
+
 def u(course_deg: float) -> Vec:
     """Unit vector (east, north) of a course (deg)."""
     c = math.radians(course_deg)
