@@ -176,7 +176,7 @@ def test_points_inside_the_turn_circle_within_2_percent_of_the_shortest_path(
     profile: str,
 ) -> None:
     # issue 12's goal on its "inside" mission over seeds: the loops planned nearly at r
-    # (short_margin), the next point not left on the turn circle's edge (lookahead_margin),
+    # (short_margin), the arrival courses chosen for the whole mission (track_mission),
     # arc ends commanded for their part of a fix: no loop back, every point inside R
     r = true_radius_m(profile)
     square = chain(HOME, [(0.0, 4 * r), (90.0, 0.8 * r), (180.0, 0.8 * r), (270.0, 0.8 * r)])
@@ -471,7 +471,7 @@ def test_the_position_filter_starts_as_the_mean_of_the_fixes_so_far() -> None:
             true = destination(*HOME, 0.0, speed_mps * 0.2 * i)
             e, n = rng.normal(0.0, sigma_m, 2)
             fix = destination(*destination(*true, 90.0, e), 0.0, n)
-            est = law._filter(*fix, 0.0, speed_mps, 0.2 * i)  # noqa: SLF001 - the filter itself
+            est = law._fixes.position(*fix, 0.0, speed_mps, 0.2 * i)  # noqa: SLF001 - the filter
         errors.append(math.hypot(*enu_offset_m(*true, *est)))
     rms_m = math.sqrt(sum(x * x for x in errors) / len(errors))
     assert rms_m < 0.6 * math.sqrt(2.0) * sigma_m  # √(1/5) = 0.45 of the raw fix's DRMS
