@@ -21,7 +21,7 @@ from gpsnav.link.missions import MissionError, load_mission
 
 DATA = Path(__file__).parent / "data" / "missions"
 BROKEN = DATA / "broken"
-README = Path(__file__).parent.parent / "README.md"
+MISSIONS_PAGE = Path(__file__).parent.parent / "docs" / "missions.md"
 
 
 def points(m: Mission) -> list[tuple[int | None, float, float, float]]:
@@ -124,9 +124,9 @@ def test_csv_numbers_are_read_only_as_written(tmp_path: Path, cell: str) -> None
     assert f"{cell!r} is not a number" in str(refused(f))
 
 
-def test_every_accepted_csv_column_name_is_in_the_readme() -> None:
-    text = README.read_text(encoding="utf-8")
-    section = text[text.index("## Missions") : text.index("### Show what will be flown")]
+def test_every_accepted_csv_column_name_is_in_the_missions_page() -> None:
+    text = MISSIONS_PAGE.read_text(encoding="utf-8")
+    section = text[text.index("# Missions") : text.index("## Show what will be flown")]
     named = set(re.findall(r"`([^`]+)`", section))
     assert sorted(n for n in _CSV_NAMES if n not in named) == []
 
