@@ -72,7 +72,7 @@ class RcMixer:
         self.steer_dead_zone_us = 0
         """Rover and boat: RC steering within this (µs) of trim does not steer, beyond it the
         deflection starts from 0 (ArduPilot's RCn_DZ: 30 on SITL's Rover, which turns 8.1 m
-        at 1579 µs and not at all at 1530 µs; the fake's default is 0, see the README)."""
+        at 1579 µs and not at all at 1530 µs; the fake's default is 0, see docs/fake-vehicle.md)."""
         self.gcs_sysid = 255
         self.override_timeout_s = 3.0
         self.loiter_deflection = 0.0

@@ -58,8 +58,8 @@ SIM_PHYSICS_DT_S = 0.1
 """The fake vehicle's endpoint step in gpsnav sim (s). Its model integrates exactly in
 sub-steps of ≤ 0.02 s whatever the step, so the step only sets when an override takes effect
 and when streams go out; in lock-step an answer takes effect at its fix's tick either way.
-Measured: the bundled mission gives the same summary, digit for digit, at 0.02 and 0.1 s
-(rover and plane), and a long run goes ~35 % faster."""
+The bundled mission's summary is the same to the digit at 0.02 and 0.1 s (rover and plane),
+and the larger step costs less CPU per simulated second."""
 VEHICLE_READY_TIMEOUT_S = 20.0
 """How long to wait for the vehicle process to say it is ready (wall s)."""
 PROGRESS_EVERY_S = 30.0

@@ -68,7 +68,7 @@ class GuidanceParams:
     """"circle" of radius R, or the paper's "box" |dLat| < X and |dLon| < X."""
     reach_by_passing: bool = tunable(
         True, help="also reach a target once past it",
-        no_flag="the README's errata fix for orbiting; off only to study the paper's law",
+        no_flag="the errata's fix for orbiting (docs/laws.md); off only to study the paper's law",
     )  # fmt: skip
     """Also reach a target once past the line through it perpendicular to the leg."""
     bearing: BearingMethod = tunable(
@@ -80,9 +80,9 @@ class GuidanceParams:
         5.0, help="rudder neutral below this |heading error|", units="deg", min=0, max=180,
         max_open=True, flag="--dead-band", metavar="DEG", group=GROUP,
     )  # fmt: skip
-    """|error| below this (deg) keeps the rudder neutral. docs/quality.md: against 2°, 5° gives
-    1.6 % shorter paths (square + zigzag, rover + plane) with 4.5× fewer rudder reversals
-    (5 vs 23 per km), since GPS course noise no longer moves the rudder."""
+    """|error| below this (deg) keeps the rudder neutral, so the 1–2° of GPS course noise does
+    not move the rudder on a straight leg. Lower it for a tighter line at the cost of rudder
+    reversals; the gain × dead band block of docs/quality.md shows the trade."""
     limit: int = tunable(
         DEFAULT_LIMIT, help="deflection limit either side of 127", units="byte steps", min=0,
         max=NEUTRAL_BYTE, flag="--limit", metavar="N", group=GROUP,

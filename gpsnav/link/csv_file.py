@@ -22,7 +22,7 @@ _CSV_NAMES = {
 }  # fmt: skip
 """Header names (lower case, units in brackets dropped: ``Latitude (deg)``) → column role.
 ``ns`` / ``ew``: the hemisphere of a logger's unsigned latitude / longitude (``N``, ``W``).
-The README's mission-files section lists every name (tests/test_missions.py checks)."""
+docs/missions.md lists every name (tests/test_mission_files.py checks)."""
 _CSV_WHAT = {
     "lat": "latitude", "lon": "longitude", "alt": "altitude", "seq": "number",
     "ns": "latitude hemisphere, N or S", "ew": "longitude hemisphere, E or W",

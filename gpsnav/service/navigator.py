@@ -85,8 +85,8 @@ class FixClock:
     """The laws' time (s): the fixes' own time stamps where the source gives them, counted on
     from the service clock at the first fix. A SITL's simulated GPS time runs faster than the
     wall (20× at the tests' speedup) and the track law integrates speed over time (its
-    position filter, its turn-radius estimate): on the wall clock it measured a radius 20×
-    too small. The same stamp and position again (an autopilot sending its last GPS sample
+    position filter, its turn-radius estimate): on the wall clock those would be off by the
+    speedup. The same stamp and position again (an autopilot sending its last GPS sample
     twice) is no time at all. A step is the service clock's instead when a stamp is missing
     or jumps back or by more than ``max_step_s``; after one stamp on two positions (a
     receiver stamping whole seconds at 5 Hz) stamps are not trusted again. The plausibility
