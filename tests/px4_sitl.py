@@ -186,7 +186,7 @@ class Px4(sitl.SimProcess):
         return self.instance + 1
 
     def argv(self) -> list[str]:
-        """The command line, as the README shows it."""
+        """The command line, as docs/px4.md shows it."""
         px4_params = [f"PX4_PARAM_{k}={v}" for k, v in self.params.items()]
         return [str(px4_dir() / "run-sih"), str(self.airframe), str(self.workdir), *px4_params]
 

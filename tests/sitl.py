@@ -577,7 +577,7 @@ class Sitl(SimProcess):
     # --- life cycle ----------------------------------------------------------------------
 
     def argv(self, wipe: bool = True) -> list[str]:
-        """The SITL command line (as the README shows it)."""
+        """The SITL command line (as docs/ardupilot.md shows it)."""
         return [
             str(self.binary),
             "--model",
@@ -790,7 +790,7 @@ README_ROVER = (
     "--mission", str(MISSION), "--mode", "MANUAL", "--arm",
     "--throttle-pwm", "1650", "--turn-throttle-pwm", "1600",
 )  # fmt: skip
-"""The README's Rover SITL example's flags after --connect (telemetry and JSON aside)."""
+"""The Rover SITL example's flags after --connect (docs/ardupilot.md; telemetry and JSON aside)."""
 REACH_RADIUS_M = 3.0
 """gpsnav's default reach radius."""
 RC_OVERRIDE_TIME_MS = 3000

@@ -227,3 +227,24 @@ def test_mkdocs_build_strict(tmp_path: Path) -> None:
     )
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     assert (tmp_path / "site" / "reference" / "api" / "index.html").is_file()
+
+
+def test_the_rover_sitl_example_is_what_the_sitl_tests_fly() -> None:
+    """docs/ardupilot.md's Rover SITL ``gpsnav run`` is tests/sitl.py's README_ROVER (which
+    test_sitl_rover and the other SITL tests fly), --connect and the records aside."""
+    from sitl import MISSION, README_ROVER
+
+    shown = [
+        args
+        for page, prog, args in SHOWN
+        if page == "docs/ardupilot.md" and prog == "gpsnav" and "--arm" in args
+    ]
+    assert len(shown) == 1, shown
+    args, kept = shown[0][1:], []
+    while args:
+        if args[0] in ("--connect", "--telemetry", "--json"):
+            args = args[2:]
+            continue
+        kept, args = [*kept, args[0]], args[1:]
+    assert kept[0] == "--mission" and (REPO / kept[1]).resolve() == MISSION.resolve()
+    assert kept[2:] == list(README_ROVER[2:])
