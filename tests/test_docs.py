@@ -248,3 +248,13 @@ def test_the_rover_sitl_example_is_what_the_sitl_tests_fly() -> None:
         kept, args = [*kept, args[0]], args[1:]
     assert kept[0] == "--mission" and (REPO / kept[1]).resolve() == MISSION.resolve()
     assert kept[2:] == list(README_ROVER[2:])
+
+
+def test_the_readme_is_short_and_its_links_resolve() -> None:
+    """The README is outside the site (mkdocs checks docs/ only): ≤ 200 lines, and every
+    relative link and picture in it names a file of the repository."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    assert len(text.splitlines()) <= 200
+    targets = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text)
+    assert "docs/img/track.png" in targets
+    assert [t for t in targets if "://" not in t and not (REPO / t).exists()] == []
