@@ -17,17 +17,11 @@ a ratio of sums with the prior as pseudo-data worth ``prior_weight_deg`` of turn
 
 so the estimate starts at the prior and is dominated by the vehicle after a turn or two.
 It stays at the prior until ``min_turned_deg`` of turning has been measured: a few short
-corrections on a noisy course say nothing about r (on the fake boat, σ ≈ 1° a fix, the
-start's corrections of a straight mission moved it 8–20 %; 30° held it within 1.5 % of
-the prior there and changed no mission with turns by more than 0.5 %).
-(Holding the prior until some turning is measured was tried: the law then commands an arc
-the vehicle does not fly, its corrections move the byte, and the lagged samples are worse.)
-GPS course noise averages out in Σ Δψ (no sample is selected by its Δψ). A run of
-consecutive samples (one steady turn) adds the least-squares slope of its courses on its
-Σ Δs · |x| times that sum, not its last course minus its first: the endpoints' noise alone
-read a turn ±1.4 % per 100° on the fake boat (σ ≈ 1° a fix) and, in a current, the first
-turns' water headings from a fit still settling; the boat's square in a 30 % current ended
-19.5–21.8 m over 8 seeds for its 20.7 m (20.6–21.2 m with the slope).
+corrections on a noisy course say nothing about r. GPS course noise averages out in Σ Δψ
+(no sample is selected by its Δψ). A run of consecutive samples (one steady turn) adds the
+least-squares slope of its courses on its Σ Δs · |x| times that sum, not its last course
+minus its first: the endpoints' course noise would otherwise read straight into r
+(docs/quality.md has the measurements behind both rules).
 
 Pure: numbers in, numbers out. State: the last fix, the last commands, the two sums.
 """
