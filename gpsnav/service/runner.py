@@ -419,7 +419,8 @@ class Service:
     def _on_message(self, msg: Any, arrival_s: float) -> None:
         if self._stop.is_set():
             return  # stopping: nothing more is steered, the release is the last word
-        self.safe_end.on_message(msg, self.clock.now())
+        if msg.get_type() == "HEARTBEAT":  # all the end mode and the GCS watch read
+            self.safe_end.on_message(msg, self.clock.now())
         if self.target is None:
             if not is_vehicle_heartbeat(msg):
                 return
