@@ -12,10 +12,16 @@ from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from fake_vehicle.faults import FaultSpec, fault_from_command
 from fake_vehicle.links import Peer
-from fake_vehicle.telemetry import DEFAULT_RATES_HZ
 
 if TYPE_CHECKING:
-    from fake_vehicle.vehicle import FakeVehicle
+    from collections.abc import Mapping
+
+    from fake_vehicle.faults import Faults
+    from fake_vehicle.missions import MissionStore
+    from fake_vehicle.scheduling import SimClock, Streams
+    from fake_vehicle.status import VehicleStatus
+    from fake_vehicle.telemetry import Telemetry
+    from fake_vehicle.wire import MavlinkWire
 
 DATA_STREAM_GROUPS: dict[int, tuple[str, ...]] = {
     mav2.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS",),
@@ -33,11 +39,30 @@ def _msg_name(msg_id: int) -> str:
 
 
 class Commands:
-    """The handlers; each checks the target ids, changes the vehicle and answers."""
+    """The handlers; each checks the target ids, changes the vehicle (arming and the mode in
+    ``status``, the streams, the faults, the mission's current item) and answers."""
 
-    def __init__(self, vehicle: FakeVehicle) -> None:
-        self._v = vehicle
-        self._wire = vehicle.wire
+    def __init__(
+        self,
+        *,
+        wire: MavlinkWire,
+        clock: SimClock,
+        streams: Streams,
+        status: VehicleStatus,
+        faults: Faults,
+        missions: MissionStore,
+        telemetry: Telemetry,
+        start_rates_hz: Mapping[str, float],
+    ) -> None:
+        self._wire = wire
+        self._clock = clock
+        self._streams = streams
+        self._status = status
+        self._faults = faults
+        self._missions = missions
+        self._telemetry = telemetry
+        self._start_rates_hz = start_rates_hz
+        """Each stream's rate at boot (Hz): SET_MESSAGE_INTERVAL 0 goes back to it."""
 
     def ack(self, command: int, result: int, msg: Any) -> None:
         """COMMAND_ACK of ``command`` to the sender of ``msg``."""
@@ -51,7 +76,7 @@ class Commands:
         """COMMAND_LONG / COMMAND_INT: acknowledged, then carried out."""
         if not self._wire.for_me(msg):
             return
-        v = self._v
+        status, faults, clock = self._status, self._faults, self._clock
         cmd, p1, p2, p3 = msg.command, msg.param1, msg.param2, msg.param3
         result = mav2.MAV_RESULT_ACCEPTED
         then: Callable[[], None] | None = None
@@ -63,23 +88,23 @@ class Commands:
             if then is None:
                 result = mav2.MAV_RESULT_DENIED
         elif cmd == mav2.MAV_CMD_DO_SET_MISSION_CURRENT:  # ArduPilot: in any mode
-            if not v.missions.set_current(round(p1)):
+            if not self._missions.set_current(round(p1)):
                 result = mav2.MAV_RESULT_DENIED
         elif cmd == mav2.MAV_CMD_COMPONENT_ARM_DISARM:
-            v.armed = p1 >= 0.5
+            status.armed = p1 >= 0.5
         elif cmd == mav2.MAV_CMD_DO_SET_MODE:
-            if int(p1) & mav2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and int(p2) in v.modes:
-                v.custom_mode = int(p2)
+            if int(p1) & mav2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and int(p2) in status.modes:
+                status.custom_mode = int(p2)
             else:
                 result = mav2.MAV_RESULT_DENIED
         elif cmd == mav2.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN and round(p1) == 1:
-            then = lambda: v.faults.start(FaultSpec("reboot", None, 0.0), v.clock.t)  # noqa: E731
+            then = lambda: faults.start(FaultSpec("reboot", None, 0.0), clock.t)  # noqa: E731
         elif cmd == mav2.MAV_CMD_USER_1:
             spec = fault_from_command(p1, p2, p3)
             if spec is None:
                 result = mav2.MAV_RESULT_DENIED
             else:
-                then = lambda s=spec: v.faults.start(s, v.clock.t)  # noqa: E731
+                then = lambda s=spec: faults.start(s, clock.t)  # noqa: E731
         else:
             result = mav2.MAV_RESULT_UNSUPPORTED
         self.ack(cmd, result, msg)
@@ -87,36 +112,36 @@ class Commands:
             then()
 
     def _command_interval(self, msg_id: int, interval_us: float) -> int:
-        v = self._v
+        streams = self._streams
         name = _msg_name(msg_id)
         if name == "GPS_RAW_INT":  # its rate is the receiver's: only on / off
-            v.streams.gps_raw_enabled = interval_us != -1
+            streams.gps_raw_enabled = interval_us != -1
             return int(mav2.MAV_RESULT_ACCEPTED)
-        stream = v.streams.named(name)
+        stream = streams.named(name)
         if stream is None:
             return int(mav2.MAV_RESULT_DENIED)
         if interval_us == 0:
-            rate = {**DEFAULT_RATES_HZ, **dict(v.config.rates_hz)}[name]
+            rate = self._start_rates_hz[name]
             interval_s = 1.0 / rate if rate > 0.0 else math.inf
         else:
             interval_s = math.inf if interval_us < 0 else interval_us * 1e-6
-        v.streams.set_interval(stream, max(interval_s, v.clock.dt_s))
+        streams.set_interval(stream, max(interval_s, self._clock.dt_s))
         return int(mav2.MAV_RESULT_ACCEPTED)
 
     def _one_shot(self, msg_id: int) -> Callable[[], None] | None:
         """The sender for REQUEST_MESSAGE of msg_id, or None when the vehicle has no such data."""
-        v, telemetry = self._v, self._v.telemetry
+        status, telemetry = self._status, self._telemetry
         if msg_id == mav2.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             return telemetry.send_autopilot_version
         if msg_id == mav2.MAVLINK_MSG_ID_HOME_POSITION:
             return telemetry.send_home_position
         if msg_id == mav2.MAVLINK_MSG_ID_GPS_RAW_INT:
-            fix = v.last_fix
+            fix = status.last_fix
             if fix is None:
                 return None
 
             def send_fix() -> None:
-                no_fix = "fix-loss" in v.faults
+                no_fix = "fix-loss" in self._faults
                 self._wire.send(telemetry.gps_raw_int_msg(fix, fix.lat_deg, fix.lon_deg, no_fix))
 
             return send_fix
@@ -124,14 +149,14 @@ class Commands:
 
     def on_set_mode(self, msg: Any, peer: Peer) -> None:
         """SET_MODE (custom mode), acknowledged as ArduPilot does."""
-        v = self._v
+        status = self._status
         if msg.target_system != self._wire.sysid:
             return
         ok = bool(msg.base_mode & mav2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and (
-            msg.custom_mode in v.modes
+            msg.custom_mode in status.modes
         )
         if ok:
-            v.custom_mode = msg.custom_mode
+            status.custom_mode = msg.custom_mode
         self.ack(
             mav2.MAVLINK_MSG_ID_SET_MODE,
             mav2.MAV_RESULT_ACCEPTED if ok else mav2.MAV_RESULT_DENIED,
@@ -147,7 +172,7 @@ class Commands:
         else:
             names = list(DATA_STREAM_GROUPS.get(msg.req_stream_id, ()))
         rate = msg.req_message_rate if msg.start_stop else 0
-        streams = self._v.streams
+        streams = self._streams
         for stream in streams.all:
             if stream.name in names:
                 streams.set_interval(stream, 1.0 / rate if rate > 0 else math.inf)

@@ -10,7 +10,19 @@ from datetime import datetime
 from fake_vehicle.faults import FaultSpec
 from fake_vehicle.model import PROFILES, GpsConfig, GpsFix, State, Wind
 from fake_vehicle.rc import NUM_RC
-from fake_vehicle.telemetry import DEFAULT_RATES_HZ
+
+DEFAULT_RATES_HZ: dict[str, float] = {
+    "HEARTBEAT": 1.0,
+    "GLOBAL_POSITION_INT": 10.0,
+    "ATTITUDE": 2.0,
+    "VFR_HUD": 1.0,
+    "SYS_STATUS": 1.0,
+    "SYSTEM_TIME": 1.0,
+    "RC_CHANNELS": 5.0,
+    "SERVO_OUTPUT_RAW": 10.0,
+    "MISSION_CURRENT": 1.0,
+}
+"""Stream rates (Hz of simulation time); GPS_RAW_INT goes out with every fix (GPS rate)."""
 
 DEFAULT_HOME = (15.5530, 32.5330, 380.0, 0.0)
 """Default start (lat_deg, lon_deg, alt_m, heading_deg): Khartoum, the paper's road test."""

@@ -17,20 +17,16 @@ from fake_vehicle.rc import NUM_RC, NUM_SERVO, UINT16_MAX
 from gpsnav.guidance.geodesy import destination
 
 if TYPE_CHECKING:
-    from fake_vehicle.vehicle import FakeVehicle
+    from datetime import datetime
 
-DEFAULT_RATES_HZ: dict[str, float] = {
-    "HEARTBEAT": 1.0,
-    "GLOBAL_POSITION_INT": 10.0,
-    "ATTITUDE": 2.0,
-    "VFR_HUD": 1.0,
-    "SYS_STATUS": 1.0,
-    "SYSTEM_TIME": 1.0,
-    "RC_CHANNELS": 5.0,
-    "SERVO_OUTPUT_RAW": 10.0,
-    "MISSION_CURRENT": 1.0,
-}
-"""Stream rates (Hz of simulation time); GPS_RAW_INT goes out with every fix (GPS rate)."""
+    from fake_vehicle.config import VehicleConfig
+    from fake_vehicle.faults import Faults
+    from fake_vehicle.links import Endpoint
+    from fake_vehicle.model import VehicleModel
+    from fake_vehicle.rc import RcMixer
+    from fake_vehicle.scheduling import SimClock, Streams
+    from fake_vehicle.status import VehicleStatus
+    from fake_vehicle.wire import MavlinkWire
 
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | 255
 """AUTOPILOT_VERSION flight_sw_version: 4.5.0, FIRMWARE_VERSION_TYPE_OFFICIAL."""
@@ -52,11 +48,40 @@ _SENSORS = (
 
 
 class Telemetry:
-    """The senders; each reads the vehicle's state now and sends through its wire."""
+    """The senders; each reads the vehicle's state now (``status``, ``rc``, ``clock``) and
+    sends through its wire."""
 
-    def __init__(self, vehicle: FakeVehicle) -> None:
-        self._v = vehicle
-        self._send = vehicle.wire.send
+    def __init__(
+        self,
+        *,
+        config: VehicleConfig,
+        wire: MavlinkWire,
+        clock: SimClock,
+        streams: Streams,
+        status: VehicleStatus,
+        model: VehicleModel,
+        rc: RcMixer,
+        faults: Faults,
+        nmea_outputs: list[Endpoint],
+        utc0: datetime,
+        counters: dict[str, int],
+    ) -> None:
+        self._config = config
+        self._send = wire.send
+        self._clock = clock
+        self._streams = streams
+        self._status = status
+        self._model = model
+        self._mav_type = model.profile.mav_type
+        self._level = model.profile.throttle_driven
+        """Ground vehicles stay level; the plane banks in a turn (ATTITUDE roll)."""
+        self._rc = rc
+        self._faults = faults
+        self._nmea_outputs = nmea_outputs
+        """The NMEA outputs, a list the vehicle fills and empties in place."""
+        self._utc0 = utc0
+        """UTC at simulation time 0."""
+        self._counters = counters
         self.senders: dict[str, Callable[[], None]] = {
             "HEARTBEAT": self.send_heartbeat,
             "GLOBAL_POSITION_INT": self._send_global_position_int,
@@ -67,26 +92,25 @@ class Telemetry:
             "RC_CHANNELS": self._send_rc_channels,
             "SERVO_OUTPUT_RAW": self._send_servo_output_raw,
         }
-        """The periodic streams by message name (DEFAULT_RATES_HZ)."""
+        """The periodic streams by message name (their rates: config.DEFAULT_RATES_HZ)."""
 
     def send_heartbeat(self) -> None:
         """HEARTBEAT: type, ArduPilot, arming and the custom mode."""
-        v = self._v
+        armed, custom_mode = self._status.armed, self._status.custom_mode
         base = mav2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mav2.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
-        if v.armed:
+        if armed:
             base |= mav2.MAV_MODE_FLAG_SAFETY_ARMED
-        status = mav2.MAV_STATE_ACTIVE if v.armed else mav2.MAV_STATE_STANDBY
+        status = mav2.MAV_STATE_ACTIVE if armed else mav2.MAV_STATE_STANDBY
         self._send(
             mav2.MAVLink_heartbeat_message(
-                v.profile.mav_type, mav2.MAV_AUTOPILOT_ARDUPILOTMEGA, base, v.custom_mode, status, 3
+                self._mav_type, mav2.MAV_AUTOPILOT_ARDUPILOTMEGA, base, custom_mode, status, 3
             )
         )
 
     def send_gps_fix(self) -> bool:
         """Draw the receiver's fix and send it (GPS_RAW_INT, NMEA); True = due to be answered."""
-        v = self._v
-        faults = v.faults
-        fix = v.last_fix = v.model.gps_fix()  # drawn even in a dropout: same noise after
+        faults = self._faults
+        fix = self._status.last_fix = self._model.gps_fix()  # drawn even in a dropout: same noise
         if "gps-dropout" in faults:
             return False
         no_fix = "fix-loss" in faults
@@ -95,10 +119,11 @@ class Telemetry:
         if glitch is not None:
             lat, lon = destination(lat, lon, 0.0, glitch[1])
         sent = False
-        if v.streams.gps_raw_enabled:
+        if self._streams.gps_raw_enabled:
             sent = self._send(self.gps_raw_int_msg(fix, lat, lon, no_fix))
-        if v.nmea_eps:
-            utc = v.utc0 + timedelta(seconds=fix.position_time_s)
+        nmea_outputs = self._nmea_outputs
+        if nmea_outputs:
+            utc = self._utc0 + timedelta(seconds=fix.position_time_s)
             if no_fix:
                 text = rmc_sentence(utc, None, None) + gga_sentence(utc, None, None)
             else:
@@ -106,22 +131,22 @@ class Telemetry:
                     utc, lat, lon, fix.alt_m, fix.satellites, fix.hdop
                 )
             data = text.encode("ascii")
-            for ep in v.nmea_eps:
+            for ep in nmea_outputs:
                 ep.broadcast(data)
             sent = True
         if sent:
-            v.counters["fixes_sent"] += 1
+            self._counters["fixes_sent"] += 1
         return sent and not no_fix
 
     def gps_raw_int_msg(self, fix: GpsFix, lat: float, lon: float, no_fix: bool) -> Any:
         """GPS_RAW_INT of ``fix`` at ``lat``/``lon`` (deg); ``no_fix``: the fix-loss form."""
-        time_usec = self._v.clock.boot_us()
+        time_usec = self._clock.boot_us()
         if no_fix:
             return mav2.MAVLink_gps_raw_int_message(
                 time_usec, mav2.GPS_FIX_TYPE_NO_FIX, 0, 0, 0, UINT16_MAX, UINT16_MAX,
                 UINT16_MAX, UINT16_MAX, min(fix.satellites, 3),
             )  # fmt: skip
-        g = self._v.config.gps
+        g = self._config.gps
         course_sigma_deg = g.course_noise_deg_at_1mps / max(fix.speed_mps, 1e-3)
         return mav2.MAVLink_gps_raw_int_message(
             time_usec,
@@ -142,16 +167,15 @@ class Telemetry:
         )
 
     def _send_global_position_int(self) -> None:
-        v = self._v
-        s = v.state
+        s = self._status.state
         c = math.radians(s.course_deg)
         self._send(
             mav2.MAVLink_global_position_int_message(
-                v.clock.boot_ms(),
+                self._clock.boot_ms(),
                 round(s.lat_deg * 1e7),
                 round(s.lon_deg * 1e7),
                 round(s.alt_m * 1000.0),
-                round((s.alt_m - v.config.home_alt_m) * 1000.0),
+                round((s.alt_m - self._config.home_alt_m) * 1000.0),
                 round(s.ground_speed_mps * math.cos(c) * 100.0),
                 round(s.ground_speed_mps * math.sin(c) * 100.0),
                 0,
@@ -160,20 +184,18 @@ class Telemetry:
         )
 
     def _send_attitude(self) -> None:
-        v = self._v
-        s = v.state
+        s = self._status.state
         yaw_rate = math.radians(s.yaw_rate_dps)
         # coordinated turn bank φ = atan(v ω / g) for the plane; ground vehicles stay level
-        roll = 0.0 if v.profile.throttle_driven else math.atan(s.speed_mps * yaw_rate / 9.80665)
+        roll = 0.0 if self._level else math.atan(s.speed_mps * yaw_rate / 9.80665)
         yaw = math.radians(s.heading_deg if s.heading_deg <= 180.0 else s.heading_deg - 360.0)
         self._send(
-            mav2.MAVLink_attitude_message(v.clock.boot_ms(), roll, 0.0, yaw, 0.0, 0.0, yaw_rate)
+            mav2.MAVLink_attitude_message(self._clock.boot_ms(), roll, 0.0, yaw, 0.0, 0.0, yaw_rate)
         )
 
     def _send_vfr_hud(self) -> None:
-        v = self._v
-        s = v.state
-        throttle = v.model.throttle_fraction(v.rc.output_us(v.rc.throttle_ch))
+        s, rc = self._status.state, self._rc
+        throttle = self._model.throttle_fraction(rc.output_us(rc.throttle_ch))
         self._send(
             mav2.MAVLink_vfr_hud_message(
                 abs(s.speed_mps),
@@ -187,7 +209,7 @@ class Telemetry:
 
     def _send_sys_status(self) -> None:
         health = _SENSORS
-        faults = self._v.faults
+        faults = self._faults
         if "gps-dropout" in faults or "fix-loss" in faults:
             health &= ~mav2.MAV_SYS_STATUS_SENSOR_GPS
         self._send(
@@ -197,19 +219,18 @@ class Telemetry:
         )
 
     def _send_system_time(self) -> None:
-        v = self._v
-        unix_us = round((v.utc0.timestamp() + v.clock.t) * 1e6)
-        self._send(mav2.MAVLink_system_time_message(unix_us, v.clock.boot_ms()))
+        clock = self._clock
+        unix_us = round((self._utc0.timestamp() + clock.t) * 1e6)
+        self._send(mav2.MAVLink_system_time_message(unix_us, clock.boot_ms()))
 
     def _send_rc_channels(self) -> None:
-        v = self._v
-        pilot = v.rc.pilot_us[:NUM_SERVO] + [UINT16_MAX] * (NUM_RC - NUM_SERVO)
-        self._send(mav2.MAVLink_rc_channels_message(v.clock.boot_ms(), NUM_SERVO, *pilot, 255))
+        pilot = self._rc.pilot_us[:NUM_SERVO] + [UINT16_MAX] * (NUM_RC - NUM_SERVO)
+        self._send(mav2.MAVLink_rc_channels_message(self._clock.boot_ms(), NUM_SERVO, *pilot, 255))
 
     def _send_servo_output_raw(self) -> None:
-        v = self._v
-        outputs = [v.rc.output_us(ch) for ch in range(1, NUM_SERVO + 1)]
-        time_usec = v.clock.boot_us() & 0xFFFFFFFF
+        output_us = self._rc.output_us
+        outputs = [output_us(ch) for ch in range(1, NUM_SERVO + 1)]
+        time_usec = self._clock.boot_us() & 0xFFFFFFFF
         self._send(mav2.MAVLink_servo_output_raw_message(time_usec, 0, *outputs))
 
     def send_autopilot_version(self) -> None:
@@ -217,17 +238,17 @@ class Telemetry:
         self._send(
             mav2.MAVLink_autopilot_version_message(
                 CAPABILITIES, FLIGHT_SW_VERSION, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
-                0x4641_4B45_0000_0000 | self._v.config.sysid,
+                0x4641_4B45_0000_0000 | self._config.sysid,
             )
         )  # fmt: skip
 
     def send_home_position(self) -> None:
         """HOME_POSITION: the configured start."""
-        cfg = self._v.config
+        cfg = self._config
         self._send(
             mav2.MAVLink_home_position_message(
                 round(cfg.home_lat_deg * 1e7), round(cfg.home_lon_deg * 1e7),
                 round(cfg.home_alt_m * 1000.0), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
-                0.0, 0.0, 0.0, self._v.clock.boot_us(),
+                0.0, 0.0, 0.0, self._clock.boot_us(),
             )
         )  # fmt: skip

@@ -12,6 +12,7 @@ RC_CHANNELS_OVERRIDE as on ArduPilot (SPEC §3).
 file               job
 =================  ==========================================================================
 ``config.py``      VehicleConfig (every tunable, unit and default), Snapshot
+``status.py``      what the parts share while running: arming, mode, model state, last fix
 ``scheduling.py``  simulation time, stream schedule, pacing and the lock-step rule
 ``wire.py``        the MAVLink encoder (sequence, signing), per-step datagrams, parsers, and
                    ArduPilot's routing (a client's broadcasts forwarded to the others)
@@ -26,7 +27,9 @@ file               job
 ``mcu.py``         the firmware on a simulated chip (duty-serial input instead of overrides)
 =================  ==========================================================================
 
-Time, speed-up and the lock-step rule: ``scheduling.py``. Faults: ``faults.py``.
+Each part is given what it uses (the wire, the clock, the streams, the status, …), never the
+vehicle, so none imports this module. Time, speed-up and the lock-step rule:
+``scheduling.py``. Faults: ``faults.py``.
 """
 
 from __future__ import annotations
@@ -49,7 +52,12 @@ from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
 
 from fake_vehicle.commands import DATA_STREAM_GROUPS, Commands  # noqa: E402
-from fake_vehicle.config import DEFAULT_HOME, Snapshot, VehicleConfig  # noqa: E402
+from fake_vehicle.config import (  # noqa: E402
+    DEFAULT_HOME,
+    DEFAULT_RATES_HZ,
+    Snapshot,
+    VehicleConfig,
+)
 from fake_vehicle.faults import FAULT_CODES, Faults, FaultSpec, parse_fault  # noqa: E402
 from fake_vehicle.gcs import GroundStations  # noqa: E402
 from fake_vehicle.links import Endpoint, Peer, open_endpoint  # noqa: E402
@@ -76,12 +84,8 @@ from fake_vehicle.scheduling import (  # noqa: E402
     SimClock,
     Streams,
 )
-from fake_vehicle.telemetry import (  # noqa: E402
-    CAPABILITIES,
-    DEFAULT_RATES_HZ,
-    FLIGHT_SW_VERSION,
-    Telemetry,
-)
+from fake_vehicle.status import VehicleStatus  # noqa: E402
+from fake_vehicle.telemetry import CAPABILITIES, FLIGHT_SW_VERSION, Telemetry  # noqa: E402
 from fake_vehicle.wire import MavlinkWire  # noqa: E402
 
 __all__ = [
@@ -169,13 +173,11 @@ class FakeVehicle:
             wind=cfg.wind,
             gps=cfg.gps,
         )
-        self._state_now: State | None = self.model.state
-        self.last_fix: GpsFix | None = None
+        status = self.status = VehicleStatus(self.model, self.modes, cfg.armed)
+        """Arming, mode, the model's state now and the last fix: what the parts share."""
         self.utc0 = cfg.utc_start or datetime.now(timezone.utc)
         """UTC at simulation time 0."""
         # the parts (the module docstring's table); set_up by _boot(): arming, mode, streams
-        self.armed = cfg.armed
-        self.custom_mode = 0
         self.clock = SimClock(cfg.physics_dt_s)
         self.streams = Streams(self.clock)
         speedup = cfg.speedup or (LOCKSTEP_DEFAULT_SPEEDUP if cfg.lockstep else 1.0)
@@ -183,7 +185,7 @@ class FakeVehicle:
             self.clock, self.streams, speedup, cfg.lockstep, cfg.lockstep_timeout_s, self.counters
         )
         self.rc = RcMixer(
-            self.profile, cfg.profile == "plane", self._outputs_live, lambda: self.mode_name
+            self.profile, cfg.profile == "plane", self._outputs_live, lambda: status.mode_name
         )
         self.faults = Faults(cfg.faults, cfg.seed, self.counters, self.rc.invalidate, self._boot)
         self.wire = MavlinkWire(cfg.sysid, cfg.compid, cfg.signing_key, self.faults, self.counters)
@@ -203,14 +205,39 @@ class FakeVehicle:
             self.rc.pilot_us[channel - 1] = us
         self.rc.pilot_us[cfg.switch_channel - 1] = cfg.switch_us
         self._model_armed = True
-        self.telemetry = Telemetry(self)
-        self.commands = Commands(self)
+        self.nmea_eps: list[Endpoint] = []
+        """The NMEA outputs (opened below, emptied by close(): the same list throughout)."""
+        self.telemetry = Telemetry(
+            config=cfg,
+            wire=self.wire,
+            clock=self.clock,
+            streams=self.streams,
+            status=status,
+            model=self.model,
+            rc=self.rc,
+            faults=self.faults,
+            nmea_outputs=self.nmea_eps,
+            utc0=self.utc0,
+            counters=self.counters,
+        )
         self.missions = MissionStore(
             self.wire.send,
             lambda: self.wire.sysid,
             load_waypoints(cfg.mission) if cfg.mission else None,
         )
         self.telemetry.senders["MISSION_CURRENT"] = self.missions.send_current
+        self._start_rates_hz = {**DEFAULT_RATES_HZ, **dict(cfg.rates_hz)}
+        """Each stream's rate at boot (Hz)."""
+        self.commands = Commands(
+            wire=self.wire,
+            clock=self.clock,
+            streams=self.streams,
+            status=status,
+            faults=self.faults,
+            missions=self.missions,
+            telemetry=self.telemetry,
+            start_rates_hz=self._start_rates_hz,
+        )
         self._handlers: dict[int, Callable[[Any, Peer], None]] = {
             mav2.MAVLINK_MSG_ID_RC_CHANNELS_OVERRIDE: self._on_override,
             mav2.MAVLINK_MSG_ID_PARAM_REQUEST_LIST: self.params.on_request_list,
@@ -231,13 +258,12 @@ class FakeVehicle:
             mav2.MAVLINK_MSG_ID_MISSION_SET_CURRENT: self.missions.on_set_current,
         }
         self._boot(first=True)
-        self.nmea_eps: list[Endpoint] = []
         self.mcu: PtyServoController | None = None
         """With ``servo_mcu``: the servo controller firmware on a simulated chip drives the
         steering servo (the RC mixing still drives the throttle)."""
         try:
             self.wire.endpoints = [open_endpoint(s) for s in cfg.outs]
-            self.nmea_eps = [open_endpoint(s) for s in cfg.nmea_outs]
+            self.nmea_eps.extend(open_endpoint(s) for s in cfg.nmea_outs)
             if cfg.servo_mcu:
                 self.mcu = PtyServoController(self.rc.pilot_us[self.rc.steer_ch - 1])
         except (OSError, ValueError, McuUnavailable):
@@ -290,7 +316,8 @@ class FakeVehicle:
             ep.close()
         if wire is not None:
             wire.endpoints = []
-        self.nmea_eps = []
+        if hasattr(self, "nmea_eps"):
+            self.nmea_eps.clear()
         for fd in (self._wake_r, self._wake_w):
             with contextlib.suppress(OSError):
                 os.close(fd)
@@ -327,7 +354,7 @@ class FakeVehicle:
                 if slot != mode_slot(before):  # ArduPilot acts on a change of position
                     number = int(self.params[f"{prefix}{slot}"])
                     if number in self.modes:
-                        self.custom_mode = number
+                        self.status.custom_mode = number
 
     def set_switch(self, pwm_us: int) -> None:
         """Flip the takeover switch channel: > 1500 µs = the pilot takes over."""
@@ -336,7 +363,7 @@ class FakeVehicle:
     def arm(self, armed: bool = True) -> None:
         """Arm (True) or disarm (False); disarmed outputs sit at trim and the vehicle stops."""
         with self._lock:
-            self.armed = bool(armed)
+            self.status.armed = bool(armed)
             self.rc.invalidate()
 
     def set_mode(self, mode: str | int) -> None:
@@ -345,7 +372,7 @@ class FakeVehicle:
             number = mode if isinstance(mode, int) else self._mode_numbers.get(mode.upper())
             if number not in self.modes:
                 raise ValueError(f"unknown mode {mode!r} for {self.config.profile}")
-            self.custom_mode = number
+            self.status.custom_mode = number
             self.rc.invalidate()
 
     def inject_fault(self, kind: str, duration_s: float = math.inf, magnitude: float = 0.0) -> None:
@@ -382,12 +409,12 @@ class FakeVehicle:
                     ch: (v, sysid)
                     for ch, (v, sysid, _) in self.rc.live_overrides(self.clock.t).items()
                 },
-                armed=self.armed,
-                mode=self.mode_name,
+                armed=self.status.armed,
+                mode=self.status.mode_name,
                 faults=dict(self.faults.active),
                 params=self.params.values(),
                 counters=dict(self.counters),
-                last_fix=self.last_fix,
+                last_fix=self.status.last_fix,
             )
 
     # -- state the parts share -----------------------------------------------------------------
@@ -395,21 +422,34 @@ class FakeVehicle:
     @property
     def state(self) -> State:
         """The model's true state now, built at most once per step."""
-        if self._state_now is None:
-            self._state_now = self.model.state
-        return self._state_now
+        return self.status.state
+
+    @property
+    def armed(self) -> bool:
+        """Armed (outputs live) or disarmed; change it with ``arm()``."""
+        return self.status.armed
+
+    @property
+    def custom_mode(self) -> int:
+        """The ArduPilot mode's custom_mode number; change it with ``set_mode()``."""
+        return self.status.custom_mode
 
     @property
     def mode_name(self) -> str:
         """The current ArduPilot mode's name."""
-        return self.modes[self.custom_mode]
+        return self.status.mode_name
+
+    @property
+    def last_fix(self) -> GpsFix | None:
+        """The receiver's last fix (sent or not), None before the first."""
+        return self.status.last_fix
 
     def _statustext(self, text: str) -> None:
         """Say ``text`` as a STATUSTEXT (warning), as ArduPilot announces a failsafe."""
         self.wire.send(mav2.MAVLink_statustext_message(mav2.MAV_SEVERITY_WARNING, text.encode()))
 
     def _outputs_live(self) -> bool:
-        return self.armed and "reboot" not in self.faults
+        return self.status.armed and "reboot" not in self.faults
 
     def _apply_params(self) -> None:
         """Recompute what the hot path uses from the parameters."""
@@ -500,7 +540,7 @@ class FakeVehicle:
             self.model.advance(self.clock.dt_s, steer_us, rc.output_us(rc.throttle_ch))
         else:
             self._advance_with_mcu(self.clock.dt_s)
-        self._state_now = None  # built again only if a stream or a snapshot asks
+        self.status.moved()  # the state is built again only if a stream or a snapshot asks
         if t + 1e-9 >= streams.next_s:
             streams.send_due(t)
         if t + 1e-9 >= streams.next_fix_s and streams.fix_due(t):
@@ -528,10 +568,9 @@ class FakeVehicle:
         cfg = self.config
         self.clock.boot_t = self.clock.t
         self.rc.overrides = {}
-        self.armed = cfg.armed
-        self.custom_mode = self._mode_numbers[cfg.mode.upper()]
-        rates = {**DEFAULT_RATES_HZ, **dict(cfg.rates_hz)}
-        self.streams.reset(rates, self.telemetry.senders, cfg.gps.rate_hz)
+        self.status.armed = cfg.armed
+        self.status.custom_mode = self._mode_numbers[cfg.mode.upper()]
+        self.streams.reset(self._start_rates_hz, self.telemetry.senders, cfg.gps.rate_hz)
         self.rc.invalidate()
         self.pacer.reset()
         if not first:
