@@ -9,7 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from gpsnav.guidance.mission import Mission, Skipped, Waypoint
-from gpsnav.link.missions import MissionError, _Field, _lines, _point
+from gpsnav.link.mission_build import MissionError, _Field, _lines, _point
 
 _CSV_NAMES = {
     "lat": "lat", "latitude": "lat", "lat_deg": "lat", "y": "lat",

@@ -12,7 +12,7 @@ import gpxpy
 import gpxpy.gpx
 
 from gpsnav.guidance.mission import Mission, Skipped, Waypoint
-from gpsnav.link.missions import MissionError, _Field, _point
+from gpsnav.link.mission_build import MissionError, _Field, _point
 
 _GPX_KINDS = (("rtept", "route point"), ("wpt", "waypoint"), ("trkpt", "track point"))
 

@@ -12,7 +12,7 @@ from dataclasses import replace
 from typing import Any
 
 from gpsnav.guidance.mission import Mission, Waypoint
-from gpsnav.link.missions import MissionError, _build, _Field, _home, _Item
+from gpsnav.link.mission_build import MissionError, _build, _Field, _home, _Item
 
 
 class _LinedDict(dict[str, Any]):
