@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
+import statistics
 import sys
 import tempfile
 import time
@@ -33,9 +35,11 @@ from sitl import (  # noqa: E402
     MISSION,
     PILOT_US,
     README_ROVER,
+    GpsnavRun,
     Observer,
     Sitl,
     driven_window,
+    gpsnav_in_standby,
     last_position_s,
     mission_numbers,
     ordered_passes,
@@ -51,7 +55,7 @@ from gpsnav.link.missions import load_mission  # noqa: E402
 
 PLANE_MISSION = REPO / "tests" / "data" / "sitl" / "plane_loop.waypoints"
 PLANE_ALT_M = 50.0
-WATCH = {"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0}
+WATCH = {"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0, "ATTITUDE": 10.0}
 RUN_TIMEOUT_S = 300.0
 SQUARE_MISSION = REPO / "tests" / "data" / "sitl" / "plane_square.waypoints"
 """Issue 12's plane goal: a 1 km square (every corner a 90° right turn), flown in FBWB."""
@@ -274,6 +278,12 @@ def rover_main(
 
 PLANE_SQUARE_WHO = ("track", "paper", "auto")
 """gpsnav --law track, gpsnav --law paper (both FBWB at cruise throttle), ArduPlane's AUTO."""
+AUTO_THROTTLE_US = 1500
+"""The pilot's throttle stick while AUTO flies the square: half stick, where ArduPlane's
+THROTTLE_NUDGE adds nothing to AIRSPEED_CRUISE (above half it raises AUTO's airspeed towards
+AIRSPEED_MAX: at FBWB's cruise stick, 1600 µs, AUTO flew 23.3 m/s where FBWB flew 21.6)."""
+LEVEL_ROLL_DEG = 2.0
+"""Wings level (|roll| below this, deg): the straight legs, whose airspeed both flights share."""
 CORNER_GOAL_M = 10.0
 """Issue 12: every corner of the square within this (m)."""
 
@@ -285,17 +295,21 @@ def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dic
     with Sitl("arduplane", "plane", workdir) as sitl:
         obs = sitl.observer(serial=0)
         obs.streams(WATCH)
-        take_off_plane(obs, sitl, "FBWB" if how != "auto" else "FBWA")
+        args = ["--mission", str(SQUARE_MISSION), "--law", how, *(extra or [])]
+        args += ["--telemetry", str(workdir / "telemetry.csv")]
+        navs: list[GpsnavRun] = []  # gpsnav waits while the plane climbs: both start at once
+        climbing = None if how == "auto" else lambda: navs.append(gpsnav_in_standby(sitl, args))
+        if how == "auto":
+            take_off_plane(obs, sitl, "FBWA", throttle_us=AUTO_THROTTLE_US)
+        else:
+            take_off_plane(obs, sitl, "FBWB", climbing=climbing)
         if how == "auto":  # AUTO flies at AIRSPEED_CRUISE, as FBWB at the cruise throttle stick
             upload(obs, points, PLANE_ALT_M)
             *window_, reached = fly_auto(obs, points)
             window = (window_[0], window_[1])
             out: dict[str, Any] = {}
         else:
-            args = ["--mission", str(SQUARE_MISSION), "--law", how, *(extra or [])]
-            args += ["--telemetry", str(workdir / "telemetry.csv")]
-            nav = sitl.gpsnav(*args, serial=1)
-            summary = nav.wait(RUN_TIMEOUT_S)
+            summary = navs[0].wait(RUN_TIMEOUT_S)
             window = (driven_window(obs, {1: 1500})[0], last_position_s(obs, time.monotonic()))
             reached = len(summary["reached"])
             out = {"turn_radius_m": summary.get("turn_radius_m")}
@@ -305,6 +319,10 @@ def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dic
         first = ordered_passes(flown, points)[0][0]  # the square from its first corner on
         square_m = sum(distance_m(*a, *b) for a, b in pairwise(points))
         out["square_path_over_legs"] = round(path_length_m(flown[first:]) / square_m, 4)
+        out["square_time_s"] = round(flown[-1][0] - flown[first][0], 1)
+        out["start_m"] = round(distance_m(*flown[0][1:], *home), 1)  # where the run began
+        level = [a for _, roll, a in write_flight(obs, window, workdir / "observed.csv")]
+        out["level_airspeed_mps"] = round(statistics.median(level), 2) if level else None
         hud = [m for _, m in obs.history("VFR_HUD")]
         out["airspeed_mps"] = round(sum(m.airspeed for m in hud[-20:]) / max(1, len(hud[-20:])), 1)
     return {
@@ -314,6 +332,38 @@ def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dic
         **numbers,
         **out,
     }
+
+
+def write_flight(
+    obs: Observer, window: tuple[float, float], path: Path
+) -> list[tuple[float, float, float]]:
+    """The observer's flight in ``window`` (vehicle s) as CSV, one row per GLOBAL_POSITION_INT:
+    vehicle s, lat, lon (deg), ground course (deg), roll (deg, the last ATTITUDE before it),
+    airspeed (m/s, the last VFR_HUD): where the time goes, per second. Returns (vehicle s,
+    roll deg, airspeed m/s) of the rows flown wings level (|roll| < LEVEL_ROLL_DEG)."""
+    merged = sorted(
+        (t, i, kind, m)
+        for kind in ("GLOBAL_POSITION_INT", "ATTITUDE", "VFR_HUD")
+        for i, (t, m) in enumerate(obs.history(kind))
+    )  # in arrival order (VFR_HUD has no vehicle time)
+    roll_deg = airspeed = float("nan")
+    lines = ["time_s,lat_deg,lon_deg,course_deg,roll_deg,airspeed_mps"]
+    level: list[tuple[float, float, float]] = []
+    for _, _, kind, m in merged:
+        if kind == "ATTITUDE":
+            roll_deg = math.degrees(m.roll)
+        elif kind == "VFR_HUD":
+            airspeed = m.airspeed
+        elif window[0] <= m.time_boot_ms * 1e-3 <= window[1]:
+            course = math.degrees(math.atan2(m.vy, m.vx)) % 360.0
+            lines.append(
+                f"{m.time_boot_ms * 1e-3:.2f},{m.lat * 1e-7:.7f},{m.lon * 1e-7:.7f},"
+                f"{course:.1f},{roll_deg:.1f},{airspeed:.2f}"
+            )
+            if abs(roll_deg) < LEVEL_ROLL_DEG:
+                level.append((m.time_boot_ms * 1e-3, roll_deg, airspeed))
+    path.write_text("\n".join(lines) + "\n")
+    return level
 
 
 def plane_square_table(rows: list[dict[str, Any]]) -> str:

@@ -843,14 +843,34 @@ PLANE_CLIMB_M = 40.0
 
 
 def take_off_plane(
-    obs: Observer, sitl: Sitl, mode: str, throttle_us: int = PLANE_CRUISE_THROTTLE_US
+    obs: Observer,
+    sitl: Sitl,
+    mode: str,
+    throttle_us: int = PLANE_CRUISE_THROTTLE_US,
+    climbing: Callable[[], object] | None = None,
 ) -> None:
     """FBWA, arm, TAKEOFF until PLANE_CLIMB_M above home, the pilot's throttle stick to
-    ``throttle_us``, then ``mode`` (FBWB, CRUISE, or FBWA before AUTO)."""
+    ``throttle_us``, then ``mode`` (FBWB, CRUISE, or FBWA before AUTO). ``climbing`` is
+    called once TAKEOFF is set (start gpsnav there, waiting in standby, and its flight
+    begins at the switch to ``mode`` as AUTO's does, not a start-up later)."""
     home_alt_m = float(sitl.home.split(",")[2])
     obs.set_mode("FBWA")
     obs.arm()
     obs.set_mode("TAKEOFF")
+    if climbing is not None:
+        climbing()
     obs.wait("VFR_HUD", lambda m: m.alt >= home_alt_m + PLANE_CLIMB_M, 60, what="climbed out")
     sitl.pilot(3, throttle_us)
     obs.set_mode(mode)
+
+
+PLANE_STANDBY_LOG = "RC does not steer"
+"""gpsnav's log while the plane is in a mode it cannot steer (TAKEOFF): it waits in standby."""
+
+
+def gpsnav_in_standby(sitl: Sitl, args: Sequence[str], serial: int = 1) -> GpsnavRun:
+    """``gpsnav run`` started on SERIAL ``serial`` while the plane climbs in TAKEOFF, returned
+    once it waits in standby (it steers from the first heartbeat in an RC-steered mode)."""
+    run = sitl.gpsnav(*args, serial=serial)
+    run.log.wait_for(PLANE_STANDBY_LOG, 60)
+    return run
