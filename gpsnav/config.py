@@ -215,13 +215,16 @@ class Config:
     )  # fmt: skip
     """Which law steers: "paper" (gpsnav.guidance.law) or "track" (gpsnav.guidance.track)."""
     bank_limit_deg: float = tunable(
-        30.0, help="a plane steered by bank (ArduPlane FBWA, FBWB, CRUISE): the deflection "
-        "limit is this bank angle (at most the autopilot's ROLL_LIMIT_DEG)", units="deg",
+        30.0, help="a plane steered by bank (ArduPlane FBWA, FBWB, CRUISE; PX4 STABILIZED, "
+        "ALTCTL): the deflection limit is this bank angle (at most the autopilot's "
+        "ROLL_LIMIT_DEG; PX4's FW_R_LIM)", units="deg",
         min=1, max=80, flag="--bank-limit-deg", metavar="DEG", group="track law (--law track)",
     )  # fmt: skip
     """Where the roll stick commands a bank (ArduPlane's stabilised modes; the track law),
     its deflection limit is this bank (deg), never above the autopilot's own limit (read at
-    start): duty 127 ± 127 · φ / ROLL_LIMIT_DEG, prior turn radius V² / (g tan φ). Lower
+    start): duty 127 ± 127 · φ / ROLL_LIMIT_DEG, prior turn radius V² / (g tan φ). A PX4
+    fixed wing in STABILIZED or ALTCTL banks FW_MAN_R_MAX at full stick: duty 127 ± 127 · φ /
+    FW_MAN_R_MAX, φ at most FW_R_LIM. Lower
     turns wider and gentler; higher turns tighter on a shorter path. The rudder and ground
     steering keep the paper's ±limit."""
     guidance: GuidanceParams = tunable(

@@ -94,3 +94,34 @@ def test_rc_override_to_px4_holds_its_other_sticks_centred() -> None:
     params = {**RC_SET_UP, "RC_MAP_PITCH": 2, "RC_MAP_YAW": 4}
     out = choose_px4_outputs(Config(), ROVER, params)
     assert out.kind == "rc-override" and dict(out.hold) == {2: 1500, 4: 1500, 3: 1500}
+
+
+@pytest.mark.parametrize(
+    ("bank_deg", "params", "limit", "phi_deg"),
+    [(30.0, {"FW_MAN_R_MAX": 45.0, "FW_R_LIM": 50.0}, 84, 29.8),  # 127 · 30 / 45 = 84.7
+     (60.0, {"FW_MAN_R_MAX": 45.0, "FW_R_LIM": 50.0}, 127, 45.0),  # the stick's full scale
+     (60.0, {"FW_MAN_R_MAX": 55.0, "FW_R_LIM": 40.0}, 92, 39.8),  # never above FW_R_LIM
+     (30.0, {"FW_MAN_R_MAX": 45.0}, 84, 29.8)],  # FW_R_LIM unread: the stick's scale only
+)  # fmt: skip
+def test_a_px4_fixed_wing_in_altctl_is_limited_as_a_bank_from_fw_man_r_max_and_fw_r_lim(
+    bank_deg: float, params: dict[str, float], limit: int, phi_deg: float
+) -> None:
+    config = Config(law="track", bank_limit_deg=bank_deg)
+    for mode in ("ALTCTL", "STABILIZED"):
+        out = choose_px4_outputs(config, PLANE, {**SIH_DEFAULTS, **params}, mode)
+        assert out.bank is not None, out.notes
+        assert (out.bank[0], round(out.bank[1], 1)) == (limit, phi_deg)
+        assert any(n.startswith(f"bank limit {phi_deg:.1f}° on the roll stick") for n in out.notes)
+
+
+@pytest.mark.parametrize(
+    ("config", "mav_type", "mode", "params"),
+    [(Config(law="track"), PLANE, "MANUAL", {"FW_MAN_R_MAX": 45.0}),  # the ailerons direct
+     (Config(law="track"), PLANE, "ALTCTL", {}),  # FW_MAN_R_MAX unread
+     (Config(law="paper"), PLANE, "ALTCTL", {"FW_MAN_R_MAX": 45.0}),  # the paper's law
+     (Config(law="track"), ROVER, "MANUAL", {"FW_MAN_R_MAX": 45.0})],
+)  # fmt: skip
+def test_px4_keeps_the_papers_limit_where_the_stick_commands_no_bank(
+    config: Config, mav_type: int, mode: str, params: dict[str, float]
+) -> None:
+    assert choose_px4_outputs(config, mav_type, {**SIH_DEFAULTS, **params}, mode).bank is None

@@ -74,8 +74,14 @@ START_PARAMS = (
     "COM_RC_LOSS_T",
     "NAV_RCL_ACT",
     "COM_FAIL_ACT_T",
+    "FW_MAN_R_MAX",
+    "FW_R_LIM",
 )
 """What gpsnav reads of a PX4 at start (none of ArduPilot's names)."""
+BANK_MODES = frozenset({"STABILIZED", "ALTCTL"})
+"""PX4 modes in which a fixed wing's roll stick commands the bank angle: the roll setpoint
+is the stick (−1…1) × FW_MAN_R_MAX (deg). In MANUAL and ACRO it moves the ailerons or asks
+a roll rate: no bank limit there, the paper's deflection limit."""
 STICK_SERVO = ServoChannel(1000, 1500, 2000)
 """A notional channel for MANUAL_CONTROL's telemetry µs (PX4's RCn defaults)."""
 RC_CENTRE_US = 1500
@@ -121,6 +127,16 @@ def steer_block(family: str, custom_mode_value: int) -> str | None:
     if name in steered:
         return None
     return f"mode {name}: the stick does not steer (needs {', '.join(sorted(steered))}; or --mode)"
+
+
+def bank_stick_deg(params: Params) -> tuple[float | None, float | None]:
+    """A PX4 fixed wing's (bank at full roll stick, its bank limit) in deg: FW_MAN_R_MAX and
+    FW_R_LIM, None each when not read (or not positive)."""
+    out = []
+    for name in ("FW_MAN_R_MAX", "FW_R_LIM"):
+        value = params.get(name)
+        out.append(value if value is not None and value > 0.0 else None)
+    return out[0], out[1]
 
 
 def _int(params: Params, name: str) -> int | None:

@@ -56,10 +56,10 @@ from gpsnav.service.vehicle_setup import (
     GROUND_TYPES,
     ClockRatio,
     mode_and_arm,
-    mode_name,
     read_outputs,
     refresh_period_for,
     steer_block,
+    vehicle_mode_name,
 )
 
 log = logging.getLogger("gpsnav.service")
@@ -288,9 +288,7 @@ class Service:
         # the streams are asked for in the background: their acks need not hold up steering
         self._spawn(request_streams(link, c.rate_hz, gps=not c.external_gps))
         vehicle = link.vehicle
-        mode = (
-            c.set_mode.upper() if c.set_mode else mode_name(vehicle.mav_type, vehicle.custom_mode)
-        )
+        mode = c.set_mode.upper() if c.set_mode else vehicle_mode_name(vehicle)
         out = await read_outputs(link, c, vehicle.mav_type, mode, vehicle.autopilot)
         advice = signing_advice(link.counts, c.signing_key is not None)
         if advice is not None:

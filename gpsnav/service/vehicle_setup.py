@@ -18,6 +18,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from gpsnav.config import DEFAULT_CHANNEL, Config, ConfigError
+from gpsnav.link.heartbeat import Heartbeat
 from gpsnav.link.mavlink import MavlinkLink, mavlink2, mavutil
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
@@ -298,7 +299,7 @@ async def read_outputs(
     (the limits of ArduPilot's default channels with them); choose and log the outputs. A
     second read only follows when the RC map names other channels than the defaults."""
     if autopilot == mavlink2.MAV_AUTOPILOT_PX4:
-        return await read_px4_outputs(link, config, mav_type)
+        return await read_px4_outputs(link, config, mav_type, mode)
     family = vehicle_family(mav_type)
     mode_ch = MODE_CHANNEL_PARAMS.get(family or "")
     extra = [mode_ch] if mode_ch is not None and config.switch_channel is not None else []
@@ -332,14 +333,16 @@ async def read_outputs(
     return outputs
 
 
-async def read_px4_outputs(link: MavlinkLink, config: Config, mav_type: int) -> Outputs:
+async def read_px4_outputs(
+    link: MavlinkLink, config: Config, mav_type: int, mode: str | None = None
+) -> Outputs:
     """Read PX4's stick-input parameters; choose RC override or MANUAL_CONTROL and log why.
     Raises ConfigError naming the parameter to set when PX4 would ignore both."""
     params = await read_params(link, list(px4.START_PARAMS))
-    out = choose_px4_outputs(config, mav_type, params)
+    out = choose_px4_outputs(config, mav_type, params, mode)
     if out.kind == "rc-override" and config.servo is None:
         params.update(await read_params(link, list(px4.rc_limit_params(out.channel))))
-        out = choose_px4_outputs(config, mav_type, params)
+        out = choose_px4_outputs(config, mav_type, params, mode)
     for note in out.notes:
         log.info(note)
     for warning in out.warnings:
@@ -347,8 +350,11 @@ async def read_px4_outputs(link: MavlinkLink, config: Config, mav_type: int) -> 
     return out
 
 
-def choose_px4_outputs(config: Config, mav_type: int, params: Params) -> Outputs:
-    """Outputs for a PX4 with ``params`` (pure): the output PX4 takes, its channels, why."""
+def choose_px4_outputs(
+    config: Config, mav_type: int, params: Params, mode: str | None = None
+) -> Outputs:
+    """Outputs for a PX4 with ``params`` (pure): the output PX4 takes, its channels, why;
+    for a fixed wing steered by the track law in ``mode`` (px4.BANK_MODES), its bank limit."""
     throttle = config.drives_throttle
     choice = px4.choose_output(config.output, params, throttle)
     if choice.kind is None:
@@ -377,8 +383,35 @@ def choose_px4_outputs(config: Config, mav_type: int, params: Params) -> Outputs
         )
     if vehicle_family(mav_type) is None:
         warnings.append(f"MAV_TYPE {mav_type} is not a rover, boat or plane")
+    bank = None
+    if vehicle_family(mav_type) == "plane" and config.law == "track":
+        bank, note = px4_bank_limit(config.bank_limit_deg, params, mode)
+        notes.append(note)
     return Outputs(
-        channel, servo, thr, tuple(notes), tuple(warnings), kind=choice.kind, hold=choice.hold
+        channel, servo, thr, tuple(notes), tuple(warnings), kind=choice.kind, hold=choice.hold,
+        bank=bank,
+    )  # fmt: skip
+
+
+def px4_bank_limit(
+    bank_deg: float, params: Params, mode: str | None
+) -> tuple[tuple[int, float] | None, str]:
+    """A PX4 fixed wing in ``mode``: (the byte limit, the bank it commands) of ``bank_deg``
+    on its roll stick, never above FW_R_LIM (deg), the stick's full scale FW_MAN_R_MAX (deg);
+    None (the paper's limit) outside px4.BANK_MODES or with FW_MAN_R_MAX unread. And why."""
+    stick_deg, limit_deg = px4.bank_stick_deg(params)
+    if mode not in px4.BANK_MODES:
+        return None, (
+            f"the paper's deflection limit on the roll stick: in {mode or 'this mode'} it does"
+            f" not command a bank (it does in {', '.join(sorted(px4.BANK_MODES))})"
+        )
+    if stick_deg is None:
+        return None, "the paper's deflection limit on the roll stick: FW_MAN_R_MAX not read"
+    lim, phi = bank_limit(min(bank_deg, limit_deg or math.inf), stick_deg)
+    cap = f", FW_R_LIM {limit_deg:g}" if limit_deg is not None else ", FW_R_LIM not read"
+    return (lim, phi), (
+        f"bank limit {phi:.1f}° on the roll stick (--bank-limit-deg {bank_deg:g}, "
+        f"FW_MAN_R_MAX {stick_deg:g}{cap}): duty 127 ± {lim}"
     )
 
 
@@ -402,6 +435,14 @@ def gcs_id_warnings(values: Params, source_system: int) -> list[str]:
 
 
 # --- mode and arming -----------------------------------------------------------------------
+
+
+def vehicle_mode_name(vehicle: Heartbeat) -> str:
+    """The vehicle's mode in its autopilot's own words: PX4's (ALTCTL, AUTO.LOITER …) or
+    ArduPilot's for its MAV_TYPE."""
+    if vehicle.autopilot == mavlink2.MAV_AUTOPILOT_PX4:
+        return px4.mode_name(vehicle.custom_mode)
+    return mode_name(vehicle.mav_type, vehicle.custom_mode)
 
 
 def mode_name(mav_type: int, custom_mode: int) -> str:
