@@ -34,16 +34,17 @@ sys.path.insert(0, str(REPO / "tests"))
 from sitl import (  # noqa: E402
     MISSION,
     PILOT_US,
+    PLANE_SQUARE_SPEEDUP,
     README_ROVER,
-    GpsnavRun,
     Observer,
     Sitl,
     driven_window,
-    gpsnav_in_standby,
     last_position_s,
     mission_numbers,
     ordered_passes,
     path_length_m,
+    path_over_optimum,
+    settle_cruise,
     skip_reason,
     take_off_plane,
     track,
@@ -285,31 +286,41 @@ AIRSPEED_MAX: at FBWB's cruise stick, 1600 µs, AUTO flew 23.3 m/s where FBWB fl
 LEVEL_ROLL_DEG = 2.0
 """Wings level (|roll| below this, deg): the straight legs, whose airspeed both flights share."""
 CORNER_GOAL_M = 10.0
-"""Issue 12: every corner of the square within this (m)."""
+"""Issue 12: every corner of the square within this (m); gpsnav's reach radius there."""
 
 
-def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dict[str, Any]:
+def plane_square(
+    how: str, workdir: Path, extra: list[str] | None = None, speedup: float | None = None
+) -> dict[str, Any]:
     """The 1 km square on ArduPlane: ``how`` track|paper (gpsnav ``--law``, FBWB at cruise
-    throttle) or auto (ArduPlane's AUTO); scored from the observer's track alike."""
+    throttle) or auto (ArduPlane's AUTO); scored from the observer's track alike. SITL at
+    ``speedup`` (default PLANE_SQUARE_SPEEDUP)."""
     points, home = waypoints(SQUARE_MISSION)
-    with Sitl("arduplane", "plane", workdir) as sitl:
+    with Sitl("arduplane", "plane", workdir, speed=speedup or PLANE_SQUARE_SPEEDUP) as sitl:
         obs = sitl.observer(serial=0)
         obs.streams(WATCH)
-        args = ["--mission", str(SQUARE_MISSION), "--law", how, *(extra or [])]
-        args += ["--telemetry", str(workdir / "telemetry.csv")]
-        navs: list[GpsnavRun] = []  # gpsnav waits while the plane climbs: both start at once
-        climbing = None if how == "auto" else lambda: navs.append(gpsnav_in_standby(sitl, args))
+        take_off_plane(obs, sitl, "FBWB")  # both start from a steady cruise in FBWB
+        settle_cruise(obs)
         if how == "auto":
-            take_off_plane(obs, sitl, "FBWA", throttle_us=AUTO_THROTTLE_US)
-        else:
-            take_off_plane(obs, sitl, "FBWB", climbing=climbing)
-        if how == "auto":  # AUTO flies at AIRSPEED_CRUISE, as FBWB at the cruise throttle stick
+            sitl.pilot(
+                3, AUTO_THROTTLE_US
+            )  # AUTO flies at AIRSPEED_CRUISE, as FBWB at the cruise throttle stick
             upload(obs, points, PLANE_ALT_M)
             *window_, reached = fly_auto(obs, points)
             window = (window_[0], window_[1])
             out: dict[str, Any] = {}
         else:
-            summary = navs[0].wait(RUN_TIMEOUT_S)
+            args = [
+                "--mission",
+                str(SQUARE_MISSION),
+                "--law",
+                how,
+                "--radius",
+                f"{CORNER_GOAL_M:g}",
+            ]
+            args += extra or []
+            args += ["--telemetry", str(workdir / "telemetry.csv")]
+            summary = sitl.gpsnav(*args, serial=1).wait(RUN_TIMEOUT_S)
             window = (driven_window(obs, {1: 1500})[0], last_position_s(obs, time.monotonic()))
             reached = len(summary["reached"])
             out = {"turn_radius_m": summary.get("turn_radius_m")}
@@ -320,6 +331,10 @@ def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dic
         square_m = sum(distance_m(*a, *b) for a, b in pairwise(points))
         out["square_path_over_legs"] = round(path_length_m(flown[first:]) / square_m, 4)
         out["square_time_s"] = round(flown[-1][0] - flown[first][0], 1)
+        if out.get("turn_radius_m"):  # the optimum at the radius gpsnav flew
+            out["path_over_optimum"] = round(
+                path_over_optimum(flown, points, out["turn_radius_m"]), 4
+            )
         out["start_m"] = round(distance_m(*flown[0][1:], *home), 1)  # where the run began
         level = [a for _, roll, a in write_flight(obs, window, workdir / "observed.csv")]
         out["level_airspeed_mps"] = round(statistics.median(level), 2) if level else None
@@ -386,7 +401,13 @@ def plane_square_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
-def plane_square_main(who: list[str], repeat: int, keep: Path | None = None) -> int:
+def plane_square_main(
+    who: list[str],
+    repeat: int,
+    keep: Path | None = None,
+    speedup: float | None = None,
+    extra: list[str] | None = None,
+) -> int:
     """``who`` on the square, ``repeat`` times each; JSON lines, then the table. ``keep``:
     each run's scratch directory (SITL and gpsnav logs, telemetry) is copied there."""
     reason = skip_reason("arduplane")
@@ -399,7 +420,7 @@ def plane_square_main(who: list[str], repeat: int, keep: Path | None = None) -> 
             for how in who:
                 workdir = Path(tmp) / f"{how}-{i}"
                 workdir.mkdir()
-                row = plane_square(how, workdir)
+                row = plane_square(how, workdir, extra, speedup)
                 if keep is not None:
                     shutil.copytree(workdir, keep / workdir.name, dirs_exist_ok=True)
                 print(json.dumps(row), flush=True)
@@ -425,6 +446,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--speedup", type=float, help="SITL speedup (default: the harness's)")
     ap.add_argument("--model", default="rover", choices=("rover", "motorboat"), help="--rover's")
     ap.add_argument("--repeat", type=int, default=1, help="plane square runs of each (default 1)")
+    ap.add_argument(
+        "--gpsnav-arg", action="append", metavar="ARG",
+        help="--plane-square: one more argument for gpsnav (e.g. --gpsnav-arg=--bank-limit-deg=55)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     if args.rover:
         return rover_main(
@@ -432,7 +457,8 @@ def main(argv: list[str] | None = None) -> int:
             args.speedup, args.model,
         )  # fmt: skip
     if args.plane_square:
-        return plane_square_main(args.who or list(PLANE_SQUARE_WHO), args.repeat, args.keep)
+        who = args.who or list(PLANE_SQUARE_WHO)
+        return plane_square_main(who, args.repeat, args.keep, args.speedup, args.gpsnav_arg)
     return vehicles_main()
 
 

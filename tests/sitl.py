@@ -843,34 +843,61 @@ PLANE_CLIMB_M = 40.0
 
 
 def take_off_plane(
-    obs: Observer,
-    sitl: Sitl,
-    mode: str,
-    throttle_us: int = PLANE_CRUISE_THROTTLE_US,
-    climbing: Callable[[], object] | None = None,
+    obs: Observer, sitl: Sitl, mode: str, throttle_us: int = PLANE_CRUISE_THROTTLE_US
 ) -> None:
     """FBWA, arm, TAKEOFF until PLANE_CLIMB_M above home, the pilot's throttle stick to
-    ``throttle_us``, then ``mode`` (FBWB, CRUISE, or FBWA before AUTO). ``climbing`` is
-    called once TAKEOFF is set (start gpsnav there, waiting in standby, and its flight
-    begins at the switch to ``mode`` as AUTO's does, not a start-up later)."""
+    ``throttle_us``, then ``mode`` (FBWB, CRUISE, or FBWA before AUTO)."""
     home_alt_m = float(sitl.home.split(",")[2])
     obs.set_mode("FBWA")
     obs.arm()
     obs.set_mode("TAKEOFF")
-    if climbing is not None:
-        climbing()
     obs.wait("VFR_HUD", lambda m: m.alt >= home_alt_m + PLANE_CLIMB_M, 60, what="climbed out")
     sitl.pilot(3, throttle_us)
     obs.set_mode(mode)
 
 
-PLANE_STANDBY_LOG = "RC does not steer"
-"""gpsnav's log while the plane is in a mode it cannot steer (TAKEOFF): it waits in standby."""
+PLANE_SQUARE_SPEEDUP = 5.0
+"""SITL speedup of the plane square runs (tests/test_sitl_plane_track.py, benchmarks.sitl_auto
+--plane-square). gpsnav's wall-clock latency is multiplied by the speedup in the plane's
+time, and at 20× on a loaded machine (p99 5.5 ms, max 29 ms of wall: 0.1–0.6 s of flight)
+the track law missed corners it flies through at 5× (loop-backs at 20×: 3, 1, 2, 3, 2 in
+five runs; at 5×: 0), where AUTO runs inside the SITL process."""
+PLANE_CRUISE_SETTLED_MPS = 0.5
+"""A plane has settled at cruise when its airspeed spread and climb rate (m/s) over
+PLANE_CRUISE_SETTLED_N VFR_HUD (2 Hz: 3 s) stay below this (TAKEOFF climbs at full
+throttle, 26–28 m/s of ground speed; FBWB then slows to the stick's airspeed): a track law
+that starts in that change fits a "wind" to it."""
+PLANE_CRUISE_SETTLED_N = 6
 
 
-def gpsnav_in_standby(sitl: Sitl, args: Sequence[str], serial: int = 1) -> GpsnavRun:
-    """``gpsnav run`` started on SERIAL ``serial`` while the plane climbs in TAKEOFF, returned
-    once it waits in standby (it steers from the first heartbeat in an RC-steered mode)."""
-    run = sitl.gpsnav(*args, serial=serial)
-    run.log.wait_for(PLANE_STANDBY_LOG, 60)
-    return run
+def settle_cruise(obs: Observer, timeout_s: float = 120.0) -> None:
+    """Wait until the plane flies steady at cruise (PLANE_CRUISE_SETTLED_MPS): the state
+    both gpsnav and AUTO start the square from."""
+    recent: deque[Any] = deque(maxlen=PLANE_CRUISE_SETTLED_N)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        recent.append(obs.wait("VFR_HUD", None, 10))
+        speeds = [m.airspeed for m in recent]
+        steady = max(speeds) - min(speeds) < PLANE_CRUISE_SETTLED_MPS
+        level = all(abs(m.climb) < PLANE_CRUISE_SETTLED_MPS for m in recent)
+        if len(recent) == recent.maxlen and steady and level:
+            return
+    raise AssertionError(f"the plane did not settle at cruise in {timeout_s} s")
+
+
+def path_over_optimum(
+    points: Sequence[tuple[float, float, float]],
+    waypoints: Sequence[tuple[float, float]],
+    radius_m: float,
+) -> float:
+    """The track's length ÷ the shortest path through every waypoint at ``radius_m`` from
+    where and on which course the track begins (gpsnav.guidance.dubins, the whole mission's
+    optimum as docs/quality.md compares with): 1.0 is the best any law can do at that radius."""
+    from gpsnav.guidance.dubins import dubins_mission_optimum_m
+    from gpsnav.guidance.geodesy import bearing_deg, distance_m
+
+    _, lat0, lon0 = points[0]
+    ahead = next((p for p in points if distance_m(lat0, lon0, p[1], p[2]) > 10.0), points[-1])
+    course_deg = bearing_deg(lat0, lon0, ahead[1], ahead[2])
+    optimum_m = dubins_mission_optimum_m((lat0, lon0, course_deg), waypoints, radius_m)
+    return path_length_m(points) / optimum_m

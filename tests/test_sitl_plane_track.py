@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pytest
 from sitl import (
+    PLANE_SQUARE_SPEEDUP,
     REPO,
     Sitl,
     assert_released_at_once,
@@ -25,6 +26,8 @@ from sitl import (
     last_position_s,
     mission_numbers,
     needs_sitl,
+    path_over_optimum,
+    settle_cruise,
     take_off_plane,
     track,
 )
@@ -36,6 +39,13 @@ SQUARE = REPO / "tests" / "data" / "sitl" / "plane_square.waypoints"
 PATH_OVER_LEGS = 1.05
 """Path ÷ legs from home through every corner (measured 1.014–1.036 in 4 runs; ArduPlane's
 AUTO, cutting each corner by 11–14 m: 0.954)."""
+SQUARE_ARGS = ("--mission", str(SQUARE), "--law", "track", "--radius", "10")
+"""gpsnav on the square: the track law, each corner reached within CORNER_LIMIT_M (its reach
+radius, where the default 3 m is the paper's GPS error: a plane at 22 m/s that passes a
+corner 3.5–4.4 m off would loop back, 2πr ≈ 770 m, 35 s, for it)."""
+PATH_OVER_OPTIMUM = 1.05
+"""Issue 21: the path ÷ the shortest one through every corner at the radius flown, from the
+pose where gpsnav began."""
 CORNER_LIMIT_M = 10.0
 """Issue 12: every corner within this (m) of the observer's track (measured: ≤ 1.4 m)."""
 RADIUS_RANGE_M = (100.0, 150.0)
@@ -43,14 +53,15 @@ RADIUS_RANGE_M = (100.0, 150.0)
 29.7° bank; measured 121.9–124.1 m at 21.6 m/s, from the prior V² / (g tan φ) ≈ 85 m)."""
 
 
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(400)
 @needs_sitl("arduplane")
 def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path: Path) -> None:
-    with Sitl("arduplane", "plane", tmp_path) as sitl:
+    with Sitl("arduplane", "plane", tmp_path, speed=PLANE_SQUARE_SPEEDUP) as sitl:
         obs = sitl.observer(serial=0)
         obs.streams({"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0})
         take_off_plane(obs, sitl, "FBWB")
-        run = sitl.gpsnav("--mission", str(SQUARE), "--law", "track", serial=1)
+        settle_cruise(obs)
+        run = sitl.gpsnav(*SQUARE_ARGS, serial=1)
         summary = run.wait(200)
         ended = time.monotonic()
         assert_released_at_once(obs, {1: 1500})
@@ -64,7 +75,12 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
         wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
         home = (mission.home.lat_deg, mission.home.lon_deg)
         window = (driven_window(obs, {1: 1500})[0], last_position_s(obs, ended))
-        numbers = mission_numbers(track(obs, window), wps, home, ordered=True)
+        flown = track(obs, window)
+        numbers = mission_numbers(flown, wps, home, ordered=True)
+        numbers["path_over_optimum"] = round(
+            path_over_optimum(flown, wps, summary["turn_radius_m"]), 4
+        )
         print(json.dumps({"track": numbers, "turn_radius_m": summary["turn_radius_m"]}))
         assert numbers["path_over_legs"] <= PATH_OVER_LEGS, numbers
+        assert numbers["path_over_optimum"] <= PATH_OVER_OPTIMUM, numbers
         assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
