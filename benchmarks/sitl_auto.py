@@ -387,8 +387,8 @@ def plane_square_table(rows: list[dict[str, Any]]) -> str:
     out = [
         f"| who | corners within {CORNER_GOAL_M:g} m | worst corner miss (m) |"
         " corner misses (m) | end miss (m) | path ÷ legs | the square's path ÷ its legs |"
-        " vehicle time (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        " vehicle time (s) | the square's time (s) | path ÷ optimum | level airspeed (m/s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         corners = r["misses_m"][:-1]
@@ -397,6 +397,8 @@ def plane_square_table(rows: list[dict[str, Any]]) -> str:
             f"| {r['how']} | {within}/{len(corners)} | {max(corners):g} |"
             f" {', '.join(f'{m:g}' for m in corners)} | {r['misses_m'][-1]:g} |"
             f" {r['path_over_legs']} | {r['square_path_over_legs']} | {r['time_s']} |"
+            f" {r['square_time_s']} | {r.get('path_over_optimum', '')} |"
+            f" {r['level_airspeed_mps']} |"
         )
     return "\n".join(out)
 
