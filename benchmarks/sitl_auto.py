@@ -35,6 +35,7 @@ from sitl import (  # noqa: E402
     MISSION,
     PILOT_US,
     PLANE_SQUARE_SPEEDUP,
+    PLANE_SQUARE_THROTTLE_US,
     README_ROVER,
     Observer,
     Sitl,
@@ -299,12 +300,11 @@ def plane_square(
     with Sitl("arduplane", "plane", workdir, speed=speedup or PLANE_SQUARE_SPEEDUP) as sitl:
         obs = sitl.observer(serial=0)
         obs.streams(WATCH)
-        take_off_plane(obs, sitl, "FBWB")  # both start from a steady cruise in FBWB
+        # both start from a steady cruise in FBWB at AUTO's airspeed, AIRSPEED_CRUISE
+        take_off_plane(obs, sitl, "FBWB", PLANE_SQUARE_THROTTLE_US)
         settle_cruise(obs)
         if how == "auto":
-            sitl.pilot(
-                3, AUTO_THROTTLE_US
-            )  # AUTO flies at AIRSPEED_CRUISE, as FBWB at the cruise throttle stick
+            sitl.pilot(3, AUTO_THROTTLE_US)  # no THROTTLE_NUDGE: AUTO at AIRSPEED_CRUISE
             upload(obs, points, PLANE_ALT_M)
             *window_, reached = fly_auto(obs, points)
             window = (window_[0], window_[1])

@@ -862,6 +862,11 @@ PLANE_SQUARE_SPEEDUP = 5.0
 time, and at 20× on a loaded machine (p99 5.5 ms, max 29 ms of wall: 0.1–0.6 s of flight)
 the track law missed corners it flies through at 5× (loop-backs at 20×: 3, 1, 2, 3, 2 in
 five runs; at 5×: 0), where AUTO runs inside the SITL process."""
+PLANE_SQUARE_THROTTLE_US = 1620
+"""The pilot's throttle stick (µs) for the plane square in FBWB: the airspeed AUTO flies at
+AIRSPEED_CRUISE 22 m/s (measured level: FBWB 21.98 m/s at 1620 µs, 21.57 at 1600; AUTO
+21.99). ArduPlane reads the stick past RC3_DZ (30 µs above RC3_TRIM 1000), so 1600 µs asks
+for 21.75, not 22."""
 PLANE_CRUISE_SETTLED_MPS = 0.5
 """A plane has settled at cruise when its airspeed spread and climb rate (m/s) over
 PLANE_CRUISE_SETTLED_N VFR_HUD (2 Hz: 3 s) stay below this (TAKEOFF climbs at full

@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 from sitl import (
     PLANE_SQUARE_SPEEDUP,
+    PLANE_SQUARE_THROTTLE_US,
     REPO,
     Sitl,
     assert_released_at_once,
@@ -59,7 +60,7 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
     with Sitl("arduplane", "plane", tmp_path, speed=PLANE_SQUARE_SPEEDUP) as sitl:
         obs = sitl.observer(serial=0)
         obs.streams({"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0})
-        take_off_plane(obs, sitl, "FBWB")
+        take_off_plane(obs, sitl, "FBWB", PLANE_SQUARE_THROTTLE_US)
         settle_cruise(obs)
         run = sitl.gpsnav(*SQUARE_ARGS, serial=1)
         summary = run.wait(200)
