@@ -861,7 +861,8 @@ PLANE_SQUARE_SPEEDUP = 5.0
 --plane-square). gpsnav's wall-clock latency is multiplied by the speedup in the plane's
 time, and at 20× on a loaded machine (p99 5.5 ms, max 29 ms of wall: 0.1–0.6 s of flight)
 the track law missed corners it flies through at 5× (loop-backs at 20×: 3, 1, 2, 3, 2 in
-five runs; at 5×: 0), where AUTO runs inside the SITL process."""
+five runs; at 5× with the corner goal as reach radius: 0 in 8), where AUTO runs inside
+the SITL process."""
 PLANE_SQUARE_THROTTLE_US = 1620
 """The pilot's throttle stick (µs) for the plane square in FBWB: the airspeed AUTO flies at
 AIRSPEED_CRUISE 22 m/s (measured level: FBWB 21.98 m/s at 1620 µs, 21.57 at 1600; AUTO
