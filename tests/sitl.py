@@ -854,3 +854,56 @@ def take_off_plane(
     obs.wait("VFR_HUD", lambda m: m.alt >= home_alt_m + PLANE_CLIMB_M, 60, what="climbed out")
     sitl.pilot(3, throttle_us)
     obs.set_mode(mode)
+
+
+PLANE_SQUARE_SPEEDUP = 5.0
+"""SITL speedup of the plane square runs (tests/test_sitl_plane_track.py, benchmarks.sitl_auto
+--plane-square). gpsnav's wall-clock latency is multiplied by the speedup in the plane's
+time, and at 20× on a loaded machine (p99 5.5 ms, max 29 ms of wall: 0.1–0.6 s of flight)
+the track law missed corners it flies through at 5× (loop-backs at 20×: 3, 1, 2, 3, 2 in
+five runs; at 5× with the corner goal as reach radius: 0 in 8), where AUTO runs inside
+the SITL process."""
+PLANE_SQUARE_THROTTLE_US = 1620
+"""The pilot's throttle stick (µs) for the plane square in FBWB: the airspeed AUTO flies at
+AIRSPEED_CRUISE 22 m/s (measured level: FBWB 21.98 m/s at 1620 µs, 21.57 at 1600; AUTO
+21.99). ArduPlane reads the stick past RC3_DZ (30 µs above RC3_TRIM 1000), so 1600 µs asks
+for 21.75, not 22."""
+PLANE_CRUISE_SETTLED_MPS = 0.5
+"""A plane has settled at cruise when its airspeed spread and climb rate (m/s) over
+PLANE_CRUISE_SETTLED_N VFR_HUD (2 Hz: 3 s) stay below this (TAKEOFF climbs at full
+throttle, 26–28 m/s of ground speed; FBWB then slows to the stick's airspeed): a track law
+that starts in that change fits a "wind" to it."""
+PLANE_CRUISE_SETTLED_N = 6
+
+
+def settle_cruise(obs: Observer, timeout_s: float = 120.0) -> None:
+    """Wait until the plane flies steady at cruise (PLANE_CRUISE_SETTLED_MPS): the state
+    both gpsnav and AUTO start the square from."""
+    recent: deque[Any] = deque(maxlen=PLANE_CRUISE_SETTLED_N)
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        recent.append(obs.wait("VFR_HUD", None, 10))
+        speeds = [m.airspeed for m in recent]
+        steady = max(speeds) - min(speeds) < PLANE_CRUISE_SETTLED_MPS
+        level = all(abs(m.climb) < PLANE_CRUISE_SETTLED_MPS for m in recent)
+        if len(recent) == recent.maxlen and steady and level:
+            return
+    raise AssertionError(f"the plane did not settle at cruise in {timeout_s} s")
+
+
+def path_over_optimum(
+    points: Sequence[tuple[float, float, float]],
+    waypoints: Sequence[tuple[float, float]],
+    radius_m: float,
+) -> float:
+    """The track's length ÷ the shortest path through every waypoint at ``radius_m`` from
+    where and on which course the track begins (gpsnav.guidance.dubins, the whole mission's
+    optimum as docs/quality.md compares with): 1.0 is the best any law can do at that radius."""
+    from gpsnav.guidance.dubins import dubins_mission_optimum_m
+    from gpsnav.guidance.geodesy import bearing_deg, distance_m
+
+    _, lat0, lon0 = points[0]
+    ahead = next((p for p in points if distance_m(lat0, lon0, p[1], p[2]) > 10.0), points[-1])
+    course_deg = bearing_deg(lat0, lon0, ahead[1], ahead[2])
+    optimum_m = dubins_mission_optimum_m((lat0, lon0, course_deg), waypoints, radius_m)
+    return path_length_m(points) / optimum_m
