@@ -18,7 +18,10 @@ The cost-to-go after W_j on the course grid G (``GRID_DEG``) is
 
     V_j(ψ) = min over ψ' ∈ G of [cost_{j+1}(ψ, ψ') + V_{j+1}(ψ')],   V_{n−1} = 0,
 
-over a receding horizon of ``horizon`` legs (V = 0 beyond). ``MissionPlan.tail(k, …)`` is
+over a receding horizon of ``horizon`` legs (V = 0 beyond), cut at the first held leg: its
+line decouples what follows, which adds the same constant to every course before it, so
+V there is its first piece alone, out_j(ψ) (the courses chosen are the same; the cost is
+bounded by the run of short legs, not by the horizon). ``MissionPlan.tail(k, …)`` is
 V_k for any ψ (not only on the grid), for the planner's choice of the arrival course at
 the active waypoint W_k (gpsnav.guidance.track_planner.corner). The minimum over ψ' is a
 branch and bound: ψ' in increasing V_{j+1}, stopped once V_{j+1}(ψ') + |d_{j+1}| (no path
@@ -113,9 +116,14 @@ class MissionPlan:
         if key in self._cache:
             return self._cache[key]
         last = min(self.count - 1, j + self.horizon)
-        values: _Values | None = None  # V beyond the horizon: 0 (or none: the end)
-        if last < self.count - 1:
+        held = next((i for i in range(j + 1, last + 1) if self._held(i, hold_m)), None)
+        if held is not None:  # its line decouples what follows: only its first piece counts
+            values = self._of([self._out_m(held, a, r_m) for a in self.grid])
+            last = held - 1
+        elif last < self.count - 1:  # V beyond the horizon: 0
             values = self._of([0.0] * len(self.grid))
+        else:
+            values = None  # the end
         for i in range(last, j, -1):  # V_{i−1} from V_i
             values = self._of([self._leg_cost(i, a, values, r_m, hold_m) for a in self.grid])
         assert values is not None
@@ -143,12 +151,8 @@ class MissionPlan:
         if leg_m <= 0.0:  # a duplicate: reached at once, on the same course
             return 0.0 if after is None else _interpolate(self.grid, after.v, psi_deg)
         c = course((0.0, 0.0), d)
-        held = leg_m >= hold_m
-        if held:
-            b = min(self.line_join_r * r_m, leg_m / 2.0)
-            ue, un = u(c)
-            self.evaluations += 1
-            out = dubins_length_m(0.0, 0.0, psi_deg, b * ue, b * un, c, r_m) - b
+        if leg_m >= hold_m:
+            out = self._out_m(j, psi_deg, r_m)
             if after is None:
                 return out  # along the line into the last waypoint
             return out + self._best_into(j, d, c, leg_m, after, r_m)
@@ -167,6 +171,19 @@ class MissionPlan:
             ends = self._ends(j, b_deg, r_m)
             best = min(best, v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m))
         return best if best < cap else math.inf
+
+    def _held(self, j: int, hold_m: float) -> bool:
+        """Leg j holds its line (at least hold_m long, m)."""
+        return math.hypot(*self.legs[j - 1]) >= hold_m
+
+    def _out_m(self, j: int, psi_deg: float, r_m: float) -> float:
+        """out_j(ψ) (m): from W_{j−1} left on ψ (deg) onto held leg j's line b after it, less b."""
+        d = self.legs[j - 1]
+        b = min(self.line_join_r * r_m, math.hypot(*d) / 2.0)
+        c = course((0.0, 0.0), d)
+        ue, un = u(c)
+        self.evaluations += 1
+        return dubins_length_m(0.0, 0.0, psi_deg, b * ue, b * un, c, r_m) - b
 
     def _ends(self, j: int, b_deg: float, r_m: float) -> tuple[Vec, Vec]:
         """The turn centres (m) of the pose (W_j, b_deg) in the frame at W_{j−1}, kept."""
