@@ -54,8 +54,8 @@ HORIZON_LEGS = 8
 
 _CENTRES = 20000
 """Turn centres kept (of waypoint poses on the grid; cleared when full)."""
-_CACHED = 8
-"""Horizons' values kept (a plan tries a few planning radii)."""
+_CACHED = 256
+"""Waypoints' values kept (of every horizon end and radius a plan asks for)."""
 
 Vec = tuple[float, float]
 
@@ -81,7 +81,7 @@ class MissionPlan:
         self.line_join_r = line_join_r
         self.horizon = horizon
         self.grid = [i * GRID_DEG for i in range(round(360.0 / GRID_DEG))]
-        self._cache: dict[tuple[int, float, float], _Values] = {}
+        self._cache: dict[tuple[int, int, bool, float], _Values] = {}
         self._centres: dict[tuple[int, float, float], tuple[Vec, Vec]] = {}
         self.evaluations = 0
         """Dubins lengths computed so far (for the benchmark)."""
@@ -112,21 +112,28 @@ class MissionPlan:
         waypoint (nothing follows it)."""
         if j + 1 >= self.count:
             return None
-        key = (j, r_m, hold_m)
-        if key in self._cache:
-            return self._cache[key]
         last = min(self.count - 1, j + self.horizon)
         held = next((i for i in range(j + 1, last + 1) if self._held(i, hold_m)), None)
-        if held is not None:  # its line decouples what follows: only its first piece counts
-            values = self._of([self._out_m(held, a, r_m) for a in self.grid])
-            last = held - 1
-        elif last < self.count - 1:  # V beyond the horizon: 0
-            values = self._of([0.0] * len(self.grid))
-        else:
-            values = None  # the end
-        for i in range(last, j, -1):  # V_{i−1} from V_i
-            values = self._of([self._leg_cost(i, a, values, r_m, hold_m) for a in self.grid])
-        assert values is not None
+        return self._values_to(j, last if held is None else held, held is not None, r_m, hold_m)
+
+    def _values_to(
+        self, j: int, last: int, held: bool, r_m: float, hold_m: float
+    ) -> _Values | None:
+        """V_j (m) with the horizon ending at W_last (held: leg ``last`` holds its line, V
+        before it is its first piece alone). Kept for every j by its horizon's end, so the
+        next waypoint's plan at the same radius reuses the values this one computed (the
+        legs before ``last`` hold no line, whatever hold_m is: it is not in the key)."""
+        key = (j, last, held, r_m)
+        values = self._cache.get(key)
+        if values is not None:
+            return values
+        if held and j == last - 1:  # its line decouples what follows: its first piece
+            values = self._of([self._out_m(last, a, r_m) for a in self.grid])
+        elif j == last:  # beyond the horizon: 0, or nothing after the end
+            return self._of([0.0] * len(self.grid)) if last < self.count - 1 else None
+        else:  # V_j from V_{j+1}
+            after = self._values_to(j + 1, last, held, r_m, hold_m)
+            values = self._of([self._leg_cost(j + 1, a, after, r_m, hold_m) for a in self.grid])
         if len(self._cache) >= _CACHED:
             self._cache.pop(next(iter(self._cache)))
         self._cache[key] = values
