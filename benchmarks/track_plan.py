@@ -5,7 +5,10 @@ vehicle's rover and plane models (seeded GPS noise, 5 Hz fixes, in process, no l
 plan it makes is timed. A plan runs inside one fix's update, so its worst time is how long
 the old command stands (a Raspberry Pi is ~10× slower than a desktop core; at SITL speedup
 20 each 50 ms is a second of vehicle time). Reference: the median update of a fix without a
-plan. Target: the worst plan ≤ 10 ms here.
+plan. Target: the worst plan ≤ 10 ms here. The worst plan is the first of a run of short
+legs (the zigzag): the whole-mission values of every short leg ahead, to the horizon's
+end or the first held leg (gpsnav.guidance.track_mission, "Cost"). The JSON's
+``worst_plan_mission_dubins`` counts that part's Dubins lengths: no load changes it.
 
 Also the whole-mission plan (gpsnav.guidance.track_mission) of a long mission: the arrival
 courses of every waypoint of a seeded random mission of MISSION_WAYPOINTS waypoints (legs
@@ -47,16 +50,22 @@ class _TimedLaw(TrackLaw):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.plan_ms: list[float] = []
+        self.plan_lengths: list[int] = []
+        """Dubins lengths the whole-mission plan computed in each plan (load-independent)."""
 
     def _make_plan(self, lat: float, lon: float, course_deg: float) -> Path:
+        before = self._mission.evaluations if self._mission is not None else 0
         t0 = time.perf_counter()
         plan = super()._make_plan(lat, lon, course_deg)
         self.plan_ms.append(1e3 * (time.perf_counter() - t0))
+        after = self._mission.evaluations if self._mission is not None else 0
+        self.plan_lengths.append(after - before)
         return plan
 
 
-def fly(mission: str, profile: str) -> tuple[list[float], list[float]]:
-    """One closed-loop flight: (ms of each plan, ms of each fix's update without a plan)."""
+def fly(mission: str, profile: str) -> tuple[list[float], list[float], int]:
+    """One closed-loop flight: (ms of each plan, ms of each fix's update without a plan,
+    the most Dubins lengths one plan's whole-mission part computed)."""
     start, wps = MISSIONS[mission].build(turn_radius_m(profile))
     prof = PROFILES[profile]
     model = VehicleModel(prof, start[0], start[1], heading_deg=start[2], seed=1)
@@ -77,7 +86,7 @@ def fly(mission: str, profile: str) -> tuple[list[float], list[float]]:
             fix_ms.append(1e3 * (time.perf_counter() - t0))
         duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
         steer_us = servo.byte_to_us(duty)
-    return law.plan_ms, fix_ms
+    return law.plan_ms, fix_ms, max(law.plan_lengths, default=0)
 
 
 def plan_whole_mission_ms(count: int, radius_m: float = 27.0, seed: int = 1) -> float:
@@ -101,14 +110,15 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
     """Measure and return the JSON object."""
     worst, median, fix = [], [], []
     whole = [plan_whole_mission_ms(MISSION_WAYPOINTS, seed=i + 1) for i in range(repeats)]
-    count = 0
+    count = lengths = 0
     for i in range(repeats):
         plans: list[float] = []
         fixes: list[float] = []
         for mission, profile in FLIGHTS:
-            p, f = fly(mission, profile)
+            p, f, n = fly(mission, profile)
             plans += p
             fixes += f
+            lengths = max(lengths, n)
         count = len(plans)
         worst.append(max(plans))
         median.append(statistics.median(plans))
@@ -124,6 +134,7 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
         target=f"≤ {TARGET_MS:g} ms",
         met=statistics.median(worst) <= TARGET_MS,
         median_plan_ms=statistics.median(median),
+        worst_plan_mission_dubins=lengths,
         whole_mission_plan_ms=statistics.median(whole),
         whole_mission_waypoints=MISSION_WAYPOINTS,
         plans=count,

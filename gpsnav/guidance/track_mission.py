@@ -22,13 +22,21 @@ over a receding horizon of ``horizon`` legs (V = 0 beyond), cut at the first hel
 line decouples what follows, which adds the same constant to every course before it, so
 V there is its first piece alone, out_j(ψ) (the courses chosen are the same; the cost is
 bounded by the run of short legs, not by the horizon). ``MissionPlan.tail(k, …)`` is
-V_k for any ψ (not only on the grid), for the planner's choice of the arrival course at
-the active waypoint W_k (gpsnav.guidance.track_planner.corner). The minimum over ψ' is a
-branch and bound: ψ' in increasing V_{j+1}, stopped once V_{j+1}(ψ') + |d_{j+1}| (no path
-is shorter than the chord) cannot beat the best; exact, and a few Dubins lengths a course.
+V_k for any ψ (not only on the grid), expected over an arrival ±ARRIVAL_SPREAD_DEG off ψ,
 
-Pure: numbers in, numbers out. State: the legs, and the last horizon's values (reused by
-every plan of the same waypoint at the same radius).
+    T_k(ψ) = ¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ),
+
+for the planner's choice of the arrival course at the active waypoint W_k
+(gpsnav.guidance.track_planner.corner). The minimum over ψ' is a branch and bound: ψ' in
+increasing V_{j+1}, stopped once V_{j+1}(ψ') + |d_{j+1}| (no path is shorter than the
+chord) cannot beat the best; exact, and a few Dubins lengths a course.
+
+Cost: a plan's values are (short legs to the horizon's end or the first held leg, at most
+``horizon``) × 36 grid courses × the branch and bound's few Dubins lengths, computed once
+per horizon end and radius and kept (the next waypoint's plan at the same radius reuses
+them); then ~50 arrival courses × 3 for T_k (benchmarks/track_plan.py measures both).
+
+Pure: numbers in, numbers out. State: the legs, and the values of the horizons asked for.
 """
 
 from __future__ import annotations
@@ -52,6 +60,14 @@ GRID_DEG = 10.0
 HORIZON_LEGS = 8
 """Legs after the active one whose courses are planned together (V = 0 beyond)."""
 
+ARRIVAL_SPREAD_DEG = 3.0
+"""How far (deg) the arrival course at W_k may end up from the planned one (the follower's
+error at the waypoint, or a radius estimate that moves a percent). ``tail`` is the cost of
+the legs after W_k expected over that spread, ¼ V(ψ − δ) + ½ V(ψ) + ¼ V(ψ + δ): V has
+cliffs (the next waypoint just outside the turn circle of the arrival: a short arc; just
+inside: a loop), the cheapest course is at a cliff's edge, and an arrival a degree off
+falls over it; the expectation keeps the course off the edge unless the loop it risks
+costs less than what the edge saves."""
 _CENTRES = 20000
 """Turn centres kept (of waypoint poses on the grid; cleared when full)."""
 _CACHED = 256
@@ -94,11 +110,39 @@ class MissionPlan:
     def tail(self, k: int, r_m: float, hold_m: float) -> Callable[[float, float], float] | None:
         """V_k: the cost (m, up to a constant) of the legs after W_k for an arrival course at
         W_k (deg), planned at radius r_m (m) with lines held on legs of at least hold_m (m),
-        inf when it is not below a cap (m, the second argument); None at the last waypoint."""
+        expected over ±ARRIVAL_SPREAD_DEG of it; inf when it is not below a cap (m, the
+        second argument); None at the last waypoint."""
         if k + 1 >= self.count:
             return None
         after = self._values(k + 1, r_m, hold_m)
-        return lambda psi_deg, cap: self._leg_cost(k + 1, psi_deg, after, r_m, hold_m, cap)
+        leg_m = math.hypot(*self.legs[k])
+        # no leg k + 1 costs less than its chord plus the least V after it (a held one: -b)
+        floor_m = -math.inf if leg_m >= hold_m else leg_m + (min(after.v) if after else 0.0)
+        seen: dict[float, tuple[float, float]] = {}  # ψ → (V_k(ψ), the cap it was found under)
+
+        def at(psi_deg: float, cap: float) -> float:
+            key = round(psi_deg % 360.0, 6)
+            hit = seen.get(key)
+            if hit is not None and (hit[0] < hit[1] or hit[1] >= cap):
+                return hit[0]
+            value = self._leg_cost(k + 1, key, after, r_m, hold_m, cap)
+            seen[key] = (value, cap)
+            return value
+
+        def spread(psi_deg: float, cap: float) -> float:
+            """¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ), inf when not below cap."""
+            d = ARRIVAL_SPREAD_DEG
+            mid = at(psi_deg, 2.0 * cap - floor_m)  # each bounded by what the rest allow
+            if mid == math.inf:
+                return math.inf
+            low = at(psi_deg - d, 4.0 * cap - 2.0 * mid - floor_m)
+            if low == math.inf:
+                return math.inf
+            high = at(psi_deg + d, 4.0 * cap - 2.0 * mid - low)
+            value = 0.25 * low + 0.5 * mid + 0.25 * high
+            return value if value < cap else math.inf
+
+        return spread
 
     def values(self, k: int, r_m: float, hold_m: float) -> list[float]:
         """V_k on the grid (m): the cost-to-go after arriving at W_k on each grid course."""
