@@ -37,16 +37,21 @@ HOME = (15.5, 32.53)
 SERVO = ServoChannel()
 KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
-"""70 missions a profile, 210 flown in all (200 a profile, 600, take ~4 min on a loaded 2-core
-machine: ``python tests/test_track_missions.py 200`` prints their numbers; there the worst
-are 1.08 rover, 1.29 plane with one loop-back, 1.24 boat: docs/quality.md)."""
+"""70 missions a profile, 210 flown in all. 200 a profile, 600, take ~5 min on a loaded
+2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): worst
+1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 0 loop-backs, every waypoint
+reached inside its area; 35–44 of 200 a profile are over 1.02."""
 WORST_RATIO = 1.05
-"""Worst path / optimum a profile may fly. Measured, seeds 1–70: rover 1.033 (a hairpin:
-its held lines' arcs planned 5 % wide), plane 1.031, boat 1.032. The issue's goal, 1.02 in
-the worst case, is not met: 9–13 of 70 a profile are over it (arcs planned 2–5 % wider than
-the radius the optimum is taken at cost that much on missions that are mostly arc)."""
+"""Worst path / optimum a profile may fly. Measured, seeds 1–70: rover 1.033 (a hairpin),
+plane 1.030, boat 1.035 (a zigzag). The issue's goal, 1.02 in the worst case, is not met.
+The optimum is taken at the model's true radius; the law plans its arcs 2 % (legs that
+hold no line) to 5 % (held lines) wider, to keep authority to correct on them, and that
+margin alone costs its share on missions that are mostly arc. On some missions it costs
+more: the optimum at the true radius is a knife edge (seed 102: the optimum at 1.02 × the
+radius is 1.063 × the one at the radius, as the next waypoint falls inside the turn
+circle), which no vehicle flying wider than its radius can match."""
 MEDIAN_RATIO = 1.015
-"""Median path / optimum a profile may fly (measured, seeds 1–70: 1.0073–1.0103)."""
+"""Median path / optimum a profile may fly (measured, seeds 1–70: 1.008–1.011)."""
 
 
 def true_radius_m(profile: str, limit: int = 20) -> float:
