@@ -37,7 +37,7 @@ HOME = (15.5, 32.53)
 SERVO = ServoChannel()
 KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
-"""70 missions a profile, 210 flown in all. 200 a profile, 600, take ~5 min on a loaded
+"""70 missions a profile, 210 flown in all. 200 a profile, 600, take ~4 min on a loaded
 2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): worst
 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 0 loop-backs, every waypoint
 reached inside its area; 35–44 of 200 a profile are over 1.02."""
