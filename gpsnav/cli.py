@@ -7,10 +7,7 @@ Only parses arguments and config, builds the pieces and starts them. Flags overr
 from __future__ import annotations
 
 import argparse
-import asyncio
 import dataclasses
-import json
-import logging
 import os
 import sys
 import typing
@@ -20,10 +17,11 @@ from typing import Any
 
 from gpsnav import __version__
 from gpsnav.config import Config, ConfigError, load_config
-from gpsnav.guidance.mission import mission_text
 from gpsnav.tunable import Tunable, spec_of
 
-log = logging.getLogger("gpsnav")
+# asyncio, json, logging, the service, the law, numpy and pymavlink are imported by the
+# command that needs them, not here: `gpsnav --help` builds its parser from the Config
+# dataclasses alone (benchmarks/startup.py: its start-up within 3 × `python -c pass`).
 
 PROFILE_MAV_TYPE = {"rover": 10, "plane": 1, "boat": 11}
 """The fake vehicle's profiles and the MAV_TYPE each reports (gpsnav.guidance.track priors)."""
@@ -34,12 +32,23 @@ GROUP_ORDER = ("link", "guidance (the paper's law)", "output", "safety", "record
 """--help sections of the Config flags, in this order (a group not listed comes after)."""
 
 
+_HINTS: dict[type, dict[str, Any]] = {}
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    """``typing.get_type_hints(cls)``, once per class: evaluating the string annotations of
+    every field was most of the time of building the parser (``gpsnav --help``)."""
+    if cls not in _HINTS:
+        _HINTS[cls] = typing.get_type_hints(cls)
+    return _HINTS[cls]
+
+
 def config_flags(command: str) -> list[tuple[ConfigPath, dataclasses.Field[Any], Tunable]]:
     """Every Config field (nested tables included) with a flag in ``command``, in order."""
     out: list[tuple[ConfigPath, dataclasses.Field[Any], Tunable]] = []
 
     def walk(cls: type, prefix: ConfigPath) -> None:
-        hints = typing.get_type_hints(cls)
+        hints = _hints(cls)
         for f in dataclasses.fields(cls):
             spec = spec_of(f)
             if spec is None:
@@ -83,7 +92,7 @@ def _add_config_flags(p: argparse.ArgumentParser, command: str) -> None:
         g = groups[spec.group]
         assert spec.flag is not None
         default = _default(f)
-        hint = typing.get_type_hints(_owner(path))[path[-1]]
+        hint = _hints(_owner(path))[path[-1]]
         kw: dict[str, Any] = {
             "dest": _dest(path),
             "default": None,
@@ -103,7 +112,7 @@ def _owner(path: ConfigPath) -> type:
     """The dataclass that declares the last field of ``path``."""
     cls: type = Config
     for name in path[:-1]:
-        cls = typing.get_type_hints(cls)[name]
+        cls = _hints(cls)[name]
     return cls
 
 
@@ -241,15 +250,17 @@ def config_from_args(args: argparse.Namespace) -> Config:
         raise ConfigError(str(exc)) from None
 
 
-LOG_LEVELS = {"debug": logging.DEBUG, "info": logging.INFO, "warning": logging.WARNING}
-"""Config.log_level → the logging level."""
+LOG_LEVELS = {"debug": "DEBUG", "info": "INFO", "warning": "WARNING"}
+"""Config.log_level → the logging level's name."""
 
 
 def _setup_logging(args: argparse.Namespace, config: Config | None = None) -> None:
     """Log to stderr at -q / -v -v, else at ``config.log_level`` (INFO without a config)."""
-    level = LOG_LEVELS[config.log_level] if config is not None else logging.INFO
+    import logging
+
+    level = LOG_LEVELS[config.log_level] if config is not None else "INFO"
     if args.quiet or args.verbose > 1:
-        level = logging.WARNING if args.quiet else logging.DEBUG
+        level = "WARNING" if args.quiet else "DEBUG"
     logging.getLogger().setLevel(level)
     logging.basicConfig(
         level=level,
@@ -262,6 +273,8 @@ def _setup_logging(args: argparse.Namespace, config: Config | None = None) -> No
 
 
 def _write_json(path: str | None, summary: dict[str, Any]) -> None:
+    import json
+
     if path:
         Path(path).write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
 
@@ -329,6 +342,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(glue_dash_values(parser, sys.argv[1:] if argv is None else argv))
     _setup_logging(args)
+    import asyncio
+
     from gpsnav.link.mavlink import LinkError
     from gpsnav.link.missions import MissionError
 
@@ -356,7 +371,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def _mission(args: argparse.Namespace) -> int:
     """``gpsnav mission FILE``: what will be flown; 0, or 2 (raised) with the loader's error."""
-    from gpsnav.guidance.mission import Waypoint, describe
+    import asyncio
+    import json
+    import logging
+
+    from gpsnav.guidance.mission import Waypoint, describe, mission_text
     from gpsnav.guidance.track import TURN_RADIUS_PRIOR_M
     from gpsnav.link.missions import load_mission
     from gpsnav.sim import parse_home
@@ -388,6 +407,10 @@ def _mission(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, config: Config) -> int:
+    import asyncio
+    import json
+    import logging
+
     from gpsnav.link.missions import load_mission
     from gpsnav.service.runner import Service
 
@@ -403,7 +426,8 @@ def _run(args: argparse.Namespace, config: Config) -> int:
     )
     summary = asyncio.run(Service(config, mission).run())
     _write_json(config.summary_json, summary)
-    log.info("summary: %s", json.dumps({k: v for k, v in summary.items() if k != "events"}))
+    record = {k: v for k, v in summary.items() if k != "events"}
+    logging.getLogger("gpsnav").info("summary: %s", json.dumps(record))
     return 2 if str(summary.get("stopped_because", "")).startswith("refused") else 0
 
 

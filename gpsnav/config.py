@@ -31,19 +31,13 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-from gpsnav.guidance.law import GuidanceParams
-from gpsnav.guidance.track import TrackParams
+from gpsnav.guidance.law_params import GuidanceParams
+from gpsnav.guidance.track_params import TrackParams
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
 from gpsnav.pwm.speed import SpeedParams
 from gpsnav.pwm.takeover import MANUAL_THRESHOLD_US, VALID_PULSE_US
 from gpsnav.tunable import check_ranges, tunable
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
-
 
 PULSE_MIN_US, PULSE_MAX_US = VALID_PULSE_US
 DEFAULT_CHANNEL = 1
@@ -455,6 +449,10 @@ def _build(cls: type, table: dict[str, Any], where: str) -> Any:
 
 def load_config(path: str | Path, base: Config | None = None) -> Config:
     """Read a TOML file over ``base`` (default: the defaults); errors name file and key."""
+    if sys.version_info >= (3, 11):  # imported here: `gpsnav --help` reads no file
+        import tomllib
+    else:  # pragma: no cover - Python 3.10
+        import tomli as tomllib
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
