@@ -1,19 +1,25 @@
-"""RMC sentences/s through ``NmeaStreamReader`` vs ``pynmea2.parse`` on the same lines.
+"""RMC sentences/s through ``NmeaStreamReader`` vs pynmea2 doing the same work.
 
 Input: every ``*.log`` in ``shared/nmea/`` beside the checkout (gpsd's regression logs: many
 receivers, binary junk, bad checksums), or the copies in ``tests/data/nmea`` in a lone clone.
-Two comparisons, both counted in RMC sentences per second:
+The same work on both sides: bytes in, a ``Fix`` (latitude, longitude, course, speed in m/s,
+UTC time, valid) out, the checksum checked. The reader gets the bytes as a stream (it also
+cuts the lines and joins those split over two reads); pynmea2 gets them already cut into
+``bytes`` lines, and each is decoded, ``pynmea2.parse(line, check=True)`` and its RMC's
+attributes read into a ``Fix`` (``pynmea2_fix``). Two comparisons, in RMC sentences/s:
 
 - ``rmc_lines`` (the target's figure): only the RMC lines of the logs (``$xxRMC`` at the
   start), CR LF joined and fed to the reader in 4096-byte chunks as a file or serial read
-  would deliver them; the reference is ``pynmea2.parse(line)`` on each of those lines,
-  already decoded to ``str`` (pynmea2's default: no checksum check; the reader checks it,
-  validates every field and builds a ``Fix``).
-- ``whole_logs``: the logs as they are, every line, fed the same way; the reference is
-  ``pynmea2.parse`` on every line (errors caught), since pynmea2 alone must parse a sentence
-  to know its type, while the reader skips non-RMC lines from their type bytes.
+  would deliver them; pynmea2 on each of those lines.
+- ``whole_logs``: the logs as they are, every line, fed the same way; pynmea2 on every line
+  (errors caught), since pynmea2 must parse a sentence to know its type, while the reader
+  skips non-RMC lines from their type bytes.
 
-Target: the reader ≥ 0.8× pynmea2 alone on RMC lines.
+``parse_only`` keeps the easier reference of earlier runs: ``pynmea2.parse(str)`` alone on
+the RMC lines already decoded, no checksum (pynmea2's default) and no field read; the reader
+also validates every field, which pynmea2 does not even then.
+
+Target: the reader ≥ 1× pynmea2 on RMC lines (the same work).
 """
 
 from __future__ import annotations
@@ -24,10 +30,12 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pynmea2
 
 from benchmarks._stats import REPEATS, REPO, emit, nmea_dir, paired, result, scaled, stats
+from gpsnav.link.fix import KNOT_MPS, Fix
 from gpsnav.link.nmea import NmeaStreamReader
 
 CHUNK_BYTES = 4096
@@ -71,8 +79,38 @@ def reader_pass(pieces: list[list[bytes]]) -> int:
     return n
 
 
-def pynmea2_pass(lines: list[str]) -> int:
-    """``pynmea2.parse`` on every line; the number it parsed without an error."""
+def pynmea2_fix(line: bytes) -> Fix | None:
+    """One bytes line → a Fix by pynmea2 (checksum checked), as the reader builds one; None
+    for another sentence type or a sentence pynmea2 refuses or cannot convert."""
+    try:
+        msg = pynmea2.parse(line.decode("ascii"), check=True)
+        if not isinstance(msg, pynmea2.RMC):
+            return None
+        speed_kn = msg.spd_over_grnd
+        return Fix(
+            msg.latitude,
+            msg.longitude,
+            msg.true_course,
+            speed_kn * KNOT_MPS if speed_kn else 0.0,
+            msg.datetime,
+            msg.status == "A",
+        )
+    except (ValueError, TypeError, AttributeError, UnicodeDecodeError):
+        return None  # pynmea2.ParseError and ChecksumError are ValueErrors
+
+
+def pynmea2_pass(lines: list[bytes]) -> int:
+    """``pynmea2_fix`` on every line; the number of Fixes."""
+    n = 0
+    for line in lines:
+        if pynmea2_fix(line) is not None:
+            n += 1
+    return n
+
+
+def pynmea2_parse_pass(lines: list[str]) -> int:
+    """``pynmea2.parse`` alone on every (decoded) line; the number it parsed without an error
+    (``parse_only``: the reference of earlier runs)."""
     n = 0
     parse = pynmea2.parse
     for line in lines:
@@ -118,16 +156,22 @@ class Comparison:
 
 
 def compare(
-    name: str, streams: list[bytes], lines: list[str], rmc_count: int, repeats: int
+    name: str,
+    streams: list[bytes],
+    lines: list[bytes],
+    rmc_count: int,
+    repeats: int,
+    theirs_pass: Callable[[list[Any]], int] = pynmea2_pass,
 ) -> Comparison:
-    """Reader over ``streams`` vs pynmea2 over ``lines``, RMC/s over ``repeats``."""
+    """Reader over ``streams`` vs ``theirs_pass`` (pynmea2) over ``lines``, RMC/s over
+    ``repeats``."""
     pieces = [chunks(s) for s in streams]
 
     def ours() -> int:
         return reader_pass(pieces)
 
     def theirs() -> int:
-        return pynmea2_pass(lines)
+        return theirs_pass(lines)
 
     n_ours, n_theirs = passes_for(ours), passes_for(theirs)
     print(f"nmea_ingest {name}: {len(lines)} lines, {rmc_count} RMC", file=sys.stderr)
@@ -141,10 +185,14 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
     """Measure and return the JSON object."""
     logs = load_logs()
     rmc = rmc_lines(logs)
-    rmc_text = [ln.decode("ascii", "replace") for ln in rmc]
-    only = compare("RMC lines", [b"\r\n".join(rmc) + b"\r\n"], rmc_text, len(rmc), repeats)
-    all_lines = [ln.decode("ascii", "replace") for log in logs for ln in log.splitlines() if ln]
+    rmc_stream = [b"\r\n".join(rmc) + b"\r\n"]
+    only = compare("RMC lines", rmc_stream, rmc, len(rmc), repeats)
+    all_lines = [ln for log in logs for ln in log.splitlines() if ln]
     whole = compare("whole logs", logs, all_lines, len(rmc), repeats)
+    rmc_text: list[Any] = [ln.decode("ascii", "replace") for ln in rmc]
+    parse = compare(
+        "RMC lines, parse only", rmc_stream, rmc_text, len(rmc), repeats, pynmea2_parse_pass
+    )
     return result(
         "nmea_ingest",
         what=f"RMC sentences/s through NmeaStreamReader: the {len(rmc)} RMC lines of "
@@ -152,18 +200,31 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
         input=_shown(nmea_dir()),
         unit="RMC/s",
         value=only.reader,
-        reference={"what": "pynmea2.parse(line) on the same RMC lines", "value": only.pynmea2},
+        reference={
+            "what": "pynmea2 on the same RMC lines, bytes → Fix: decode, "
+            "parse(line, check=True), its fields read into a Fix",
+            "value": only.pynmea2,
+        },
         ratio=only.ratio,
-        target=f"≥ {TARGET_RATIO:g}× pynmea2 alone (RMC lines)",
+        target=f"≥ {TARGET_RATIO:g}× pynmea2 (RMC lines, the same work)",
         met=statistics.median(only.ratio) >= TARGET_RATIO,
         rmc_lines=only.counts(),
         whole_logs={
             "what": f"all {whole.lines} lines of the logs, every sentence type and the junk; "
-            "reference pynmea2.parse on every line (errors caught); rate in RMC sentences/s",
+            "reference pynmea2 bytes → Fix on every line (errors caught); rate in RMC "
+            "sentences/s",
             "reader": stats(whole.reader),
             "pynmea2": stats(whole.pynmea2),
             "ratio": stats(whole.ratio),
             **whole.counts(),
+        },
+        parse_only={
+            "what": "the RMC lines; reference pynmea2.parse(str) alone: decoded beforehand, no "
+            "checksum, no field read (earlier runs' reference)",
+            "reader": stats(parse.reader),
+            "pynmea2": stats(parse.pynmea2),
+            "ratio": stats(parse.ratio),
+            **parse.counts(),
         },
     )
 

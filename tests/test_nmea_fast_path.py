@@ -108,3 +108,33 @@ def test_generated_sentences_agree(
     if tail is not None:
         fields.append(tail)
     _agree(_sentence(f"{talker}RMC," + ",".join(fields), 1 if bad_checksum else 0))
+
+
+def test_the_readers_fast_loop_agrees_with_its_line_by_line_path() -> None:
+    """``feed`` takes the common RMC line by ``_fast_fix`` on its bytes before any other
+    check; every line, real or corrupted (seeded flips of tabs, ``$ * ,``, ``P``, NUL,
+    non-ASCII, digits), gets the same count and the same Fix as ``_line``'s checks in order."""
+    import random
+
+    from gpsnav.link.nmea import NmeaStreamReader
+
+    real = [
+        raw
+        for log in sorted(DATA.glob("*.log"))
+        for raw in log.read_bytes().splitlines()
+        if raw.startswith(b"$") and raw[3:6] == b"RMC"
+    ]
+    rng = random.Random(23)
+    lines = list(real)
+    for _ in range(3000):
+        line = bytearray(rng.choice(real))
+        for _ in range(rng.randint(1, 3)):
+            line[rng.randrange(len(line))] = rng.choice(b"\t $*,P.0123456789ABNSEW\x00\x80")
+        lines.append(bytes(line))
+    for line in lines:
+        fast, slow = NmeaStreamReader(), NmeaStreamReader()
+        got = fast.feed(line + b"\r\n")
+        want: list[Fix] = []
+        slow._line(line, want)
+        assert [repr(f) for f in got] == [repr(f) for f in want], line
+        assert (fast.counts, fast.lines, fast.resyncs) == (slow.counts, slow.lines, slow.resyncs)

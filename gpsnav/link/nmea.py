@@ -172,16 +172,16 @@ def _rmc_fix(text: str) -> Fix:
     """``$ttRMC,…*HH`` (already framed and typed) → Fix, or an NmeaError.
 
     The common sentence (every field in its usual form, the checksum right) is read at once
-    by ``_fast_fix``; a sentence it does not take is split as pynmea2 splits it (the fields
-    after ``$ttRMC,`` up to ``*``) when well-formed and its checksum matches, else by
-    pynmea2, whose errors say what is wrong, and its fields checked one by one by
-    ``_rmc_fields``. Both ways give the same Fix: ``_fast_fix`` takes only what
-    ``_rmc_fields`` accepts, and computes it the same way."""
-    fast = _RMC_FAST.match(text)
-    if fast is not None:
-        fix = _fast_fix(text, fast)
-        if fix is not None:
-            return fix
+    by ``_fast_fix``; any other goes to ``_slow_fix``. Both ways give the same Fix:
+    ``_fast_fix`` takes only what ``_rmc_fields`` accepts, and computes it the same way."""
+    fix = _fast_fix(text.encode("ascii"))
+    return fix if fix is not None else _slow_fix(text)
+
+
+def _slow_fix(text: str) -> Fix:
+    """A sentence ``_fast_fix`` did not take: split as pynmea2 splits it (the fields after
+    ``$ttRMC,`` up to ``*``) when well-formed and its checksum matches, else by pynmea2,
+    whose errors say what is wrong, and its fields checked one by one by ``_rmc_fields``."""
     m = _RMC_SENTENCE.match(text)
     if m is not None and _xor8(text[1 : m.end(1)].encode("ascii")) == int(m[2], 16):
         return _rmc_fields(m[1].split(","))
@@ -189,30 +189,42 @@ def _rmc_fix(text: str) -> Fix:
 
 
 _RMC_FAST = re.compile(
-    r"\$[A-Z]{2}RMC,"
-    r"(\d\d)(\d\d)(\d\d)(\.\d+)?,"  # 1-4 time hhmmss[.ss]
-    r"([AV]),"  # 5 status
-    r"(\d\d)([0-5]\d(?:\.\d*)?),([NS]),"  # 6-8 latitude ddmm.mmmm, N/S
-    r"(\d\d\d)([0-5]\d(?:\.\d*)?),([EW]),"  # 9-11 longitude dddmm.mmmm, E/W
-    r"(\d+(?:\.\d*)?|\.\d+)?,"  # 12 speed (knots)
-    r"(\d+(?:\.\d*)?|\.\d+)?,"  # 13 course (deg)
-    r"(\d{6}),"  # 14 date ddmmyy
-    r"[^,*]*,[^,*]*"  # magnetic variation and its direction: not read
-    r"(?:,([^,*]*))?"  # 15 mode indicator (NMEA 2.3)
-    r"(?:,[^*]*)?"  # navigational status (NMEA 4.1) and beyond: not read
-    r"\*([0-9A-Fa-f]{2})\s*\Z",  # 16 checksum
-    re.ASCII,
+    rb"\$(?!P)[A-Z]{2}RMC,"  # not proprietary
+    rb"(\d\d)(\d\d)(\d\d)(\.\d+)?,"  # 1-4 time hhmmss[.ss]
+    rb"([AV]),"  # 5 status
+    rb"(\d\d)([0-5]\d(?:\.\d*)?),([NS]),"  # 6-8 latitude ddmm.mmmm, N/S
+    rb"(\d\d\d)([0-5]\d(?:\.\d*)?),([EW]),"  # 9-11 longitude dddmm.mmmm, E/W
+    rb"(\d+(?:\.\d*)?|\.\d+)?,"  # 12 speed (knots)
+    rb"(\d+(?:\.\d*)?|\.\d+)?,"  # 13 course (deg)
+    rb"(\d{6}),"  # 14 date ddmmyy
+    rb"[ -#%-)+\--~]*,[ -#%-)+\--~]*"  # magnetic variation and its direction: not read
+    rb"(?:,([ -#%-)+\--~]*))?"  # 15 mode indicator (NMEA 2.3)
+    rb"(?:,[ -#%-)+-~]*)?"  # navigational status (NMEA 4.1) and beyond: not read
+    rb"\*([0-9A-Fa-f]{2}) *\Z",  # 16 checksum
 )
-"""An RMC sentence with every field in its usual form (``_fast_fix``)."""
+"""An RMC sentence (bytes) with every field in its usual form (``_fast_fix``): printable
+ASCII with no ``$`` but the first, not proprietary (``$P…``), so a line it matches is one the
+stream reader's checks pass (its field classes: printable ASCII but ``$ * ,``)."""
+
+_RMC_MODE_BYTES = frozenset(m.encode("ascii") for m in RMC_MODES)
+_VALID_MODE_BYTES = frozenset(m.encode("ascii") for m in VALID_MODES)
+_DATES: dict[bytes, tuple[int, int, int] | None] = {}
+"""``ddmmyy`` bytes → (year, month, day), or None for an impossible date: ``_date`` once per
+date seen (the date changes once a day; the dict is bounded in ``_fast_fix``)."""
 
 
-def _fast_fix(text: str, m: re.Match[str]) -> Fix | None:
-    """The Fix of a sentence ``_RMC_FAST`` matched, or None when any value is one that
-    ``_rmc_fields`` would refuse or treat otherwise (it then says why)."""
+def _fast_fix(raw: bytes) -> Fix | None:
+    """The Fix of an RMC line (bytes) whose every field is in its usual form, or None when
+    it is not, or any value is one that ``_rmc_fields`` would refuse or treat otherwise (it
+    then says why). Works on the bytes the stream reader holds: ``int`` and ``float`` read
+    ASCII digits from bytes as from str, so the line is never decoded on this path."""
+    m = _RMC_FAST.match(raw)
+    if m is None:
+        return None
     hh, mm, ss, fraction, status, la_d, la_m, ns, lo_d, lo_m, ew, knots, course, date, mode, cs = (
         m.groups()
     )
-    if _xor8(text[1 : m.start(16) - 1].encode("ascii")) != int(cs, 16):
+    if _xor8(raw[1 : m.start(16) - 1]) != int(cs, 16):
         return None
     hour, minute, second = int(hh), int(mm), int(ss)
     if hour > 23 or minute > 59 or second > 59:
@@ -221,9 +233,9 @@ def _fast_fix(text: str, m: re.Match[str]) -> Fix | None:
     lon_deg = float(lo_d) + float(lo_m) / 60.0
     if lat_deg > 90.0 or lon_deg > 180.0:
         return None
-    if ns == "S":
+    if ns == b"S":
         lat_deg = -lat_deg
-    if ew == "W":
+    if ew == b"W":
         lon_deg = -lon_deg
     speed_mps = float(knots) * KNOT_MPS if knots else 0.0
     if not speed_mps <= MAX_SPEED_MPS:
@@ -233,16 +245,24 @@ def _fast_fix(text: str, m: re.Match[str]) -> Fix | None:
         course_deg = float(course)
         if not course_deg < 360.0:  # 360 is 0 (wrap360), beyond is refused: both rare
             return None
-    if mode and mode not in RMC_MODES:
+    if mode and mode not in _RMC_MODE_BYTES:
         return None
-    try:
-        ymd = _date(date)
-    except MalformedFieldError:
+    if date in _DATES:
+        ymd = _DATES[date]
+    else:
+        try:
+            ymd = _date(date.decode("ascii"))
+        except MalformedFieldError:
+            ymd = None
+        if len(_DATES) > 64:
+            _DATES.clear()
+        _DATES[date] = ymd
+    if ymd is None:
         return None
     micro = min(round(float(fraction) * 1e6), 999_999) if fraction else 0
     valid = (
-        status == "A"
-        and (not mode or mode in VALID_MODES)
+        status == b"A"
+        and (not mode or mode in _VALID_MODE_BYTES)
         and not (lat_deg == 0.0 and lon_deg == 0.0)
     )
     when = datetime(*ymd, hour, minute, second, micro, timezone.utc)
@@ -415,6 +435,16 @@ class NmeaStreamReader:
                 line = lines[i]
                 if not line:
                     continue
+                if len(line) <= max_len:  # the common line first: _RMC_FAST implies the checks
+                    fix = _fast_fix(line)
+                    if fix is not None:
+                        seen += 1
+                        if fix.valid:
+                            good += 1
+                        else:
+                            void += 1
+                        fixes.append(fix)
+                        continue
                 if line.rfind(b"$"):  # not exactly one "$", at the start
                     self._line(line, fixes)
                     continue
@@ -425,9 +455,9 @@ class NmeaStreamReader:
                     counts["not-rmc"] += 1
                 elif line.translate(None, _TEXT):
                     counts["binary"] += 1
-                else:  # _parse, inlined
+                else:  # _parse, inlined; _fast_fix did not take it
                     try:
-                        fix = _rmc_fix(line.decode("ascii"))
+                        fix = _slow_fix(line.decode("ascii"))
                     except NmeaError as exc:
                         counts[exc.reason] += 1
                         continue
