@@ -8,11 +8,15 @@ send) on the same path, fed in the same run: its fix goes out 10 ms after gpsnav
 the two never overlap. Timing starts once each has answered a first fix; the mission's
 waypoint is 44 km away, so gpsnav steers all along. A fix not answered within 10 ms
 counts as 10 ms (and is counted). The FIXES are cut in REPEATS blocks for the spread.
+Beside the latencies, the CPU time (user + system, /proc) each process used per fix while
+the fixes were sent: a figure the machine's load changes less than the latencies, and what
+the gap to the echo is made of (decode, the navigator, the timers, the send).
 Target: p99 ≤ 0.7 ms and p50 ≤ 1.1× the echo's p50.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import tempfile
 import time
@@ -43,6 +47,23 @@ def summary_ms(latencies_s: list[float]) -> dict[str, float]:
         "p99": round(1e3 * percentile(latencies_s, 99), 4),
         "max": round(1e3 * max(latencies_s), 4),
     }
+
+
+def cpu_s(pid: int) -> float | None:
+    """CPU time (s, user + system) process ``pid`` has used so far; None without /proc."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def cpu_per_fix_us(before: float | None, after: float | None, fixes: int) -> float | None:
+    """CPU µs per fix between two ``cpu_s`` readings (None when either is unknown)."""
+    if before is None or after is None:
+        return None
+    return round((after - before) / fixes * 1e6, 1)
 
 
 def measure(sides: list[FakeAutopilot], fixes: int) -> tuple[list[list[float]], list[int]]:
@@ -83,7 +104,9 @@ def run(fixes: int = FIXES, repeats: int = REPEATS) -> dict[str, object]:
             nav.connect()
             ref.connect()
             print(f"loop_latency: {fixes} fixes at {RATE_HZ:g} Hz to each", file=sys.stderr)
+            cpu0 = [cpu_s(p.pid) for p in (gpsnav, echo)]
             (lat_nav, lat_ref), (miss_nav, miss_ref) = measure([nav, ref], fixes)
+            cpu1 = [cpu_s(p.pid) for p in (gpsnav, echo)]
             steer = nav.last_override
         finally:
             code = stop(gpsnav)
@@ -119,6 +142,12 @@ def run(fixes: int = FIXES, repeats: int = REPEATS) -> dict[str, object]:
             "p99_ratio": round(ratio, 3),
             "p50_ratio": round(p50_ratio, 3),
             "unanswered": {"gpsnav": miss_nav, "echo": miss_ref},
+        },
+        cpu_per_fix_us={
+            "what": "CPU time (user + system) of each process per fix while the fixes were "
+            "sent (gpsnav: its timers and heartbeat included)",
+            "gpsnav": cpu_per_fix_us(cpu0[0], cpu1[0], fixes),
+            "echo": cpu_per_fix_us(cpu0[1], cpu1[1], fixes),
         },
         gpsnav_exit_code=code,
         last_steer_us=getattr(steer, "chan1_raw", None),
