@@ -83,7 +83,12 @@ def rows(r: dict[str, Any]) -> list[list[str]]:
         w = r["whole_logs"]
         out.append(["↳ whole logs", _v(w["reader"], "RMC/s"), _v(w["pynmea2"], "RMC/s"),
                     f"{_n(w['ratio']['median'])}×", "(all sentence types)", ""])  # fmt: skip
-        main[2] += " (pynmea2, RMC lines)"
+        if "parse_only" in r:
+            po = r["parse_only"]
+            out.append(["↳ vs pynmea2.parse alone", _v(po["reader"], "RMC/s"),
+                        _v(po["pynmea2"], "RMC/s"), f"{_n(po['ratio']['median'])}×",
+                        "(str in, no checksum, no field read)", ""])  # fmt: skip
+        main[2] += " (pynmea2 bytes → Fix, RMC lines)"
     elif name == "loop_latency":
         p = r["pooled"]
         g, e = p["gpsnav_ms"], p["echo_ms"]
@@ -91,6 +96,10 @@ def rows(r: dict[str, Any]) -> list[list[str]]:
                     f"p50 {_n(g['p50'])} / p99 {_n(g['p99'])} / max {_n(g['max'])} ms",
                     f"p50 {_n(e['p50'])} / p99 {_n(e['p99'])} / max {_n(e['max'])} ms",
                     f"{_n(p['p50_ratio'])}× p50, {_n(p['p99_ratio'])}× p99", "", ""])  # fmt: skip
+        cpu = r.get("cpu_per_fix_us", {})
+        if cpu.get("gpsnav") and cpu.get("echo"):
+            out.append(["↳ CPU per fix", f"{_n(cpu['gpsnav'])} µs", f"{_n(cpu['echo'])} µs",
+                        f"{_n(cpu['gpsnav'] / cpu['echo'])}×", "(user + system)", ""])  # fmt: skip
         main[2] += " (echo)"
     elif name == "memory":
         out.append(["↳ growth over the hour", _v(r["growth_mb"], "MB"), "—", "—",
@@ -105,6 +114,10 @@ def rows(r: dict[str, Any]) -> list[list[str]]:
     elif name == "sim_speed":
         w = r["whole_command"]["value"]
         out.append(["↳ whole command", _v(w, "×"), "—", "—", "(start-ups included)", ""])
+        if "cpu_per_fix_us" in r:
+            c = r["cpu_per_fix_us"]["value"]
+            out.append(["↳ CPU per fix", _v(c, "µs"), "—", "—", "(both processes, whole command)",
+                        ""])  # fmt: skip
     return out
 
 
