@@ -114,6 +114,9 @@ def rows(r: dict[str, Any]) -> list[list[str]]:
     elif name == "sim_speed":
         w = r["whole_command"]["value"]
         out.append(["↳ whole command", _v(w, "×"), "—", "—", "(start-ups included)", ""])
+        ff = r.get("first_fix_to_end", {}).get("value")
+        if ff:
+            out.append(["↳ first fix to end", _v(ff, "×"), "—", "—", "(no start-up)", ""])
         if "cpu_per_fix_us" in r:
             c = r["cpu_per_fix_us"]["value"]
             out.append(["↳ CPU per fix", _v(c, "µs"), "—", "—", "(both processes, whole command)",

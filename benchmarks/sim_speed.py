@@ -3,7 +3,9 @@
 Runs ``gpsnav sim --json OUT`` (rover, seed 1, MAVLink GPS) and reads ``sim_time_s /
 wall_time_s`` from its summary: the service's run from connect to release, the vehicle
 stepping its physics and answering every fix. The whole command's wall time (interpreter
-and vehicle start-up included) is reported beside it, and the CPU time both processes used
+and vehicle start-up included) is reported beside it, the summary's own speedup from the
+first fix to the end (``wall_time_s`` also holds the vehicle process's start-up, a third to
+a half of it on a loaded machine), and the CPU time both processes used
 per fix (the whole command: a lock-step run is one round trip per fix, the two processes
 taking turns, so on a loaded machine the wall time is this CPU time plus the waits for a
 core). No reference: the figure is the simulator's own. Target: ≥ 500× real time.
@@ -52,6 +54,7 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
     speedups: list[float] = []
     command_speedups: list[float] = []
     cpu_per_fix_us: list[float] = []
+    steady: list[float] = []
     last: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats):
@@ -59,6 +62,8 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
             speedups.append(last["sim_time_s"] / last["wall_time_s"])
             command_speedups.append(last["sim_time_s"] / wall_s)
             cpu_per_fix_us.append(cpu_s / max(1, last["fixes"]) * 1e6)
+            if last.get("speedup"):
+                steady.append(last["speedup"])
             print(
                 f"  repeat {i + 1}/{repeats}: {last['sim_time_s']:.1f} sim s in "
                 f"{last['wall_time_s']:.3f} wall s = {speedups[-1]:.0f}x "
@@ -75,6 +80,11 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
         whole_command={
             "what": "sim_time_s / wall time of the whole gpsnav sim command (start-ups included)",
             "value": stats(command_speedups),
+        },
+        first_fix_to_end={
+            "what": "the summary's speedup: simulated / wall seconds from the first fix to the "
+            "end, without the vehicle's start-up and the configuration that wall_time_s holds",
+            "value": stats(steady) if steady else None,
         },
         cpu_per_fix_us={
             "what": "CPU time (user + system) of gpsnav sim and its vehicle per fix, the whole "
