@@ -108,6 +108,10 @@ def rows(r: dict[str, Any]) -> list[list[str]]:
         m = r["import_gpsnav"]
         out.append(["↳ import gpsnav", _v(m["value"], "s"), ref.split(" (")[0],
                     f"{_n(m['ratio']['median'])}×", "", ""])  # fmt: skip
+        if "without_bytecode_cache" in r:
+            nb = r["without_bytecode_cache"]
+            out.append(["↳ no bytecode cache", _v(nb["value"], "s"), "—",
+                        f"{_n(nb['ratio']['median'])}×", "(DONTWRITEBYTECODE)", ""])  # fmt: skip
         main[2] += " (python -c pass)"
     elif name == "guidance_step":
         main[2] += " (bare maths)"
