@@ -109,6 +109,7 @@ class SimPacing:
         self.vehicle_clock = clock
         self.unsolicited_to_all = lockstep
         self.refresh_between_fixes = not lockstep
+        self.facts_before_steering = lockstep
 
     def timers_due(self) -> bool:
         """Only while the vehicle is silent: otherwise its messages run the timers."""

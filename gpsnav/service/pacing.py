@@ -24,6 +24,11 @@ class Pacing(Protocol):
     refresh_between_fixes: bool
     """Whether the navigator refreshes its override between fixes (False: each fix's
     answer is the refresh, as a lock-step vehicle takes any override as the answer)."""
+    facts_before_steering: bool
+    """Read the steering parameters (RCn_DZ, TURN_RADIUS) before the first fix is answered
+    (True: a lock-step vehicle, whose fixes wait for that answer, so the track law has them
+    from its first fix on in every run) instead of beside steering (False: the wall clock,
+    where the vehicle does not wait and steering must not either)."""
 
     def timers_due(self) -> bool:
         """True when the ticker should run the navigator's timers now."""
@@ -44,6 +49,7 @@ class RealTime:
 
     unsolicited_to_all = False
     refresh_between_fixes = True
+    facts_before_steering = False
 
     def __init__(self, clock: Clock | None = None) -> None:
         self.clock: Clock = clock or MonotonicClock()

@@ -315,9 +315,13 @@ class Service:
         if c.law == "track" and ardupilot and isinstance(output, RcOverrideOutput) and not roll:
             armed = is_armed(self._vehicle_modes[0])
             ground = vehicle.mav_type in GROUND_TYPES
-            self._spawn(
-                read_steering_params(link, target[0], armed, c.channel, c.servo, self.nav, ground)
+            read = read_steering_params(
+                link, target[0], armed, c.channel, c.servo, self.nav, ground
             )
+            if armed and self.pacing.facts_before_steering:
+                await read  # lock-step: the law has them from the first fix on, every run
+            else:
+                self._spawn(read)
         if vehicle.autopilot == mavlink2.MAV_AUTOPILOT_PX4 and (c.arm or c.set_mode):
             # PX4 arms and enters a stick mode only while it has stick input
             self.sender.hold_centred(c.refresh_period_s)

@@ -1,0 +1,43 @@
+"""End to end: a seeded ``gpsnav sim`` of the track law is the same run twice, fix by fix.
+
+The lock-step vehicle waits for the answer to each fix, so the only way wall time can leak
+into a run is through what the service learns beside steering. The steering parameters
+(RCn_DZ, TURN_RADIUS: the track law's dead zone and prior radius) are read before the first
+fix is answered in lock-step; read in the background they reached the law at the second
+fix in one run and the third in another, and ``error_deg`` parted from t = 0.4 s on.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+from helpers import run_sim
+
+WALL_DEPENDENT = ("wall_time_s", "speedup", "latency_ms", "_stderr")
+"""Summary fields that measure the machine, not the run."""
+BOAT_IN_WIND = ("--profile", "boat", "--law", "track", "--wind", "3@270", "--seed", "7")
+TIME_LIMIT_S = "60"
+"""Simulated seconds: the runs parted within the first second."""
+
+
+def _run(tmp_path: Path, name: str) -> tuple[dict[str, Any], list[str]]:
+    csv = tmp_path / f"{name}.csv"
+    summary = run_sim(
+        tmp_path, *BOAT_IN_WIND, "--time-limit", TIME_LIMIT_S, "--telemetry", str(csv),
+        expect_rc=1, name=name,
+    )  # fmt: skip
+    machine_free = {k: v for k, v in summary.items() if k not in WALL_DEPENDENT}
+    return machine_free, csv.read_text(encoding="utf-8").splitlines()
+
+
+@pytest.mark.timeout(180)
+def test_seeded_track_law_sim_in_wind_is_the_same_run_twice(tmp_path: Path) -> None:
+    first, first_rows = _run(tmp_path, "first")
+    second, second_rows = _run(tmp_path, "second")
+    assert len(first_rows) > 250  # a row per fix at 5 Hz
+    # every fix's row (time, position, error_deg, duty) and the summary, to the digit
+    for a, b in zip(first_rows, second_rows, strict=True):
+        assert a == b
+    assert first == second
