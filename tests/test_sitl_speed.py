@@ -133,7 +133,11 @@ def test_px4_rover_holds_3_mps_on_the_straight_legs(tmp_path: Path) -> None:
 
 PLANE_MISSION = Path(__file__).parent / "data" / "sitl" / "plane_loop.waypoints"
 PLANE_SPEED_MPS = 16.0
-"""Between plane.parm's AIRSPEED_MIN 10 and AIRSPEED_MAX 30, well off its cruise 22."""
+"""Between plane.parm's AIRSPEED_MIN 10 and AIRSPEED_MAX 30, well off its cruise 22; on
+ArduPlane's 0.2 m/s grid of stick percent, so the stick asks for exactly this."""
+AIRSPEED_TOLERANCE_MPS = 0.3
+"""|mean VFR_HUD airspeed − demand| (m/s): TECS's own hold, the loop's turns included. A
+stick mapped from 1000 µs instead of RC3_MIN + RC3_DZ asked for 15.4 m/s here."""
 
 
 @pytest.mark.timeout(300)
@@ -152,7 +156,8 @@ def test_ardupilot_plane_in_fbwb_holds_the_airspeed_the_stick_asks(tmp_path: Pat
         log = run.log.text()
         huds = [m for _, m in obs.history("VFR_HUD", since)]
     assert summary["all_reached"], log[-2000:]
-    assert "held as airspeed" in log and "10…30 m/s on 1000…2000 µs" in log
+    # plane.parm's RC3_MIN 1000, MAX 2000 and Plane's RC3_DZ 30: the stick reads from 1030
+    assert "held as airspeed 16 m/s" in log and "10…30 m/s on 1030…2000 µs" in log
     wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
     home = (mission.home.lat_deg, mission.home.lon_deg)
     # the plane needs a few hundred metres to slow from 22 to 16 m/s: legs 2 on
@@ -164,4 +169,4 @@ def test_ardupilot_plane_in_fbwb_holds_the_airspeed_the_stick_asks(tmp_path: Pat
     print(f"speed ardupilot-plane-fbwb: VFR_HUD airspeed mean {air_mean:.2f} m/s (last 2/3)")
     assert len(settled) >= 2, legs
     assert worst_error(settled, PLANE_SPEED_MPS) <= TOLERANCE * PLANE_SPEED_MPS, legs
-    assert abs(air_mean - PLANE_SPEED_MPS) <= TOLERANCE * PLANE_SPEED_MPS, air_mean
+    assert abs(air_mean - PLANE_SPEED_MPS) <= AIRSPEED_TOLERANCE_MPS, air_mean

@@ -93,11 +93,31 @@ def test_a_gap_between_fixes_restarts_the_integration() -> None:
     assert ctl.i == 0.0
 
 
-def test_airspeed_stick_is_linear_from_min_to_max() -> None:
-    stick = AirspeedStick(10.0, 30.0, 1000, 2000)
-    assert stick.update(22.0, 0.0, 0.0) == 1600  # plane.parm's AIRSPEED_CRUISE at 1600 µs
-    assert stick.update(5.0, 0.0, 0.0) == 1000 and stick.update(40.0, 0.0, 0.0) == 2000
-    assert stick.clamped(40.0) == 30.0
+def test_airspeed_stick_reads_back_as_arduplane_reads_it() -> None:
+    # plane.parm: AIRSPEED_MIN 10, MAX 30, RC3_MIN 1000, MAX 2000; Plane's RC3_DZ 30
+    channel = ThrottleChannel(1000, 2000, 30, 1000)
+    stick = AirspeedStick(10.0, 30.0, channel)
+    span = 2000 - 1030
+
+    def read_back(us: int) -> float:  # RC_Channel::pwm_to_range_dz, calc_airspeed_errors
+        c = 100 * (us - 1030) // span if us > 1030 else 0
+        return 10.0 + (30.0 - 10.0) * c / 100
+
+    # measured on ArduPlane SITL FBWB: 1600 µs flew 21.57 m/s, 1620 µs 21.98 (21.6 and 22.0)
+    assert read_back(1600) == pytest.approx(21.6) and read_back(1620) == pytest.approx(22.0)
+    for tenth in range(100, 301):
+        demand = tenth / 10.0
+        us = stick.update(demand, 0.0, 0.0)
+        assert read_back(us) == pytest.approx(stick.target_mps(demand))
+        assert abs(stick.target_mps(demand) - demand) <= 0.1 + 1e-9
+        # the middle of the band: a µs either side reads the same
+        assert read_back(us - 1) == read_back(us) == read_back(us + 1) or us in (1030, 2000)
+    assert stick.update(22.0, 0.0, 0.0) == 1616 and stick.target_mps(22.0) == 22.0
+    assert stick.update(5.0, 0.0, 0.0) == 1030 and stick.update(40.0, 0.0, 0.0) == 2000
+    assert stick.clamped(40.0) == 30.0 and stick.target_mps(40.0) == 30.0
+    assert AirspeedStick(10.0, 30.0, channel, stall_mps=12.0).target_mps(10.0) == 12.0
+    mirrored = AirspeedStick(10.0, 30.0, channel, reversed_=True)
+    assert mirrored.update(22.0, 0.0, 0.0) == 2000 - (1616 - 1000)
 
 
 def outputs(kind: str = "rc-override", throttle: int | None = 3) -> Outputs:
@@ -158,8 +178,8 @@ def test_ardupilot_plane_maps_the_speed_onto_the_airspeed_stick() -> None:
         Config(speed_mps=18.0), PLANE, ARDUPILOT, outputs(), "FBWB", params
     )
     assert isinstance(hold, AirspeedStick) and not warnings
-    assert hold.update(18.0, 25.0, 0.0) == 1400
-    assert "airspeed" in notes[0]
+    assert hold.update(18.0, 25.0, 0.0) == 1422  # RC3_DZ unread: Plane's default 30
+    assert "held as airspeed 18 m/s at 1422 µs" in notes[0]
     _, _, warnings = choose(Config(speed_mps=40.0), PLANE, ARDUPILOT, outputs(), "FBWA", params)
     assert any("outside AIRSPEED_MIN/AIRSPEED_MAX" in w for w in warnings)
     assert any("mode FBWA" in w and "FBWB" in w for w in warnings)

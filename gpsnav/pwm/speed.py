@@ -17,13 +17,19 @@ get_throttle_out_speed does it, one update per GPS fix:
     S5  u  = clamp(u_ff + k_p · e + i, 0, 1)
 
 A plane in ArduPlane FBWB or CRUISE (``AirspeedStick``) holds an airspeed itself: its
-throttle stick is the demand, linear from AIRSPEED_MIN (stick at min) to AIRSPEED_MAX
-(stick at max), Plane::calc_airspeed_errors. So:
+throttle stick is the demand, Plane::calc_airspeed_errors. ArduPlane reads the stick as a
+whole percentage c from the channel's minimum plus its dead zone (RC_Channel::
+pwm_to_range_dz, integer division; RC3_DZ is 30 µs on Plane by default) and asks for
+min + (max − min) · c / 100 (AIRSPEED_MIN/MAX, whole m/s), at least AIRSPEED_STALL when set.
+With e = RCn_MIN + RCn_DZ and M = RCn_MAX, so:
 
-    A1  u = clamp((v_d − v_min) / (v_max − v_min), 0, 1),   µs = min + u · (max − min)
+    A1  c  = clamp(round(100 · (v_d − v_min) / (v_max − v_min)), 0, 100)
+    A2  µs = e + ⌈c · (M − e) / 100⌉ … e + ⌈(c + 1) · (M − e) / 100⌉ − 1 give c exactly
+             (c = 0: e itself): the middle of that band is sent; a reversed channel mirrors it
+    A3  v  = max(v_min + (v_max − v_min) · c / 100, v_stall)   the airspeed the plane holds
 
-which holds the *airspeed* v_d, not the ground speed: in wind the two differ by the wind
-along the track.
+The demand is met to within half a step (v_max − v_min) / 200 (0.1 m/s for 10…30 m/s). It is
+the *airspeed* v_d, not the ground speed: in wind the two differ by the wind along the track.
 """
 
 from __future__ import annotations
@@ -82,6 +88,8 @@ The integrator takes up the rest (k_i 0.2: a 1 m/s shortfall adds 0.2 a second).
 SHORT_FOR_S = 5.0
 """Full throttle and still below the demand for this long (s): the vehicle cannot go that
 fast (``SpeedController.short_of``)."""
+STICK_STEPS = 100
+"""ArduPlane's throttle stick range (RC_Channel set_range(100)): whole percent (A1)."""
 MAX_STEP_S = 1.0
 """A gap between updates longer than this (s) restarts the integration (dt = 0), as
 AR_AttitudeControl's AR_ATTCONTROL_TIMEOUT_MS: a fix loss, a hand-back."""
@@ -208,34 +216,72 @@ class SpeedController:
 
 
 class AirspeedStick:
-    """A1: a plane's throttle stick as its airspeed demand (ArduPlane FBWB / CRUISE); the
-    autopilot holds it. No state."""
+    """A1–A3: a plane's throttle stick as its airspeed demand (ArduPlane FBWB / CRUISE); the
+    autopilot holds it. No state: the range, the channel and the floor, in m/s and µs."""
 
-    def __init__(self, min_mps: float, max_mps: float, min_us: int, max_us: int) -> None:
-        if not 0.0 < min_mps < max_mps or not min_us < max_us:
+    def __init__(
+        self,
+        min_mps: float,
+        max_mps: float,
+        channel: ThrottleChannel,
+        reversed_: bool = False,
+        stall_mps: float | None = None,
+    ) -> None:
+        edge = channel.min_us + channel.dead_zone_us
+        if not 0.0 < min_mps < max_mps or not channel.max_us - edge >= STICK_STEPS:
             raise ValueError(
-                f"airspeed {min_mps:g}…{max_mps:g} m/s on {min_us}…{max_us} µs: needs 0 < min < max"
+                f"airspeed {min_mps:g}…{max_mps:g} m/s on {edge}…{channel.max_us} µs: needs "
+                f"0 < min < max and {STICK_STEPS} µs or more above the dead zone"
             )
         self.min_mps, self.max_mps = min_mps, max_mps
-        self.min_us, self.max_us = min_us, max_us
+        self.channel = channel
+        self.reversed = reversed_
+        self.stall_mps = stall_mps
+        self.edge_us = edge
+        """e (A2): the stick reads 0 up to here (µs)."""
+
+    def steps(self, demand_mps: float) -> int:
+        """A1: the whole percentage c (0…100) of the stick nearest to ``demand_mps``."""
+        c = round(STICK_STEPS * (demand_mps - self.min_mps) / (self.max_mps - self.min_mps))
+        return min(STICK_STEPS, max(0, c))
+
+    def target_mps(self, demand_mps: float) -> float:
+        """A3: the airspeed (m/s) ArduPlane holds for the stick ``update`` sends."""
+        c = self.steps(demand_mps)
+        v = self.min_mps + (self.max_mps - self.min_mps) * c / STICK_STEPS
+        return v if self.stall_mps is None else max(v, self.stall_mps)
+
+    def stick_us(self, steps: int) -> int:
+        """A2: the µs in the middle of the band ArduPlane reads as ``steps`` percent."""
+        edge, top = self.edge_us, self.channel.max_us
+        span = top - edge
+        if steps <= 0:
+            us = edge
+        else:
+            first = edge + -(-steps * span // STICK_STEPS)  # ⌈·⌉ in integers
+            last = top if steps >= STICK_STEPS else edge + -(-(steps + 1) * span // STICK_STEPS) - 1
+            us = (first + last) // 2
+        # RC_Channel mirrors a reversed channel about its range: r = max − (p − min)
+        return self.channel.max_us - (us - self.channel.min_us) if self.reversed else us
 
     def update(self, demand_mps: float, speed_mps: float, time_s: float) -> int:
-        """A1 (the ground speed and time are not used: the plane holds its airspeed)."""
-        u = (demand_mps - self.min_mps) / (self.max_mps - self.min_mps)
-        u = min(1.0, max(0.0, u))
-        return round(self.min_us + u * (self.max_us - self.min_us))
+        """A1–A2 (the ground speed and time are not used: the plane holds its airspeed)."""
+        return self.stick_us(self.steps(demand_mps))
 
     def short_of(self, time_s: float) -> bool:
         """Never: the plane's own speed loop answers for the airspeed."""
         return False
 
     def clamped(self, demand_mps: float) -> float:
-        """The airspeed (m/s) the stick can ask for, nearest to ``demand_mps``."""
+        """The airspeed (m/s) nearest to ``demand_mps`` within AIRSPEED_MIN…MAX."""
         return min(self.max_mps, max(self.min_mps, demand_mps))
 
     def describe(self) -> str:
+        step_mps = (self.max_mps - self.min_mps) / STICK_STEPS
+        stall = "" if self.stall_mps is None else f", at least {self.stall_mps:g} (AIRSPEED_STALL)"
+        rev = ", reversed" if self.reversed else ""
         return (
             f"airspeed by the throttle stick (FBWB/CRUISE): {self.min_mps:g}…{self.max_mps:g} "
-            f"m/s on {self.min_us}…{self.max_us} µs (AIRSPEED_MIN/MAX); the ground speed "
-            "differs by the wind"
+            f"m/s on {self.edge_us}…{self.channel.max_us} µs{rev} (AIRSPEED_MIN/MAX, RCn_MIN + "
+            f"DZ…MAX) in steps of {step_mps:g} m/s{stall}; the ground speed differs by the wind"
         )

@@ -8,8 +8,9 @@ throttle µs, with which feed-forward, from the autopilot's parameters read at s
   throttle channel; feed-forward 1 / RO_MAX_THR_SPEED (the speed PX4 is told full throttle
   gives).
 - ArduPlane: the throttle stick is the airspeed demand in FBWB and CRUISE (AIRSPEED_MIN …
-  AIRSPEED_MAX; ARSPD_FBW_MIN/MAX before 4.5): the speed is mapped onto the stick and the
-  plane holds that airspeed itself.
+  AIRSPEED_MAX; ARSPD_FBW_MIN/MAX before 4.5), read in whole percent from RCn_MIN + RCn_DZ
+  to RCn_MAX (RCn_REVERSED mirrors it; AIRSPEED_STALL is a floor): the speed is mapped onto
+  the stick exactly as ArduPlane reads it back, and the plane holds that airspeed itself.
 
 ``--throttle-pwm`` given with ``--speed`` is the first guess: that throttle is taken to give
 that speed (the feed-forward), as CRUISE_THROTTLE is to CRUISE_SPEED. Pure decisions, one
@@ -44,6 +45,8 @@ Params = Mapping[str, float | None]
 
 AIRSPEED_PARAMS = (("AIRSPEED_MIN", "AIRSPEED_MAX"), ("ARSPD_FBW_MIN", "ARSPD_FBW_MAX"))
 """ArduPlane's airspeed range under its two names: 4.5 and later, and before."""
+AIRSPEED_STALL = "AIRSPEED_STALL"
+"""ArduPlane's stall airspeed (m/s, 0 = unset): when set, the floor of its airspeed demand."""
 AIRSPEED_MODES = frozenset({"FBWB", "CRUISE"})
 """ArduPlane modes whose throttle stick is the airspeed demand (with an airspeed sensor)."""
 CRUISE_PARAMS = ("CRUISE_SPEED", "CRUISE_THROTTLE")
@@ -69,7 +72,8 @@ def wanted(config: Config, mav_type: int, autopilot: int, outputs: Outputs) -> l
         return names
     names = [f"RC{thr}_{k}" for k in ("MIN", "TRIM", "MAX", "DZ")] if thr is not None else []
     if family == "plane":
-        return names + [n for pair in AIRSPEED_PARAMS for n in pair]
+        names += [f"RC{thr}_REVERSED"] if thr is not None else []
+        return names + [n for pair in AIRSPEED_PARAMS for n in pair] + [AIRSPEED_STALL]
     return names + list(CRUISE_PARAMS)
 
 
@@ -129,21 +133,23 @@ def choose(
                 "--speed on a plane: AIRSPEED_MIN / AIRSPEED_MAX (ARSPD_FBW_MIN/MAX) not read"
             )
         channel = _channel(thr, params, ARDUPILOT_THROTTLE)
+        reversed_ = bool(params.get(f"RC{thr}_REVERSED") or 0.0)
         try:
-            stick = AirspeedStick(lo, hi, channel.min_us, channel.max_us)
+            stick = AirspeedStick(lo, hi, channel, reversed_, _positive(params, AIRSPEED_STALL))
         except ValueError as exc:
             raise ConfigError(f"--speed on a plane: {exc}") from None
         if stick.clamped(speed) != speed:
             warnings.append(
                 f"--speed {speed:g} m/s is outside {lo_name}/{hi_name} {lo:g}…{hi:g} m/s: "
-                f"the plane holds {stick.clamped(speed):g}"
+                f"the plane holds {stick.target_mps(speed):g}"
             )
         if mode not in AIRSPEED_MODES:
             warnings.append(
                 f"mode {mode}: the throttle stick is the throttle here, not an airspeed "
                 f"demand (only in {' and '.join(sorted(AIRSPEED_MODES))}): use --mode FBWB"
             )
-        notes.append(f"speed {speed:g} m/s held as airspeed: {stick.describe()}")
+        held = f"{stick.target_mps(speed):g} m/s at {stick.update(speed, 0.0, 0.0)} µs"
+        notes.append(f"speed {speed:g} m/s held as airspeed {held}: {stick.describe()}")
         return stick, notes, warnings
     if ardupilot:
         channel = _channel(thr, params, ARDUPILOT_THROTTLE)
