@@ -14,7 +14,9 @@ M2. Throttle (ArduPilot MANUAL, rover and boat). With trim T, max M, min m and d
    z [µs] (ArduPilot's RC3_DZ, 30): f = 0 for |p − T| ≤ z, f = (p − T − z) / (M − T − z)
    above, f = (p − T + z) / (T − z − m) below (reverse), so f ∈ [−1, 1] is continuous at
    the edge of the dead zone. Target speed v_t = f · v_max [m/s]. The plane is not
-   throttle-driven: v_t = v_cruise. Speed lag dv/dt = (v_t − v) / τ_speed, exact as in M1.
+   throttle-driven: v_t = v_cruise, or in FBWB / CRUISE the airspeed its throttle stick asks
+   for (``airspeed_demand_mps``, read as ArduPlane reads it: fake_vehicle.airspeed).
+   Speed lag dv/dt = (v_t − v) / τ_speed, exact as in M1.
 M3. Turn rate ω [rad/s]. Bicycle model (rover, boat): ω = v / L · tan(δ), δ = d · δ_max, so
    the steady radius r = L / tan δ [m] does not depend on speed (rear-axle reference
    point; v < 0 reverses and turns the other way, as a car does). Coordinated turn
@@ -351,6 +353,9 @@ class VehicleModel:
         self._yaw_max_rad = math.radians(profile.max_yaw_rate_dps or 0.0)
         self.bank_steering = False
         """The plane steers on the roll stick (a bank demand), not the rudder (eq. M3)."""
+        self.airspeed_demand_mps: float | None = None
+        """A plane in FBWB / CRUISE: the airspeed (m/s) its throttle stick asks for, its
+        target speed (eq. M2); None: the cruise speed (fake_vehicle.airspeed)."""
         # GPS error state (m): east, north, up
         self._gps_err = [0.0, 0.0, 0.0]
         self._gps_err_time_s: float | None = None
@@ -424,7 +429,9 @@ class VehicleModel:
         elif p.throttle_driven:
             v_t = self.throttle_fraction(throttle_pwm_us) * p.max_speed_mps
         else:
-            v_t = p.cruise_speed_mps
+            v_t = (
+                p.cruise_speed_mps if self.airspeed_demand_mps is None else self.airspeed_demand_mps
+            )
         we, wn = self._step_wind(dt_s)
         n_sub = max(1, math.ceil(dt_s / MAX_SUBSTEP_S - 1e-9))
         h = dt_s / n_sub

@@ -95,6 +95,10 @@ def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int
     if cfg.profile != "plane" and p.wheelbase_m is not None and p.max_steer_deg is not None:
         # ArduPilot Rover's turn radius at 100 % steering (SITL's: 0.9 m, as its model turns)
         params["TURN_RADIUS"] = (p.wheelbase_m / math.tan(math.radians(p.max_steer_deg)), f32)
+    if cfg.profile == "plane":
+        # the throttle stick's airspeed range in FBWB / CRUISE (plane.parm's; STALL unset)
+        params.update({"AIRSPEED_MIN": (10, i16), "AIRSPEED_MAX": (30, i16),
+                       "AIRSPEED_STALL": (0.0, f32)})  # fmt: skip
     if cfg.profile == "plane" and p.bank_limit_deg is not None:
         params["ROLL_LIMIT_DEG"] = (p.bank_limit_deg, f32)  # the roll stick's full bank
     profile_numbers = {

@@ -51,6 +51,7 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
 
+from fake_vehicle.airspeed import AIRSPEED_MODES, AirspeedStick  # noqa: E402
 from fake_vehicle.commands import DATA_STREAM_GROUPS, Commands  # noqa: E402
 from fake_vehicle.config import (  # noqa: E402
     DEFAULT_HOME,
@@ -187,6 +188,8 @@ class FakeVehicle:
         self.rc = RcMixer(
             self.profile, cfg.profile == "plane", self._outputs_live, lambda: status.mode_name
         )
+        self.airspeed = AirspeedStick() if cfg.profile == "plane" else None
+        """A plane's throttle stick as its airspeed demand in FBWB / CRUISE (airspeed.py)."""
         self.faults = Faults(cfg.faults, cfg.seed, self.counters, self.rc.invalidate, self._boot)
         self.wire = MavlinkWire(cfg.sysid, cfg.compid, cfg.signing_key, self.faults, self.counters)
         self.params = ParamTable(initial_params(cfg, self.profile), self.wire, self._apply_params)
@@ -200,6 +203,8 @@ class FakeVehicle:
             cfg.pilot_throttle_us
             if cfg.pilot_throttle_us is not None
             else self.model.throttle_us_for_speed(self.profile.cruise_speed_mps)
+            if self.airspeed is None
+            else self.airspeed.stick_us_for(self.profile.cruise_speed_mps)  # FBWB: cruise
         )
         for channel, us in PILOT_START_US.items():  # as SITL's RC input starts
             self.rc.pilot_us[channel - 1] = us
@@ -451,9 +456,18 @@ class FakeVehicle:
     def _outputs_live(self) -> bool:
         return self.status.armed and "reboot" not in self.faults
 
+    def _airspeed_demand(self) -> float | None:
+        """A plane in FBWB / CRUISE: the airspeed (m/s) its throttle stick (the override or
+        the pilot's) asks for; None in the other modes, which fly the cruise speed."""
+        if self.airspeed is None or self.status.mode_name not in AIRSPEED_MODES:
+            return None
+        return self.airspeed.demand_mps(self.rc.input_us(self.rc.throttle_ch))
+
     def _apply_params(self) -> None:
         """Recompute what the hot path uses from the parameters."""
         self.rc.apply_params(self.params.__getitem__)
+        if self.airspeed is not None:
+            self.airspeed.apply_params(self.params.__getitem__, self.rc.throttle_ch)
 
     # -- the loop ----------------------------------------------------------------------------
 
@@ -535,6 +549,8 @@ class FakeVehicle:
             self.model.armed = self._model_armed = live
         rc = self.rc
         self.model.bank_steering = rc.bank_steering
+        if self.airspeed is not None:
+            self.model.airspeed_demand_mps = self._airspeed_demand()
         if self.mcu is None:
             steer_us = rc.output_us(rc.steer_ch)
             self.model.advance(self.clock.dt_s, steer_us, rc.output_us(rc.throttle_ch))
