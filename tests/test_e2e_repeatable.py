@@ -5,6 +5,9 @@ into a run is through what the service learns beside steering. The steering para
 (RCn_DZ, TURN_RADIUS: the track law's dead zone and prior radius) are read before the first
 fix is answered in lock-step; read in the background they reached the law at the second
 fix in one run and the third in another, and ``error_deg`` parted from t = 0.4 s on.
+
+A packet-loss fault is repeatable once the start-up is done (from 0 s it also drops the
+start-up's parameter replies, which the service waits for on the wall clock).
 """
 
 from __future__ import annotations
@@ -41,3 +44,20 @@ def test_seeded_track_law_sim_in_wind_is_the_same_run_twice(tmp_path: Path) -> N
     for a, b in zip(first_rows, second_rows, strict=True):
         assert a == b
     assert first == second
+
+
+@pytest.mark.timeout(180)
+def test_packet_loss_after_the_start_up_is_the_same_run_twice(tmp_path: Path) -> None:
+    runs = []
+    for name in ("first", "second"):
+        csv = tmp_path / f"{name}.csv"
+        summary = run_sim(
+            tmp_path, "--seed", "7", "--vehicle-arg=--fault", "--vehicle-arg=packet-loss@30=10",
+            "--telemetry", str(csv), name=name,
+        )  # fmt: skip
+        assert summary["all_reached"]
+        machine_free = {k: v for k, v in summary.items() if k not in WALL_DEPENDENT}
+        machine_free.pop("on_complete")  # the end mode is set and confirmed in wall time
+        runs.append((machine_free, csv.read_text(encoding="utf-8")))
+    assert runs[0][1].count("\n") < 0.95 * 5 * runs[0][0]["sim_time_s"]  # fixes were lost
+    assert runs[0] == runs[1]
