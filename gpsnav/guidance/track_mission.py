@@ -27,9 +27,12 @@ V_k for any ψ (not only on the grid), expected over an arrival ±ARRIVAL_SPREAD
     T_k(ψ) = ¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ),
 
 for the planner's choice of the arrival course at the active waypoint W_k
-(gpsnav.guidance.track_planner.corner). The minimum over ψ' is a branch and bound: ψ' in
-increasing V_{j+1}, stopped once V_{j+1}(ψ') + |d_{j+1}| (no path is shorter than the
-chord) cannot beat the best; exact, and a few Dubins lengths a course.
+(gpsnav.guidance.track_planner.corner). The minimum over ψ' is a branch and bound on two
+lower bounds of the Dubins length from (W_j, ψ) to (W_{j+1}, ψ'): the shortest path to
+W_{j+1} on a free arrival course, F(ψ) (one length per ψ), and the shortest from a free
+start course into (W_{j+1}, ψ'), B(ψ') (per ψ' and radius, kept with V_{j+1}): ψ' in
+increasing V_{j+1}(ψ') + B(ψ'), stopped once that cannot beat the best, skipped when
+V_{j+1}(ψ') + F(ψ) cannot; exact (the same minimum), and a few Dubins lengths a course.
 
 Cost: a plan's values are (short legs to the horizon's end or the first held leg, at most
 ``horizon``) × 36 grid courses × the branch and bound's few Dubins lengths, computed once
@@ -68,6 +71,8 @@ cliffs (the next waypoint just outside the turn circle of the arrival: a short a
 inside: a loop), the cheapest course is at a cliff's edge, and an arrival a degree off
 falls over it; the expectation keeps the course off the edge unless the loop it risks
 costs less than what the edge saves."""
+_LB_SLACK_M = 1e-9
+"""Taken off each lower bound (m): the free-course lengths' rounding against a fixed one's."""
 _CENTRES = 20000
 """Turn centres kept (of waypoint poses on the grid; cleared when full)."""
 _CACHED = 256
@@ -77,10 +82,13 @@ Vec = tuple[float, float]
 
 
 class _Values(NamedTuple):
-    """V on the course grid (m), and its (V, course deg) pairs in increasing V."""
+    """V_j on the course grid (m), its (V, course deg) pairs in increasing V, and (filled
+    at the first use, per planning radius) the pairs ordered by V_j(ψ') + the shortest path
+    from W_{j−1} on any course into (W_j, ψ'): the branch and bound's order (``_into``)."""
 
     v: list[float]
     order: list[tuple[float, float]]
+    into: dict[float, list[tuple[float, float, float]]]
 
 
 class MissionPlan:
@@ -184,7 +192,7 @@ class MissionPlan:
         return values
 
     def _of(self, v: list[float]) -> _Values:
-        return _Values(v, sorted(zip(v, self.grid, strict=True)))
+        return _Values(v, sorted(zip(v, self.grid, strict=True)), {})
 
     def _leg_cost(
         self,
@@ -210,11 +218,19 @@ class MissionPlan:
         if after is None:
             self.evaluations += 1
             return dubins_path_free_course(0.0, 0.0, psi_deg, *d, r_m)[0]
+        # no path from (W_{j−1}, ψ) to W_j is shorter than the shortest on a free arrival
+        # course, nor one into (W_j, ψ') than the shortest from a free start course
+        self.evaluations += 1
+        from_m = dubins_path_free_course(0.0, 0.0, psi_deg, *d, r_m)[0] - _LB_SLACK_M
         best = cap  # none below it: inf
+        if after.order[0][0] + from_m >= best:
+            return math.inf
         starts = turn_centres((0.0, 0.0), psi_deg, r_m)
-        for v, b_deg in after.order:
-            if v + leg_m >= best:  # no path is shorter than the chord: none better
+        for bound, v, b_deg in self._into(j, after, r_m):
+            if bound >= best:  # in increasing bound: none better
                 break
+            if v + from_m >= best:
+                continue
             # nor turns less than from ψ to ψ' (curvature at most 1 / r)
             if v + r_m * math.radians(abs(wrap180(b_deg - psi_deg))) >= best:
                 continue
@@ -222,6 +238,22 @@ class MissionPlan:
             ends = self._ends(j, b_deg, r_m)
             best = min(best, v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m))
         return best if best < cap else math.inf
+
+    def _into(self, j: int, after: _Values, r_m: float) -> list[tuple[float, float, float]]:
+        """(V_j(ψ') + the shortest path from W_{j−1} on any course into (W_j, ψ') (m), V_j(ψ'),
+        ψ' deg) in increasing first term, on short leg j at radius r_m (m): a lower bound of
+        each ψ' for every start course (the path reversed is the free-course path from
+        (W_j, ψ' + 180°) to W_{j−1}), computed once per V_j and radius."""
+        out = after.into.get(r_m)
+        if out is None:
+            d = self.legs[j - 1]
+            self.evaluations += len(after.order)
+            out = after.into[r_m] = sorted(
+                (v + dubins_path_free_course(*d, b_deg + 180.0, 0.0, 0.0, r_m)[0] - _LB_SLACK_M,
+                 v, b_deg)
+                for v, b_deg in after.order
+            )  # fmt: skip
+        return out
 
     def _held(self, j: int, hold_m: float) -> bool:
         """Leg j holds its line (at least hold_m long, m)."""
