@@ -75,6 +75,10 @@ _LB_SLACK_M = 1e-9
 """Taken off each lower bound (m): the free-course lengths' rounding against a fixed one's."""
 _CENTRES = 20000
 """Turn centres kept (of waypoint poses on the grid; cleared when full)."""
+_TAILS = 8
+"""V_k off the grid kept, by waypoint, radius and hold length (most recently asked last): a
+replan at the same waypoint, and the plan at the last plan's radius beside the one at the
+radius of now (TrackLaw._make_plan), ask for the same courses again."""
 _CACHED = 256
 """Waypoints' values kept (of every horizon end and radius a plan asks for)."""
 
@@ -107,6 +111,7 @@ class MissionPlan:
         self.grid = [i * GRID_DEG for i in range(round(360.0 / GRID_DEG))]
         self._cache: dict[tuple[int, int, bool, float], _Values] = {}
         self._centres: dict[tuple[int, float, float], tuple[Vec, Vec]] = {}
+        self._tails: dict[tuple[int, float, float], dict[float, tuple[float, float]]] = {}
         self.evaluations = 0
         """Dubins lengths computed so far (for the benchmark)."""
 
@@ -126,7 +131,13 @@ class MissionPlan:
         leg_m = math.hypot(*self.legs[k])
         # no leg k + 1 costs less than its chord plus the least V after it (a held one: -b)
         floor_m = -math.inf if leg_m >= hold_m else leg_m + (min(after.v) if after else 0.0)
-        seen: dict[float, tuple[float, float]] = {}  # ψ → (V_k(ψ), the cap it was found under)
+        key = (k, r_m, hold_m)
+        seen = self._tails.pop(key, None)  # ψ → (V_k(ψ), the cap it was found under)
+        if seen is None:
+            seen = {}
+            if len(self._tails) >= _TAILS:
+                self._tails.pop(next(iter(self._tails)))
+        self._tails[key] = seen  # the next plan at W_k and this radius asks for the same ψ
 
         def at(psi_deg: float, cap: float) -> float:
             key = round(psi_deg % 360.0, 6)
