@@ -42,7 +42,7 @@ estimates. Pure: numbers in, numbers out.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import replace
 
 from gpsnav.guidance.dubins import Segment, path_length_m
@@ -62,7 +62,7 @@ from gpsnav.guidance.track_follow import (
 from gpsnav.guidance.track_hold import LineHold, Rudder
 from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.guidance.track_params import GROUP, TrackParams
-from gpsnav.guidance.track_planner import needed_radius_m, on_line, plan_leg
+from gpsnav.guidance.track_planner import After, needed_radius_m, on_line, plan_leg
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.guidance.wind import WindEstimate, WindFit
 from gpsnav.pwm.duty import NEUTRAL_BYTE
@@ -174,6 +174,12 @@ class TrackLaw:
         """Every path planned, as (lat_deg, lon_deg) points every ~2 m (for plots; sampled
         when asked, not while planning)."""
         return [plan.sampled() for plan in self._planned]
+
+    @property
+    def planned_radii_m(self) -> list[float]:
+        """The radius (m) each plan's arcs were planned at (the estimate times its margin,
+        wider in wind), in the order planned: the radius the law flies its arcs."""
+        return [plan.ground_radius_m for plan in self._planned]
 
     @property
     def done(self) -> bool:
@@ -593,7 +599,7 @@ class TrackLaw:
         if k + 1 < len(self.waypoints):
             nxt = en((self.waypoints[k + 1].lat_deg, self.waypoints[k + 1].lon_deg))
 
-        def tail(r_m: float, hold_m: float) -> Callable[[float, float], float] | None:
+        def tail(r_m: float, hold_m: float) -> After | None:
             return self._mission.tail(k, r_m, hold_m) if self._mission is not None else None
 
         leg = plan_leg(

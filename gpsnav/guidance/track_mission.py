@@ -45,7 +45,7 @@ Pure: numbers in, numbers out. State: the legs, and the values of the horizons a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from itertools import pairwise
 from typing import NamedTuple
 
@@ -56,7 +56,7 @@ from gpsnav.guidance.dubins import (
     turn_centres,
 )
 from gpsnav.guidance.geodesy import enu_offset_m, wrap180
-from gpsnav.guidance.track_planner import course, u
+from gpsnav.guidance.track_planner import After, course, u
 
 GRID_DEG = 10.0
 """Arrival courses (deg apart) of the dynamic programme: the report's optimum's grid."""
@@ -120,7 +120,7 @@ class MissionPlan:
         """Waypoints in the mission."""
         return len(self.legs) + 1
 
-    def tail(self, k: int, r_m: float, hold_m: float) -> Callable[[float, float], float] | None:
+    def tail(self, k: int, r_m: float, hold_m: float) -> After | None:
         """V_k: the cost (m, up to a constant) of the legs after W_k for an arrival course at
         W_k (deg), planned at radius r_m (m) with lines held on legs of at least hold_m (m),
         expected over ±ARRIVAL_SPREAD_DEG of it; inf when it is not below a cap (m, the
@@ -148,8 +148,11 @@ class MissionPlan:
             seen[key] = (value, cap)
             return value
 
-        def spread(psi_deg: float, cap: float) -> float:
-            """¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ), inf when not below cap."""
+        def spread(psi_deg: float, cap: float, spread: bool = True) -> float:
+            """¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ) (spread False: V_k(ψ)), inf when not
+            below cap."""
+            if not spread:
+                return at(psi_deg, cap)
             d = ARRIVAL_SPREAD_DEG
             mid = at(psi_deg, 2.0 * cap - floor_m)  # each bounded by what the rest allow
             if mid == math.inf:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 from gpsnav.guidance.dubins import (
     Segment,
@@ -38,8 +38,15 @@ from gpsnav.guidance.track_params import TrackParams
 from gpsnav.guidance.wind import WindFit
 
 Vec = tuple[float, float]
-After = Callable[[float, float], float]
-"""(arrival course deg, cap m) → the cost (m) of the legs after W_k; inf if not below cap."""
+
+
+class After(Protocol):
+    """(arrival course deg, cap m) → the cost (m) of the legs after W_k; inf if not below
+    cap. ``spread`` False: at that course alone, not expected over the arrival's spread."""
+
+    def __call__(self, psi_deg: float, cap: float, spread: bool = True) -> float: ...
+
+
 Tail = Callable[[float, float], After | None]
 """(radius m, hold-from m) → the cost of the legs after W_k (``After``)."""
 Cost = Callable[[float, float], float]
@@ -54,6 +61,8 @@ _KEEP = 3
 """Coarse courses whose neighbourhoods are searched at _ARRIVAL_GRID_DEG."""
 _ARRIVAL_GRID_DEG = 5.0
 """The middle grid (deg) of the search for ψ_k."""
+DETOUR_R = 1.0
+"""A held line is flown unless the direct path into W_k is shorter by this (× r_p, m)."""
 JOIN_STEP_R = 0.25
 """Join points on the leg line tried (in r_p apart)."""
 
@@ -112,6 +121,8 @@ def plan_leg(
     segments: list[Segment] = []
     if hold:
         segments = line_plan(p0, course_deg, prev, c_k, leg_m, leave_m, psi, r_p, t, final_m)
+        if segments and psi is not None and detour(segments, p0, course_deg, psi, r_p, final_m):
+            segments = []  # the line is a detour (an S onto it and off again): the direct path
     held = bool(segments)
     if not segments:  # a short leg, or too far along it: one Dubins path through W_k
         if psi is None:
@@ -164,9 +175,9 @@ def corner(
             return into_m(p0, course_deg, psi, r_p, final_m)
         return into_m((-a * ue, -a * un), c_k, psi, r_p, final_m) - a
 
-    def out(psi: float, cap: float = math.inf) -> float:
+    def out(psi: float, cap: float = math.inf, spread: bool = True) -> float:
         if after is not None:
-            return after(psi, cap)
+            return after(psi, cap, spread)
         if not hold_next:
             return dubins_path_free_course(0.0, 0.0, psi, *nxt, r_p)[0]
         return dubins_length_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
@@ -175,10 +186,14 @@ def corner(
         first = into_a(psi, a_grid[-1])
         return first + out(psi, bound - first)
 
+    def rough(psi: float, bound: float = math.inf) -> float:
+        first = into_a(psi, a_grid[-1])
+        return first + out(psi, bound - first, False)
+
     seeds = []
     if not hold:  # into W_k from the pose: its free-course arrival, in a valley maybe narrow
         seeds.append(dubins_path_free_course(*p0, course_deg, 0.0, 0.0, r_p)[1])
-    psi = argmin_course(cost, seeds)
+    psi = argmin_course(cost, seeds, rough if after is not None else None)
     extras = [into_a(psi, a) for a in a_grid]
     best = min(extras)
     a = next(a for a, x in zip(a_grid, extras, strict=True) if x <= best + t.join_slack_r * r_p)
@@ -250,6 +265,17 @@ def line_plan(
     return segments
 
 
+def detour(
+    segments: Sequence[Segment], p0: Vec, course_deg: float, psi: float, r_p: float, final_m: float
+) -> bool:
+    """Whether the path along the held line (``segments``) is longer than the direct Dubins
+    path from the pose (p0 m, course_deg deg) into W_k on ψ (deg) by more than DETOUR_R · r_p
+    (m): the arrival ψ is so far off the line's course that joining it is an S onto the
+    line and off again (a next waypoint inside the turn circle behind W_k)."""
+    line_m = sum(s.length_m for s in segments)
+    return into_m(p0, course_deg, psi, r_p, final_m) < line_m - DETOUR_R * r_p
+
+
 def needed_radius_m(segments: Sequence[Segment], wind: WindFit, radius_m: float) -> float:
     """The radius (m) arcs like these can be flown at: r times the largest f(χ) over the
     courses they sweep (gpsnav.guidance.wind), at least r. r itself in calm."""
@@ -296,7 +322,7 @@ def course(a: Vec, b: Vec) -> float:
     return wrap360(math.degrees(math.atan2(b[0] - a[0], b[1] - a[1])))
 
 
-def argmin_course(cost: Cost, seeds: Sequence[float] = ()) -> float:
+def argmin_course(cost: Cost, seeds: Sequence[float] = (), rough: Cost | None = None) -> float:
     """The course (deg) of least cost: a _COARSE_DEG grid, then _ARRIVAL_GRID_DEG around its
     _KEEP best (cost has more than one valley: loops either way), then 1° around the best
     (~45 evaluations). ``seeds``: courses tried besides the grid, each with 1° around it (a
@@ -304,7 +330,12 @@ def argmin_course(cost: Cost, seeds: Sequence[float] = ()) -> float:
 
     ``cost(course, bound)`` may answer inf for a course whose cost is not below ``bound``
     (it is not the answer): the grid's courses are bounded by the _KEEP-th best so far, the
-    rest by the best; bounds only tighten, so an inf stays true."""
+    rest by the best; bounds only tighten, so an inf stays true.
+
+    ``rough``: a cheaper cost the coarse grid is ranked by instead (the legs after W_k at
+    the course alone, not over the arrival's spread: a third of the lengths, and on the
+    coarse courses the values the whole-mission plan keeps); the _KEEP valleys it finds are
+    then searched on ``cost``."""
     seen: dict[float, float] = {}
     kept: list[float] = []  # the _KEEP least costs so far
 
@@ -316,8 +347,18 @@ def argmin_course(cost: Cost, seeds: Sequence[float] = ()) -> float:
             kept[:] = sorted([*kept, value])[:_KEEP]
         return seen[key]
 
-    coarse = sorted((i * _COARSE_DEG for i in range(round(360.0 / _COARSE_DEG))), key=c)
-    kept[:] = kept[:1]  # from here the best bounds every course
+    grid = [i * _COARSE_DEG for i in range(round(360.0 / _COARSE_DEG))]
+    if rough is None:
+        coarse = sorted(grid, key=c)
+        kept[:] = kept[:1]  # from here the best bounds every course
+    else:
+        ranked: dict[float, float] = {}
+        for x in grid:
+            bound = sorted(ranked.values())[_KEEP - 1] if len(ranked) >= _KEEP else math.inf
+            ranked[x] = rough(x, bound)
+        coarse = sorted(grid, key=ranked.__getitem__)
+        kept[:] = []
+        c(coarse[0])  # from here the best bounds every course
     steps = round(_COARSE_DEG / _ARRIVAL_GRID_DEG)
     mid = [b + k * _ARRIVAL_GRID_DEG for b in coarse[:_KEEP] for k in range(-steps + 1, steps)]
     best = min(mid, key=c)
