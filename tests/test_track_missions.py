@@ -7,8 +7,13 @@ inside the turn circle after each long leg (0.5–1.5 r), collinear points (most
 0.6–6 r), a closed loop (3–8 r) and a mix (±170°, 0.6–10 r); every fifth mission's first
 waypoint is inside the turn circle, ahead (20 m on the rover and boat, 0.75 r on the plane),
 and every third starts on a random heading. Scored as benchmarks/quality.py scores: the
-true track against the through-every-point Dubins optimum at the model's own radius
-(gpsnav.guidance.dubins.dubins_mission_optimum_m, 10° arrival grid).
+true track against the through-every-point Dubins optimum
+(gpsnav.guidance.dubins.dubins_mission_optimum_m, 10° arrival grid) at two radii: the
+model's own (``ratio``, what the bounds below assert, as before) and the radius the law
+flies its arcs, the median of its plans' planning radii (``ratio_flown``: the issue's "at
+the radius flown"; the law plans 2–5 % wider than the model's radius to keep authority to
+correct, and on a knife-edge mission the optimum at the true radius is one no vehicle
+flying wider can match). Both are printed by the sweep below.
 
 The law in process (no link): the model steps 0.1 s, two steps a fix (5 Hz), as the quality
 benchmark's fake vehicle (``--physics-dt 0.1``): 210 flights in ~70 s on a loaded machine.
@@ -112,10 +117,13 @@ class Flown:
     ratio: float
     hows: tuple[str, ...]
     loop_backs: int
+    ratio_flown: float = math.nan
+    """Path / the optimum at the radius the law planned its arcs (module doc)."""
 
 
 def fly(m: Mission, profile: str, seed: int) -> Flown:
-    """The mission flown closed loop (module doc); path / optimum at the model's radius."""
+    """The mission flown closed loop (module doc); path / optimum at the model's radius
+    and at the law's planning radius."""
     prof = PROFILES[profile]
     model = VehicleModel(prof, *HOME, heading_deg=m.heading_deg, seed=seed)
     law = TrackLaw(m.waypoints, GuidanceParams(), TrackParams(), start=Waypoint(*HOME))
@@ -141,7 +149,9 @@ def fly(m: Mission, profile: str, seed: int) -> Flown:
     wps = [(w.lat_deg, w.lon_deg) for w in m.waypoints]
     opt = dubins_mission_optimum_m((*HOME, m.heading_deg), wps, true_radius_m(profile))
     hows = tuple(r.how for r in law.reached) if law.done else ("unfinished",)
-    return Flown(path_m / opt, hows, law.loop_backs)
+    flown_m = statistics.median(law.planned_radii_m or [true_radius_m(profile)])
+    opt_flown = dubins_mission_optimum_m((*HOME, m.heading_deg), wps, flown_m)
+    return Flown(path_m / opt, hows, law.loop_backs, path_m / opt_flown)
 
 
 @pytest.mark.timeout(600)
@@ -167,10 +177,14 @@ if __name__ == "__main__":  # the numbers of a larger sweep: python tests/test_t
         runs = [(fly(mission(s, radius), name, s), s) for s in range(1, count + 1)]
         ratios = sorted(f.ratio for f, _ in runs)
         worst_f, worst_s = max(runs, key=lambda fs: fs[0].ratio)
+        flown = sorted(f.ratio_flown for f, _ in runs)
+        worst_flown_f, worst_flown_s = max(runs, key=lambda fs: fs[0].ratio_flown)
         print(
             f"{name}: {count} missions, median {statistics.median(ratios):.4f}, "
             f"90 % {ratios[int(0.9 * len(ratios))]:.4f}, worst {worst_f.ratio:.4f} "
             f"(seed {worst_s}, {mission(worst_s, radius).kind}), over 1.02: "
             f"{sum(r > 1.02 for r in ratios)}, loop-backs {sum(f.loop_backs for f, _ in runs)}, "
-            f"not all area {sum(set(f.hows) != {'area'} for f, _ in runs)}"
+            f"not all area {sum(set(f.hows) != {'area'} for f, _ in runs)}; at the radius "
+            f"flown: median {statistics.median(flown):.4f}, worst {worst_flown_f.ratio_flown:.4f}"
+            f" (seed {worst_flown_s}), over 1.02: {sum(r > 1.02 for r in flown)}"
         )

@@ -74,20 +74,53 @@ def fixed_length_from_centres_m(
     starts: tuple[Vec, Vec], c0_deg: float, ends: tuple[Vec, Vec], c1_deg: float, r: float
 ) -> float:
     """``_fixed_length_m`` from the poses' turn centres (right, left: ``turn_centres``), for
-    a caller that reuses them over many lengths (the whole-mission plan)."""
+    a caller that reuses them over many lengths (the whole-mission plan): the words of
+    ``_csc_word`` and ``_ccc_words`` inlined in radians (the plan's inner loop)."""
+    a0, a1 = math.radians(c0_deg), math.radians(c1_deg)
+    two_r = 2.0 * r
     best = math.inf
-    for s1, ca in zip((1, -1), starts, strict=True):
-        for s2, cb in zip((1, -1), ends, strict=True):
-            word = _csc_word(ca, cb, s1, s2, r)
-            if word is not None:
-                psi = c1_deg if math.isnan(word[0]) else word[0]
-                length = r * (_sweep_rad(s1, c0_deg, psi) + _sweep_rad(s2, psi, c1_deg)) + word[1]
-                best = min(best, length)
-        for c3, psi_a, psi_b in _ccc_words(ca, ends[0 if s1 == 1 else 1], s1, r):
-            sweeps = _sweep_rad(s1, c0_deg, psi_a) + _sweep_rad(-s1, psi_a, psi_b)
-            best = min(best, r * (sweeps + _sweep_rad(s1, psi_b, c1_deg)))
-            del c3
+    for s1, ca in ((1, starts[0]), (-1, starts[1])):
+        for s2, cb in ((1, ends[0]), (-1, ends[1])):
+            dx, dy = cb[0] - ca[0], cb[1] - ca[1]
+            dist_m = math.hypot(dx, dy)
+            if s1 == s2:  # the same circle: one arc, no straight
+                psi, straight_m = (a1, 0.0) if dist_m < _EPS_M else (math.atan2(dx, dy), dist_m)
+            elif dist_m < two_r:
+                continue
+            else:
+                straight_m = math.sqrt(max(0.0, dist_m * dist_m - two_r * two_r))
+                psi = math.atan2(dx, dy) - s2 * math.atan2(two_r, straight_m)
+            length = r * (_sweep(s1 * (psi - a0)) + _sweep(s2 * (a1 - psi))) + straight_m
+            if length < best:
+                best = length
+        cb = ends[0 if s1 == 1 else 1]
+        dx, dy = cb[0] - ca[0], cb[1] - ca[1]
+        dist_m = math.hypot(dx, dy)
+        if dist_m > 2.0 * two_r or dist_m < _EPS_M:
+            continue
+        h = math.sqrt(max(0.0, two_r * two_r - dist_m * dist_m / 4.0))
+        mx, my = (ca[0] + cb[0]) / 2.0, (ca[1] + cb[1]) / 2.0
+        for side in (1.0, -1.0):
+            c3e, c3n = mx + side * h * dy / dist_m, my - side * h * dx / dist_m
+            psi_a = math.atan2(c3e - ca[0], c3n - ca[1]) + s1 * _QUARTER
+            psi_b = math.atan2(c3e - cb[0], c3n - cb[1]) + s1 * _QUARTER
+            sweeps = _sweep(s1 * (psi_a - a0)) + _sweep(-s1 * (psi_b - psi_a))
+            length = r * (sweeps + _sweep(s1 * (a1 - psi_b)))
+            if length < best:
+                best = length
     return best  # LSL and RSR always exist
+
+
+_TAU = 2.0 * math.pi
+_QUARTER = 0.5 * math.pi
+
+
+def _sweep(angle_rad: float) -> float:
+    """An angle (rad) → the same turn in [0, 2π) (rad), as ``_sweep_rad`` in radians."""
+    out = math.fmod(angle_rad, _TAU)
+    if out < 0.0:
+        out += _TAU
+    return 0.0 if out >= _TAU else out
 
 
 _FULL_TURN_SLACK_DEG = 1e-7
