@@ -85,6 +85,10 @@ _CACHED = 256
 Vec = tuple[float, float]
 
 
+_Into = tuple[float, float, float, tuple[Vec, Vec]]
+"""(lower bound m, V m, course deg, turn centres m) of one arrival course: ``_into``."""
+
+
 class _Values(NamedTuple):
     """V_j on the course grid (m), its (V, course deg) pairs in increasing V, and (filled
     at the first use, per planning radius) the pairs ordered by V_j(ψ') + the shortest path
@@ -92,7 +96,7 @@ class _Values(NamedTuple):
 
     v: list[float]
     order: list[tuple[float, float]]
-    into: dict[float, list[tuple[float, float, float]]]
+    into: dict[float, list[_Into]]
 
 
 class MissionPlan:
@@ -240,7 +244,7 @@ class MissionPlan:
         if after.order[0][0] + from_m >= best:
             return math.inf
         starts = turn_centres((0.0, 0.0), psi_deg, r_m)
-        for bound, v, b_deg in self._into(j, after, r_m):
+        for bound, v, b_deg, ends in self._into(j, after, r_m):
             if bound >= best:  # in increasing bound: none better
                 break
             if v + from_m >= best:
@@ -249,22 +253,24 @@ class MissionPlan:
             if v + r_m * math.radians(abs(wrap180(b_deg - psi_deg))) >= best:
                 continue
             self.evaluations += 1
-            ends = self._ends(j, b_deg, r_m)
-            best = min(best, v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m))
+            value = v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m)
+            if value < best:
+                best = value
         return best if best < cap else math.inf
 
-    def _into(self, j: int, after: _Values, r_m: float) -> list[tuple[float, float, float]]:
+    def _into(self, j: int, after: _Values, r_m: float) -> list[_Into]:
         """(V_j(ψ') + the shortest path from W_{j−1} on any course into (W_j, ψ') (m), V_j(ψ'),
-        ψ' deg) in increasing first term, on short leg j at radius r_m (m): a lower bound of
-        each ψ' for every start course (the path reversed is the free-course path from
-        (W_j, ψ' + 180°) to W_{j−1}), computed once per V_j and radius."""
+        ψ' deg, the turn centres of (W_j, ψ')) in increasing first term, on short leg j at
+        radius r_m (m): a lower bound of each ψ' for every start course (the path reversed
+        is the free-course path from (W_j, ψ' + 180°) to W_{j−1}), computed once per V_j and
+        radius."""
         out = after.into.get(r_m)
         if out is None:
             d = self.legs[j - 1]
             self.evaluations += len(after.order)
             out = after.into[r_m] = sorted(
                 (v + dubins_path_free_course(*d, b_deg + 180.0, 0.0, 0.0, r_m)[0] - _LB_SLACK_M,
-                 v, b_deg)
+                 v, b_deg, self._ends(j, b_deg, r_m))
                 for v, b_deg in after.order
             )  # fmt: skip
         return out
