@@ -43,18 +43,23 @@ SERVO = ServoChannel()
 KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
 """70 missions a profile, 210 flown in all. 200 a profile, 600, take ~4 min on a loaded
-2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): worst
-1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 0 loop-backs, every waypoint
-reached inside its area; 35–44 of 200 a profile are over 1.02."""
+2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): at the
+true radius worst 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 36, 33, 43
+of 200 over 1.02; at the radius flown worst 1.063, 1.060, 1.058, all seed 140, median
+1.002-1.003, 14, 10, 11 over 1.02; 0 loop-backs, every waypoint reached inside its area."""
 WORST_RATIO = 1.05
-"""Worst path / optimum a profile may fly. Measured, seeds 1–70: rover 1.033 (a hairpin),
-plane 1.030, boat 1.035 (a zigzag). The issue's goal, 1.02 in the worst case, is not met.
-The optimum is taken at the model's true radius; the law plans its arcs 2 % (legs that
-hold no line) to 5 % (held lines) wider, to keep authority to correct on them, and that
-margin alone costs its share on missions that are mostly arc. On some missions it costs
-more: the optimum at the true radius is a knife edge (seed 102: the optimum at 1.02 × the
-radius is 1.063 × the one at the radius, as the next waypoint falls inside the turn
-circle), which no vehicle flying wider than its radius can match."""
+"""Worst path / optimum (at the model's true radius) a profile may fly. Measured, seeds
+1–70: rover 1.033 (seed 61), plane 1.030, boat 1.035; at the radius flown 1.028, 1.025,
+1.026. The issue's goal, 1.02 in the worst case at the radius flown, is not met. The law
+plans its arcs 2 % (legs that hold no line) to 5 % (held lines) wider than the true radius,
+to keep authority to correct on them, and that margin alone costs its share on missions
+that are mostly arc; at the true radius the optimum can be a knife edge (seed 102: the
+optimum at 1.02 × the radius is 1.063 × the one at the radius, as the next waypoint falls
+inside the turn circle), which no vehicle flying wider than its radius can match (seed 102
+at the radius flown: not among the 5 worst). Seed 140, the worst at the radius flown: a
+held leg whose next waypoint is inside the turn circle behind its end, costed as a line
+(out + in) where the optimum flies no line on it, so the arrival before it is chosen for
+the line (191° where the optimum's is 160°)."""
 MEDIAN_RATIO = 1.015
 """Median path / optimum a profile may fly (measured, seeds 1–70: 1.008–1.011)."""
 
@@ -164,6 +169,8 @@ def test_random_missions_every_waypoint_reached_near_the_optimum(profile: str) -
         assert f.loop_backs == 0, (s, f)
     ratios = sorted(f.ratio for f in flown.values())
     worst = max(flown, key=lambda s: flown[s].ratio)
+    at_flown = max(f.ratio_flown for f in flown.values())
+    print(f"{profile}: worst {ratios[-1]:.4f} at the true radius, {at_flown:.4f} at the flown")
     assert statistics.median(ratios) <= MEDIAN_RATIO, ratios
     assert ratios[-1] <= WORST_RATIO, (worst, mission(worst, r).kind, ratios[-10:])
 
