@@ -177,8 +177,7 @@ class TrackLaw:
 
     @property
     def planned_radii_m(self) -> list[float]:
-        """The radius (m) each plan's arcs were planned at (the estimate times its margin,
-        wider in wind), in the order planned: the radius the law flies its arcs."""
+        """The radius (m) each plan's arcs were planned at, in order: the radius flown."""
         return [plan.ground_radius_m for plan in self._planned]
 
     @property

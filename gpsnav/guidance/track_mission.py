@@ -37,7 +37,8 @@ V_{j+1}(ψ') + F(ψ) cannot; exact (the same minimum), and a few Dubins lengths 
 Cost: a plan's values are (short legs to the horizon's end or the first held leg, at most
 ``horizon``) × 36 grid courses × the branch and bound's few Dubins lengths, computed once
 per horizon end and radius and kept (the next waypoint's plan at the same radius reuses
-them); then ~50 arrival courses × 3 for T_k (benchmarks/track_plan.py measures both).
+them); then for T_k the 36 coarse arrival courses at V_k alone and ~15 finer ones × 3
+(gpsnav.guidance.track_planner.argmin_course; benchmarks/track_plan.py measures both).
 
 Pure: numbers in, numbers out. State: the legs, and the values of the horizons asked for.
 """
