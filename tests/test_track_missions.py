@@ -7,8 +7,13 @@ inside the turn circle after each long leg (0.5–1.5 r), collinear points (most
 0.6–6 r), a closed loop (3–8 r) and a mix (±170°, 0.6–10 r); every fifth mission's first
 waypoint is inside the turn circle, ahead (20 m on the rover and boat, 0.75 r on the plane),
 and every third starts on a random heading. Scored as benchmarks/quality.py scores: the
-true track against the through-every-point Dubins optimum at the model's own radius
-(gpsnav.guidance.dubins.dubins_mission_optimum_m, 10° arrival grid).
+true track against the through-every-point Dubins optimum
+(gpsnav.guidance.dubins.dubins_mission_optimum_m, 10° arrival grid) at two radii: the
+model's own (``ratio``, what the bounds below assert, as before) and the radius the law
+flies its arcs, the median of its plans' planning radii (``ratio_flown``: the issue's "at
+the radius flown"; the law plans 2–5 % wider than the model's radius to keep authority to
+correct, and on a knife-edge mission the optimum at the true radius is one no vehicle
+flying wider can match). Both are printed by the sweep below.
 
 The law in process (no link): the model steps 0.1 s, two steps a fix (5 Hz), as the quality
 benchmark's fake vehicle (``--physics-dt 0.1``): 210 flights in ~70 s on a loaded machine.
@@ -38,18 +43,23 @@ SERVO = ServoChannel()
 KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
 """70 missions a profile, 210 flown in all. 200 a profile, 600, take ~4 min on a loaded
-2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): worst
-1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 0 loop-backs, every waypoint
-reached inside its area; 35–44 of 200 a profile are over 1.02."""
+2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): at the
+true radius worst 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 36, 33, 43
+of 200 over 1.02; at the radius flown worst 1.063, 1.060, 1.058, all seed 140, median
+1.002-1.003, 14, 10, 11 over 1.02; 0 loop-backs, every waypoint reached inside its area."""
 WORST_RATIO = 1.05
-"""Worst path / optimum a profile may fly. Measured, seeds 1–70: rover 1.033 (a hairpin),
-plane 1.030, boat 1.035 (a zigzag). The issue's goal, 1.02 in the worst case, is not met.
-The optimum is taken at the model's true radius; the law plans its arcs 2 % (legs that
-hold no line) to 5 % (held lines) wider, to keep authority to correct on them, and that
-margin alone costs its share on missions that are mostly arc. On some missions it costs
-more: the optimum at the true radius is a knife edge (seed 102: the optimum at 1.02 × the
-radius is 1.063 × the one at the radius, as the next waypoint falls inside the turn
-circle), which no vehicle flying wider than its radius can match."""
+"""Worst path / optimum (at the model's true radius) a profile may fly. Measured, seeds
+1–70: rover 1.033 (seed 61), plane 1.030, boat 1.035; at the radius flown 1.028, 1.025,
+1.026. The issue's goal, 1.02 in the worst case at the radius flown, is not met. The law
+plans its arcs 2 % (legs that hold no line) to 5 % (held lines) wider than the true radius,
+to keep authority to correct on them, and that margin alone costs its share on missions
+that are mostly arc; at the true radius the optimum can be a knife edge (seed 102: the
+optimum at 1.02 × the radius is 1.063 × the one at the radius, as the next waypoint falls
+inside the turn circle), which no vehicle flying wider than its radius can match (seed 102
+at the radius flown: not among the 5 worst). Seed 140, the worst at the radius flown: a
+held leg whose next waypoint is inside the turn circle behind its end, costed as a line
+(out + in) where the optimum flies no line on it, so the arrival before it is chosen for
+the line (191° where the optimum's is 160°)."""
 MEDIAN_RATIO = 1.015
 """Median path / optimum a profile may fly (measured, seeds 1–70: 1.008–1.011)."""
 
@@ -112,10 +122,13 @@ class Flown:
     ratio: float
     hows: tuple[str, ...]
     loop_backs: int
+    ratio_flown: float = math.nan
+    """Path / the optimum at the radius the law planned its arcs (module doc)."""
 
 
 def fly(m: Mission, profile: str, seed: int) -> Flown:
-    """The mission flown closed loop (module doc); path / optimum at the model's radius."""
+    """The mission flown closed loop (module doc); path / optimum at the model's radius
+    and at the law's planning radius."""
     prof = PROFILES[profile]
     model = VehicleModel(prof, *HOME, heading_deg=m.heading_deg, seed=seed)
     law = TrackLaw(m.waypoints, GuidanceParams(), TrackParams(), start=Waypoint(*HOME))
@@ -141,7 +154,9 @@ def fly(m: Mission, profile: str, seed: int) -> Flown:
     wps = [(w.lat_deg, w.lon_deg) for w in m.waypoints]
     opt = dubins_mission_optimum_m((*HOME, m.heading_deg), wps, true_radius_m(profile))
     hows = tuple(r.how for r in law.reached) if law.done else ("unfinished",)
-    return Flown(path_m / opt, hows, law.loop_backs)
+    flown_m = statistics.median(law.planned_radii_m or [true_radius_m(profile)])
+    opt_flown = dubins_mission_optimum_m((*HOME, m.heading_deg), wps, flown_m)
+    return Flown(path_m / opt, hows, law.loop_backs, path_m / opt_flown)
 
 
 @pytest.mark.timeout(600)
@@ -154,6 +169,8 @@ def test_random_missions_every_waypoint_reached_near_the_optimum(profile: str) -
         assert f.loop_backs == 0, (s, f)
     ratios = sorted(f.ratio for f in flown.values())
     worst = max(flown, key=lambda s: flown[s].ratio)
+    at_flown = max(f.ratio_flown for f in flown.values())
+    print(f"{profile}: worst {ratios[-1]:.4f} at the true radius, {at_flown:.4f} at the flown")
     assert statistics.median(ratios) <= MEDIAN_RATIO, ratios
     assert ratios[-1] <= WORST_RATIO, (worst, mission(worst, r).kind, ratios[-10:])
 
@@ -167,10 +184,14 @@ if __name__ == "__main__":  # the numbers of a larger sweep: python tests/test_t
         runs = [(fly(mission(s, radius), name, s), s) for s in range(1, count + 1)]
         ratios = sorted(f.ratio for f, _ in runs)
         worst_f, worst_s = max(runs, key=lambda fs: fs[0].ratio)
+        flown = sorted(f.ratio_flown for f, _ in runs)
+        worst_flown_f, worst_flown_s = max(runs, key=lambda fs: fs[0].ratio_flown)
         print(
             f"{name}: {count} missions, median {statistics.median(ratios):.4f}, "
             f"90 % {ratios[int(0.9 * len(ratios))]:.4f}, worst {worst_f.ratio:.4f} "
             f"(seed {worst_s}, {mission(worst_s, radius).kind}), over 1.02: "
             f"{sum(r > 1.02 for r in ratios)}, loop-backs {sum(f.loop_backs for f, _ in runs)}, "
-            f"not all area {sum(set(f.hows) != {'area'} for f, _ in runs)}"
+            f"not all area {sum(set(f.hows) != {'area'} for f, _ in runs)}; at the radius "
+            f"flown: median {statistics.median(flown):.4f}, worst {worst_flown_f.ratio_flown:.4f}"
+            f" (seed {worst_flown_s}), over 1.02: {sum(r > 1.02 for r in flown)}"
         )

@@ -27,14 +27,18 @@ V_k for any ψ (not only on the grid), expected over an arrival ±ARRIVAL_SPREAD
     T_k(ψ) = ¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ),
 
 for the planner's choice of the arrival course at the active waypoint W_k
-(gpsnav.guidance.track_planner.corner). The minimum over ψ' is a branch and bound: ψ' in
-increasing V_{j+1}, stopped once V_{j+1}(ψ') + |d_{j+1}| (no path is shorter than the
-chord) cannot beat the best; exact, and a few Dubins lengths a course.
+(gpsnav.guidance.track_planner.corner). The minimum over ψ' is a branch and bound on two
+lower bounds of the Dubins length from (W_j, ψ) to (W_{j+1}, ψ'): the shortest path to
+W_{j+1} on a free arrival course, F(ψ) (one length per ψ), and the shortest from a free
+start course into (W_{j+1}, ψ'), B(ψ') (per ψ' and radius, kept with V_{j+1}): ψ' in
+increasing V_{j+1}(ψ') + B(ψ'), stopped once that cannot beat the best, skipped when
+V_{j+1}(ψ') + F(ψ) cannot; exact (the same minimum), and a few Dubins lengths a course.
 
 Cost: a plan's values are (short legs to the horizon's end or the first held leg, at most
 ``horizon``) × 36 grid courses × the branch and bound's few Dubins lengths, computed once
 per horizon end and radius and kept (the next waypoint's plan at the same radius reuses
-them); then ~50 arrival courses × 3 for T_k (benchmarks/track_plan.py measures both).
+them); then for T_k the 36 coarse arrival courses at V_k alone and ~15 finer ones × 3
+(gpsnav.guidance.track_planner.argmin_course; benchmarks/track_plan.py measures both).
 
 Pure: numbers in, numbers out. State: the legs, and the values of the horizons asked for.
 """
@@ -42,7 +46,7 @@ Pure: numbers in, numbers out. State: the legs, and the values of the horizons a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from itertools import pairwise
 from typing import NamedTuple
 
@@ -53,7 +57,7 @@ from gpsnav.guidance.dubins import (
     turn_centres,
 )
 from gpsnav.guidance.geodesy import enu_offset_m, wrap180
-from gpsnav.guidance.track_planner import course, u
+from gpsnav.guidance.track_planner import After, course, u
 
 GRID_DEG = 10.0
 """Arrival courses (deg apart) of the dynamic programme: the report's optimum's grid."""
@@ -68,19 +72,32 @@ cliffs (the next waypoint just outside the turn circle of the arrival: a short a
 inside: a loop), the cheapest course is at a cliff's edge, and an arrival a degree off
 falls over it; the expectation keeps the course off the edge unless the loop it risks
 costs less than what the edge saves."""
+_LB_SLACK_M = 1e-9
+"""Taken off each lower bound (m): the free-course lengths' rounding against a fixed one's."""
 _CENTRES = 20000
 """Turn centres kept (of waypoint poses on the grid; cleared when full)."""
+_TAILS = 8
+"""V_k off the grid kept, by waypoint, radius and hold length (most recently asked last): a
+replan at the same waypoint, and the plan at the last plan's radius beside the one at the
+radius of now (TrackLaw._make_plan), ask for the same courses again."""
 _CACHED = 256
 """Waypoints' values kept (of every horizon end and radius a plan asks for)."""
 
 Vec = tuple[float, float]
 
 
+_Into = tuple[float, float, float, tuple[Vec, Vec]]
+"""(lower bound m, V m, course deg, turn centres m) of one arrival course: ``_into``."""
+
+
 class _Values(NamedTuple):
-    """V on the course grid (m), and its (V, course deg) pairs in increasing V."""
+    """V_j on the course grid (m), its (V, course deg) pairs in increasing V, and (filled
+    at the first use, per planning radius) the pairs ordered by V_j(ψ') + the shortest path
+    from W_{j−1} on any course into (W_j, ψ'): the branch and bound's order (``_into``)."""
 
     v: list[float]
     order: list[tuple[float, float]]
+    into: dict[float, list[_Into]]
 
 
 class MissionPlan:
@@ -99,6 +116,7 @@ class MissionPlan:
         self.grid = [i * GRID_DEG for i in range(round(360.0 / GRID_DEG))]
         self._cache: dict[tuple[int, int, bool, float], _Values] = {}
         self._centres: dict[tuple[int, float, float], tuple[Vec, Vec]] = {}
+        self._tails: dict[tuple[int, float, float], dict[float, tuple[float, float]]] = {}
         self.evaluations = 0
         """Dubins lengths computed so far (for the benchmark)."""
 
@@ -107,7 +125,7 @@ class MissionPlan:
         """Waypoints in the mission."""
         return len(self.legs) + 1
 
-    def tail(self, k: int, r_m: float, hold_m: float) -> Callable[[float, float], float] | None:
+    def tail(self, k: int, r_m: float, hold_m: float) -> After | None:
         """V_k: the cost (m, up to a constant) of the legs after W_k for an arrival course at
         W_k (deg), planned at radius r_m (m) with lines held on legs of at least hold_m (m),
         expected over ±ARRIVAL_SPREAD_DEG of it; inf when it is not below a cap (m, the
@@ -118,7 +136,13 @@ class MissionPlan:
         leg_m = math.hypot(*self.legs[k])
         # no leg k + 1 costs less than its chord plus the least V after it (a held one: -b)
         floor_m = -math.inf if leg_m >= hold_m else leg_m + (min(after.v) if after else 0.0)
-        seen: dict[float, tuple[float, float]] = {}  # ψ → (V_k(ψ), the cap it was found under)
+        key = (k, r_m, hold_m)
+        seen = self._tails.pop(key, None)  # ψ → (V_k(ψ), the cap it was found under)
+        if seen is None:
+            seen = {}
+            if len(self._tails) >= _TAILS:
+                self._tails.pop(next(iter(self._tails)))
+        self._tails[key] = seen  # the next plan at W_k and this radius asks for the same ψ
 
         def at(psi_deg: float, cap: float) -> float:
             key = round(psi_deg % 360.0, 6)
@@ -129,8 +153,11 @@ class MissionPlan:
             seen[key] = (value, cap)
             return value
 
-        def spread(psi_deg: float, cap: float) -> float:
-            """¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ), inf when not below cap."""
+        def spread(psi_deg: float, cap: float, spread: bool = True) -> float:
+            """¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ) (spread False: V_k(ψ)), inf when not
+            below cap."""
+            if not spread:
+                return at(psi_deg, cap)
             d = ARRIVAL_SPREAD_DEG
             mid = at(psi_deg, 2.0 * cap - floor_m)  # each bounded by what the rest allow
             if mid == math.inf:
@@ -184,7 +211,7 @@ class MissionPlan:
         return values
 
     def _of(self, v: list[float]) -> _Values:
-        return _Values(v, sorted(zip(v, self.grid, strict=True)))
+        return _Values(v, sorted(zip(v, self.grid, strict=True)), {})
 
     def _leg_cost(
         self,
@@ -210,18 +237,44 @@ class MissionPlan:
         if after is None:
             self.evaluations += 1
             return dubins_path_free_course(0.0, 0.0, psi_deg, *d, r_m)[0]
+        # no path from (W_{j−1}, ψ) to W_j is shorter than the shortest on a free arrival
+        # course, nor one into (W_j, ψ') than the shortest from a free start course
+        self.evaluations += 1
+        from_m = dubins_path_free_course(0.0, 0.0, psi_deg, *d, r_m)[0] - _LB_SLACK_M
         best = cap  # none below it: inf
+        if after.order[0][0] + from_m >= best:
+            return math.inf
         starts = turn_centres((0.0, 0.0), psi_deg, r_m)
-        for v, b_deg in after.order:
-            if v + leg_m >= best:  # no path is shorter than the chord: none better
+        for bound, v, b_deg, ends in self._into(j, after, r_m):
+            if bound >= best:  # in increasing bound: none better
                 break
+            if v + from_m >= best:
+                continue
             # nor turns less than from ψ to ψ' (curvature at most 1 / r)
             if v + r_m * math.radians(abs(wrap180(b_deg - psi_deg))) >= best:
                 continue
             self.evaluations += 1
-            ends = self._ends(j, b_deg, r_m)
-            best = min(best, v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m))
+            value = v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m)
+            if value < best:
+                best = value
         return best if best < cap else math.inf
+
+    def _into(self, j: int, after: _Values, r_m: float) -> list[_Into]:
+        """(V_j(ψ') + the shortest path from W_{j−1} on any course into (W_j, ψ') (m), V_j(ψ'),
+        ψ' deg, the turn centres of (W_j, ψ')) in increasing first term, on short leg j at
+        radius r_m (m): a lower bound of each ψ' for every start course (the path reversed
+        is the free-course path from (W_j, ψ' + 180°) to W_{j−1}), computed once per V_j and
+        radius."""
+        out = after.into.get(r_m)
+        if out is None:
+            d = self.legs[j - 1]
+            self.evaluations += len(after.order)
+            out = after.into[r_m] = sorted(
+                (v + dubins_path_free_course(*d, b_deg + 180.0, 0.0, 0.0, r_m)[0] - _LB_SLACK_M,
+                 v, b_deg, self._ends(j, b_deg, r_m))
+                for v, b_deg in after.order
+            )  # fmt: skip
+        return out
 
     def _held(self, j: int, hold_m: float) -> bool:
         """Leg j holds its line (at least hold_m long, m)."""
