@@ -26,7 +26,6 @@ from typing import Any
 
 from gpsnav.config import Config
 from gpsnav.guidance.mission import Mission, Waypoint
-from gpsnav.guidance.track import TrackLaw
 from gpsnav.link.mission_protocol import upload_mission
 from gpsnav.link.missions import load_mission, mission_items
 from gpsnav.link.output import DutySerialOutput
@@ -340,7 +339,7 @@ def _write_files(
         law = service.nav.law
         plot_run(
             args.plot, mission, start, service.record, service.config.guidance.reach_radius_m,
-            planned=law.plans if isinstance(law, TrackLaw) else (),
+            planned=law.plans,
         )  # fmt: skip
     if args.gpx:
         _write_gpx(args.gpx, service.record.track, mission)

@@ -283,3 +283,45 @@ class GuidanceLaw:
     def leg_start(self) -> tuple[float, float] | None:
         """Start of the active leg (lat_deg, lon_deg): previous target, or the first fix."""
         return self._leg_start
+
+    # --- the rest of the Law interface (gpsnav.guidance.interface): nothing to model ------
+
+    steering_facts = False
+    """The paper's law points at the target with eq. 5: the steering's dead zone and turn
+    radius change nothing it does, so they are not read for it."""
+
+    def set_vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
+        """The vehicle's type: eq. 5 is the same on every vehicle (a no-op)."""
+
+    def set_bank_limit(self, steps: int, bank_deg: float) -> None:
+        """A bank-commanding stick: the paper's limit stays ``limit`` (a no-op)."""
+
+    def set_dead_zone(self, steps: float) -> None:
+        """The steering's dead zone: eq. 5 does not start at its edge (a no-op)."""
+
+    def set_vehicle_radius(self, radius_m: float) -> None:
+        """A turn radius: the paper's law plans no turns (a no-op)."""
+
+    @property
+    def turn_radius_m(self) -> None:
+        """None: the paper's law uses no turn radius."""
+        return None
+
+    @property
+    def wind(self) -> None:
+        """None: the paper's law measures no wind."""
+        return None
+
+    @property
+    def loop_backs(self) -> int:
+        """0: the paper's law never flies back to a target (it reaches it by passing)."""
+        return 0
+
+    @property
+    def plans(self) -> list[list[tuple[float, float]]]:
+        """[]: the paper's law plans no path."""
+        return []
+
+    def status(self) -> None:
+        """None: the paper's law models nothing of the vehicle."""
+        return None

@@ -47,6 +47,7 @@ from dataclasses import replace
 
 from gpsnav.guidance.dubins import Segment, path_length_m
 from gpsnav.guidance.geodesy import bearing_deg, distance_m, enu_offset_m, wrap180
+from gpsnav.guidance.interface import LawStatus
 from gpsnav.guidance.law import GuidanceParams, Reached, ReachHow, Step, StepStatus
 from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.track_filter import FixFilter, StartEstimate
@@ -200,6 +201,14 @@ class TrackLaw:
     def wind(self) -> WindFit:
         """The wind (current) the law plans and steers with now (gpsnav.guidance.wind)."""
         return self._wind.fit
+
+    steering_facts = True
+    """The law models the steering: its dead zone and full-lock radius are read for it."""
+
+    def status(self) -> LawStatus:
+        """The turn radius and how it was found, the loop-backs and the wind, now."""
+        est = self._radius
+        return LawStatus(est.radius_m, est.samples, est.turned_deg, self.loop_backs, self.wind)
 
     def flyable_radius_m(self) -> float:
         """The smallest ground radius (m) the vehicle can fly on every course: r in calm,

@@ -34,6 +34,7 @@ from typing import Literal
 
 from gpsnav.config import Config
 from gpsnav.guidance.geodesy import distance_m
+from gpsnav.guidance.interface import Law
 from gpsnav.guidance.law import GuidanceLaw, Reached, Step
 from gpsnav.guidance.mission import Mission
 from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
@@ -138,7 +139,7 @@ class Navigator:
         on_event: Callable[[NavEvent], None] | None = None,
     ) -> None:
         self.mission = mission
-        self.law = _make_law(config, mission)
+        self.law: Law = _make_law(config, mission)
         self._law_facts: list[Callable[[], object]] = []  # what the vehicle told the law
         self._where: tuple[float, float] | None = None  # the last fix steered on (deg)
         self._radius_logged_m: float | None = None
@@ -504,26 +505,26 @@ class Navigator:
 
     @property
     def turn_radius_m(self) -> float | None:
-        """The track law's turn radius (m) at the deflection limit now; None for the paper's."""
-        return self.law.turn_radius_m if isinstance(self.law, TrackLaw) else None
+        """The law's turn radius (m) at the deflection limit now; None: it uses none."""
+        return self.law.turn_radius_m
 
     def vehicle_type(
         self, mav_type: int, stick: str | None = None, bank: tuple[int, float] | None = None
     ) -> None:
         """The vehicle's HEARTBEAT type (and a plane's stick, "roll" or "rudder") is known:
-        the track law takes its prior turn radius; on a stick that commands a bank, ``bank``
+        the law takes its prior turn radius; on a stick that commands a bank, ``bank``
         (its limit in byte steps, the bank in deg it commands: vehicle_setup.bank_limit)."""
-        if isinstance(self.law, TrackLaw):
-            self.law.set_vehicle_type(mav_type, stick)
-            if bank is not None:
-                self.law.set_bank_limit(*bank)
-            self._log_turn_radius(None)
-            self._law_facts.append(lambda: self.vehicle_type(mav_type, stick))
+        self.law.set_vehicle_type(mav_type, stick)
+        if bank is not None:
+            self.law.set_bank_limit(*bank)
+        self._log_turn_radius(None)
+        self._law_facts.append(lambda: self.vehicle_type(mav_type, stick))
 
     def steering_dead_zone(self, dead_zone_us: int, servo: ServoChannel) -> float:
         """The steering channel's dead zone (µs either side of trim, RCn_DZ) on ``servo``:
-        the track law's commands start at its edge. Returns it in byte steps (0: none)."""
-        if not isinstance(self.law, TrackLaw) or dead_zone_us <= 0:
+        the law's commands start at its edge. Returns it in byte steps (0: none, or a law
+        without steering_facts)."""
+        if not self.law.steering_facts or dead_zone_us <= 0:
             return 0.0
         right, left = (servo.us_to_steps(servo.trim_us + s * dead_zone_us) for s in (1, -1))
         steps = (abs(right) + abs(left)) / 2.0  # both sides' mean
@@ -535,10 +536,11 @@ class Navigator:
         self, full_lock_m: float, dead_zone_us: int, servo: ServoChannel
     ) -> float | None:
         """ArduPilot Rover's TURN_RADIUS (m, at 100 % steering) → the track law's prior at its
-        deflection limit on ``servo`` beyond the dead zone (µs); None when not taken (no
-        track law, a configured radius, a turn already measured, or no steering left)."""
+        deflection limit on ``servo`` beyond the dead zone (µs); None when not taken (a law
+        without steering_facts, a configured radius, a turn already measured, or no steering
+        left)."""
         law = self.law
-        if not isinstance(law, TrackLaw) or not full_lock_m > 0.0:
+        if not law.steering_facts or not full_lock_m > 0.0:
             return None
         us_per_step = (servo.max_us - servo.min_us) / BYTE_MAX
         full_us = 0.5 * (servo.max_us - servo.min_us) - dead_zone_us
@@ -554,27 +556,27 @@ class Navigator:
         return law.turn_radius_m
 
     def _log_turn_radius(self, now_s: float | None) -> None:
-        """Log the track law's turn radius when it changes by 2 % or more (measured online)."""
-        if not isinstance(self.law, TrackLaw):
-            return
+        """Log the law's turn radius when it changes by 2 % or more (measured online)."""
         r = self.law.turn_radius_m
+        if r is None:
+            return
         last = self._radius_logged_m
         if last is None or abs(r - last) >= 0.02 * last:
             self._radius_logged_m = r
-            est = self.law.radius_estimate
+            st = self.law.status()
             when = "" if now_s is None else f"{now_s:.2f} s: "
-            how = f"measured over {est.turned_deg:.0f}° of turns" if est.samples else "prior"
+            how = f"measured over {st.turned_deg:.0f}° of turns" if st and st.samples else "prior"
             log.info("%sturn radius %.1f m at the deflection limit (%s)", when, r, how)
 
     @property
     def loop_backs(self) -> int:
-        """Waypoints the track law missed and flew back to (0 for the paper's law)."""
-        return self.law.loop_backs if isinstance(self.law, TrackLaw) else 0
+        """Waypoints the law missed and flew back to (0 for the paper's law)."""
+        return self.law.loop_backs
 
     @property
     def wind(self) -> WindFit | None:
-        """The wind (current) the track law measured and steers with; None for the paper's."""
-        return self.law.wind if isinstance(self.law, TrackLaw) else None
+        """The wind (current) the law measured and steers with; None for the paper's."""
+        return self.law.wind
 
     def _log_wind(self, now_s: float) -> None:
         """Log the track law's wind when it is first measured or moves by 5 % of the air speed."""
@@ -609,7 +611,7 @@ class Navigator:
             self._on_event(r)
 
 
-def _make_law(config: Config, mission: Mission) -> GuidanceLaw | TrackLaw:
+def _make_law(config: Config, mission: Mission) -> Law:
     """The law of ``config`` over ``mission``; the first leg starts at the first fix, not at
     the file's home (it may be stale)."""
     if config.law == "track":

@@ -6,7 +6,6 @@ from __future__ import annotations
 from typing import Any
 
 from gpsnav.guidance.mission import Mission, Waypoint
-from gpsnav.guidance.track import TrackLaw
 from gpsnav.service.navigator import Navigator
 from gpsnav.service.records import RunRecord
 
@@ -39,10 +38,11 @@ def run_summary(
     out["skipped"] = [
         {"seq": k.seq, "command": k.command, "reason": k.reason} for k in mission.skipped
     ]
-    if isinstance(law, TrackLaw):  # its turn radius at the end: measured, or the prior
-        out["turn_radius_m"] = round(nav.turn_radius_m or 0.0, 2)
-        out["loop_backs"] = nav.loop_backs  # waypoints missed and flown back to
-        w = nav.wind  # the wind / current it measured at the end (0: calm, or none)
+    status = law.status()
+    if status is not None:  # its turn radius at the end: measured, or the prior
+        out["turn_radius_m"] = round(status.turn_radius_m, 2)
+        out["loop_backs"] = status.loop_backs  # waypoints missed and flown back to
+        w = status.wind  # the wind / current it measured at the end (0: calm, or none)
         if w is not None:
             out["wind"] = {
                 "speed_mps": round(w.speed_mps, 2),
