@@ -178,7 +178,8 @@ def test_parked_rover_moves_only_with_the_navigators_throttle() -> None:
 
     summary, service, fake = fly(watch, vehicle=pilot, throttle_pwm_us=CRUISE_US)
     assert summary["all_reached"], summary["stopped_because"]
-    assert service.config.throttle_channel == 3  # RCMAP_THROTTLE, no --throttle-channel given
+    setup = service.setup  # RCMAP_THROTTLE, no --throttle-channel given:
+    assert setup is not None and setup.throttle_channel == 3
     assert cruising[0].overrides[3] == (CRUISE_US, 255)
     # at exit both channels were handed back and the parked rover's throttle is the pilot's
     end = fake.snapshot()
@@ -252,7 +253,8 @@ def test_channel_map_and_limits_are_read_from_the_vehicle() -> None:
         watch, params=params, vehicle={"pilot_throttle_us": PARKED_US}, throttle_pwm_us=CRUISE_US
     )
     assert summary["all_reached"], summary["stopped_because"]  # reversed RC2 steered right
-    c = service.config
+    c = service.setup
+    assert c is not None
     assert (c.channel, c.throttle_channel) == (2, 5)
     assert c.servo == ServoChannel(1000, 1520, 2000, True)
     assert set(during[0].overrides) == {2, 5}
@@ -295,7 +297,8 @@ def test_a_plane_on_the_roll_stick_is_limited_as_a_bank() -> None:
 def test_plane_gets_the_rudder_channel_from_mav_type() -> None:
     summary, service, _ = fly(route=mission((90.0, 400.0)), vehicle={"profile": "plane"})
     assert summary["all_reached"], summary["stopped_because"]
-    assert service.config.channel == 4 and service.config.throttle_channel is None
+    s = service.setup
+    assert s is not None and s.channel == 4 and s.throttle_channel is None
 
 
 def test_channel_choice_flags_win_then_params_then_mav_type() -> None:
