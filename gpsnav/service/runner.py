@@ -71,6 +71,29 @@ _T = TypeVar("_T")
 class Service:
     """One navigation run against one autopilot link (and optionally an NMEA receiver)."""
 
+    config: Config
+    """What the user asked (never rebound: what the vehicle decided is ``setup``)."""
+    setup: SetUp | None
+    """What the vehicle decided (channels, output, stick), once it is configured."""
+    phase: Phase
+    """Where the run is (gpsnav.service.session.Phase)."""
+    pacing: Pacing
+    """How time runs: the wall clock (``gpsnav run``) or a simulation (gpsnav.sim)."""
+    inbox: Inbox
+    """The vehicle's messages, routed by id; the vehicle's time and clock rate."""
+    start: Waypoint | None
+    """Where the vehicle starts, when known before the first fix (``gpsnav sim``)."""
+    gcs: GcsReport
+    """What the ground station is told (STATUSTEXT once there is a MAVLink link)."""
+    sender: Sender
+    """Where the navigator's commands go (its output chosen once the vehicle is known)."""
+    nmea_counts: dict[str, int]
+    """The GPS source's counts (NMEA reader or gpsd client)."""
+    external_gps: bool
+    """GPS from NMEA or gpsd (the config's, or the start-up hook's), not GPS_RAW_INT."""
+    started_at: tuple[float, float] | None
+    """(service clock s, perf_counter s) when navigation began: start-up ends there."""
+
     def __init__(
         self,
         config: Config,
@@ -82,50 +105,36 @@ class Service:
         tick_period_s: float | None = None,
         keep_track: bool = False,
     ) -> None:
-        self.config = config
-        """What the user asked (never rebound: what the vehicle decided is ``setup``)."""
-        self.setup: SetUp | None = None
-        """What the vehicle decided (channels, output, stick), once it is configured."""
-        self.phase: Phase = "connecting"
+        self.config, self.setup, self.phase = config, None, "connecting"
         self._mission = mission
         self.mission_from_vehicle = mission is None  # the vehicle's (downloaded), not a file's
         self.vehicle_mission: VehicleMission | None = None
-        self.pacing: Pacing = pacing or RealTime()
-        """How time runs: the wall clock (``gpsnav run``) or a simulation (gpsnav.sim)."""
+        self.pacing = pacing or RealTime()
         self.clock: Clock = self.pacing.clock
         self.inbox = Inbox(self, tick_period_s)
-        """The vehicle's messages, routed by id; the vehicle's time and clock rate."""
-        self.start = start
-        """Where the vehicle starts, when known before the first fix (``gpsnav sim``)."""
+        self.start, self.progress = start, progress
         self.gcs = GcsReport(mission, lambda: self._nav.active_index if self._nav else None)
-        """What the ground station is told (STATUSTEXT once there is a MAVLink link)."""
         self._nav = None if mission is None else self._navigator(mission)
         self.record = RunRecord(keep_track=keep_track)
-        self.progress = progress
-        self.link: MavlinkLink | None = None
+        self.link: MavlinkLink | None = None  # (MavlinkSession's, as its texts)
         self.texts: StatusTextSender | None = None
         self._session: MavlinkSession | DutySerialSession | None = None
         self.given_output: SteeringOutput | None = None
         self.sender = Sender(self.record)
-        """Where the navigator's commands go (its output chosen once the vehicle is known)."""
         self.target: tuple[int, int] | None = None
         self.events: list[dict[str, Any]] = []
-        self.nmea_counts: dict[str, int] = {}
-        """The GPS source's counts (NMEA reader or gpsd client)."""
-        self.external_gps = config.external_gps
-        """GPS from NMEA or gpsd (the config's, or the start-up hook's), not GPS_RAW_INT."""
-        self._gps_counts_key = "nmea_counts" if config.nmea else "gpsd_counts"
+        self.nmea_counts = {}
         self.output_counts: dict[str, int] = {}
+        self.external_gps = config.external_gps
+        self._gps_counts_key = "nmea_counts" if config.nmea else "gpsd_counts"
         self.vehicle_modes = (0, 0)  # (base_mode, custom_mode) of the last heartbeat
         # The navigator starts at the first fix once the vehicle is configured; until then
         # fixes go unanswered (the pacing is told: a simulated vehicle waits) and the last
         # one is kept, so a run does not depend on how long the configuration took.
         self._owed_fix: tuple[Fix, float, float] | None = None
-        self.started_at: tuple[float, float] | None = None
-        """(service clock s, perf_counter s) when navigation began: start-up ends there."""
+        self.started_at = None
         self._telemetry: TelemetryCsv | None = None
-        self._tasks: list[asyncio.Task[None]] = []
-        """Start-up work running beside steering (streams, arming, dead zone)."""
+        self._tasks: list[asyncio.Task[None]] = []  # start-up work beside steering
         self.safe_end = SafeEnd(config, self.send, self.stop, self.spawn, self.gcs)
         self._stopped = asyncio.Event()  # set with the phase "stopping"
         self._stop_reason = ""
