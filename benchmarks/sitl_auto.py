@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shutil
+import statistics
 import sys
 import tempfile
 import time
@@ -32,6 +34,8 @@ sys.path.insert(0, str(REPO / "tests"))
 from sitl import (  # noqa: E402
     MISSION,
     PILOT_US,
+    PLANE_SQUARE_SPEEDUP,
+    PLANE_SQUARE_THROTTLE_US,
     README_ROVER,
     Observer,
     Sitl,
@@ -40,6 +44,8 @@ from sitl import (  # noqa: E402
     mission_numbers,
     ordered_passes,
     path_length_m,
+    path_over_optimum,
+    settle_cruise,
     skip_reason,
     take_off_plane,
     track,
@@ -51,7 +57,7 @@ from gpsnav.link.missions import load_mission  # noqa: E402
 
 PLANE_MISSION = REPO / "tests" / "data" / "sitl" / "plane_loop.waypoints"
 PLANE_ALT_M = 50.0
-WATCH = {"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0}
+WATCH = {"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0, "ATTITUDE": 10.0}
 RUN_TIMEOUT_S = 300.0
 SQUARE_MISSION = REPO / "tests" / "data" / "sitl" / "plane_square.waypoints"
 """Issue 12's plane goal: a 1 km square (every corner a 90° right turn), flown in FBWB."""
@@ -274,28 +280,47 @@ def rover_main(
 
 PLANE_SQUARE_WHO = ("track", "paper", "auto")
 """gpsnav --law track, gpsnav --law paper (both FBWB at cruise throttle), ArduPlane's AUTO."""
+AUTO_THROTTLE_US = 1500
+"""The pilot's throttle stick while AUTO flies the square: half stick, where ArduPlane's
+THROTTLE_NUDGE adds nothing to AIRSPEED_CRUISE (above half it raises AUTO's airspeed towards
+AIRSPEED_MAX: at FBWB's cruise stick, 1600 µs, AUTO flew 23.3 m/s where FBWB flew 21.6)."""
+LEVEL_ROLL_DEG = 2.0
+"""Wings level (|roll| below this, deg): the straight legs, whose airspeed both flights share."""
 CORNER_GOAL_M = 10.0
-"""Issue 12: every corner of the square within this (m)."""
+"""Issue 12: every corner of the square within this (m); gpsnav's reach radius there."""
 
 
-def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dict[str, Any]:
+def plane_square(
+    how: str, workdir: Path, extra: list[str] | None = None, speedup: float | None = None
+) -> dict[str, Any]:
     """The 1 km square on ArduPlane: ``how`` track|paper (gpsnav ``--law``, FBWB at cruise
-    throttle) or auto (ArduPlane's AUTO); scored from the observer's track alike."""
+    throttle) or auto (ArduPlane's AUTO); scored from the observer's track alike. SITL at
+    ``speedup`` (default PLANE_SQUARE_SPEEDUP)."""
     points, home = waypoints(SQUARE_MISSION)
-    with Sitl("arduplane", "plane", workdir) as sitl:
+    with Sitl("arduplane", "plane", workdir, speed=speedup or PLANE_SQUARE_SPEEDUP) as sitl:
         obs = sitl.observer(serial=0)
         obs.streams(WATCH)
-        take_off_plane(obs, sitl, "FBWB" if how != "auto" else "FBWA")
-        if how == "auto":  # AUTO flies at AIRSPEED_CRUISE, as FBWB at the cruise throttle stick
+        # both start from a steady cruise in FBWB at AUTO's airspeed, AIRSPEED_CRUISE
+        take_off_plane(obs, sitl, "FBWB", PLANE_SQUARE_THROTTLE_US)
+        settle_cruise(obs)
+        if how == "auto":
+            sitl.pilot(3, AUTO_THROTTLE_US)  # no THROTTLE_NUDGE: AUTO at AIRSPEED_CRUISE
             upload(obs, points, PLANE_ALT_M)
             *window_, reached = fly_auto(obs, points)
             window = (window_[0], window_[1])
             out: dict[str, Any] = {}
         else:
-            args = ["--mission", str(SQUARE_MISSION), "--law", how, *(extra or [])]
+            args = [
+                "--mission",
+                str(SQUARE_MISSION),
+                "--law",
+                how,
+                "--radius",
+                f"{CORNER_GOAL_M:g}",
+            ]
+            args += extra or []
             args += ["--telemetry", str(workdir / "telemetry.csv")]
-            nav = sitl.gpsnav(*args, serial=1)
-            summary = nav.wait(RUN_TIMEOUT_S)
+            summary = sitl.gpsnav(*args, serial=1).wait(RUN_TIMEOUT_S)
             window = (driven_window(obs, {1: 1500})[0], last_position_s(obs, time.monotonic()))
             reached = len(summary["reached"])
             out = {"turn_radius_m": summary.get("turn_radius_m")}
@@ -305,6 +330,14 @@ def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dic
         first = ordered_passes(flown, points)[0][0]  # the square from its first corner on
         square_m = sum(distance_m(*a, *b) for a, b in pairwise(points))
         out["square_path_over_legs"] = round(path_length_m(flown[first:]) / square_m, 4)
+        out["square_time_s"] = round(flown[-1][0] - flown[first][0], 1)
+        if out.get("turn_radius_m"):  # the optimum at the radius gpsnav flew
+            out["path_over_optimum"] = round(
+                path_over_optimum(flown, points, out["turn_radius_m"]), 4
+            )
+        out["start_m"] = round(distance_m(*flown[0][1:], *home), 1)  # where the run began
+        level = [a for _, roll, a in write_flight(obs, window, workdir / "observed.csv")]
+        out["level_airspeed_mps"] = round(statistics.median(level), 2) if level else None
         hud = [m for _, m in obs.history("VFR_HUD")]
         out["airspeed_mps"] = round(sum(m.airspeed for m in hud[-20:]) / max(1, len(hud[-20:])), 1)
     return {
@@ -316,14 +349,46 @@ def plane_square(how: str, workdir: Path, extra: list[str] | None = None) -> dic
     }
 
 
+def write_flight(
+    obs: Observer, window: tuple[float, float], path: Path
+) -> list[tuple[float, float, float]]:
+    """The observer's flight in ``window`` (vehicle s) as CSV, one row per GLOBAL_POSITION_INT:
+    vehicle s, lat, lon (deg), ground course (deg), roll (deg, the last ATTITUDE before it),
+    airspeed (m/s, the last VFR_HUD): where the time goes, per second. Returns (vehicle s,
+    roll deg, airspeed m/s) of the rows flown wings level (|roll| < LEVEL_ROLL_DEG)."""
+    merged = sorted(
+        (t, i, kind, m)
+        for kind in ("GLOBAL_POSITION_INT", "ATTITUDE", "VFR_HUD")
+        for i, (t, m) in enumerate(obs.history(kind))
+    )  # in arrival order (VFR_HUD has no vehicle time)
+    roll_deg = airspeed = float("nan")
+    lines = ["time_s,lat_deg,lon_deg,course_deg,roll_deg,airspeed_mps"]
+    level: list[tuple[float, float, float]] = []
+    for _, _, kind, m in merged:
+        if kind == "ATTITUDE":
+            roll_deg = math.degrees(m.roll)
+        elif kind == "VFR_HUD":
+            airspeed = m.airspeed
+        elif window[0] <= m.time_boot_ms * 1e-3 <= window[1]:
+            course = math.degrees(math.atan2(m.vy, m.vx)) % 360.0
+            lines.append(
+                f"{m.time_boot_ms * 1e-3:.2f},{m.lat * 1e-7:.7f},{m.lon * 1e-7:.7f},"
+                f"{course:.1f},{roll_deg:.1f},{airspeed:.2f}"
+            )
+            if abs(roll_deg) < LEVEL_ROLL_DEG:
+                level.append((m.time_boot_ms * 1e-3, roll_deg, airspeed))
+    path.write_text("\n".join(lines) + "\n")
+    return level
+
+
 def plane_square_table(rows: list[dict[str, Any]]) -> str:
     """The markdown table of the plane square runs (docs/quality.md's ArduPilot SITL part):
     the corners are every waypoint but the last (the first corner again, where it ends)."""
     out = [
         f"| who | corners within {CORNER_GOAL_M:g} m | worst corner miss (m) |"
         " corner misses (m) | end miss (m) | path ÷ legs | the square's path ÷ its legs |"
-        " vehicle time (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        " vehicle time (s) | the square's time (s) | path ÷ optimum | level airspeed (m/s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         corners = r["misses_m"][:-1]
@@ -332,11 +397,19 @@ def plane_square_table(rows: list[dict[str, Any]]) -> str:
             f"| {r['how']} | {within}/{len(corners)} | {max(corners):g} |"
             f" {', '.join(f'{m:g}' for m in corners)} | {r['misses_m'][-1]:g} |"
             f" {r['path_over_legs']} | {r['square_path_over_legs']} | {r['time_s']} |"
+            f" {r['square_time_s']} | {r.get('path_over_optimum', '')} |"
+            f" {r['level_airspeed_mps']} |"
         )
     return "\n".join(out)
 
 
-def plane_square_main(who: list[str], repeat: int, keep: Path | None = None) -> int:
+def plane_square_main(
+    who: list[str],
+    repeat: int,
+    keep: Path | None = None,
+    speedup: float | None = None,
+    extra: list[str] | None = None,
+) -> int:
     """``who`` on the square, ``repeat`` times each; JSON lines, then the table. ``keep``:
     each run's scratch directory (SITL and gpsnav logs, telemetry) is copied there."""
     reason = skip_reason("arduplane")
@@ -349,7 +422,7 @@ def plane_square_main(who: list[str], repeat: int, keep: Path | None = None) -> 
             for how in who:
                 workdir = Path(tmp) / f"{how}-{i}"
                 workdir.mkdir()
-                row = plane_square(how, workdir)
+                row = plane_square(how, workdir, extra, speedup)
                 if keep is not None:
                     shutil.copytree(workdir, keep / workdir.name, dirs_exist_ok=True)
                 print(json.dumps(row), flush=True)
@@ -375,6 +448,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--speedup", type=float, help="SITL speedup (default: the harness's)")
     ap.add_argument("--model", default="rover", choices=("rover", "motorboat"), help="--rover's")
     ap.add_argument("--repeat", type=int, default=1, help="plane square runs of each (default 1)")
+    ap.add_argument(
+        "--gpsnav-arg", action="append", metavar="ARG",
+        help="--plane-square: one more argument for gpsnav (e.g. --gpsnav-arg=--bank-limit-deg=55)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     if args.rover:
         return rover_main(
@@ -382,7 +459,8 @@ def main(argv: list[str] | None = None) -> int:
             args.speedup, args.model,
         )  # fmt: skip
     if args.plane_square:
-        return plane_square_main(args.who or list(PLANE_SQUARE_WHO), args.repeat, args.keep)
+        who = args.who or list(PLANE_SQUARE_WHO)
+        return plane_square_main(who, args.repeat, args.keep, args.speedup, args.gpsnav_arg)
     return vehicles_main()
 
 

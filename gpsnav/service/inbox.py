@@ -13,18 +13,16 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from gpsnav.link.gps import fix_from_gps_raw_int
 from gpsnav.link.heartbeat import is_vehicle_heartbeat
 from gpsnav.link.mavlink import mavlink2
 from gpsnav.service.clock import MonotonicClock
+from gpsnav.service.host import Host
 from gpsnav.service.navigator import Values
 from gpsnav.service.summary import active_leg
 from gpsnav.service.vehicle_setup import ClockRatio, refresh_period_for
-
-if TYPE_CHECKING:
-    from gpsnav.service.runner import Service
 
 log = logging.getLogger("gpsnav.service")
 
@@ -36,7 +34,7 @@ class Inbox:
     """The vehicle's messages to ``service``, routed by id (module doc). State: the timer
     tick period (s, wall) and the refresh period (s, on the vehicle's clock rate once known)."""
 
-    def __init__(self, service: Service, tick_period_s: float | None) -> None:
+    def __init__(self, service: Host, tick_period_s: float | None) -> None:
         self.service = service
         config = service.config
         self._tick_period_given_s = tick_period_s

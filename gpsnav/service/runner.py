@@ -113,6 +113,7 @@ class Service:
         self.clock: Clock = self.pacing.clock
         self.inbox = Inbox(self, tick_period_s)
         self.start, self.progress = start, progress
+        self._nav: Navigator | None = None
         self.gcs = GcsReport(mission, lambda: self._nav.active_index if self._nav else None)
         self._nav = None if mission is None else self._navigator(mission)
         self.record = RunRecord(keep_track=keep_track)
@@ -206,7 +207,7 @@ class Service:
         """The session of the config's output kind: duty frames on a serial line, or MAVLink."""
         if self.config.output.startswith("duty-serial:"):
             return DutySerialSession(self)
-        return MavlinkSession(self)
+        return MavlinkSession(self, self.inbox.on_message)
 
     async def _listen(self, stack: contextlib.AsyncExitStack, hook: OnListening | None) -> None:
         """The set-up both sessions share: the telemetry file, the start-up ``hook``, the GPS

@@ -14,15 +14,17 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import Any
 
-from gpsnav.config import ConfigError
+from gpsnav.config import Config, ConfigError
 from gpsnav.link.mavlink import MavlinkLink, mavlink2, signing_key_from_arg
 from gpsnav.link.missions import MissionError
 from gpsnav.link.output import DutySerialOutput, RcOverrideOutput
 from gpsnav.link.signing import signing_advice
 from gpsnav.link.statustext import StatusTextSender
+from gpsnav.service.host import Host
 from gpsnav.service.session import SetUp
 from gpsnav.service.speed_setup import read_speed_hold
 from gpsnav.service.startup import (
@@ -37,13 +39,9 @@ from gpsnav.service.vehicle_setup import (
     GROUND_TYPES,
     Outputs,
     mode_and_arm,
-    mode_name,
     read_outputs,
+    vehicle_mode_name,
 )
-
-if TYPE_CHECKING:
-    from gpsnav.config import Config
-    from gpsnav.service.runner import Service
 
 log = logging.getLogger("gpsnav.service")
 
@@ -51,15 +49,16 @@ log = logging.getLogger("gpsnav.service")
 class MavlinkSession:
     """The autopilot over MAVLink: the link, the vehicle's heartbeat, its configuration."""
 
-    def __init__(self, service: Service) -> None:
+    def __init__(self, service: Host, on_message: Callable[[Any, float], None]) -> None:
         self.service = service
+        self._on_message = on_message  # (the service's inbox)
 
     async def open(self) -> None:
         """The link to the autopilot, started, and STATUSTEXT on it."""
         s, c = self.service, self.service.config
         key = signing_key_from_arg(c.signing_key) if c.signing_key else None
         s.link = MavlinkLink(
-            c.connect, on_message=s.inbox.on_message, on_state=s.on_link_state, baud=c.baud,
+            c.connect, on_message=self._on_message, on_state=s.on_link_state, baud=c.baud,
             source_system=c.source_system, source_component=c.source_component,
             signing_key=key, require_signed=c.require_signed, tlog_path=c.tlog,
             clock=time.perf_counter,
@@ -125,9 +124,7 @@ class MavlinkSession:
         assert vehicle is not None
         # the streams are asked for in the background: their acks need not hold up steering
         s.spawn(request_streams(link, c.rate_hz, gps=not s.external_gps))
-        mode = (
-            c.set_mode.upper() if c.set_mode else mode_name(vehicle.mav_type, vehicle.custom_mode)
-        )
+        mode = c.set_mode.upper() if c.set_mode else vehicle_mode_name(vehicle)
         out = await read_outputs(link, c, vehicle.mav_type, mode, vehicle.autopilot)
         advice = signing_advice(link.counts, c.signing_key is not None)
         if advice is not None:
@@ -189,7 +186,7 @@ class DutySerialSession:
     itself and falls back to neutral, then the pilot, when the frames stop; the serial line
     stands for the link (link-lost when it is down)."""
 
-    def __init__(self, service: Service) -> None:
+    def __init__(self, service: Host) -> None:
         self.service = service
         self.output = DutySerialOutput(service.config.output, on_state=service.on_link_state)
 
