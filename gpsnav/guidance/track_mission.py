@@ -18,14 +18,25 @@ The cost-to-go after W_j on the course grid G (``GRID_DEG``) is
 
     V_j(ψ) = min over ψ' ∈ G of [cost_{j+1}(ψ, ψ') + V_{j+1}(ψ')],   V_{n−1} = 0,
 
-over a receding horizon of ``horizon`` legs (V = 0 beyond). ``MissionPlan.tail(k, …)`` is
-V_k for any ψ (not only on the grid), for the planner's choice of the arrival course at
-the active waypoint W_k (gpsnav.guidance.track_planner.corner). The minimum over ψ' is a
-branch and bound: ψ' in increasing V_{j+1}, stopped once V_{j+1}(ψ') + |d_{j+1}| (no path
-is shorter than the chord) cannot beat the best; exact, and a few Dubins lengths a course.
+over a receding horizon of ``horizon`` legs (V = 0 beyond), cut at the first held leg: its
+line decouples what follows, which adds the same constant to every course before it, so
+V there is its first piece alone, out_j(ψ) (the courses chosen are the same; the cost is
+bounded by the run of short legs, not by the horizon). ``MissionPlan.tail(k, …)`` is
+V_k for any ψ (not only on the grid), expected over an arrival ±ARRIVAL_SPREAD_DEG off ψ,
 
-Pure: numbers in, numbers out. State: the legs, and the last horizon's values (reused by
-every plan of the same waypoint at the same radius).
+    T_k(ψ) = ¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ),
+
+for the planner's choice of the arrival course at the active waypoint W_k
+(gpsnav.guidance.track_planner.corner). The minimum over ψ' is a branch and bound: ψ' in
+increasing V_{j+1}, stopped once V_{j+1}(ψ') + |d_{j+1}| (no path is shorter than the
+chord) cannot beat the best; exact, and a few Dubins lengths a course.
+
+Cost: a plan's values are (short legs to the horizon's end or the first held leg, at most
+``horizon``) × 36 grid courses × the branch and bound's few Dubins lengths, computed once
+per horizon end and radius and kept (the next waypoint's plan at the same radius reuses
+them); then ~50 arrival courses × 3 for T_k (benchmarks/track_plan.py measures both).
+
+Pure: numbers in, numbers out. State: the legs, and the values of the horizons asked for.
 """
 
 from __future__ import annotations
@@ -49,10 +60,18 @@ GRID_DEG = 10.0
 HORIZON_LEGS = 8
 """Legs after the active one whose courses are planned together (V = 0 beyond)."""
 
+ARRIVAL_SPREAD_DEG = 3.0
+"""How far (deg) the arrival course at W_k may end up from the planned one (the follower's
+error at the waypoint, or a radius estimate that moves a percent). ``tail`` is the cost of
+the legs after W_k expected over that spread, ¼ V(ψ − δ) + ½ V(ψ) + ¼ V(ψ + δ): V has
+cliffs (the next waypoint just outside the turn circle of the arrival: a short arc; just
+inside: a loop), the cheapest course is at a cliff's edge, and an arrival a degree off
+falls over it; the expectation keeps the course off the edge unless the loop it risks
+costs less than what the edge saves."""
 _CENTRES = 20000
 """Turn centres kept (of waypoint poses on the grid; cleared when full)."""
-_CACHED = 8
-"""Horizons' values kept (a plan tries a few planning radii)."""
+_CACHED = 256
+"""Waypoints' values kept (of every horizon end and radius a plan asks for)."""
 
 Vec = tuple[float, float]
 
@@ -78,7 +97,7 @@ class MissionPlan:
         self.line_join_r = line_join_r
         self.horizon = horizon
         self.grid = [i * GRID_DEG for i in range(round(360.0 / GRID_DEG))]
-        self._cache: dict[tuple[int, float, float], _Values] = {}
+        self._cache: dict[tuple[int, int, bool, float], _Values] = {}
         self._centres: dict[tuple[int, float, float], tuple[Vec, Vec]] = {}
         self.evaluations = 0
         """Dubins lengths computed so far (for the benchmark)."""
@@ -91,11 +110,39 @@ class MissionPlan:
     def tail(self, k: int, r_m: float, hold_m: float) -> Callable[[float, float], float] | None:
         """V_k: the cost (m, up to a constant) of the legs after W_k for an arrival course at
         W_k (deg), planned at radius r_m (m) with lines held on legs of at least hold_m (m),
-        inf when it is not below a cap (m, the second argument); None at the last waypoint."""
+        expected over ±ARRIVAL_SPREAD_DEG of it; inf when it is not below a cap (m, the
+        second argument); None at the last waypoint."""
         if k + 1 >= self.count:
             return None
         after = self._values(k + 1, r_m, hold_m)
-        return lambda psi_deg, cap: self._leg_cost(k + 1, psi_deg, after, r_m, hold_m, cap)
+        leg_m = math.hypot(*self.legs[k])
+        # no leg k + 1 costs less than its chord plus the least V after it (a held one: -b)
+        floor_m = -math.inf if leg_m >= hold_m else leg_m + (min(after.v) if after else 0.0)
+        seen: dict[float, tuple[float, float]] = {}  # ψ → (V_k(ψ), the cap it was found under)
+
+        def at(psi_deg: float, cap: float) -> float:
+            key = round(psi_deg % 360.0, 6)
+            hit = seen.get(key)
+            if hit is not None and (hit[0] < hit[1] or hit[1] >= cap):
+                return hit[0]
+            value = self._leg_cost(k + 1, key, after, r_m, hold_m, cap)
+            seen[key] = (value, cap)
+            return value
+
+        def spread(psi_deg: float, cap: float) -> float:
+            """¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ), inf when not below cap."""
+            d = ARRIVAL_SPREAD_DEG
+            mid = at(psi_deg, 2.0 * cap - floor_m)  # each bounded by what the rest allow
+            if mid == math.inf:
+                return math.inf
+            low = at(psi_deg - d, 4.0 * cap - 2.0 * mid - floor_m)
+            if low == math.inf:
+                return math.inf
+            high = at(psi_deg + d, 4.0 * cap - 2.0 * mid - low)
+            value = 0.25 * low + 0.5 * mid + 0.25 * high
+            return value if value < cap else math.inf
+
+        return spread
 
     def values(self, k: int, r_m: float, hold_m: float) -> list[float]:
         """V_k on the grid (m): the cost-to-go after arriving at W_k on each grid course."""
@@ -109,16 +156,28 @@ class MissionPlan:
         waypoint (nothing follows it)."""
         if j + 1 >= self.count:
             return None
-        key = (j, r_m, hold_m)
-        if key in self._cache:
-            return self._cache[key]
         last = min(self.count - 1, j + self.horizon)
-        values: _Values | None = None  # V beyond the horizon: 0 (or none: the end)
-        if last < self.count - 1:
-            values = self._of([0.0] * len(self.grid))
-        for i in range(last, j, -1):  # V_{i−1} from V_i
-            values = self._of([self._leg_cost(i, a, values, r_m, hold_m) for a in self.grid])
-        assert values is not None
+        held = next((i for i in range(j + 1, last + 1) if self._held(i, hold_m)), None)
+        return self._values_to(j, last if held is None else held, held is not None, r_m, hold_m)
+
+    def _values_to(
+        self, j: int, last: int, held: bool, r_m: float, hold_m: float
+    ) -> _Values | None:
+        """V_j (m) with the horizon ending at W_last (held: leg ``last`` holds its line, V
+        before it is its first piece alone). Kept for every j by its horizon's end, so the
+        next waypoint's plan at the same radius reuses the values this one computed (the
+        legs before ``last`` hold no line, whatever hold_m is: it is not in the key)."""
+        key = (j, last, held, r_m)
+        values = self._cache.get(key)
+        if values is not None:
+            return values
+        if held and j == last - 1:  # its line decouples what follows: its first piece
+            values = self._of([self._out_m(last, a, r_m) for a in self.grid])
+        elif j == last:  # beyond the horizon: 0, or nothing after the end
+            return self._of([0.0] * len(self.grid)) if last < self.count - 1 else None
+        else:  # V_j from V_{j+1}
+            after = self._values_to(j + 1, last, held, r_m, hold_m)
+            values = self._of([self._leg_cost(j + 1, a, after, r_m, hold_m) for a in self.grid])
         if len(self._cache) >= _CACHED:
             self._cache.pop(next(iter(self._cache)))
         self._cache[key] = values
@@ -143,12 +202,8 @@ class MissionPlan:
         if leg_m <= 0.0:  # a duplicate: reached at once, on the same course
             return 0.0 if after is None else _interpolate(self.grid, after.v, psi_deg)
         c = course((0.0, 0.0), d)
-        held = leg_m >= hold_m
-        if held:
-            b = min(self.line_join_r * r_m, leg_m / 2.0)
-            ue, un = u(c)
-            self.evaluations += 1
-            out = dubins_length_m(0.0, 0.0, psi_deg, b * ue, b * un, c, r_m) - b
+        if leg_m >= hold_m:
+            out = self._out_m(j, psi_deg, r_m)
             if after is None:
                 return out  # along the line into the last waypoint
             return out + self._best_into(j, d, c, leg_m, after, r_m)
@@ -167,6 +222,19 @@ class MissionPlan:
             ends = self._ends(j, b_deg, r_m)
             best = min(best, v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m))
         return best if best < cap else math.inf
+
+    def _held(self, j: int, hold_m: float) -> bool:
+        """Leg j holds its line (at least hold_m long, m)."""
+        return math.hypot(*self.legs[j - 1]) >= hold_m
+
+    def _out_m(self, j: int, psi_deg: float, r_m: float) -> float:
+        """out_j(ψ) (m): from W_{j−1} left on ψ (deg) onto held leg j's line b after it, less b."""
+        d = self.legs[j - 1]
+        b = min(self.line_join_r * r_m, math.hypot(*d) / 2.0)
+        c = course((0.0, 0.0), d)
+        ue, un = u(c)
+        self.evaluations += 1
+        return dubins_length_m(0.0, 0.0, psi_deg, b * ue, b * un, c, r_m) - b
 
     def _ends(self, j: int, b_deg: float, r_m: float) -> tuple[Vec, Vec]:
         """The turn centres (m) of the pose (W_j, b_deg) in the frame at W_{j−1}, kept."""
