@@ -119,7 +119,7 @@ class Inbox:
 
     def _on_position(self, msg: Any, now: float, arrival_s: float) -> Values | None:
         s = self.service
-        if s.navigating:
+        if s.navigating and not s.nav.done:  # the mission's path: not the end mode's drift after it
             s.record.position(now, msg.lat * 1e-7, msg.lon * 1e-7, active_leg(s.nav))
         return self._on_other(msg, now, arrival_s)
 
