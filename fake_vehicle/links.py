@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import select
 import socket
 import tty
 from collections.abc import Callable
@@ -233,18 +234,41 @@ class TcpIn:
 
 
 class Pty:
-    """A pseudo-terminal in raw mode: the vehicle holds the master, clients open ``slave_path``."""
+    """A pseudo-terminal in raw mode: the vehicle holds the master, clients open ``slave_path``.
 
-    def __init__(self) -> None:
-        self._master, self._slave = os.openpty()
-        tty.setraw(self._slave)
+    ``hold_slave=False`` (the NMEA outputs): the vehicle closes its own end of the slave, so
+    that ``has_reader`` tells whether a client holds the terminal open. Bytes written while
+    none does are lost, as on a serial line nobody listens to (and a client that opens the
+    port flushes what was queued before, as pyserial does).
+    """
+
+    def __init__(self, hold_slave: bool = True) -> None:
+        self._master, slave = os.openpty()
+        tty.setraw(slave)
         os.set_blocking(self._master, False)
-        self.slave_path = os.ttyname(self._slave)
+        self.slave_path = os.ttyname(slave)
+        self._slave: int | None = slave
+        if not hold_slave:
+            os.close(slave)
+            self._slave = None
         self._peer = Peer(self.broadcast, self.slave_path)
         self.description = f"pty:{self.slave_path}"
 
+    def has_reader(self) -> bool:
+        """True while a client holds the slave open (always while the vehicle holds it)."""
+        if self._slave is not None:
+            return True
+        p = select.poll()
+        p.register(self._master, select.POLLHUP)
+        try:
+            events = p.poll(0)
+        except (OSError, ValueError):  # closed
+            return False
+        return not any(ev & select.POLLHUP for _, ev in events)
+
     def fds(self) -> list[int]:
-        return [self._master]
+        # no reader: the master reports a hang-up, readable at once, forever
+        return [self._master] if self.has_reader() else []
 
     def on_readable(self, fd: int) -> list[tuple[bytes, Peer]]:
         try:
@@ -264,16 +288,23 @@ class Pty:
 
     def close(self) -> None:
         for fd in (self._master, self._slave):
-            with contextlib.suppress(OSError):
-                os.close(fd)
+            if fd is not None:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
 
 
-def open_endpoint(spec: str) -> Endpoint:
-    """Open a transport from ``udpout:H:P``, ``udpin:H:P`` (or ``udp:``), ``tcpin:H:P``, ``pty``."""
+def has_reader(ep: Endpoint) -> bool:
+    """Whether what ``ep`` sends can reach a client now (only a ``Pty`` can tell it cannot)."""
+    return ep.has_reader() if isinstance(ep, Pty) else True
+
+
+def open_endpoint(spec: str, hold_pty: bool = True) -> Endpoint:
+    """Open a transport from ``udpout:H:P``, ``udpin:H:P`` (or ``udp:``), ``tcpin:H:P``, ``pty``
+    (``hold_pty``: as ``Pty``'s ``hold_slave``)."""
     kind, _, rest = spec.partition(":")
     kind = kind.lower()
     if kind == "pty" and not rest:
-        return Pty()
+        return Pty(hold_slave=hold_pty)
     if kind == "udpout":
         return UdpOut(*_host_port(rest, spec))
     if kind in ("udpin", "udp"):
@@ -283,4 +314,4 @@ def open_endpoint(spec: str) -> Endpoint:
     raise ValueError(f"unsupported output {spec!r}: use udpout:, udpin:, tcpin:HOST:PORT or pty")
 
 
-__all__ = ["Endpoint", "Peer", "Pty", "TcpIn", "UdpIn", "UdpOut", "open_endpoint"]
+__all__ = ["Endpoint", "Peer", "Pty", "TcpIn", "UdpIn", "UdpOut", "has_reader", "open_endpoint"]

@@ -51,6 +51,10 @@ from typing import Any
 LOCKSTEP_DEFAULT_SPEEDUP = 50.0
 """Pace (× wall clock) of simulation time in lock-step while no fix is due to be answered."""
 
+_READER_POLL_S = 0.002
+"""Start wait: how often (wall s) to look whether a client has opened an NMEA pty (its
+first fix goes out 0.2 s of simulation time, 4 ms of wall time at 50x, after that)."""
+
 _MAX_LAG_S = 0.25
 """Paced mode: a vehicle this far (wall s) behind its schedule re-anchors instead of bursting."""
 
@@ -208,15 +212,17 @@ class Pacer:
         heartbeat: Callable[[], None],
         duration_s: float | None,
         start_wait_s: float,
+        readers: Callable[[], bool] = lambda: True,
     ) -> None:
         """Step until ``stop`` is set or ``duration_s`` of simulation time; ``poll(timeout_s)``
-        waits for input and handles it; ``step()`` runs under ``lock``.
+        waits for input and handles it; ``step()`` runs under ``lock``; ``readers()``: every
+        output without a message of its own (an NMEA pty) has a client to read it.
         """
         clock = self._clock
         dt = clock.dt_s
         duration_ticks = round(duration_s / dt) if duration_s is not None else None
         if self._lockstep and start_wait_s > 0.0:
-            self._wait_for_client(start_wait_s, stop, lock, poll, heartbeat)
+            self._wait_for_client(start_wait_s, stop, lock, poll, heartbeat, readers)
         self._anchor_wall, self._anchor_tick = time.monotonic(), clock.tick
         while not stop.is_set():
             if duration_ticks is not None and clock.tick >= duration_ticks:
@@ -256,11 +262,18 @@ class Pacer:
         lock: AbstractContextManager[Any],
         poll: Callable[[float], None],
         heartbeat: Callable[[], None],
+        readers: Callable[[], bool],
     ) -> None:
-        """Hold simulation time at 0 until a client speaks (or ``wait_s`` wall s passed)."""
+        """Hold simulation time at 0 until a client speaks and every NMEA pty has a reader
+        (or ``wait_s`` wall s passed): a fix written before the reader opened its port is
+        lost (a serial line keeps nothing for a port not yet open) and answered by nobody.
+        """
         deadline = time.monotonic() + wait_s
         next_heartbeat = 0.0
-        while not stop.is_set() and self._counters["messages_received"] == 0:
+        while not stop.is_set():
+            ready = readers()
+            if ready and self._counters["messages_received"] > 0:
+                return
             now = time.monotonic()
             if now >= deadline:
                 return
@@ -268,4 +281,6 @@ class Pacer:
                 with lock:
                     heartbeat()
                 next_heartbeat = now + 1.0
-            poll(min(deadline, next_heartbeat) - now)
+            # opening a pty sends no byte to wait on: look again every _READER_POLL_S
+            wake = next_heartbeat if ready else min(next_heartbeat, now + _READER_POLL_S)
+            poll(min(deadline, wake) - now)

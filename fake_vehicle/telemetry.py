@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
+from fake_vehicle.links import has_reader
 from fake_vehicle.model import GpsFix
 from fake_vehicle.nmea_out import gga_sentence, rmc_sentence
 from fake_vehicle.rc import NUM_RC, NUM_SERVO, UINT16_MAX
@@ -133,7 +134,8 @@ class Telemetry:
             data = text.encode("ascii")
             for ep in nmea_outputs:
                 ep.broadcast(data)
-            sent = True
+            # on a pty nobody holds open the sentences are lost: no client can answer them
+            sent = sent or any(has_reader(ep) for ep in nmea_outputs)
         if sent:
             self._counters["fixes_sent"] += 1
         return sent and not no_fix

@@ -61,7 +61,7 @@ from fake_vehicle.config import (  # noqa: E402
 )
 from fake_vehicle.faults import FAULT_CODES, Faults, FaultSpec, parse_fault  # noqa: E402
 from fake_vehicle.gcs import GroundStations  # noqa: E402
-from fake_vehicle.links import Endpoint, Peer, open_endpoint  # noqa: E402
+from fake_vehicle.links import Endpoint, Peer, has_reader, open_endpoint  # noqa: E402
 from fake_vehicle.mcu import FRAME_S as MCU_FRAME_S  # noqa: E402
 from fake_vehicle.mcu import McuUnavailable, PtyServoController  # noqa: E402
 from fake_vehicle.missions import MissionStore, load_waypoints  # noqa: E402
@@ -268,7 +268,7 @@ class FakeVehicle:
         steering servo (the RC mixing still drives the throttle)."""
         try:
             self.wire.endpoints = [open_endpoint(s) for s in cfg.outs]
-            self.nmea_eps.extend(open_endpoint(s) for s in cfg.nmea_outs)
+            self.nmea_eps.extend(open_endpoint(s, hold_pty=False) for s in cfg.nmea_outs)
             if cfg.servo_mcu:
                 self.mcu = PtyServoController(self.rc.pilot_us[self.rc.steer_ch - 1])
         except (OSError, ValueError, McuUnavailable):
@@ -484,6 +484,7 @@ class FakeVehicle:
             heartbeat=heartbeat,
             duration_s=self.config.duration_s,
             start_wait_s=self.config.lockstep_start_wait_s,
+            readers=lambda: all(has_reader(ep) for ep in self.nmea_eps),
         )
 
     def _poll(self, timeout_s: float) -> None:
