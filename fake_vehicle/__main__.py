@@ -131,7 +131,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=d.lockstep_start_wait_s,
         metavar="S",
-        help="lock-step: hold time at 0 until a client speaks, at most S wall s (default 0)",
+        help="lock-step: hold time at 0 until a client speaks and each NMEA pty has a reader, "
+        "at most S wall s (default 0)",
     )
     a(
         "--duration",

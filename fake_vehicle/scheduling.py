@@ -11,7 +11,8 @@ Lock-step rule (``lockstep=True``, CLI ``--lockstep``):
 1. A GPS fix is *due to be answered* when, at a GPS tick, a fix with a position (not
    during GPS dropout or fix loss) left the vehicle intact on at least one channel:
    GPS_RAW_INT packed and written (not suppressed by link silence, not dropped by the
-   packet-loss fault, not hit by the corruption fault) and/or NMEA sentences written.
+   packet-loss fault, not hit by the corruption fault) and/or NMEA sentences written where
+   a client can read them (a pty counts only while a client holds it open).
 2. After sending such a fix the vehicle stops simulation time and waits until it receives
    an *accepted* RC_CHANNELS_OVERRIDE (from the GCS system id, for its own target ids,
    signed when signing is on; an all-release message counts too) that it read after the
@@ -30,8 +31,9 @@ Lock-step rule (``lockstep=True``, CLI ``--lockstep``):
    (default 50 in lock-step) until a tick produces one, so a client's clock sees time pass.
 
 With ``lockstep_start_wait_s`` (CLI ``--lockstep-start-wait S``) simulation time starts only
-once a client has sent a first message (or that many wall seconds passed); until then the
-vehicle sends a heartbeat every wall second so the client can find it.
+once a client has sent a first message and every NMEA pty has a reader (or that many wall
+seconds passed); until then the vehicle sends a heartbeat every wall second so the client
+can find it.
 
 Same seed, same client answering every fix with the same commands → the same track, fix
 by fix. (A client that also sends overrides on its own wall-clock timer feeds them in at

@@ -69,6 +69,7 @@ class Telemetry:
     ) -> None:
         self._config = config
         self._send = wire.send
+        self._flush = wire.flush
         self._clock = clock
         self._streams = streams
         self._status = status
@@ -132,6 +133,9 @@ class Telemetry:
                     utc, lat, lon, fix.alt_m, fix.satellites, fix.hdop
                 )
             data = text.encode("ascii")
+            # the tick's MAVLink datagram first: a client reading both channels then has the
+            # vehicle's time of this tick when the sentences arrive, in every run
+            self._flush()
             for ep in nmea_outputs:
                 ep.broadcast(data)
             # on a pty nobody holds open the sentences are lost: no client can answer them

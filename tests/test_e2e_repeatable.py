@@ -12,6 +12,7 @@ start-up's parameter replies, which the service waits for on the wall clock).
 
 from __future__ import annotations
 
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -60,4 +61,24 @@ def test_packet_loss_after_the_start_up_is_the_same_run_twice(tmp_path: Path) ->
         machine_free.pop("on_complete")  # the end mode is set and confirmed in wall time
         runs.append((machine_free, csv.read_text(encoding="utf-8")))
     assert runs[0][1].count("\n") < 0.95 * 5 * runs[0][0]["sim_time_s"]  # fixes were lost
+    assert runs[0] == runs[1]
+
+
+@pytest.mark.timeout(180)
+def test_nmea_sim_is_the_same_run_twice_each_fix_at_its_gps_tick(tmp_path: Path) -> None:
+    # NMEA on the vehicle's pty, MAVLink on UDP: two channels. The vehicle sends a tick's
+    # datagram before its sentences, so each NMEA fix is stamped with the tick's vehicle time
+    # (read before the datagram it was a GPS period early in some runs, not in others)
+    runs = []
+    for name in ("first", "second"):
+        csv = tmp_path / f"{name}.csv"
+        summary = run_sim(tmp_path, "--gps", "nmea", "--telemetry", str(csv), name=name)
+        assert summary["all_reached"] and summary["gps"] == "nmea"
+        machine_free = {k: v for k, v in summary.items() if k not in WALL_DEPENDENT}
+        machine_free.pop("on_complete")  # the end mode is set and confirmed in wall time
+        runs.append((machine_free, csv.read_text(encoding="utf-8").splitlines()))
+    rows = runs[0][1][1:]
+    times_s = [float(row.split(",", 1)[0]) for row in rows]
+    assert times_s[0] == 0.2  # the first fix the vehicle sends is read and steered on
+    assert all(abs(b - a - 0.2) < 1e-6 for a, b in pairwise(times_s))  # 5 Hz grid
     assert runs[0] == runs[1]

@@ -18,6 +18,7 @@ import serial
 from helpers import recv, recv_until, udp_client, wait_until
 from pymavlink import mavutil
 
+from fake_vehicle.links import Pty
 from fake_vehicle.nmea_out import gga_sentence, nmea_checksum, rmc_sentence
 from fake_vehicle.vehicle import FakeVehicle, VehicleConfig, parse_fault
 
@@ -299,6 +300,33 @@ def test_lockstep_start_wait_holds_time_until_the_client_speaks() -> None:
         client.mav.heartbeat_send(6, 8, 0, 0, 0)  # MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID
         fix = recv(client, "GPS_RAW_INT", timeout_s=5.0)
         assert fix.time_usec == 200_000  # the first fix, at 0.2 s: none was sent unheard
+    client.close()
+
+
+@pytest.mark.timeout(30)
+def test_lockstep_start_wait_holds_time_until_the_nmea_pty_has_a_reader() -> None:
+    # gpsnav sim speaks (heartbeat, mission upload) before it opens the vehicle's NMEA pty,
+    # and opening flushes what was queued: a fix written before would be lost, unanswered
+    client, port = udp_client()
+    cfg = VehicleConfig(
+        outs=(f"udpout:127.0.0.1:{port}",), nmea_outs=("pty",), lockstep=True,
+        lockstep_start_wait_s=20.0, utc_start=UTC0,
+    )  # fmt: skip
+    with FakeVehicle(cfg) as v:
+        pty = v.nmea_eps[0]
+        assert isinstance(pty, Pty) and not pty.has_reader()
+        recv(client, "HEARTBEAT", timeout_s=3.0)
+        client.mav.heartbeat_send(6, 8, 0, 0, 0)  # the client speaks; nobody reads the pty
+        recv(client, "HEARTBEAT", timeout_s=3.0)  # the next wall-second heartbeat: still 0
+        assert v.snapshot().time_s == 0.0 and v.snapshot().counters["fixes_sent"] == 0
+        with serial.Serial(pty.slave_path, 9600, timeout=3.0) as port_:
+            assert pty.has_reader()
+            fix = recv(client, "GPS_RAW_INT", timeout_s=5.0)
+            assert fix.time_usec == 200_000  # the first fix, at 0.2 s
+            rmc = pynmea2.parse(port_.readline().decode("ascii").strip(), check=True)
+            assert rmc.sentence_type == "RMC" and rmc.status == "A"  # the same fix, read
+            assert rmc.timestamp.second == UTC0.second  # position time 0.1 s (GPS lag)
+        wait_until(lambda: not pty.has_reader(), 3.0, "the reader gone")
     client.close()
 
 
