@@ -11,7 +11,8 @@ Lock-step rule (``lockstep=True``, CLI ``--lockstep``):
 1. A GPS fix is *due to be answered* when, at a GPS tick, a fix with a position (not
    during GPS dropout or fix loss) left the vehicle intact on at least one channel:
    GPS_RAW_INT packed and written (not suppressed by link silence, not dropped by the
-   packet-loss fault, not hit by the corruption fault) and/or NMEA sentences written.
+   packet-loss fault, not hit by the corruption fault) and/or NMEA sentences written where
+   a client can read them (a pty counts only while a client holds it open).
 2. After sending such a fix the vehicle stops simulation time and waits until it receives
    an *accepted* RC_CHANNELS_OVERRIDE (from the GCS system id, for its own target ids,
    signed when signing is on; an all-release message counts too) that it read after the
@@ -30,8 +31,9 @@ Lock-step rule (``lockstep=True``, CLI ``--lockstep``):
    (default 50 in lock-step) until a tick produces one, so a client's clock sees time pass.
 
 With ``lockstep_start_wait_s`` (CLI ``--lockstep-start-wait S``) simulation time starts only
-once a client has sent a first message (or that many wall seconds passed); until then the
-vehicle sends a heartbeat every wall second so the client can find it.
+once a client has sent a first message and every NMEA pty has a reader (or that many wall
+seconds passed); until then the vehicle sends a heartbeat every wall second so the client
+can find it.
 
 Same seed, same client answering every fix with the same commands → the same track, fix
 by fix. (A client that also sends overrides on its own wall-clock timer feeds them in at
@@ -50,6 +52,10 @@ from typing import Any
 
 LOCKSTEP_DEFAULT_SPEEDUP = 50.0
 """Pace (× wall clock) of simulation time in lock-step while no fix is due to be answered."""
+
+_READER_POLL_S = 0.002
+"""Start wait: how often (wall s) to look whether a client has opened an NMEA pty (its
+first fix goes out 0.2 s of simulation time, 4 ms of wall time at 50x, after that)."""
 
 _MAX_LAG_S = 0.25
 """Paced mode: a vehicle this far (wall s) behind its schedule re-anchors instead of bursting."""
@@ -208,15 +214,17 @@ class Pacer:
         heartbeat: Callable[[], None],
         duration_s: float | None,
         start_wait_s: float,
+        readers: Callable[[], bool] = lambda: True,
     ) -> None:
         """Step until ``stop`` is set or ``duration_s`` of simulation time; ``poll(timeout_s)``
-        waits for input and handles it; ``step()`` runs under ``lock``.
+        waits for input and handles it; ``step()`` runs under ``lock``; ``readers()``: every
+        output without a message of its own (an NMEA pty) has a client to read it.
         """
         clock = self._clock
         dt = clock.dt_s
         duration_ticks = round(duration_s / dt) if duration_s is not None else None
         if self._lockstep and start_wait_s > 0.0:
-            self._wait_for_client(start_wait_s, stop, lock, poll, heartbeat)
+            self._wait_for_client(start_wait_s, stop, lock, poll, heartbeat, readers)
         self._anchor_wall, self._anchor_tick = time.monotonic(), clock.tick
         while not stop.is_set():
             if duration_ticks is not None and clock.tick >= duration_ticks:
@@ -256,11 +264,18 @@ class Pacer:
         lock: AbstractContextManager[Any],
         poll: Callable[[float], None],
         heartbeat: Callable[[], None],
+        readers: Callable[[], bool],
     ) -> None:
-        """Hold simulation time at 0 until a client speaks (or ``wait_s`` wall s passed)."""
+        """Hold simulation time at 0 until a client speaks and every NMEA pty has a reader
+        (or ``wait_s`` wall s passed): a fix written before the reader opened its port is
+        lost (a serial line keeps nothing for a port not yet open) and answered by nobody.
+        """
         deadline = time.monotonic() + wait_s
         next_heartbeat = 0.0
-        while not stop.is_set() and self._counters["messages_received"] == 0:
+        while not stop.is_set():
+            ready = readers()
+            if ready and self._counters["messages_received"] > 0:
+                return
             now = time.monotonic()
             if now >= deadline:
                 return
@@ -268,4 +283,6 @@ class Pacer:
                 with lock:
                     heartbeat()
                 next_heartbeat = now + 1.0
-            poll(min(deadline, next_heartbeat) - now)
+            # opening a pty sends no byte to wait on: look again every _READER_POLL_S
+            wake = next_heartbeat if ready else min(next_heartbeat, now + _READER_POLL_S)
+            poll(min(deadline, wake) - now)

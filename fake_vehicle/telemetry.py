@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
+from fake_vehicle.links import has_reader
 from fake_vehicle.model import GpsFix
 from fake_vehicle.nmea_out import gga_sentence, rmc_sentence
 from fake_vehicle.rc import NUM_RC, NUM_SERVO, UINT16_MAX
@@ -68,6 +69,7 @@ class Telemetry:
     ) -> None:
         self._config = config
         self._send = wire.send
+        self._flush = wire.flush
         self._clock = clock
         self._streams = streams
         self._status = status
@@ -131,9 +133,13 @@ class Telemetry:
                     utc, lat, lon, fix.alt_m, fix.satellites, fix.hdop
                 )
             data = text.encode("ascii")
+            # the tick's MAVLink datagram first: a client reading both channels then has the
+            # vehicle's time of this tick when the sentences arrive, in every run
+            self._flush()
             for ep in nmea_outputs:
                 ep.broadcast(data)
-            sent = True
+            # on a pty nobody holds open the sentences are lost: no client can answer them
+            sent = sent or any(has_reader(ep) for ep in nmea_outputs)
         if sent:
             self._counters["fixes_sent"] += 1
         return sent and not no_fix
