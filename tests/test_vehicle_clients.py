@@ -244,7 +244,11 @@ def test_a_vehicle_behind_its_pace_still_reads_its_input() -> None:
     with FakeVehicle(cfg) as v:
         recv(client, "HEARTBEAT")
         client.mav.rc_channels_override_send(1, 1, 1700, *[65535] * 7)
-        wait_until(lambda: 1 in v.snapshot().overrides, 5.0, "the override applied")
+        # the count, not the live override: at 10^6 x its RC_OVERRIDE_TIME (3 s of vehicle
+        # time) lapses within a few ms of wall time, before a snapshot may look
+        wait_until(
+            lambda: v.snapshot().counters["overrides_accepted"] >= 1, 5.0, "the override read"
+        )
     client.close()
 
 
