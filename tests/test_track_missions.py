@@ -44,9 +44,10 @@ KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
 """70 missions a profile, 210 flown in all. 200 a profile, 600, take ~4 min on a loaded
 2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): at the
-true radius worst 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 36, 33, 43
-of 200 over 1.02; at the radius flown worst 1.063, 1.060, 1.058, all seed 140, median
-1.002-1.003, 14, 10, 11 over 1.02; 0 loop-backs, every waypoint reached inside its area."""
+true radius worst 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 35, 32, 42
+of 200 over 1.02; at the radius flown worst 1.042 (seed 175), 1.031 (175), 1.047
+(108), median 1.002-1.003, 13, 9, 10 over 1.02; 0 loop-backs, every waypoint reached
+inside its area."""
 WORST_RATIO = 1.05
 """Worst path / optimum (at the model's true radius) a profile may fly. Measured, seeds
 1–70: rover 1.033 (seed 61), plane 1.030, boat 1.035; at the radius flown 1.028, 1.025,
@@ -56,10 +57,7 @@ to keep authority to correct on them, and that margin alone costs its share on m
 that are mostly arc; at the true radius the optimum can be a knife edge (seed 102: the
 optimum at 1.02 × the radius is 1.063 × the one at the radius, as the next waypoint falls
 inside the turn circle), which no vehicle flying wider than its radius can match (seed 102
-at the radius flown: not among the 5 worst). Seed 140, the worst at the radius flown: a
-held leg whose next waypoint is inside the turn circle behind its end, costed as a line
-(out + in) where the optimum flies no line on it, so the arrival before it is chosen for
-the line (191° where the optimum's is 160°)."""
+at the radius flown: not among the 5 worst)."""
 MEDIAN_RATIO = 1.015
 """Median path / optimum a profile may fly (measured, seeds 1–70: 1.008–1.011)."""
 
@@ -173,6 +171,18 @@ def test_random_missions_every_waypoint_reached_near_the_optimum(profile: str) -
     print(f"{profile}: worst {ratios[-1]:.4f} at the true radius, {at_flown:.4f} at the flown")
     assert statistics.median(ratios) <= MEDIAN_RATIO, ratios
     assert ratios[-1] <= WORST_RATIO, (worst, mission(worst, r).kind, ratios[-10:])
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("profile", ["rover", "plane", "boat"])
+def test_held_leg_costed_as_its_direct_path_where_that_is_flown(profile: str) -> None:
+    """Seed 140: the held leg WP2 → WP3 has WP4 inside the turn circle behind WP3, so its
+    line is a detour the follower drops; costed as the line, the arrival at WP2 was chosen
+    for it (191° where the optimum's is 160°): 1.058–1.063 × the optimum at the radius
+    flown. Costed as the direct path it is flown as: 0.999–1.002."""
+    f = fly(mission(140, true_radius_m(profile)), profile, 140)
+    assert f.hows == ("area",) * 4 and f.loop_backs == 0, f
+    assert f.ratio_flown <= 1.01, f
 
 
 if __name__ == "__main__":  # the numbers of a larger sweep: python tests/test_track_missions.py N

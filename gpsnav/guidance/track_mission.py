@@ -8,8 +8,10 @@ costs (m, at the planning radius r of the legs ahead)
 
 - a leg the law holds as a line (|d_j| ≥ ``hold_m``): out_j(ψ) + in_j(ψ'), the Dubins path
   from W_{j−1} onto the line b = min(line_join_r · r, |d_j| / 2) after it, less b, and from
-  the line a before W_j into W_j on ψ', less a (the two ends do not interact: a held line
-  decouples the courses before it from those after);
+  the line a before W_j into W_j on ψ', less a (the two ends do not interact) — unless the
+  direct path of a shorter leg, less |d_j|, is below that by DETOUR_R · r: the follower
+  flies that one then (gpsnav.guidance.track_planner.detour; a next waypoint inside the
+  turn circle behind W_j, or a join that is an S onto the line and off again);
 - a shorter leg: the Dubins path from (W_{j−1}, ψ) to (W_j, ψ');
 - into the last waypoint, ψ' is free: along the held line (in_j = 0), or the shortest
   free-course Dubins path.
@@ -18,10 +20,8 @@ The cost-to-go after W_j on the course grid G (``GRID_DEG``) is
 
     V_j(ψ) = min over ψ' ∈ G of [cost_{j+1}(ψ, ψ') + V_{j+1}(ψ')],   V_{n−1} = 0,
 
-over a receding horizon of ``horizon`` legs (V = 0 beyond), cut at the first held leg: its
-line decouples what follows, which adds the same constant to every course before it, so
-V there is its first piece alone, out_j(ψ) (the courses chosen are the same; the cost is
-bounded by the run of short legs, not by the horizon). ``MissionPlan.tail(k, …)`` is
+over a receding horizon of ``horizon`` legs (V = 0 beyond; not cut at a held leg, as its
+direct path depends on the courses after it). ``MissionPlan.tail(k, …)`` is
 V_k for any ψ (not only on the grid), expected over an arrival ±ARRIVAL_SPREAD_DEG off ψ,
 
     T_k(ψ) = ¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ),
@@ -34,8 +34,9 @@ start course into (W_{j+1}, ψ'), B(ψ') (per ψ' and radius, kept with V_{j+1})
 increasing V_{j+1}(ψ') + B(ψ'), stopped once that cannot beat the best, skipped when
 V_{j+1}(ψ') + F(ψ) cannot; exact (the same minimum), and a few Dubins lengths a course.
 
-Cost: a plan's values are (short legs to the horizon's end or the first held leg, at most
-``horizon``) × 36 grid courses × the branch and bound's few Dubins lengths, computed once
+Cost: a plan's values are (legs to the horizon's end, at most ``horizon``) × 36 grid
+courses × the branch and bound's few Dubins lengths (a held leg's direct path is bounded
+by its line's cost less DETOUR_R · r, so it mostly stops at the first bound), computed once
 per horizon end and radius and kept (the next waypoint's plan at the same radius reuses
 them); then for T_k the 36 coarse arrival courses at V_k alone and ~15 finer ones × 3
 (gpsnav.guidance.track_planner.argmin_course; benchmarks/track_plan.py measures both).
@@ -57,7 +58,7 @@ from gpsnav.guidance.dubins import (
     turn_centres,
 )
 from gpsnav.guidance.geodesy import enu_offset_m, wrap180
-from gpsnav.guidance.track_planner import After, course, u
+from gpsnav.guidance.track_planner import DETOUR_R, After, course, u
 
 GRID_DEG = 10.0
 """Arrival courses (deg apart) of the dynamic programme: the report's optimum's grid."""
@@ -114,7 +115,7 @@ class MissionPlan:
         self.line_join_r = line_join_r
         self.horizon = horizon
         self.grid = [i * GRID_DEG for i in range(round(360.0 / GRID_DEG))]
-        self._cache: dict[tuple[int, int, bool, float], _Values] = {}
+        self._cache: dict[tuple[int, int, float, float], _Values] = {}
         self._centres: dict[tuple[int, float, float], tuple[Vec, Vec]] = {}
         self._tails: dict[tuple[int, float, float], dict[float, tuple[float, float]]] = {}
         self.evaluations = 0
@@ -183,28 +184,19 @@ class MissionPlan:
         waypoint (nothing follows it)."""
         if j + 1 >= self.count:
             return None
-        last = min(self.count - 1, j + self.horizon)
-        held = next((i for i in range(j + 1, last + 1) if self._held(i, hold_m)), None)
-        return self._values_to(j, last if held is None else held, held is not None, r_m, hold_m)
+        return self._values_to(j, min(self.count - 1, j + self.horizon), r_m, hold_m)
 
-    def _values_to(
-        self, j: int, last: int, held: bool, r_m: float, hold_m: float
-    ) -> _Values | None:
-        """V_j (m) with the horizon ending at W_last (held: leg ``last`` holds its line, V
-        before it is its first piece alone). Kept for every j by its horizon's end, so the
-        next waypoint's plan at the same radius reuses the values this one computed (the
-        legs before ``last`` hold no line, whatever hold_m is: it is not in the key)."""
-        key = (j, last, held, r_m)
+    def _values_to(self, j: int, last: int, r_m: float, hold_m: float) -> _Values | None:
+        """V_j (m) with the horizon ending at W_last. Kept for every j by its horizon's end,
+        so the next waypoint's plan at the same radius reuses the values this one computed."""
+        key = (j, last, r_m, hold_m)
         values = self._cache.get(key)
         if values is not None:
             return values
-        if held and j == last - 1:  # its line decouples what follows: its first piece
-            values = self._of([self._out_m(last, a, r_m) for a in self.grid])
-        elif j == last:  # beyond the horizon: 0, or nothing after the end
+        if j == last:  # beyond the horizon: 0, or nothing after the end
             return self._of([0.0] * len(self.grid)) if last < self.count - 1 else None
-        else:  # V_j from V_{j+1}
-            after = self._values_to(j + 1, last, held, r_m, hold_m)
-            values = self._of([self._leg_cost(j + 1, a, after, r_m, hold_m) for a in self.grid])
+        after = self._values_to(j + 1, last, r_m, hold_m)
+        values = self._of([self._leg_cost(j + 1, a, after, r_m, hold_m) for a in self.grid])
         if len(self._cache) >= _CACHED:
             self._cache.pop(next(iter(self._cache)))
         self._cache[key] = values
@@ -233,7 +225,21 @@ class MissionPlan:
             out = self._out_m(j, psi_deg, r_m)
             if after is None:
                 return out  # along the line into the last waypoint
-            return out + self._best_into(j, d, c, leg_m, after, r_m)
+            line = out + self._best_into(j, d, c, leg_m, after, r_m)
+            # the follower flies the direct path instead when it is shorter by DETOUR_R · r
+            # (track_planner.detour); both less the leg
+            bound = min(cap, line - DETOUR_R * r_m)
+            direct = self._direct(j, psi_deg, after, r_m, bound + leg_m) - leg_m
+            best = direct if direct < bound else line
+            return best if best < cap else math.inf
+        return self._direct(j, psi_deg, after, r_m, cap)
+
+    def _direct(
+        self, j: int, psi_deg: float, after: _Values | None, r_m: float, cap: float
+    ) -> float:
+        """min over ψ' of the Dubins path from (W_{j−1}, ψ) to (W_j, ψ') + V_j(ψ') (m), inf
+        when not below cap; ψ' free when W_j is the last waypoint (``after`` None)."""
+        d = self.legs[j - 1]
         if after is None:
             self.evaluations += 1
             return dubins_path_free_course(0.0, 0.0, psi_deg, *d, r_m)[0]
@@ -275,10 +281,6 @@ class MissionPlan:
                 for v, b_deg in after.order
             )  # fmt: skip
         return out
-
-    def _held(self, j: int, hold_m: float) -> bool:
-        """Leg j holds its line (at least hold_m long, m)."""
-        return math.hypot(*self.legs[j - 1]) >= hold_m
 
     def _out_m(self, j: int, psi_deg: float, r_m: float) -> float:
         """out_j(ψ) (m): from W_{j−1} left on ψ (deg) onto held leg j's line b after it, less b."""

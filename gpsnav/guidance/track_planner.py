@@ -12,8 +12,9 @@ waypoint, if any, is at ``nxt``. With r_p the planning radius (m) the path is
   the turn circle).
 
 ψ_k minimises the length into W_k plus what it costs the legs after it (``corner``): the
-next leg's first piece when that leg holds its line (which decouples the courses), else the
-whole mission's cost-to-go (gpsnav.guidance.track_mission). With
+whole mission's cost-to-go (gpsnav.guidance.track_mission; a held next leg costed as its
+line or, where ``detour`` drops that, its direct path), or without it the next leg's first
+piece. With
 ``cut_corners`` a corner between two held legs is an arc of r_p tangent to both lines: the
 turn starts d = r_p · tan(|Δc| / 2) before W_k and misses it by r_p · (1 / cos(Δc / 2) − 1).
 
@@ -151,9 +152,9 @@ def corner(
 
     ψ_k minimises (into W_k) + (the next leg's first piece), each less the
     line it replaces: into W_k from the held line left a before it (a on a grid up to
-    ``a_max``), or from the pose when the line is not held; then onto the next line b after
-    W_k when that is held, or else the whole mission's cost of the legs after W_k
-    (``tail``; without it, the path to the next waypoint). a is the shortest within
+    ``a_max``), or from the pose when the line is not held; then the whole mission's cost
+    of the legs after W_k (``tail``); without it, onto the next line b after W_k when that
+    is held, or else the path to the next waypoint. a is the shortest within
     ``join_slack_r`` of the best.
 
     Each piece less its line is non-increasing in a (in b): from further back the path can
@@ -168,7 +169,7 @@ def corner(
     b_max = min(t.line_join_r * r_p, next_m / 2.0) if hold_next else 0.0
     ue, un = u(c_k)
     ve, vn = u(c_next)
-    after = None if hold_next or tail is None else tail(r_p, t.line_min_r * line_r_p)
+    after = None if tail is None else tail(r_p, t.line_min_r * line_r_p)
 
     def into_a(psi: float, a: float) -> float:
         if not hold:
