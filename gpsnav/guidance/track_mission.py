@@ -20,8 +20,10 @@ The cost-to-go after W_j on the course grid G (``GRID_DEG``) is
 
     V_j(ψ) = min over ψ' ∈ G of [cost_{j+1}(ψ, ψ') + V_{j+1}(ψ')],   V_{n−1} = 0,
 
-over a receding horizon of ``horizon`` legs (V = 0 beyond; not cut at a held leg, as its
-direct path depends on the courses after it). ``MissionPlan.tail(k, …)`` is
+over a receding horizon of ``horizon`` legs (V = 0 beyond), cut at the second held leg:
+its line is taken to decouple what follows, which adds the same constant to every course
+before it, so V there is its first piece alone, out_j(ψ) (the first held leg is not a cut:
+its direct path depends on the courses after it). ``MissionPlan.tail(k, …)`` is
 V_k for any ψ (not only on the grid), expected over an arrival ±ARRIVAL_SPREAD_DEG off ψ,
 
     T_k(ψ) = ¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ),
@@ -34,9 +36,10 @@ start course into (W_{j+1}, ψ'), B(ψ') (per ψ' and radius, kept with V_{j+1})
 increasing V_{j+1}(ψ') + B(ψ'), stopped once that cannot beat the best, skipped when
 V_{j+1}(ψ') + F(ψ) cannot; exact (the same minimum), and a few Dubins lengths a course.
 
-Cost: a plan's values are (legs to the horizon's end, at most ``horizon``) × 36 grid
-courses × the branch and bound's few Dubins lengths (a held leg's direct path is bounded
-by its line's cost less DETOUR_R · r, so it mostly stops at the first bound), computed once
+Cost: a plan's values are (legs to the horizon's end or the second held leg, at most
+``horizon``) × 36 grid courses × the branch and bound's few Dubins lengths (a held leg's
+direct path is bounded by its line's cost less DETOUR_R · r, so it mostly stops at the
+first bound), computed once
 per horizon end and radius and kept (the next waypoint's plan at the same radius reuses
 them); then for T_k the 36 coarse arrival courses at V_k alone and ~15 finer ones × 3
 (gpsnav.guidance.track_planner.argmin_course; benchmarks/track_plan.py measures both).
@@ -115,7 +118,7 @@ class MissionPlan:
         self.line_join_r = line_join_r
         self.horizon = horizon
         self.grid = [i * GRID_DEG for i in range(round(360.0 / GRID_DEG))]
-        self._cache: dict[tuple[int, int, float, float], _Values] = {}
+        self._cache: dict[tuple[int, int, bool, float, float], _Values] = {}
         self._centres: dict[tuple[int, float, float], tuple[Vec, Vec]] = {}
         self._tails: dict[tuple[int, float, float], dict[float, tuple[float, float]]] = {}
         self.evaluations = 0
@@ -184,19 +187,29 @@ class MissionPlan:
         waypoint (nothing follows it)."""
         if j + 1 >= self.count:
             return None
-        return self._values_to(j, min(self.count - 1, j + self.horizon), r_m, hold_m)
+        last = min(self.count - 1, j + self.horizon)
+        held = [i for i in range(j + 1, last + 1) if self._held(i, hold_m)][:2]
+        if len(held) < 2:
+            return self._values_to(j, last, False, r_m, hold_m)
+        return self._values_to(j, held[1], True, r_m, hold_m)
 
-    def _values_to(self, j: int, last: int, r_m: float, hold_m: float) -> _Values | None:
-        """V_j (m) with the horizon ending at W_last. Kept for every j by its horizon's end,
-        so the next waypoint's plan at the same radius reuses the values this one computed."""
-        key = (j, last, r_m, hold_m)
+    def _values_to(
+        self, j: int, last: int, held: bool, r_m: float, hold_m: float
+    ) -> _Values | None:
+        """V_j (m) with the horizon ending at W_last (held: leg ``last`` holds its line, V
+        before it is its first piece alone). Kept for every j by its horizon's end, so the
+        next waypoint's plan at the same radius reuses the values this one computed."""
+        key = (j, last, held, r_m, hold_m)
         values = self._cache.get(key)
         if values is not None:
             return values
-        if j == last:  # beyond the horizon: 0, or nothing after the end
+        if held and j == last - 1:  # its line decouples what follows: its first piece
+            values = self._of([self._out_m(last, a, r_m) for a in self.grid])
+        elif j == last:  # beyond the horizon: 0, or nothing after the end
             return self._of([0.0] * len(self.grid)) if last < self.count - 1 else None
-        after = self._values_to(j + 1, last, r_m, hold_m)
-        values = self._of([self._leg_cost(j + 1, a, after, r_m, hold_m) for a in self.grid])
+        else:  # V_j from V_{j+1}
+            after = self._values_to(j + 1, last, held, r_m, hold_m)
+            values = self._of([self._leg_cost(j + 1, a, after, r_m, hold_m) for a in self.grid])
         if len(self._cache) >= _CACHED:
             self._cache.pop(next(iter(self._cache)))
         self._cache[key] = values
@@ -281,6 +294,10 @@ class MissionPlan:
                 for v, b_deg in after.order
             )  # fmt: skip
         return out
+
+    def _held(self, j: int, hold_m: float) -> bool:
+        """Leg j holds its line (at least hold_m long, m)."""
+        return math.hypot(*self.legs[j - 1]) >= hold_m
 
     def _out_m(self, j: int, psi_deg: float, r_m: float) -> float:
         """out_j(ψ) (m): from W_{j−1} left on ψ (deg) onto held leg j's line b after it, less b."""
