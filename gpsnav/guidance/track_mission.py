@@ -102,6 +102,8 @@ class _Values(NamedTuple):
     v: list[float]
     order: list[tuple[float, float]]
     into: dict[float, list[_Into]]
+    best_in: dict[float, float]
+    """Per planning radius: min over ψ' of in_j(ψ') + V_j(ψ') on a held leg j (``_best_into``)."""
 
 
 class MissionPlan:
@@ -216,7 +218,7 @@ class MissionPlan:
         return values
 
     def _of(self, v: list[float]) -> _Values:
-        return _Values(v, sorted(zip(v, self.grid, strict=True)), {})
+        return _Values(v, sorted(zip(v, self.grid, strict=True)), {}, {})
 
     def _leg_cost(
         self,
@@ -321,7 +323,11 @@ class MissionPlan:
     def _best_into(
         self, j: int, d: Vec, c: float, leg_m: float, after: _Values, r_m: float
     ) -> float:
-        """min over ψ' of in_j(ψ') + V_j(ψ') (m) on a held leg j."""
+        """min over ψ' of in_j(ψ') + V_j(ψ') (m) on a held leg j, computed once per V_j and
+        radius (it does not depend on the course W_{j−1} is left on)."""
+        kept = after.best_in.get(r_m)
+        if kept is not None:
+            return kept
         a = min(self.line_join_r * r_m, leg_m / 2.0)
         ue, un = u(c)
         start = (d[0] - a * ue, d[1] - a * un)
@@ -331,6 +337,7 @@ class MissionPlan:
                 break
             self.evaluations += 1
             best = min(best, v + dubins_length_m(*start, c, *d, b_deg, r_m) - a)
+        after.best_in[r_m] = best
         return best
 
 
