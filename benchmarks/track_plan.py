@@ -6,8 +6,8 @@ plan it makes is timed. A plan runs inside one fix's update, so its worst time i
 the old command stands (a Raspberry Pi is ~10× slower than a desktop core; at SITL speedup
 20 each 50 ms is a second of vehicle time). Reference: the median update of a fix without a
 plan. Target: the worst plan ≤ 10 ms here. The worst plan is the first of a run of short
-legs (the zigzag): the whole-mission values of every short leg ahead, to the horizon's
-end or the first held leg (gpsnav.guidance.track_mission, "Cost"). The JSON's
+legs (the zigzag): the whole-mission values of every leg ahead, to the horizon's end or
+the second held leg (gpsnav.guidance.track_mission, "Cost"). The JSON's
 ``worst_plan_mission_dubins`` counts that part's Dubins lengths: no load changes it.
 
 Also the whole-mission plan (gpsnav.guidance.track_mission) of a long mission: the arrival

@@ -73,8 +73,9 @@ class TrackParams:
     """Legs after the active waypoint whose arrival courses are chosen together with its
     own (dynamic programming, gpsnav.guidance.track_mission): a course that looks cheap one
     leg ahead can force a loop several short legs on (zigzags). 0 = one leg ahead only.
-    Each leg costs plan time on missions of short legs (benchmarks.track_plan); a held leg
-    ends the dependence (the courses after it are free of those before)."""
+    Each leg costs plan time (benchmarks.track_plan); the second held leg ends the
+    dependence (the courses after it are taken as free of those before; the first is not,
+    as the follower may fly it as a direct path)."""
     line_min_r: float = tunable(
         6.0, help="legs of at least this many planning radii hold their line", min=0,
         min_open=True, no_flag=_IN_CONFIG,
