@@ -76,6 +76,10 @@ def test_nmea_sim_is_the_same_run_twice_each_fix_at_its_gps_tick(tmp_path: Path)
         assert summary["all_reached"] and summary["gps"] == "nmea"
         machine_free = {k: v for k, v in summary.items() if k not in WALL_DEPENDENT}
         machine_free.pop("on_complete")  # the end mode is set and confirmed in wall time
+        # the reader runs on until the source closes: the tick after the end is read in some
+        # runs, not in others (1115 or 1114 sentences, 1 in 6 runs), so only steered fixes count
+        counts = machine_free.pop("nmea_counts")
+        assert 0 <= counts["fix"] - machine_free["fixes"] <= 1
         runs.append((machine_free, csv.read_text(encoding="utf-8").splitlines()))
     rows = runs[0][1][1:]
     times_s = [float(row.split(",", 1)[0]) for row in rows]
