@@ -63,7 +63,7 @@ from gpsnav.guidance.track_follow import (
 from gpsnav.guidance.track_hold import LineHold, Rudder
 from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.guidance.track_params import GROUP, TrackParams
-from gpsnav.guidance.track_planner import After, needed_radius_m, on_line, plan_leg
+from gpsnav.guidance.track_planner import After, needed_radius_m, plan_leg, start_hold_wanted
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.guidance.wind import WindEstimate, WindFit
 from gpsnav.pwm.duty import NEUTRAL_BYTE
@@ -399,8 +399,8 @@ class TrackLaw:
         """The replan policy in one place (module doc, 4): the path to follow from this fix
         and where the led point is on it (cross-track m, path course deg, curvature 1/m)."""
         t = self.track
-        if self._plan is not None and self._radius_moved():  # again, with the radius of now
-            old = self._plan
+        old = self._plan
+        if old is not None and old.radius_moved(self.turn_radius_m, REPLAN_RADIUS_CHANGE):
             new = self._make_plan(*lead, lead_deg)
             # a smaller radius leaves the old path flyable: keep it rather than take a loop
             # (half a circle longer) it is not
@@ -458,11 +458,7 @@ class TrackLaw:
 
     def _start_hold(self, lat: float, lon: float, course_deg: float) -> bool:
         """Hold neutral before a leg's first plan (not a resumed one) until the position filter
-        has averaged ``start_fixes`` fixes, if the vehicle is on the leg line already (within
-        2 · replan_m and capture_deg of it) and the leg holds its line: a plan from a fix or
-        two is a full-lock S-turn onto a line that is only the GPS noise away. A shorter leg
-        is planned at once (driven straight, a waypoint near the start ends up inside the
-        turn circle: a loop)."""
+        has averaged ``start_fixes`` fixes, where ``start_hold_wanted`` (track_planner) says."""
         t = self.track
         if self._plan is not None or self._resume is not None or self._fixes.count >= t.start_fixes:
             return False
@@ -470,18 +466,9 @@ class TrackLaw:
         wp = self.waypoints[self.index]
         leg_start = self._start.estimate(self._leg_start) if self._leg_from_fix else self._leg_start
         start = enu_offset_m(wp.lat_deg, wp.lon_deg, *leg_start)
-        line_m = t.line_min_r * (1.0 + t.radius_margin) * self.turn_radius_m
-        if math.hypot(*start) < max(2.0 * t.replan_m, line_m):  # a leg whose line is not held
-            return False
         here = enu_offset_m(wp.lat_deg, wp.lon_deg, lat, lon)
-        return on_line(start, here, course_deg, 2.0 * t.replan_m, t.capture_deg)
-
-    def _radius_moved(self) -> bool:
-        """The estimate has moved more than REPLAN_RADIUS_CHANGE from the plan's."""
-        plan = self._plan
-        if plan is None or plan.over:
-            return False
-        return abs(self.turn_radius_m / plan.radius_m - 1.0) > REPLAN_RADIUS_CHANGE
+        line_m = t.line_min_r * (1.0 + t.radius_margin) * self.turn_radius_m
+        return start_hold_wanted(start, here, course_deg, line_m, t)
 
     # --- turn radius ---------------------------------------------------------------------------
 

@@ -65,6 +65,11 @@ class Path:
     radius_m: float = math.inf
     """The turn-radius estimate (m) when the plan was made."""
 
+    def radius_moved(self, radius_m: float, change: float) -> bool:
+        """The radius estimate (m) has moved more than ``change`` (a fraction) from this
+        plan's, and the plan is not over: it is made again with the radius of now."""
+        return not self.over and abs(radius_m / self.radius_m - 1.0) > change
+
     def remaining_m(self) -> float:
         """Length (m) of the path still ahead."""
         ahead = sum(s.length_m for s in self.segments[self.index + 1 :])

@@ -312,6 +312,20 @@ def on_line(start: Vec, here: Vec, course_deg: float, within_m: float, within_de
     return abs(xt_m) < within_m and abs(wrap180(course_deg - line_deg)) < within_deg
 
 
+def start_hold_wanted(
+    start: Vec, here: Vec, course_deg: float, line_m: float, t: TrackParams
+) -> bool:
+    """Whether to hold neutral before a leg's first plan: the leg from ``start`` (m, the
+    waypoint at the origin) holds its line (at least ``line_m`` and 2 · replan_m long) and the
+    vehicle (``here`` m, ``course_deg``) is on it, within 2 · replan_m and capture_deg. A plan
+    from a fix or two is a full-lock S-turn onto a line only the GPS noise away; a shorter leg
+    is planned at once (driven straight, a waypoint near the start ends up inside the turn
+    circle: a loop)."""
+    if math.hypot(*start) < max(2.0 * t.replan_m, line_m):
+        return False
+    return on_line(start, here, course_deg, 2.0 * t.replan_m, t.capture_deg)
+
+
 def u(course_deg: float) -> Vec:
     """Unit vector (east, north) of a course (deg)."""
     c = math.radians(course_deg)
