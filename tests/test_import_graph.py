@@ -151,6 +151,28 @@ def test_the_layers_hold() -> None:
     assert layer_violations(build_graph(ROOT)) == []
 
 
+MAX_CLASS_LINES = 500
+"""A class longer than this is two jobs (STYLE.md; issue 25)."""
+
+
+def long_classes(root: Path, packages: Iterable[str] = PACKAGES) -> list[str]:
+    """``path:Class (n lines)`` for every class of the packages over MAX_CLASS_LINES."""
+    found = []
+    for package in packages:
+        for path in sorted((root / package).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+                if not isinstance(node, ast.ClassDef):
+                    continue
+                n = (node.end_lineno or node.lineno) - node.lineno + 1
+                if n > MAX_CLASS_LINES:
+                    found.append(f"{path.relative_to(root)}:{node.name} ({n} lines)")
+    return found
+
+
+def test_no_class_is_over_500_lines() -> None:
+    assert long_classes(ROOT) == []
+
+
 # -- the checks themselves can fail -----------------------------------------------------------
 
 
@@ -222,3 +244,9 @@ def test_a_layer_break_is_named(tmp_path: Path) -> None:
         "gpsnav.pwm.servo imports pymavlink",
         "gpsnav.pwm.servo imports pymavlink.mavutil",
     ]
+
+
+def test_a_long_class_is_named(tmp_path: Path) -> None:
+    body = "".join(f"    x{i} = {i}\n" for i in range(MAX_CLASS_LINES))
+    _write(tmp_path, {"gpsnav/__init__.py": "", "gpsnav/big.py": "class Big:\n" + body})
+    assert long_classes(tmp_path, ("gpsnav",)) == ["gpsnav/big.py:Big (501 lines)"]
