@@ -166,6 +166,9 @@ class MavlinkTransport(Reconnecting):
         self.source_system = source_system
         self.source_component = source_component
         self.on_message = on_message
+        self.on_batch_end: Callable[[], None] | None = None
+        """Called once the messages of one read (a datagram burst, a stream chunk) are handled:
+        where a service sends what they decided, without another event-loop turn."""
         self._init_reconnect(on_state, reconnect_min_s, reconnect_max_s)
         self.counts: Counter[str] = Counter()
         self._baud = baud
@@ -369,6 +372,8 @@ class MavlinkTransport(Reconnecting):
         data = self._read_or_lose(self._fd, self.url, READ_CHUNK_BYTES)
         if data is not None:
             self._parse(data, arrival_s)
+            if self.on_batch_end is not None:
+                self.on_batch_end()
 
     def _on_readable_datagram(self) -> None:
         arrival_s = self._clock()
@@ -378,12 +383,14 @@ class MavlinkTransport(Reconnecting):
                 data = recv()
             except OSError:
                 self.counts["recv_errors"] += 1
-                return
+                break
             if not data:
-                return
+                break
             self._parse(data, arrival_s)
             if self._conn is None:
-                return
+                break
+        if self.on_batch_end is not None:
+            self.on_batch_end()
 
     def _parse(self, data: bytes, arrival_s: float) -> None:
         mav = self._mav

@@ -34,6 +34,8 @@ class Sender:
         self._outbox_arrival_s: float | None = None  # perf_counter s of the fix it answers
         self._fix_unanswered = False  # a fix was read since the last command went out
         self._centred: asyncio.Task[None] | None = None
+        self.reading = False
+        """True while the link's messages of one read are handled: ``batch_end`` sends."""
 
     def send(self, values: Command | None, arrival_s: float | None = None) -> None:
         """Send ``values`` once the messages being read are handled: of the commands decided
@@ -43,11 +45,18 @@ class Sender:
         ``arrival_s``: the perf_counter time (s) of the fix this answers, for the latency."""
         if values is None or self.output is None:
             return
-        if self._outbox is None:
+        if self._outbox is None and not self.reading:
             asyncio.get_running_loop().call_soon(self.flush)
         self._outbox = values
         if self._outbox_arrival_s is None:
             self._outbox_arrival_s = arrival_s
+
+    def batch_end(self) -> None:
+        """The link's messages of one read are handled: send what they decided now (the
+        link's ``on_batch_end``), not one event-loop turn later (a turn costs as much CPU
+        as the navigator's fix)."""
+        self.reading = False
+        self.flush()
 
     def fix_read(self) -> None:
         """A fix was read: the next command to go out answers it (SteeringOutput.send)."""

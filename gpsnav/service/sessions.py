@@ -58,14 +58,20 @@ class MavlinkSession:
         s, c = self.service, self.service.config
         key = signing_key_from_arg(c.signing_key) if c.signing_key else None
         s.link = MavlinkLink(
-            c.connect, on_message=self._on_message, on_state=s.on_link_state, baud=c.baud,
+            c.connect, on_message=self._read, on_state=s.on_link_state, baud=c.baud,
             source_system=c.source_system, source_component=c.source_component,
             signing_key=key, require_signed=c.require_signed, tlog_path=c.tlog,
             clock=time.perf_counter,
         )  # fmt: skip
+        s.link.on_batch_end = s.sender.batch_end  # one read's commands sent as it ends
         s.texts = StatusTextSender(s.link)
         s.gcs.say = s.texts.say
         await s.link.start()
+
+    def _read(self, msg: Any, arrival_s: float) -> None:
+        """One message of a read to the inbox; what it decides goes at the read's end."""
+        self.service.sender.reading = True
+        self._on_message(msg, arrival_s)
 
     async def configure(self) -> None:
         """Wait for the vehicle, download its mission if it is to be flown, configure it."""
