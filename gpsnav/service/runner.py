@@ -136,6 +136,7 @@ class Service:
         self.started_at = None
         self._telemetry: TelemetryCsv | None = None
         self._tasks: list[asyncio.Task[None]] = []  # start-up work beside steering
+        self._tick_handle: asyncio.TimerHandle | None = None  # the next timer tick
         self.safe_end = SafeEnd(config, self.send, self.stop, self.spawn, self.gcs)
         self._stopped = asyncio.Event()  # set with the phase "stopping"
         self._stop_reason = ""
@@ -248,12 +249,14 @@ class Service:
             self._start_navigating(*self._owed_fix)
 
     async def _steer_until_stopped(self) -> None:
-        ticker = asyncio.create_task(self._ticker())
+        self._schedule_tick()
         try:
             await self._stopped.wait()
         finally:
+            if self._tick_handle is not None:
+                self._tick_handle.cancel()
             self.sender.stop_centred()
-            await _cancel([ticker, *self._tasks])
+            await _cancel(list(self._tasks))
 
     def use_output(self, output: SteeringOutput) -> None:
         """Send the commands to ``output`` (started) instead of the vehicle's RC override;
@@ -298,12 +301,17 @@ class Service:
         stick = self.setup.stick if self.setup is not None else None
         return steer_block(vehicle.mav_type, vehicle.autopilot, *self.vehicle_modes, stick)
 
-    async def _ticker(self) -> None:
+    def _schedule_tick(self) -> None:
+        """The next timer tick, one tick period (s) from now: a plain timer callback, as a
+        task sleeping in a loop costs a future and a second event-loop turn per tick."""
+        loop = asyncio.get_running_loop()
+        self._tick_handle = loop.call_later(self.inbox.tick_period_s, self._tick)
+
+    def _tick(self) -> None:
         """Run the navigator's timers between messages: refresh, timeouts."""
-        while True:
-            await asyncio.sleep(self.inbox.tick_period_s)
+        try:
             if not self.pacing.timers_due():
-                continue  # the vehicle's messages drive the clock and the timers
+                return  # the vehicle's messages drive the clock and the timers
             now = self.clock.now()
             out = self._serial_out
             if self.navigating and self.link is None and out is not None and out.up:
@@ -312,6 +320,8 @@ class Service:
             self.safe_end.tick(now)
             if self.nav.done:
                 self.safe_end.finish(self.nav)
+        finally:
+            self._schedule_tick()
 
     async def _cancel_tasks(self) -> None:
         """The start-up work still running (a start-up refused half-way), cancelled."""
