@@ -398,7 +398,7 @@ class MavlinkTransport(Reconnecting):
         msg = mav.parse_char(data)
         while msg is not None:
             self._dispatch(msg, arrival_s)
-            if self._mav is not mav:  # the callback closed the link
+            if self._mav is not mav or not mav.buf_len():  # closed, or nothing left to parse
                 return
             msg = mav.parse_char(b"")
 
