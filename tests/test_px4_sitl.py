@@ -68,6 +68,14 @@ def handed_back(obs: Observer, since: int, mode: tuple[int, int]) -> None:
     )
 
 
+def take_off(obs: Observer) -> None:
+    """The airplane up to 20 m: PX4 takes off on its own in AUTO.TAKEOFF, then loiters."""
+    obs.ready()
+    obs.set_mode(AUTO, AUTO_TAKEOFF)
+    obs.arm()
+    obs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt > 20_000, 90, what="at 20 m")
+
+
 def report(name: str, summary: dict, points: list, track: list, tmp_path: Path) -> dict:
     """The numbers a closing note compares with ArduPilot's; printed and written as JSON."""
     points_t = [(0.0, lat, lon) for lat, lon, _ in track]  # sitl's (time, lat, lon) track
@@ -128,10 +136,7 @@ def test_airplane_takes_off_then_flies_a_mission_in_altctl(tmp_path: Path) -> No
     csv, points = mission(tmp_path, [(0, 250), (90, 250), (225, 250)])
     with Px4(AIRPLANE, tmp_path, HOME) as px4:
         obs = px4.observer()
-        obs.ready()
-        obs.set_mode(AUTO, AUTO_TAKEOFF)  # PX4 takes off on its own, then loiters
-        obs.arm()
-        obs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt > 20_000, 90, what="at 20 m")
+        take_off(obs)
         since = obs.mark()
         args = ("--mission", str(csv), "--mode", "ALTCTL", "--arm",
                 "--radius", "30", "--limit", "60", "--gain", "1.5")  # fmt: skip

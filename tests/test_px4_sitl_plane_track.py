@@ -12,8 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from px4_sitl import AIRPLANE, ALTCTL, AUTO, AUTO_TAKEOFF, Px4, needs_px4
-from test_px4_sitl import HOME, PLANE_MISS_M, handed_back, in_mode, mission, report
+from px4_sitl import AIRPLANE, ALTCTL, Px4, needs_px4
+from test_px4_sitl import HOME, PLANE_MISS_M, handed_back, in_mode, mission, report, take_off
 
 pytestmark = [pytest.mark.sitl, needs_px4]
 
@@ -23,10 +23,7 @@ def test_the_track_law_banks_a_px4_airplane_within_its_own_limits(tmp_path: Path
     csv, points = mission(tmp_path, [(0, 400), (90, 400), (225, 400)])
     with Px4(AIRPLANE, tmp_path, HOME) as px4:
         obs = px4.observer()
-        obs.ready()
-        obs.set_mode(AUTO, AUTO_TAKEOFF)  # PX4 takes off on its own, then loiters
-        obs.arm()
-        obs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt > 20_000, 90, what="at 20 m")
+        take_off(obs)
         since = obs.mark()
         args = ("--mission", str(csv), "--mode", "ALTCTL", "--law", "track", "--radius", "10")
         run = px4.gpsnav(*args)

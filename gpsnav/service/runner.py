@@ -89,6 +89,8 @@ class Service:
     """Where the navigator's commands go (its output chosen once the vehicle is known)."""
     nmea_counts: dict[str, int]
     """The GPS source's counts (NMEA reader or gpsd client)."""
+    output_counts: dict[str, int]
+    """The steering output's counts (a duty-serial line's frames and acks)."""
     external_gps: bool
     """GPS from NMEA or gpsd (the config's, or the start-up hook's), not GPS_RAW_INT."""
     started_at: tuple[float, float] | None
@@ -124,8 +126,7 @@ class Service:
         self.sender = Sender(self.record)
         self.target: tuple[int, int] | None = None
         self.events: list[dict[str, Any]] = []
-        self.nmea_counts = {}
-        self.output_counts: dict[str, int] = {}
+        self.nmea_counts, self.output_counts = {}, {}
         self.external_gps = config.external_gps
         self._gps_counts_key = "nmea_counts" if config.nmea else "gpsd_counts"
         self.vehicle_modes = (0, 0)  # (base_mode, custom_mode) of the last heartbeat
