@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 
 import pytest
+from test_track import true_radius_m  # the model's own radius (eq. M3)
 
 from fake_vehicle.model import PROFILES, VehicleModel
 from gpsnav.guidance.dubins import dubins_mission_optimum_m
@@ -35,7 +36,6 @@ from gpsnav.guidance.geodesy import destination, distance_m
 from gpsnav.guidance.law import GuidanceParams
 from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.track import TrackLaw, TrackParams
-from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.servo import ServoChannel
 
 HOME = (15.5, 32.53)
@@ -60,16 +60,6 @@ inside the turn circle), which no vehicle flying wider than its radius can match
 at the radius flown: not among the 5 worst)."""
 MEDIAN_RATIO = 1.015
 """Median path / optimum a profile may fly (measured, seeds 1–70: 1.008–1.011)."""
-
-
-def true_radius_m(profile: str, limit: int = 20) -> float:
-    """The model's turn radius (m) at byte 127 − limit (eq. M3), as tests/test_track.py."""
-    d = SERVO.us_to_deflection(SERVO.byte_to_us(NEUTRAL_BYTE - limit))
-    p = PROFILES[profile]
-    if p.wheelbase_m is not None and p.max_steer_deg is not None:
-        return p.wheelbase_m / math.tan(math.radians(d * p.max_steer_deg))
-    assert p.max_yaw_rate_dps is not None
-    return p.cruise_speed_mps / math.radians(d * p.max_yaw_rate_dps)
 
 
 @dataclass(frozen=True)
