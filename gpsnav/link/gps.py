@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from datetime import datetime, timezone
 from typing import Any
 
@@ -41,3 +42,9 @@ def fix_from_gps_raw_int(msg: Any) -> Fix:
         when = datetime.fromtimestamp(msg.time_usec * 1e-6, timezone.utc)
     stamp_s = msg.time_usec * 1e-6 if msg.time_usec > 0 else None  # UNIX or boot time
     return Fix(lat_deg, lon_deg, course, speed, when, valid, stamp_s)
+
+
+def ground_speed_from_global_position_int(msg: Any) -> float:
+    """The autopilot's own ground speed estimate (m/s) in a GLOBAL_POSITION_INT: |(vx, vy)|,
+    its north and east velocity in cm/s (ArduPilot's and PX4's EKF)."""
+    return float(math.hypot(msg.vx, msg.vy)) * 0.01

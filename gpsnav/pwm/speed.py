@@ -1,14 +1,16 @@
-"""Speed in metres per second → throttle µs: a PI speed controller on the GPS ground speed,
+"""Speed in metres per second → throttle µs: a PI speed controller on the ground speed,
 and the airspeed map of a plane's throttle stick. Pure: numbers in, numbers out.
 
 The throttle is a forward fraction u ∈ [0, 1] of a throttle channel (ThrottleChannel):
 0 = stopped at trim, 1 = full ahead at max; reverse is never commanded.
 
 Ground vehicles (``SpeedController``), as ArduPilot's AR_AttitudeControl::
-get_throttle_out_speed does it, one update per GPS fix:
+get_throttle_out_speed does it, one update per speed measurement (see S2):
 
     S1  v_d ← v_d,prev ± a_max · dt          demand slewed at a_max (m/s², ATC_ACCEL_MAX)
-    S2  e   = v_d − v                          speed error (m/s), v the GPS ground speed
+    S2  e   = v_d − v                          speed error (m/s), v the ground speed: the
+                                               autopilot's estimate where it sends one
+                                               (SpeedParams.velocity_rate_hz), else the GPS's
     S3  u_ff = k_ff · v_d                      feed-forward (k_ff: throttle fraction per m/s,
                                                CRUISE_THROTTLE / CRUISE_SPEED)
     S4  i  ← i + k_i · e · dt                  integrator, |i| ≤ i_max; frozen while u sits at
@@ -77,6 +79,17 @@ class SpeedParams:
     """k_ff (S3); None = from the vehicle (ArduPilot's CRUISE_THROTTLE / CRUISE_SPEED, PX4's
     1 / RO_MAX_THR_SPEED) or from ``throttle_pwm_us`` given with ``speed_mps`` (that
     throttle is taken to give that speed), else ``DEFAULT_FF_PER_MPS``."""
+    velocity_rate_hz: float = tunable(
+        10.0, help="v from the autopilot's velocity estimate (GLOBAL_POSITION_INT) at this "
+        "rate; 0 = the GPS fixes' speed", units="Hz", min=0, max=50,
+        no_flag="a controller input: set it in [speed] in --config",
+    )  # fmt: skip
+    """Where v (S2) comes from against an autopilot whose GPS gpsnav steers on: its own
+    velocity estimate (GLOBAL_POSITION_INT vx, vy, as AR_AttitudeControl runs on the EKF's),
+    asked at this rate and each one an update, while it comes; else the GPS fixes' speed, once
+    per fix. The estimate has none of the GPS's lag and comes more often: the loop's delay,
+    not its gains, is what a quick vehicle (a boat at speed answers its throttle within
+    ~0.7 s) cannot stand. Lower it for a slow link; 0 holds on the fixes' speed."""
 
     def __post_init__(self) -> None:
         check_ranges(self)

@@ -5,7 +5,8 @@ texts routed back), then its time taken (the service's clock follows the vehicle
 wall clock the vehicle's clock rate is measured, and the refresh follows it: a SITL at
 --speedup), then it goes to its handler, whose command the service sends. Heartbeats carry
 the vehicle's modes; GPS_RAW_INT the fixes; RC_CHANNELS the takeover switch;
-GLOBAL_POSITION_INT the track record; every other message runs the navigator's timers.
+GLOBAL_POSITION_INT the track record and the speed hold's speed; every other message runs
+the navigator's timers.
 Nothing is handled once the run is stopping: the release is the last word.
 """
 
@@ -15,7 +16,7 @@ import logging
 from collections.abc import Callable
 from typing import Any
 
-from gpsnav.link.gps import fix_from_gps_raw_int
+from gpsnav.link.gps import fix_from_gps_raw_int, ground_speed_from_global_position_int
 from gpsnav.link.heartbeat import is_vehicle_heartbeat
 from gpsnav.link.mavlink import mavlink2
 from gpsnav.service.clock import MonotonicClock
@@ -121,6 +122,9 @@ class Inbox:
         s = self.service
         if s.navigating and not s.nav.done:  # the mission's path: not the end mode's drift after it
             s.record.position(now, msg.lat * 1e-7, msg.lon * 1e-7, active_leg(s.nav))
+        if s.navigating:  # its velocity, for the speed hold (gpsnav.service.speed_source)
+            speed_mps = ground_speed_from_global_position_int(msg)
+            return s.nav.on_velocity(speed_mps, msg.time_boot_ms * 1e-3, now)
         return self._on_other(msg, now, arrival_s)
 
     def _on_other(self, msg: Any, now: float, arrival_s: float) -> Values | None:

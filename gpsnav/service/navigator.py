@@ -48,6 +48,7 @@ from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.servo import BYTE_MAX, ServoChannel
 from gpsnav.pwm.speed import SpeedHold
 from gpsnav.pwm.takeover import pilot_has_taken_over
+from gpsnav.service.speed_source import SpeedSource
 
 log = logging.getLogger("gpsnav.service")
 
@@ -167,6 +168,8 @@ class Navigator:
         self.speed_hold: SpeedHold | None = None
         """Holds ``speed_mps`` through the throttle (gpsnav.service.speed_setup); None: the
         throttle is open loop (``throttle_pwm_us``) or the pilot's."""
+        self.speed_source = SpeedSource()
+        """Whether the autopilot's velocity estimate or the fixes' speed drives it now."""
         self._speed_short = False  # the "cannot go that fast" warning given
         self.demand_mps: float | None = None
         """The speed held now (m/s): the active waypoint's (DO_CHANGE_SPEED) or speed_mps."""
@@ -244,9 +247,21 @@ class Navigator:
             self.last_step = step
             duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
             self.steer_byte, self.steer_us = duty, self.servo.byte_to_us(duty)
-            self.throttle_us = self._throttle_for(step, fix.speed_mps, law_s)
+            if self.speed_source.fixes_drive(now_s):
+                self.throttle_us = self._throttle_for(step, fix.speed_mps, law_s)
             self._drive = self._drive_command()
         return self._update(now_s, answer=True)
+
+    def on_velocity(self, speed_mps: float, time_s: float, now_s: float) -> Values | None:
+        """The autopilot's ground speed estimate (m/s at ``time_s``, its clock) arrived: while
+        steering, the speed hold runs on it (gpsnav.service.speed_source); the timers run."""
+        step = self.last_step
+        if self.state != "steering" or step is None or not self.speed_source.velocity(now_s):
+            return self._update(now_s)
+        us = self._throttle_for(step, speed_mps, time_s)
+        changed, self.throttle_us = us != self.throttle_us, us
+        self._drive = self._drive_command()
+        return self._update(now_s, answer=changed)
 
     def on_rc_channels(self, switch_us: int, now_s: float) -> Values | None:
         """The pilot's receiver channels arrived; ``switch_us`` is the takeover switch (µs).

@@ -27,6 +27,7 @@ from gpsnav.link.statustext import StatusTextSender
 from gpsnav.service.host import Host
 from gpsnav.service.session import SetUp
 from gpsnav.service.speed_setup import read_speed_hold
+from gpsnav.service.speed_source import ask_velocity, velocity_rate_hz
 from gpsnav.service.startup import (
     is_armed,
     keep_arming,
@@ -145,6 +146,11 @@ class MavlinkSession:
         s.adopt(SetUp(out.channel, out.servo, out.throttle_channel, output, out.plane_stick))
         if c.speed_mps is not None:
             s.nav.speed_hold = await read_speed_hold(link, driven, out, mode)
+            lock_step = not s.pacing.refresh_between_fixes
+            rate_hz = velocity_rate_hz(c, vehicle.mav_type, s.external_gps, lock_step)
+            if rate_hz > 0.0:
+                s.nav.speed_source.use_velocity = True
+                s.spawn(ask_velocity(link, rate_hz))
         await self._read_steering_facts(out)
         await self._set_mode_and_arm(driven)
         s.configured()
