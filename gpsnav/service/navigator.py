@@ -48,7 +48,7 @@ from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.servo import BYTE_MAX, ServoChannel
 from gpsnav.pwm.speed import SpeedHold
 from gpsnav.pwm.takeover import pilot_has_taken_over
-from gpsnav.service.speed_source import SpeedSource
+from gpsnav.service.speed_source import SpeedSource, warn_unheld_speeds
 
 log = logging.getLogger("gpsnav.service")
 
@@ -174,7 +174,7 @@ class Navigator:
         self.demand_mps: float | None = None
         """The speed held now (m/s): the active waypoint's (DO_CHANGE_SPEED) or speed_mps."""
         self.set_outputs(config)
-        self._warn_unheld_speeds()
+        warn_unheld_speeds(self.mission, self.config)
         self._last_heartbeat_s: float | None = None
         self._last_fix_s: float | None = None
         self._fix_lost_s: float | None = None  # when the fix was lost; None while it is good
@@ -492,17 +492,6 @@ class Navigator:
         if turning and c.turn_throttle_pwm_us is not None:
             return c.turn_throttle_pwm_us
         return c.throttle_pwm_us
-
-    def _warn_unheld_speeds(self) -> None:
-        """The mission sets speeds (DO_CHANGE_SPEED) that no --speed will hold: say so."""
-        c = self.config
-        at = [self.mission.label(k) for k, w in enumerate(self.mission.waypoints) if w.speed_mps]
-        if at and c.speed_mps is None:
-            throttle = "open loop" if c.throttle_pwm_us is not None else "the pilot's"
-            log.warning(
-                "the mission sets speeds (DO_CHANGE_SPEED) from %s on: not held without "
-                "--speed (the throttle stays %s)", at[0], throttle,
-            )  # fmt: skip
 
     def _speed_demand(self, wp_index: int | None, default_mps: float, now_s: float) -> float:
         """The speed (m/s) of the leg to waypoint ``wp_index``: its own (a DO_CHANGE_SPEED

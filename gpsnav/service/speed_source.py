@@ -22,6 +22,7 @@ from __future__ import annotations
 import logging
 
 from gpsnav.config import Config
+from gpsnav.guidance.mission import Mission
 from gpsnav.link.mavlink import MavlinkLink, mavlink2
 from gpsnav.service.vehicle_setup import vehicle_family
 
@@ -72,3 +73,14 @@ async def ask_velocity(link: MavlinkLink, rate_hz: float) -> None:
         "asked by %s), the GPS speed while it does not come",
         rate_hz, how,
     )  # fmt: skip
+
+
+def warn_unheld_speeds(mission: Mission, config: Config) -> None:
+    """The mission sets speeds (DO_CHANGE_SPEED) that no --speed will hold: say so."""
+    at = [mission.label(k) for k, w in enumerate(mission.waypoints) if w.speed_mps]
+    if at and config.speed_mps is None:
+        throttle = "open loop" if config.throttle_pwm_us is not None else "the pilot's"
+        log.warning(
+            "the mission sets speeds (DO_CHANGE_SPEED) from %s on: not held without "
+            "--speed (the throttle stays %s)", at[0], throttle,
+        )  # fmt: skip
