@@ -25,20 +25,23 @@ HOME = (15.5, 32.53)
 ROVER = mavlink2.MAV_TYPE_GROUND_ROVER
 BOAT = mavlink2.MAV_TYPE_SURFACE_BOAT
 PLANE = mavlink2.MAV_TYPE_FIXED_WING
+AP = mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA
+PX4 = mavlink2.MAV_AUTOPILOT_PX4
 CHANNEL = ThrottleChannel(1500, 2000, 30, 1100)
 """ArduPilot SITL's RC3 (1100/1500/2000 µs, RC3_DZ 30)."""
 
 
-def test_the_estimate_is_asked_for_a_ground_vehicle_on_the_autopilots_gps() -> None:
+def test_the_estimate_is_asked_of_ardupilot_rover_on_its_own_gps() -> None:
     config = Config(speed_mps=3.0)
-    assert velocity_rate_hz(config, ROVER, external_gps=False, lock_step=False) == 10.0
-    assert velocity_rate_hz(config, BOAT, external_gps=False, lock_step=False) == 10.0
-    assert velocity_rate_hz(config, PLANE, False, False) == 0.0  # the stick asks an airspeed
-    assert velocity_rate_hz(config, BOAT, external_gps=True, lock_step=False) == 0.0  # NMEA
-    assert velocity_rate_hz(config, BOAT, external_gps=False, lock_step=True) == 0.0  # sim
-    assert velocity_rate_hz(Config(), BOAT, False, False) == 0.0  # no --speed
+    assert velocity_rate_hz(config, ROVER, AP, external_gps=False, lock_step=False) == 10.0
+    assert velocity_rate_hz(config, BOAT, AP, external_gps=False, lock_step=False) == 10.0
+    assert velocity_rate_hz(config, PLANE, AP, False, False) == 0.0  # the stick asks airspeed
+    assert velocity_rate_hz(config, ROVER, PX4, False, False) == 0.0  # held better on fixes
+    assert velocity_rate_hz(config, BOAT, AP, external_gps=True, lock_step=False) == 0.0
+    assert velocity_rate_hz(config, BOAT, AP, external_gps=False, lock_step=True) == 0.0
+    assert velocity_rate_hz(Config(), BOAT, AP, False, False) == 0.0  # no --speed
     off = replace(config, speed=SpeedParams(velocity_rate_hz=0.0))
-    assert velocity_rate_hz(off, BOAT, False, False) == 0.0
+    assert velocity_rate_hz(off, BOAT, AP, False, False) == 0.0
 
 
 def test_the_estimate_drives_while_it_comes_often_enough() -> None:

@@ -84,12 +84,13 @@ class SpeedParams:
         "rate; 0 = the GPS fixes' speed", units="Hz", min=0, max=50,
         no_flag="a controller input: set it in [speed] in --config",
     )  # fmt: skip
-    """Where v (S2) comes from against an autopilot whose GPS gpsnav steers on: its own
-    velocity estimate (GLOBAL_POSITION_INT vx, vy, as AR_AttitudeControl runs on the EKF's),
-    asked at this rate and each one an update, while it comes; else the GPS fixes' speed, once
-    per fix. The estimate has none of the GPS's lag and comes more often: the loop's delay,
-    not its gains, is what a quick vehicle (a boat at speed answers its throttle within
-    ~0.7 s) cannot stand. Lower it for a slow link; 0 holds on the fixes' speed."""
+    """Where v (S2) comes from against an ArduPilot Rover whose GPS gpsnav steers on: its
+    own velocity estimate (GLOBAL_POSITION_INT vx, vy, as AR_AttitudeControl runs on the
+    EKF's), asked at this rate, one update each, while it comes; else the GPS fixes' speed,
+    once per fix (always on PX4, NMEA, gpsd and in ``gpsnav sim``). The estimate has none of
+    the GPS's lag and comes more often: the loop's delay, not its gains, is what a quick
+    vehicle (a boat answering its throttle within ~0.7 s) cannot stand. Lower it for a slow
+    link; 0 holds on the fixes' speed."""
 
     def __post_init__(self) -> None:
         check_ranges(self)

@@ -147,7 +147,8 @@ class MavlinkSession:
         if c.speed_mps is not None:
             s.nav.speed_hold = await read_speed_hold(link, driven, out, mode)
             lock_step = not s.pacing.refresh_between_fixes
-            rate_hz = velocity_rate_hz(c, vehicle.mav_type, s.external_gps, lock_step)
+            kind = (vehicle.mav_type, vehicle.autopilot)
+            rate_hz = velocity_rate_hz(c, *kind, s.external_gps, lock_step)
             if rate_hz > 0.0:
                 s.nav.speed_source.use_velocity = True
                 s.spawn(ask_velocity(link, rate_hz))

@@ -1,7 +1,7 @@
 """Which ground speed the speed hold (gpsnav.pwm.speed) runs on: the autopilot's own velocity
 estimate, or the GPS fixes' speed.
 
-Against an autopilot whose GPS gpsnav steers on (GPS_RAW_INT), gpsnav asks for
+Against an ArduPilot Rover whose GPS gpsnav steers on (GPS_RAW_INT), gpsnav asks for
 GLOBAL_POSITION_INT at ``SpeedParams.velocity_rate_hz`` and updates the speed hold on each one
 (its vx, vy: the EKF's velocity, which ArduPilot's own AR_AttitudeControl speed loop runs on),
 sending the throttle at once; the fixes still steer. The estimate is IMU-aided, so it has
@@ -12,9 +12,10 @@ turns into a limit cycle with ArduPilot's own gains.
 
 The fixes' speed drives instead while the estimate is not coming (never asked, refused, or
 stopped: ``VELOCITY_STALE_S``), with an NMEA or gpsd GPS (the autopilot's estimate may not
-be of that GPS), on a plane (its throttle stick asks for an airspeed: no speed is used) and
+be of that GPS), on a plane (its throttle stick asks for an airspeed: no speed is used),
 against a lock-step vehicle (``gpsnav sim``: it takes any override as the answer to its
-next fix, so only fixes may be answered).
+next fix, so only fixes may be answered) and on PX4 (its SIH rover held the speed worse on
+its estimate than on the fixes: docs/speed.md).
 """
 
 from __future__ import annotations
@@ -33,11 +34,13 @@ VELOCITY_STALE_S = 0.5
 clock) of each other and of now; else the fixes' GPS speed does."""
 
 
-def velocity_rate_hz(config: Config, mav_type: int, external_gps: bool, lock_step: bool) -> float:
+def velocity_rate_hz(
+    config: Config, mav_type: int, autopilot: int, external_gps: bool, lock_step: bool
+) -> float:
     """The GLOBAL_POSITION_INT rate (Hz) to ask for the speed hold; 0: run it on the fixes."""
     if config.speed_mps is None or external_gps or lock_step:
         return 0.0
-    if vehicle_family(mav_type) == "plane":
+    if vehicle_family(mav_type) == "plane" or autopilot != mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA:
         return 0.0
     return config.speed.velocity_rate_hz
 
