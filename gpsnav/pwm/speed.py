@@ -7,7 +7,8 @@ The throttle is a forward fraction u ∈ [0, 1] of a throttle channel (ThrottleC
 Ground vehicles (``SpeedController``), as ArduPilot's AR_AttitudeControl::
 get_throttle_out_speed does it, one update per speed measurement (see S2):
 
-    S1  v_d ← v_d,prev ± a_max · dt          demand slewed at a_max (m/s², ATC_ACCEL_MAX)
+    S1  v_d ← v_d,prev ± a_max · dt          demand slewed at a_max (m/s², ATC_ACCEL_MAX),
+                                               from min(demand, v) at the first update
     S2  e   = v_d − v                          speed error (m/s), v the ground speed: the
                                                autopilot's estimate where it sends one
                                                (SpeedParams.velocity_rate_hz), else the GPS's
@@ -69,8 +70,9 @@ class SpeedParams:
         1.0, help="the demand changes at most this fast (ATC_ACCEL_MAX); 0 = at once",
         units="m/s²", min=0, no_flag="a controller limit: set it in [speed] in --config",
     )  # fmt: skip
-    """a_max (S1): a start or a DO_CHANGE_SPEED ramps the demand at this rate, so the
-    integrator does not wind up while the vehicle accelerates. 0 = no ramp."""
+    """a_max (S1): a start (from the speed at the first update) or a DO_CHANGE_SPEED ramps
+    the demand at this rate, so the integrator does not wind up while the vehicle
+    accelerates. 0 = no ramp."""
     ff_per_mps: float | None = tunable(
         None, help="k_ff: throttle fraction per m/s of demand", units="1/(m/s)", min=0,
         no_flag="a prior: set it in [speed] in --config; unset, the vehicle's "
@@ -183,7 +185,7 @@ class SpeedController:
         last = self._last_s
         dt = 0.0 if last is None or not 0.0 <= time_s - last <= MAX_STEP_S else time_s - last
         self._last_s = time_s
-        v_d = self._slewed(demand_mps, dt)
+        v_d = self._slewed(demand_mps, dt, speed_mps)
         error = v_d - speed_mps
         base = self.ff_per_mps * v_d + p.kp * error
         i = min(p.i_max, max(-p.i_max, self.i + p.ki * error * dt))
@@ -201,12 +203,15 @@ class SpeedController:
         since = self._full_since_s
         return since is not None and time_s - since >= SHORT_FOR_S
 
-    def _slewed(self, demand_mps: float, dt: float) -> float:
-        """S1: the demand moved towards ``demand_mps`` by at most a_max · dt (a first
-        update, or a_max 0, takes it at once)."""
+    def _slewed(self, demand_mps: float, dt: float, speed_mps: float) -> float:
+        """S1: the demand moved towards ``demand_mps`` by at most a_max · dt; a first update
+        starts it from the speed ``speed_mps`` (m/s) when that is below the demand, so a start
+        ramps too (a_max 0 takes the demand at once)."""
         prev, a_max = self.demand_mps, self.params.accel_max_mps2
-        if prev is None or a_max == 0.0:
+        if a_max == 0.0:
             v_d = demand_mps
+        elif prev is None:
+            v_d = min(demand_mps, max(0.0, speed_mps))
         elif dt == 0.0:
             v_d = prev
         else:
