@@ -48,11 +48,13 @@ SIM_STREAM_RATES_HZ = {
     "VFR_HUD": 1.0,
     "SYS_STATUS": 1.0,
     "SYSTEM_TIME": 1.0,
+    "RC_CHANNELS": 1.0,
 }
 """Streams (Hz of simulated time) of the fake vehicle in gpsnav sim: the navigator needs only
-GPS_RAW_INT, RC_CHANNELS (it asks for them), HEARTBEAT and, for the summary's track, the true
-position at the GPS rate; the others stay on at a rate a watching MAVProxy still shows.
-Decoding fewer messages makes a lock-step run ~20 % faster."""
+GPS_RAW_INT, HEARTBEAT, RC_CHANNELS for a takeover switch (it asks for them at its --rate
+then) and, for the summary's track, the true position at the GPS rate; the others stay on at
+a rate a watching MAVProxy still shows. Each message is encoded by one process and decoded
+by the other within a lock-step fix's round trip: fewer make the run faster."""
 SIM_PHYSICS_DT_S = 0.1
 """The fake vehicle's endpoint step in gpsnav sim (s). Its model integrates exactly in
 sub-steps of ≤ 0.02 s whatever the step, so the step only sets when an override takes effect

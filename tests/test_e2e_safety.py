@@ -171,6 +171,25 @@ def test_manual_takeover_releases_and_resumes(tmp_path: Path) -> None:
 
 
 @pytest.mark.timeout(60)
+@pytest.mark.parametrize(("switch", "interval_s"), [(None, 0.2), (7, 0.1)])
+def test_rc_channels_are_asked_for_only_with_a_takeover_switch(
+    tmp_path: Path, switch: int | None, interval_s: float
+) -> None:
+    # the vehicle's own 5 Hz without one (each would be decoded for nothing); --rate with one
+    streams: list[float] = []
+
+    def at_fix(service: Service, vehicle: FakeVehicle, now_s: float) -> None:
+        stream = vehicle.streams.named("RC_CHANNELS")
+        assert stream is not None
+        streams.append(stream.interval_s)
+
+    f = fly(tmp_path, config={"switch_channel": switch}, at_fix=at_fix)
+    assert f.summary["all_reached"] is True
+    assert streams[-1] == pytest.approx(interval_s)
+    assert_released_at_end(f)
+
+
+@pytest.mark.timeout(60)
 def test_manual_takeover_with_no_resume_stops_for_good(tmp_path: Path) -> None:
     up_s = 15.0
     f = fly(

@@ -1,9 +1,10 @@
 """The asyncio service: connect, wait for the vehicle, stream GPS, steer, release.
 
 Reads as the task it does (as MAVSDK's examples): open the link, wait for the autopilot's
-heartbeat, ask for GPS_RAW_INT and RC_CHANNELS, check that the autopilot will accept our
-overrides, then answer every fix with an override and refresh it at a steady rate until the
-mission is complete or we are told to stop — and always hand the servo back on the way out.
+heartbeat, ask for GPS_RAW_INT (and RC_CHANNELS for a takeover switch), check that the
+autopilot will accept our overrides, then answer every fix with an override and refresh it at
+a steady rate until the mission is complete or we are told to stop — and always hand the
+servo back on the way out.
 
 One phase field says where a run is (session.py: connecting → configuring → navigating →
 stopping). ``Config`` is what the user asked and is never rebound; what the vehicle decided

@@ -128,8 +128,10 @@ class MavlinkSession:
         link, target = self._vehicle()
         vehicle = link.vehicle
         assert vehicle is not None
-        # the streams are asked for in the background: their acks need not hold up steering
-        s.spawn(request_streams(link, c.rate_hz, gps=not s.external_gps))
+        # the streams are asked for in the background: their acks need not hold up steering;
+        # RC_CHANNELS only for a takeover switch
+        rc_rate_hz = c.rate_hz if c.switch_channel is not None else None
+        s.spawn(request_streams(link, rc_rate_hz, gps=not s.external_gps))
         mode = c.set_mode.upper() if c.set_mode else vehicle_mode_name(vehicle)
         out = await read_outputs(link, c, vehicle.mav_type, mode, vehicle.autopilot)
         advice = signing_advice(link.counts, c.signing_key is not None)

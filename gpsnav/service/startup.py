@@ -66,15 +66,21 @@ def is_armed(base_mode: int) -> bool:
     return bool(base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
 
 
-async def request_streams(link: MavlinkLink, rc_rate_hz: float, gps: bool) -> None:
-    """Ask for RC_CHANNELS at ``rc_rate_hz`` (and GPS_RAW_INT when ``gps``); log how."""
-    requests = [link.request_message_interval(mavlink2.MAVLINK_MSG_ID_RC_CHANNELS, rc_rate_hz)]
+async def request_streams(link: MavlinkLink, rc_rate_hz: float | None, gps: bool) -> None:
+    """Ask for RC_CHANNELS at ``rc_rate_hz`` (None: not at all, no takeover switch to watch:
+    each one would be decoded for nothing, at both ends of a lock-step run) and GPS_RAW_INT
+    when ``gps``; log how."""
+    requests = []
+    if rc_rate_hz is not None:
+        rc = mavlink2.MAVLINK_MSG_ID_RC_CHANNELS
+        requests.append(link.request_message_interval(rc, rc_rate_hz))
     if gps:
         requests.append(
             link.request_message_interval(mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT, GPS_REQUEST_RATE_HZ)
         )
-    how = await asyncio.gather(*requests)
-    log.info("streams requested (%s)", ", ".join(how))
+    if requests:
+        how = await asyncio.gather(*requests)
+        log.info("streams requested (%s)", ", ".join(how))
 
 
 def _armed_from(system: int) -> Callable[[Any], bool]:
