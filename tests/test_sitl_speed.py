@@ -163,10 +163,17 @@ def test_ardupilot_plane_in_fbwb_holds_the_airspeed_the_stick_asks(tmp_path: Pat
     # the plane needs a few hundred metres to slow from 22 to 16 m/s: legs 2 on
     legs = straight_leg_speeds(track(obs), home, wps, margin_m=150.0, window_s=5.0)
     settled = [leg for leg in legs if leg["leg"] >= 2]
-    air = [m.airspeed for m in huds[len(huds) // 3 :]]
+    # held from when it first reaches the demand (the slow-down from cruise, longer in vehicle
+    # time when the stick comes late on a loaded machine, is not the hold), in the first third
+    speeds = [m.airspeed for m in huds]
+    settle = next(
+        i for i, v in enumerate(speeds) if abs(v - PLANE_SPEED_MPS) <= AIRSPEED_TOLERANCE_MPS
+    )
+    assert settle <= len(speeds) // 3, (settle, len(speeds))
+    air = speeds[settle:]
     air_mean = sum(air) / len(air)
     report("ardupilot-plane-fbwb", legs, PLANE_SPEED_MPS, tmp_path)
-    print(f"speed ardupilot-plane-fbwb: VFR_HUD airspeed mean {air_mean:.2f} m/s (last 2/3)")
+    print(f"speed ardupilot-plane-fbwb: VFR_HUD airspeed mean {air_mean:.2f} m/s (once settled)")
     assert len(settled) >= 2, legs
     assert worst_error(settled, PLANE_SPEED_MPS) <= TOLERANCE * PLANE_SPEED_MPS, legs
     assert abs(air_mean - PLANE_SPEED_MPS) <= AIRSPEED_TOLERANCE_MPS, air_mean
