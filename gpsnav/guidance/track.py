@@ -7,7 +7,9 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
 
 1. Estimate. The wind (current) is fitted to the ground velocities (``estimate_wind``,
    gpsnav.guidance.wind; never on a ground rover, NO_DRIFT_TYPES) and the turn radius r at
-   the deflection limit is measured from the vehicle's own turns (gpsnav.guidance.turn_radius).
+   the deflection limit is measured from the vehicle's own turns (gpsnav.guidance.turn_radius;
+   its prior, and on a stick that commands a bank its V² with the speed of now:
+   gpsnav.guidance.track_radius).
 2. Filter (gpsnav.guidance.track_filter). The fix is filtered against the GPS noise and led
    by ``lead_s`` (GPS latency + servo lag) on the arc the last byte commands.
 3. Reach (module doc of ``_advance``). A waypoint is reached ("area") when the path's end
@@ -64,6 +66,7 @@ from gpsnav.guidance.track_hold import LineHold, Rudder
 from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.guidance.track_params import GROUP, TrackParams
 from gpsnav.guidance.track_planner import After, needed_radius_m, plan_leg, start_hold_wanted
+from gpsnav.guidance.track_radius import ROLL_STICK_RADIUS_PRIOR_M, TURN_RADIUS_PRIOR_M, TurnRadius
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.guidance.wind import WindEstimate, WindFit
 from gpsnav.pwm.duty import NEUTRAL_BYTE
@@ -76,18 +79,9 @@ __all__ = [
     "TrackParams",
 ]
 
-TURN_RADIUS_PRIOR_M: dict[int, float] = {10: 27.0, 1: 61.0, 11: 21.0}
-"""Prior turn radius (m) at the ±20 limit by MAV_TYPE (10 rover, 1 fixed wing, 11 boat):
-the bundled fake vehicle's (a small car, the paper's rudder-only plane, a survey boat)."""
-ROLL_STICK_RADIUS_PRIOR_M = 300.0
-"""Prior turn radius (m) of a fixed wing steered on the roll stick (ArduPlane FBWA, FBWB,
-CRUISE: the stick commands the bank, ±20 of the byte ≈ 16 % of ROLL_LIMIT_DEG, a 7–10°
-bank: 190–400 m at 15–22 m/s)."""
 NO_DRIFT_TYPES = frozenset({10})
 """MAV_TYPEs whose track no wind or current moves (10 ground rover: its tyres hold the
 road), so no wind is fitted (a rover slowing in its turns would fit a "wind" to it)."""
-DEFAULT_TURN_RADIUS_M = 27.0
-"""Prior (m) until the vehicle's type is known, or for another type: the rover's."""
 L1_MAX_PERIOD_S: dict[int, float] = {1: 20.0}
 """Longest default L1 period (s) by MAV_TYPE: a fixed wing's is ArduPlane's NAVL1_PERIOD
 default (with no period set L1 is the turn radius, which on a wide-turning plane is a
@@ -102,8 +96,6 @@ more than the reach radius: it is replaced when the wind is measured, even by a 
 FINAL_M = 0.0
 """Straight (m) each path into a waypoint ends with: none (a straight before a waypoint
 inside the turn circle costs a loop more often than it helps the arrival)."""
-GRAVITY_MPS2 = 9.80665
-"""g (m/s²), for a banked turn's radius V² / (g tan φ)."""
 _WIND_PLAN_STEPS = 3
 """Plans tried in wind, each as wide as the last one's arcs need, before the widest."""
 
@@ -156,12 +148,8 @@ class TrackLaw:
         self._l1 = L1Lateral(t, self.params.indecision_deg)
         self._line = LineHold(t)
         self._rudder = Rudder(t, self.params.limit)
-        self._radius = self._estimator(t.turn_radius_m or DEFAULT_TURN_RADIUS_M)
-        self._told = False  # the prior radius is the vehicle's own (set_vehicle_radius)
-        self._bank_deg = 0.0  # the bank (deg) the deflection limit commands (set_bank_limit)
-        self._bank_prior = False  # the prior radius is the bank's, at the next fix's speed
+        self._radius = TurnRadius(t.turn_radius_m, self._rudder)  # prior, estimate, speed
         self._drifts = True  # wind or current can move the track (not NO_DRIFT_TYPES)
-        self._wind_known = False  # a wind has been measured (the radius estimate restarted)
         self._wind = WindEstimate(
             window_s=t.wind_window_s, min_span_deg=t.wind_min_span_deg,
             max_residual_mps=t.wind_max_residual_mps, max_error=t.wind_max_error,
@@ -194,8 +182,9 @@ class TrackLaw:
 
     @property
     def radius_estimate(self) -> TurnRadiusEstimate:
-        """The online estimate (samples, turning measured)."""
-        return self._radius
+        """The online estimate (samples, turning measured; a bank stick's at its reference
+        speed, gpsnav.guidance.track_radius)."""
+        return self._radius.estimate
 
     @property
     def turn_radius_m(self) -> float:
@@ -212,8 +201,8 @@ class TrackLaw:
 
     def status(self) -> LawStatus:
         """The turn radius and how it was found, the loop-backs and the wind, now."""
-        est = self._radius
-        return LawStatus(est.radius_m, est.samples, est.turned_deg, self.loop_backs, self.wind)
+        est, r = self._radius.estimate, self.turn_radius_m
+        return LawStatus(r, est.samples, est.turned_deg, self.loop_backs, self.wind)
 
     def flyable_radius_m(self) -> float:
         """The smallest ground radius (m) the vehicle can fly on every course: r in calm,
@@ -223,11 +212,7 @@ class TrackLaw:
     def set_vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
         """The vehicle's MAV_TYPE (and a plane's ``stick``, "roll" or "rudder") is known: its
         prior radius, unless one was configured."""
-        if self.track.turn_radius_m is None and self._radius.samples == 0 and not self._told:
-            prior = TURN_RADIUS_PRIOR_M.get(mav_type, self.turn_radius_m)
-            if mav_type == 1 and stick == "roll":
-                prior = ROLL_STICK_RADIUS_PRIOR_M
-            self._radius = self._estimator(prior)
+        self._radius.set_type(mav_type, stick)
         self._l1.max_period_s = L1_MAX_PERIOD_S.get(mav_type)
         self._drifts = mav_type not in NO_DRIFT_TYPES
 
@@ -236,10 +221,8 @@ class TrackLaw:
         (ArduPilot Rover's TURN_RADIUS, scaled: gpsnav.guidance.turn_radius.radius_at_limit_m),
         unless one was configured or a turn was measured. A plan made with the type's prior is
         made again (unless that is a loop)."""
-        if self.track.turn_radius_m is not None or self._radius.samples > 0:
+        if not self._radius.set_vehicle(radius_m):
             return
-        self._radius = self._estimator(radius_m)
-        self._told = True
         self._last_r_p = None  # not the type prior's radius again (_make_plan)
         if self._plan is not None:
             self._plan.radius_m = math.inf  # _radius_moved: planned again at the next fix
@@ -247,15 +230,13 @@ class TrackLaw:
     def set_bank_limit(self, steps: int, bank_deg: float) -> None:
         """The stick commands a bank (a plane on its roll stick): the deflection limit is
         ``steps`` byte steps, which bank the vehicle ``bank_deg``. The prior radius at it is
-        the coordinated turn's V² / (g tan φ) at the first steering fix's speed, unless one
-        was configured or a turn measured."""
+        the coordinated turn's V² / (g tan φ), at the speed of each fix (as the estimate
+        measured from then on: gpsnav.guidance.track_radius), unless one was configured or a
+        turn measured."""
         self.params = replace(self.params, limit=steps)
         self._rudder.limit = steps
         self._rudder.bank_deg = bank_deg
-        self._bank_deg = bank_deg
-        if self.track.turn_radius_m is None and self._radius.samples == 0:
-            self._radius = self._estimator(self._radius.prior_m)  # at the new limit
-            self._bank_prior = True
+        self._radius.set_bank(bank_deg)  # (at the new limit)
 
     def set_dead_zone(self, steps: float) -> None:
         """The steering's dead zone (byte steps either side of 127; ArduPilot's RCn_DZ):
@@ -264,7 +245,7 @@ class TrackLaw:
         zone = max(0.0, min(steps, self.params.limit - 1.0))
         if zone != self._rudder.dead_zone_steps:  # the samples so far: on the old model
             self._rudder.dead_zone_steps = zone
-            self._radius = self._estimator(self._radius.prior_m)
+            self._radius.restart()
 
     def skip_target(self, lat_deg: float, lon_deg: float) -> int:
         """Give up the active waypoint unreached (the navigator's orbit guard): the next leg
@@ -303,10 +284,8 @@ class TrackLaw:
         wind_changed = self._estimate_wind(time_s, course_deg, speed_mps)  # 1. estimate
         lat, lon = self._fixes.position(lat_deg, lon_deg, course_deg, speed_mps, time_s)  # 2.
         steerable = course_deg is not None and speed_mps >= p.min_speed_mps
-        if steerable and self._bank_prior:  # a bank limit's prior, at the speed of now
-            self._bank_prior = False
-            bank_m = speed_mps**2 / (GRAVITY_MPS2 * math.tan(math.radians(self._bank_deg)))
-            self._radius = self._estimator(bank_m)
+        if steerable and course_deg is not None:  # a bank stick's radius: at the speed of now
+            self._radius.speed(time_s, course_deg, speed_mps, self.wind)
         raw_deg = course_deg
         course_deg = self._fixes.course(course_deg, speed_mps, time_s, self._last_kappa)
         lead, lead_deg = (lat, lon), course_deg
@@ -366,9 +345,8 @@ class TrackLaw:
         changed = (
             t.estimate_wind and self._drifts and self._wind.update(time_s, course_deg, speed_mps)
         )
-        if changed and not self._wind_known and self.wind.fraction > 0.0:
-            self._wind_known = True
-            self._radius = self._estimator(self._radius.radius_m)
+        if changed and self.wind.fraction > 0.0:
+            self._radius.wind_measured()
         return changed
 
     def _neutral(
@@ -402,11 +380,13 @@ class TrackLaw:
         old = self._plan
         if old is not None and old.radius_moved(self.turn_radius_m, REPLAN_RADIUS_CHANGE):
             new = self._make_plan(*lead, lead_deg)
-            # a smaller radius leaves the old path flyable: keep it rather than take a loop
-            # (half a circle longer) it is not
+            # keep the old path rather than take a loop (half a circle longer) it is not
+            # where a smaller radius leaves it flyable, or where the vehicle has come inside
+            # the waypoint's area on it (its end reaches the waypoint: a loop gains nothing)
             longer_m = path_length_m(new.segments) - old.remaining_m()
             loop = longer_m > math.pi * self.turn_radius_m
-            if self.turn_radius_m < old.radius_m and loop:
+            smaller = self.turn_radius_m < old.radius_m
+            if loop and (smaller or old.closest_m < self.params.reach_radius_m):
                 old.radius_m = self.turn_radius_m  # moved on from here
             else:
                 new.closest_m = old.closest_m
@@ -472,21 +452,12 @@ class TrackLaw:
 
     # --- turn radius ---------------------------------------------------------------------------
 
-    def _estimator(self, prior_m: float) -> TurnRadiusEstimate:
-        return TurnRadiusEstimate(
-            prior_m, self.params.limit, dead_zone_steps=self._rudder.dead_zone_steps
-        )
-
     def _radius_update(
         self, time_s: float, course_deg: float | None, speed_mps: float, duty: int | None
     ) -> None:
-        """One sample for the estimate, on the raw GPS course (the filtered one predicts with
-        the commanded curvature, the estimate itself, and lags at a turn's start). In wind it
-        gets the air (water) heading and speed (u − w), so it learns the air radius."""
+        """One sample for the radius estimate (gpsnav.guidance.track_radius)."""
         if self.track.estimate_radius:
-            if course_deg is not None and self.wind.fraction > 0.0:
-                course_deg, speed_mps = self.wind.air(course_deg, speed_mps)
-            self._radius.update(time_s, course_deg, speed_mps, duty)
+            self._radius.update(time_s, course_deg, speed_mps, duty, self.wind)
 
     # --- reaching --------------------------------------------------------------------------
 

@@ -23,6 +23,10 @@ least-squares slope of its courses on its Σ Δs · |x| times that sum, not its 
 minus its first: the endpoints' course noise would otherwise read straight into r
 (docs/quality.md has the measurements behind both rules).
 
+A banked turn's radius grows as V² (r = V² / (g tan φ)): with ``ref_speed_mps`` V_ref set,
+each interval's Δs is counted as Δs · (V_ref / v̄)², the path that turns as much at V_ref,
+so the estimate is of the radius at V_ref, and ``radius_at_m(V)`` is it times (V / V_ref)².
+
 Pure: numbers in, numbers out. State: the last fix, the last commands, the two sums.
 """
 
@@ -50,6 +54,7 @@ class TurnRadiusEstimate:
         max_gap_s: float = 1.0,
         dead_zone_steps: float = 0.0,
         min_turned_deg: float = 30.0,
+        ref_speed_mps: float | None = None,
     ) -> None:
         if not (math.isfinite(prior_m) and prior_m > 0.0) or limit <= 0:
             raise ValueError(f"prior radius must be > 0 m and limit > 0, got {prior_m}, {limit}")
@@ -65,6 +70,11 @@ class TurnRadiusEstimate:
         self.min_speed_mps = min_speed_mps
         self.max_gap_s = max_gap_s
         self.min_turned_deg = min_turned_deg
+        if ref_speed_mps is not None and not ref_speed_mps > 0.0:
+            raise ValueError(f"reference speed must be > 0 m/s, got {ref_speed_mps}")
+        self.ref_speed_mps = ref_speed_mps
+        """The speed (m/s) the radius is estimated at, the radius ∝ V² (a banked turn's);
+        None: a radius that does not depend on the speed (a bicycle's)."""
         a0 = math.radians(prior_weight_deg)
         b0 = 1.0 / (prior_m * self._span)  # curvature per byte step (1/m)
         self._angle_rad = a0  # Σ sign(x) Δψ, with the prior's pseudo-angle
@@ -78,12 +88,20 @@ class TurnRadiusEstimate:
 
     @property
     def radius_m(self) -> float:
-        """Current estimate (m) of the turn radius at the deflection limit."""
+        """Current estimate (m) of the turn radius at the deflection limit (at ``ref_speed_mps``
+        with one)."""
         run_rad = self._run.turned_rad()  # (once: the law reads this several times a fix)
         angle_rad = self._angle_rad + run_rad
         if angle_rad <= 0.0 or math.degrees(self._turned_rad + run_rad) < self.min_turned_deg:
             return self.prior_m
         return (self._dist_steps + self._run.z) / (angle_rad * self._span)
+
+    def radius_at_m(self, speed_mps: float | None) -> float:
+        """The radius (m) at ``speed_mps`` (m/s): ``radius_m`` · (V / V_ref)² with a reference
+        speed, else (or with no speed) ``radius_m``."""
+        if self.ref_speed_mps is None or speed_mps is None:
+            return self.radius_m
+        return self.radius_m * (speed_mps / self.ref_speed_mps) ** 2
 
     @property
     def turned_deg(self) -> float:
@@ -122,7 +140,10 @@ class TurnRadiusEstimate:
         if abs(x) < self.min_fraction * self._span:
             return
         dpsi_rad = math.radians(wrap180(course_deg - last[1]))
-        ds_m = 0.5 * (speed_mps + last[2]) * (time_s - last[0])
+        mean_mps = 0.5 * (speed_mps + last[2])
+        ds_m = mean_mps * (time_s - last[0])
+        if self.ref_speed_mps is not None:  # the path that turns as much at V_ref
+            ds_m *= (self.ref_speed_mps / mean_mps) ** 2
         run = self._run
         if run.end_s != last[0] or run.sign != (x > 0):  # not the run's next interval
             self._close_run()
