@@ -1,12 +1,11 @@
 """The track law's turn radius r (m) at the deflection limit: its prior, its estimate, its speed.
 
-The radius the law plans and steers with is, in order of precedence:
-
-measured from the vehicle's own turns (gpsnav.guidance.turn_radius), from a prior: the
-configured one (``TrackParams.turn_radius_m``), else on a stick that commands a bank φ_m at
-the limit (``set_bank``) the banked turn's V² / (g tan φ_m), else the vehicle's own
-parameters' (ArduPilot Rover's TURN_RADIUS, ``set_vehicle``), else its type's
-(``TURN_RADIUS_PRIOR_M``). A prior is not replaced once a turn has been measured.
+The radius the law plans and steers with is measured from the vehicle's own turns
+(gpsnav.guidance.turn_radius), from a prior, in order of precedence: the configured one
+(``TrackParams.turn_radius_m``), else on a stick that commands a bank φ_m at the limit
+(``set_bank``) the banked turn's V² / (g tan φ_m), else the vehicle's own parameters'
+(ArduPilot Rover's TURN_RADIUS, ``set_vehicle``), else its type's (``TURN_RADIUS_PRIOR_M``).
+A prior is not replaced once a turn has been measured.
 
 A bicycle's radius (rover, boat) does not depend on its speed. A banked turn's does,
 r = V² / (g tan φ) at a given bank, so on a bank stick the estimate is of the radius at
