@@ -506,7 +506,9 @@ class TrackLaw:
         """The path from this pose to the active waypoint (module doc, 4), at the planning
         radius of now and, if it is still flyable, at the one the last plan used (its arrival
         course was chosen for that radius): the shorter. A measured radius a few % off the
-        last one can otherwise turn a tight path it chose into a loop."""
+        last one can otherwise turn a tight path it chose into a loop. On a bank stick the
+        last one must keep half its margin over the radius of now (the roll response needs
+        it; a bank-steered plane's radius grows as it speeds up)."""
         t = self.track
         line_scale = 1.0  # hold the line as at radius_margin, whichever margin the arcs get
         bank = self._rudder.bank_deg is not None  # the roll response lags: a wider margin
@@ -528,7 +530,8 @@ class TrackLaw:
                 r_p = m * self.flyable_radius_m()  # flyable on every course
                 plan = self._plan_at(lat, lon, course_deg, r_p, line_scale)
         last = self._last_r_p
-        if last is not None and last != r_p and last >= self.turn_radius_m:
+        floor_m = self.turn_radius_m * (1.0 + 0.5 * (m - 1.0) if bank else 1.0)
+        if last is not None and last != r_p and last >= floor_m:
             other = self._plan_at(lat, lon, course_deg, last, line_scale * r_p / last)
             shorter = path_length_m(other.segments) < path_length_m(plan.segments)
             if shorter and self._needed_radius_m(other.segments) <= last:
