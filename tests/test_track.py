@@ -13,7 +13,7 @@ import pytest
 from fake_vehicle.model import PROFILES, VehicleModel, Wind
 from gpsnav.guidance.dubins import dubins_length_m, dubins_mission_optimum_m
 from gpsnav.guidance.geodesy import destination, distance_m, enu_offset_m
-from gpsnav.guidance.law import GuidanceParams
+from gpsnav.guidance.law import GuidanceParams, Step
 from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.reach import cross_track_m
 from gpsnav.guidance.track import ROLL_STICK_RADIUS_PRIOR_M, TrackLaw, TrackParams
@@ -63,6 +63,18 @@ class Flight:
         return min(distance_m(wp.lat_deg, wp.lon_deg, *p) for p in self.track)
 
 
+def fix_step(
+    model: VehicleModel, law: TrackLaw, steer_us: int, throttle_us: int, t: float
+) -> tuple[Step, int]:
+    """One 5 Hz fix of a closed loop: the model 0.2 s on at ``steer_us`` / ``throttle_us``
+    (µs, ten 0.02 s steps), the law's step on its fix at ``t`` (s) and the duty it steers."""
+    for _ in range(10):
+        model.advance(0.02, steer_us, throttle_us)
+    fix = model.gps_fix()
+    step = law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, t)
+    return step, step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
+
+
 def fly(
     waypoints: list[Waypoint],
     profile: str = "rover",
@@ -88,12 +100,8 @@ def fly(
     flight = Flight(law)
     t = 0.0
     while t < time_limit_s and not law.done:
-        for _ in range(10):
-            model.advance(0.02, steer_us, throttle_us)
         t += 0.2
-        fix = model.gps_fix()
-        step = law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, t)
-        duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
+        _, duty = fix_step(model, law, steer_us, throttle_us, t)
         steer_us = SERVO.byte_to_us(duty)
         state = model.state
         flight.track.append((state.lat_deg, state.lon_deg))

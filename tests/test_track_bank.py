@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass, replace
 
 import pytest
+from test_track import fix_step
 
 from fake_vehicle.model import GRAVITY_MPS2, PROFILES, VehicleModel
 from gpsnav.guidance.geodesy import destination, distance_m
@@ -96,12 +97,8 @@ def fly_sih(
         model.airspeed_demand_mps = SPEED_MPS[0] + (SPEED_MPS[1] - SPEED_MPS[0]) * min(
             1.0, t / RAMP_S
         )
-        for _ in range(10):
-            model.advance(0.02, steer_us, SERVO.trim_us)
         t += 0.2
-        fix = model.gps_fix()
-        step = law.update(fix.lat_deg, fix.lon_deg, fix.course_deg, fix.speed_mps, t)
-        duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
+        _, duty = fix_step(model, law, steer_us, SERVO.trim_us, t)
         steer_us = SERVO.byte_to_us(duty)
         state = model.state
         path_m += distance_m(*last, state.lat_deg, state.lon_deg)
