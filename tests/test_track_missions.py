@@ -175,6 +175,20 @@ def test_held_leg_costed_as_its_direct_path_where_that_is_flown(profile: str) ->
     assert f.ratio_flown <= 1.01, f
 
 
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("profile", ["rover", "plane", "boat"])
+def test_arrival_at_a_held_leg_chosen_with_its_direct_path(profile: str) -> None:
+    """Seed 175 (a hairpin): the held leg WP0 → WP1 is flown best as its direct path (a
+    loop round to 260°, then on to WP2, as the optimum flies it). The arrival at WP1 was
+    chosen on the held line's cost alone, where that loop is an S onto the line and off
+    again, so it took 64° and a wider loop at WP2: 1.042 / 1.031 / 1.035 × the optimum at
+    the radius flown. With the direct path costed where the follower flies it: 1.005 /
+    1.000 / 1.003."""
+    f = fly(mission(175, true_radius_m(profile)), profile, 175)
+    assert f.hows == ("area",) * 4 and f.loop_backs == 0, f
+    assert f.ratio_flown <= 1.01, f
+
+
 if __name__ == "__main__":  # the numbers of a larger sweep: python tests/test_track_missions.py N
     import sys
 

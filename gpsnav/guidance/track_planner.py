@@ -11,7 +11,8 @@ waypoint, if any, is at ``nxt``. With r_p the planning radius (m) the path is
 - a shorter leg: one Dubins path from the pose into W_k on ψ_k (a loop when W_k is inside
   the turn circle).
 
-ψ_k minimises the length into W_k plus what it costs the legs after it (``corner``): the
+ψ_k minimises the length into W_k (a held line's, or its direct path where ``detour``
+flies that) plus what it costs the legs after it (``corner``): the
 whole mission's cost-to-go (gpsnav.guidance.track_mission; a held next leg costed as its
 line or, where ``detour`` drops that, its direct path), or without it the next leg's first
 piece. With
@@ -115,9 +116,14 @@ def plan_leg(
             leave_m = d_cut
             cut_miss = r_p * (1.0 / math.cos(math.radians(turn) / 2.0) - 1.0)
         if cut_miss is None:
+            line_m = None  # the held line's path to W_k, for the direct path beside it
+            if hold:
+                base = line_plan(p0, course_deg, prev, c_k, leg_m, a_k, None, r_p, t, final_m)
+                line_m = sum(s.length_m for s in base) + a_k if base else None
             psi, leave_m = corner(
-                p0, course_deg, hold, c_k, a_k, nxt, c_next, r_p, line_r_p, t, final_m, tail
-            )
+                p0, course_deg, hold, c_k, a_k, nxt, c_next, r_p, line_r_p, t, final_m, tail,
+                line_m,
+            )  # fmt: skip
             leave_m = leave_m if hold else 0.0
     segments: list[Segment] = []
     if hold:
@@ -147,12 +153,17 @@ def corner(
     track: TrackParams,
     final_m: float,
     tail: Tail | None = None,
+    line_m: float | None = None,
 ) -> tuple[float, float]:
     """Arrival course ψ_k (deg) and where the held line is left (m before W_k).
 
     ψ_k minimises (into W_k) + (the next leg's first piece), each less the
     line it replaces: into W_k from the held line left a before it (a on a grid up to
-    ``a_max``), or from the pose when the line is not held; then the whole mission's cost
+    ``a_max``), or from the pose when the line is not held or, for a held line whose path
+    to W_k is ``line_m`` (m, the pose to a_max before W_k, plus a_max), where the direct
+    path from the pose is shorter by DETOUR_R · r_p (``detour``: the path flown then, on
+    that ψ_k, so it is costed as the whole-mission plan costs a held leg after W_k); then
+    the whole mission's cost
     of the legs after W_k (``tail``); without it, onto the next line b after W_k when that
     is held, or else the path to the next waypoint. a is the shortest within
     ``join_slack_r`` of the best.
@@ -176,6 +187,15 @@ def corner(
             return into_m(p0, course_deg, psi, r_p, final_m)
         return into_m((-a * ue, -a * un), c_k, psi, r_p, final_m) - a
 
+    def first_piece(psi: float) -> float:
+        # a held line whose direct path is shorter by DETOUR_R · r_p is flown as that
+        # (plan_leg's ``detour``): costed so, as the whole-mission plan costs the legs after
+        line = into_a(psi, a_grid[-1])
+        if line_m is None:
+            return line
+        direct = into_m(p0, course_deg, psi, r_p, final_m) - line_m
+        return direct if direct < line - DETOUR_R * r_p else line
+
     def out(psi: float, cap: float = math.inf, spread: bool = True) -> float:
         if after is not None:
             return after(psi, cap, spread)
@@ -184,15 +204,15 @@ def corner(
         return dubins_length_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
     def cost(psi: float, bound: float = math.inf) -> float:
-        first = into_a(psi, a_grid[-1])
+        first = first_piece(psi)
         return first + out(psi, bound - first)
 
     def rough(psi: float, bound: float = math.inf) -> float:
-        first = into_a(psi, a_grid[-1])
+        first = first_piece(psi)
         return first + out(psi, bound - first, False)
 
     seeds = []
-    if not hold:  # into W_k from the pose: its free-course arrival, in a valley maybe narrow
+    if not hold or line_m is not None:  # into W_k from the pose: its free-course arrival
         seeds.append(dubins_path_free_course(*p0, course_deg, 0.0, 0.0, r_p)[1])
     psi = argmin_course(cost, seeds, rough if after is not None else None)
     extras = [into_a(psi, a) for a in a_grid]
