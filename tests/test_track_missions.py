@@ -44,22 +44,27 @@ KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
 """70 missions a profile, 210 flown in all. 200 a profile, 600, take ~4 min on a loaded
 2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): at the
-true radius worst 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 35, 32, 42
-of 200 over 1.02; at the radius flown worst 1.042 (seed 175), 1.031 (175), 1.047
-(108), median 1.002-1.003, 13, 9, 10 over 1.02; 0 loop-backs, every waypoint reached
-inside its area."""
+true radius worst 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 16, 14, 25
+of 200 over 1.02; at the radius flown worst 1.017 (seed 78), 1.015 (63), 1.047 (108),
+median 1.002, 0, 0, 4 over 1.02; 0 loop-backs, every waypoint reached inside its area.
+Boat seed 108 (a zigzag of 1–2 r legs) is a current fitted in calm water: the first fit
+(86° of heading, the speed still 0.6 % short of cruise) reads 0.17 m/s (9 %), the loop
+into WP1 is planned again 16 % wider (1.047; 0.994 with ``estimate_wind`` off)."""
 WORST_RATIO = 1.05
 """Worst path / optimum (at the model's true radius) a profile may fly. Measured, seeds
-1–70: rover 1.033 (seed 61), plane 1.030, boat 1.035; at the radius flown 1.028, 1.025,
-1.026. The issue's goal, 1.02 in the worst case at the radius flown, is not met. The law
-plans its arcs 2 % (legs that hold no line) to 5 % (held lines) wider than the true radius,
-to keep authority to correct on them, and that margin alone costs its share on missions
-that are mostly arc; at the true radius the optimum can be a knife edge (seed 102: the
-optimum at 1.02 × the radius is 1.063 × the one at the radius, as the next waypoint falls
-inside the turn circle), which no vehicle flying wider than its radius can match (seed 102
-at the radius flown: not among the 5 worst)."""
+1–70: rover 1.031 (seed 66), plane 1.027 (66), boat 1.035 (54). The law plans its arcs 2 %
+(legs that hold no line) to 5 % (held lines) wider than the true radius, to keep authority
+to correct on them, and that margin alone costs its share on missions that are mostly arc;
+at the true radius the optimum can be a knife edge (seed 102: the optimum at 1.02 × the
+radius is 1.063 × the one at the radius, as the next waypoint falls inside the turn
+circle), which no vehicle flying wider than its radius can match (seed 102 at the radius
+flown: not among the 5 worst)."""
+WORST_FLOWN_RATIO = 1.025
+"""Worst path / optimum at the radius flown (the issue's measure; its goal is 1.02) a
+profile may fly. Measured, seeds 1–70: rover 1.017 (seed 63), plane 1.015 (63), boat 1.022
+(63, collinear)."""
 MEDIAN_RATIO = 1.015
-"""Median path / optimum a profile may fly (measured, seeds 1–70: 1.008–1.011)."""
+"""Median path / optimum a profile may fly (measured, seeds 1–70: 1.007)."""
 
 
 @dataclass(frozen=True)
@@ -161,6 +166,8 @@ def test_random_missions_every_waypoint_reached_near_the_optimum(profile: str) -
     print(f"{profile}: worst {ratios[-1]:.4f} at the true radius, {at_flown:.4f} at the flown")
     assert statistics.median(ratios) <= MEDIAN_RATIO, ratios
     assert ratios[-1] <= WORST_RATIO, (worst, mission(worst, r).kind, ratios[-10:])
+    worst_flown = max(flown, key=lambda s: flown[s].ratio_flown)
+    assert at_flown <= WORST_FLOWN_RATIO, (worst_flown, mission(worst_flown, r).kind, at_flown)
 
 
 @pytest.mark.timeout(120)
@@ -187,6 +194,42 @@ def test_arrival_at_a_held_leg_chosen_with_its_direct_path(profile: str) -> None
     f = fly(mission(175, true_radius_m(profile)), profile, 175)
     assert f.hows == ("area",) * 4 and f.loop_backs == 0, f
     assert f.ratio_flown <= 1.01, f
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("profile", ["rover", "plane", "boat"])
+def test_hairpin_legs_flown_direct_where_their_line_is_a_detour(profile: str) -> None:
+    """Seed 187 (a hairpin): three held legs whose lines, at the arrivals chosen, are 2–10 m
+    (0.07–0.35 r) longer than their direct paths, each an S onto the line and off again
+    after a hairpin's loop: with the line held unless the direct path is shorter by a
+    whole radius, 1.030 / 1.023 / 1.022 × the optimum at the radius flown; with a quarter
+    radius (DETOUR_R), 1.006 / 1.004 / 1.001."""
+    f = fly(mission(187, true_radius_m(profile)), profile, 187)
+    assert f.hows == ("area",) * 7 and f.loop_backs == 0, f
+    assert f.ratio_flown <= 1.01, f
+
+
+UTURN_RATIO = {"rover": 1.005, "plane": 1.015, "boat": 1.012}
+"""The U-turn's path / optimum at the radius flown a profile may fly (measured: 0.9994,
+1.0115, 1.0082; with the knife edge of the test below, 1.0128, 1.0251, 1.0181)."""
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("profile", ["rover", "plane", "boat"])
+def test_uturn_flies_the_path_its_arrival_was_costed_for(profile: str) -> None:
+    """The quality benchmark's U-turn (a waypoint 8 r behind the start, then 8 r on): its
+    first leg's held line is an S back onto the line after the turn, and the direct path
+    is shorter by about DETOUR_R · r_p. The arrival chosen has to be flown on the path it
+    was costed for: costed as the direct path (the line's join taken where a leave at
+    a_max allows, too early) and then judged again as the line from the path built, the
+    planner chose 140° and held the line (UTURN_RATIO). The line is now costed joined as
+    late as it can be, and the path built is the one costed."""
+    r = true_radius_m(profile)
+    wp0 = destination(*HOME, 180.0, 8.0 * r)
+    m = Mission("uturn", 0.0, (Waypoint(*wp0), Waypoint(*destination(*wp0, 180.0, 8.0 * r))))
+    f = fly(m, profile, 1)
+    assert f.hows == ("area", "area") and f.loop_backs == 0, f
+    assert f.ratio_flown <= UTURN_RATIO[profile], f
 
 
 if __name__ == "__main__":  # the numbers of a larger sweep: python tests/test_track_missions.py N

@@ -63,8 +63,11 @@ _KEEP = 3
 """Coarse courses whose neighbourhoods are searched at _ARRIVAL_GRID_DEG."""
 _ARRIVAL_GRID_DEG = 5.0
 """The middle grid (deg) of the search for ψ_k."""
-DETOUR_R = 1.0
-"""A held line is flown unless the direct path into W_k is shorter by this (× r_p, m)."""
+DETOUR_R = 0.25
+"""A held line is flown unless the direct path into W_k is shorter by this (× r_p, m). A
+held leg is at least line_min_r · r_p long, so its line costs at most ~4 % of it; after
+a hairpin's loop the line is an S onto it and off again, 0.1–0.5 r_p longer (the sweep of
+tests/test_track_missions.py)."""
 JOIN_STEP_R = 0.25
 """Join points on the leg line tried (in r_p apart)."""
 
@@ -105,6 +108,7 @@ def plan_leg(
     cut_miss: float | None = None
     leave_m = 0.0  # distance before W_k where the held line ends
     psi: float | None = None
+    direct = False  # the held line is a detour: the direct path is flown (``corner``)
     if nxt is not None:
         next_m = math.hypot(*nxt)
         c_next = course((0.0, 0.0), nxt) if next_m > 0.0 else c_k
@@ -117,19 +121,18 @@ def plan_leg(
             cut_miss = r_p * (1.0 / math.cos(math.radians(turn) / 2.0) - 1.0)
         if cut_miss is None:
             line_m = None  # the held line's path to W_k, for the direct path beside it
-            if hold:
-                base = line_plan(p0, course_deg, prev, c_k, leg_m, a_k, None, r_p, t, final_m)
-                line_m = sum(s.length_m for s in base) + a_k if base else None
-            psi, leave_m = corner(
+            if hold:  # joined as late as a leave at the first a of ``corner``'s grid allows
+                a_0 = min(a_k, JOIN_STEP_R * 2.0 * r_p)
+                base = line_plan(p0, course_deg, prev, c_k, leg_m, a_0, None, r_p, t, final_m)
+                line_m = sum(s.length_m for s in base) + a_0 if base else None
+            psi, leave_m, direct = corner(
                 p0, course_deg, hold, c_k, a_k, nxt, c_next, r_p, line_r_p, t, final_m, tail,
                 line_m,
             )  # fmt: skip
             leave_m = leave_m if hold else 0.0
     segments: list[Segment] = []
-    if hold:
+    if hold and not direct:  # (a detour is an S onto the line and off again)
         segments = line_plan(p0, course_deg, prev, c_k, leg_m, leave_m, psi, r_p, t, final_m)
-        if segments and psi is not None and detour(segments, p0, course_deg, psi, r_p, final_m):
-            segments = []  # the line is a detour (an S onto it and off again): the direct path
     held = bool(segments)
     if not segments:  # a short leg, or too far along it: one Dubins path through W_k
         if psi is None:
@@ -154,17 +157,17 @@ def corner(
     final_m: float,
     tail: Tail | None = None,
     line_m: float | None = None,
-) -> tuple[float, float]:
-    """Arrival course ψ_k (deg) and where the held line is left (m before W_k).
+) -> tuple[float, float, bool]:
+    """Arrival course ψ_k (deg), where the held line is left (m before W_k), and whether
+    the held line is a detour, so the direct path from the pose is flown instead.
 
     ψ_k minimises (into W_k) + (the next leg's first piece), each less the
     line it replaces: into W_k from the held line left a before it (a on a grid up to
     ``a_max``), or from the pose when the line is not held or, for a held line whose path
-    to W_k is ``line_m`` (m, the pose to a_max before W_k, plus a_max), where the direct
-    path from the pose is shorter by DETOUR_R · r_p (``detour``: the path flown then, on
-    that ψ_k, so it is costed as the whole-mission plan costs a held leg after W_k); then
-    the whole mission's cost
-    of the legs after W_k (``tail``); without it, onto the next line b after W_k when that
+    along it to W_k is ``line_m`` (m, joined as late as it can be), where the direct path
+    from the pose is shorter by DETOUR_R · r_p (``detour``: the path flown then, on that
+    ψ_k, as the whole-mission plan costs a held leg after W_k); then the whole mission's
+    cost of the legs after W_k (``tail``); without it, onto the next line b after W_k when that
     is held, or else the path to the next waypoint. a is the shortest within
     ``join_slack_r`` of the best.
 
@@ -187,14 +190,14 @@ def corner(
             return into_m(p0, course_deg, psi, r_p, final_m)
         return into_m((-a * ue, -a * un), c_k, psi, r_p, final_m) - a
 
-    def first_piece(psi: float) -> float:
-        # a held line whose direct path is shorter by DETOUR_R · r_p is flown as that
-        # (plan_leg's ``detour``): costed so, as the whole-mission plan costs the legs after
+    def first_piece(psi: float) -> tuple[float, bool]:
+        # a held line whose direct path is shorter by DETOUR_R · r_p is flown as that:
+        # costed so, as the whole-mission plan costs the held legs after W_k
         line = into_a(psi, a_grid[-1])
         if line_m is None:
-            return line
+            return line, False
         direct = into_m(p0, course_deg, psi, r_p, final_m) - line_m
-        return direct if direct < line - DETOUR_R * r_p else line
+        return (direct, True) if detour(line, direct, r_p) else (line, False)
 
     def out(psi: float, cap: float = math.inf, spread: bool = True) -> float:
         if after is not None:
@@ -204,11 +207,11 @@ def corner(
         return dubins_length_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
     def cost(psi: float, bound: float = math.inf) -> float:
-        first = first_piece(psi)
+        first = first_piece(psi)[0]
         return first + out(psi, bound - first)
 
     def rough(psi: float, bound: float = math.inf) -> float:
-        first = first_piece(psi)
+        first = first_piece(psi)[0]
         return first + out(psi, bound - first, False)
 
     seeds = []
@@ -218,7 +221,7 @@ def corner(
     extras = [into_a(psi, a) for a in a_grid]
     best = min(extras)
     a = next(a for a, x in zip(a_grid, extras, strict=True) if x <= best + t.join_slack_r * r_p)
-    return psi, a
+    return psi, a, first_piece(psi)[1]
 
 
 def line_plan(
@@ -286,15 +289,13 @@ def line_plan(
     return segments
 
 
-def detour(
-    segments: Sequence[Segment], p0: Vec, course_deg: float, psi: float, r_p: float, final_m: float
-) -> bool:
-    """Whether the path along the held line (``segments``) is longer than the direct Dubins
-    path from the pose (p0 m, course_deg deg) into W_k on ψ (deg) by more than DETOUR_R · r_p
-    (m): the arrival ψ is so far off the line's course that joining it is an S onto the
-    line and off again (a next waypoint inside the turn circle behind W_k)."""
-    line_m = sum(s.length_m for s in segments)
-    return into_m(p0, course_deg, psi, r_p, final_m) < line_m - DETOUR_R * r_p
+def detour(line_m: float, direct_m: float, r_p: float) -> bool:
+    """Whether a path along the held line (``line_m``, m) is longer than the direct Dubins
+    path between the same poses (``direct_m``, m; both may be less the same constant) by
+    more than DETOUR_R · r_p (m): the arrival is so far off the line's course that joining
+    it is an S onto the line and off again (a next waypoint inside the turn circle behind
+    W_k, a hairpin's loop)."""
+    return direct_m < line_m - DETOUR_R * r_p
 
 
 def needed_radius_m(segments: Sequence[Segment], wind: WindFit, radius_m: float) -> float:
