@@ -44,12 +44,10 @@ KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
 """70 missions a profile, 210 flown in all. 200 a profile, 600, take ~4 min on a loaded
 2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): at the
-true radius worst 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 16, 14, 25
-of 200 over 1.02; at the radius flown worst 1.017 (seed 78), 1.015 (63), 1.047 (108),
-median 1.002, 0, 0, 4 over 1.02; 0 loop-backs, every waypoint reached inside its area.
-Boat seed 108 (a zigzag of 1–2 r legs) is a current fitted in calm water: the first fit
-(86° of heading, the speed still 0.6 % short of cruise) reads 0.17 m/s (9 %), the loop
-into WP1 is planned again 16 % wider (1.047; 0.994 with ``estimate_wind`` off)."""
+true radius worst 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 16, 14, 26
+of 200 over 1.02; at the radius flown worst 1.017 (seed 78), 1.015 (63), 1.025 (168, a
+zigzag), median 1.002, 0, 0, 3 over 1.02; 0 loop-backs, every waypoint reached inside its
+area."""
 WORST_RATIO = 1.05
 """Worst path / optimum (at the model's true radius) a profile may fly. Measured, seeds
 1–70: rover 1.031 (seed 66), plane 1.027 (66), boat 1.035 (54). The law plans its arcs 2 %
@@ -206,6 +204,18 @@ def test_hairpin_legs_flown_direct_where_their_line_is_a_detour(profile: str) ->
     radius (DETOUR_R), 1.006 / 1.004 / 1.001."""
     f = fly(mission(187, true_radius_m(profile)), profile, 187)
     assert f.hows == ("area",) * 7 and f.loop_backs == 0, f
+    assert f.ratio_flown <= 1.01, f
+
+
+@pytest.mark.timeout(120)
+def test_no_current_fitted_to_a_boat_still_reaching_its_speed() -> None:
+    """Boat seed 108 (a zigzag of 1–2 r legs): its ground velocities were fitted from 15 s
+    after moving off (5 τ of its speed lag, 0.6 % short of cruise) and the first fit, over
+    86° of heading while the speed still rose, read a 0.17 m/s current in calm water (9 %):
+    the loop into WP1 was planned again 16 % wider, 1.047 × the optimum at the radius flown.
+    From 20 s (wind_settle_s): no current, 0.994."""
+    f = fly(mission(108, true_radius_m("boat")), "boat", 108)
+    assert f.hows == ("area",) * 4 and f.loop_backs == 0, f
     assert f.ratio_flown <= 1.01, f
 
 

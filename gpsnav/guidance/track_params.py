@@ -293,12 +293,14 @@ class TrackParams:
     """A fit whose centre's standard error exceeds this × V_a (too short an arc for the
     GPS velocity noise) is not taken yet (-)."""
     wind_settle_s: float = tunable(
-        15.0, help="ground velocities this long after moving off are not fitted", units="s",
+        20.0, help="ground velocities this long after moving off are not fitted", units="s",
         min=0, no_flag=_IN_CONFIG,
     )  # fmt: skip
     """After the vehicle starts moving (or stops being slow) its ground velocities are not
     fitted for this long (s): it is still reaching its air (water) speed (the fake boat's
-    τ = 3 s: 5 τ). A turn flown sooner is not seen (the plane's 180° U-turn at the start)."""
+    τ = 3 s: 6.7 τ, 0.1 % short; at 5 τ, 0.7 % short, a speed still rising through the
+    first turn fits as a current of several % of it). A turn flown sooner is not seen
+    (the plane's 180° U-turn at the start)."""
     wind_dead_fraction: float = tunable(
         0.03, help="a fitted wind below this × air speed counts as calm", min=0, max=1,
         no_flag=_IN_CONFIG,
