@@ -168,6 +168,15 @@ def test_random_missions_every_waypoint_reached_near_the_optimum(profile: str) -
     assert at_flown <= WORST_FLOWN_RATIO, (worst_flown, mission(worst_flown, r).kind, at_flown)
 
 
+def assert_pinned_seed_flown_well(seed: int, profile: str) -> None:
+    """Random mission ``seed`` on ``profile``: every waypoint reached in its area, no
+    loop-back, within 1 % of the optimum at the radius flown."""
+    m = mission(seed, true_radius_m(profile))
+    f = fly(m, profile, seed)
+    assert f.hows == ("area",) * len(m.waypoints) and f.loop_backs == 0, f
+    assert f.ratio_flown <= 1.01, f
+
+
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("profile", ["rover", "plane", "boat"])
 def test_held_leg_costed_as_its_direct_path_where_that_is_flown(profile: str) -> None:
@@ -175,9 +184,7 @@ def test_held_leg_costed_as_its_direct_path_where_that_is_flown(profile: str) ->
     line is a detour the follower drops; costed as the line, the arrival at WP2 was chosen
     for it (191° where the optimum's is 160°): 1.058–1.063 × the optimum at the radius
     flown. Costed as the direct path it is flown as: 0.999–1.002."""
-    f = fly(mission(140, true_radius_m(profile)), profile, 140)
-    assert f.hows == ("area",) * 4 and f.loop_backs == 0, f
-    assert f.ratio_flown <= 1.01, f
+    assert_pinned_seed_flown_well(140, profile)
 
 
 @pytest.mark.timeout(120)
@@ -189,9 +196,7 @@ def test_arrival_at_a_held_leg_chosen_with_its_direct_path(profile: str) -> None
     again, so it took 64° and a wider loop at WP2: 1.042 / 1.031 / 1.035 × the optimum at
     the radius flown. With the direct path costed where the follower flies it: 1.005 /
     1.000 / 1.003."""
-    f = fly(mission(175, true_radius_m(profile)), profile, 175)
-    assert f.hows == ("area",) * 4 and f.loop_backs == 0, f
-    assert f.ratio_flown <= 1.01, f
+    assert_pinned_seed_flown_well(175, profile)
 
 
 @pytest.mark.timeout(120)
@@ -202,9 +207,7 @@ def test_hairpin_legs_flown_direct_where_their_line_is_a_detour(profile: str) ->
     after a hairpin's loop: with the line held unless the direct path is shorter by a
     whole radius, 1.030 / 1.023 / 1.022 × the optimum at the radius flown; with a quarter
     radius (DETOUR_R), 1.006 / 1.004 / 1.001."""
-    f = fly(mission(187, true_radius_m(profile)), profile, 187)
-    assert f.hows == ("area",) * 7 and f.loop_backs == 0, f
-    assert f.ratio_flown <= 1.01, f
+    assert_pinned_seed_flown_well(187, profile)
 
 
 @pytest.mark.timeout(120)
@@ -214,9 +217,7 @@ def test_no_current_fitted_to_a_boat_still_reaching_its_speed() -> None:
     86° of heading while the speed still rose, read a 0.17 m/s current in calm water (9 %):
     the loop into WP1 was planned again 16 % wider, 1.047 × the optimum at the radius flown.
     From 20 s (wind_settle_s): no current, 0.994."""
-    f = fly(mission(108, true_radius_m("boat")), "boat", 108)
-    assert f.hows == ("area",) * 4 and f.loop_backs == 0, f
-    assert f.ratio_flown <= 1.01, f
+    assert_pinned_seed_flown_well(108, "boat")
 
 
 UTURN_RATIO = {"rover": 1.005, "plane": 1.015, "boat": 1.012}
