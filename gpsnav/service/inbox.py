@@ -122,7 +122,7 @@ class Inbox:
         s = self.service
         if s.navigating and not s.nav.done:  # the mission's path: not the end mode's drift after it
             s.record.position(now, msg.lat * 1e-7, msg.lon * 1e-7, active_leg(s.nav))
-        if s.navigating:  # its velocity, for the speed hold (gpsnav.service.speed_source)
+        if s.navigating and s.nav.speed_source.use_velocity:  # the speed hold runs on it
             speed_mps = ground_speed_from_global_position_int(msg)
             return s.nav.on_velocity(speed_mps, msg.time_boot_ms * 1e-3, now)
         return self._on_other(msg, now, arrival_s)
