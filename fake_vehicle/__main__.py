@@ -8,6 +8,7 @@ a parent process waits for that line instead of sleeping. SIGTERM / SIGINT exit 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from dataclasses import replace
 
@@ -229,8 +230,25 @@ def config_from_args(args: argparse.Namespace) -> VehicleConfig:
     )
 
 
+ARGS_FROM_STDIN = "--args-from-stdin"
+"""The only option, alone: the command line is the first line of stdin, a JSON list. A parent
+starts the interpreter and these imports before it knows the vehicle's options (gpsnav sim:
+the port its service binds), so the two start-ups run side by side."""
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the fake vehicle until SIGTERM / SIGINT or --duration; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else argv
+    if argv == [ARGS_FROM_STDIN]:
+        line = sys.stdin.readline()
+        if not line:
+            return 0  # the parent closed stdin without a command line: nothing to run
+        argv = json.loads(line)
+        if not isinstance(argv, list) or not all(isinstance(a, str) for a in argv):
+            print(
+                f"fake-vehicle: {ARGS_FROM_STDIN}: expected a JSON list of strings", file=sys.stderr
+            )
+            return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

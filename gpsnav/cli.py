@@ -359,14 +359,26 @@ def main(argv: list[str] | None = None) -> int:
         })  # fmt: skip
         if args.command == "run":
             return _run(args, config)
-        from gpsnav.sim import run_sim
-
-        summary = asyncio.run(run_sim(args, config))
+        summary = asyncio.run(_sim(args, config))
         _write_json(config.summary_json, summary)
         return 0 if summary.get("all_reached") else 1
     except (ConfigError, MissionError, LinkError, ValueError, OSError) as exc:
         print(f"gpsnav: error: {exc}", file=sys.stderr)
         return 2
+
+
+async def _sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
+    """``gpsnav sim``: the vehicle's process is started first, so that its interpreter and
+    imports run beside gpsnav's own (the service, imported next), not after them."""
+    from gpsnav.sim_vehicle import SimVehicle
+
+    vehicle = await SimVehicle.spawn()
+    try:
+        from gpsnav.sim import run_sim
+
+        return await run_sim(args, config, vehicle)
+    finally:
+        await vehicle.stop()
 
 
 def _mission(args: argparse.Namespace) -> int:

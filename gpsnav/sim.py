@@ -1,7 +1,8 @@
 """``gpsnav sim``: fly a mission against the bundled fake vehicle, in its own process.
 
-The vehicle is started as ``python -m fake_vehicle`` and talks to the navigator over real
-UDP on 127.0.0.1, exactly as ``gpsnav run`` talks to an autopilot; the service runs on the
+The vehicle is ``python -m fake_vehicle`` in its own process (started ahead, before the
+service is imported: gpsnav.sim_vehicle) and talks to the navigator over real UDP on
+127.0.0.1, exactly as ``gpsnav run`` talks to an autopilot; the service runs on the
 vehicle's clock, lock-step by default, so a run is deterministic and as fast as the link
 allows. Without ``--mission`` the bundled mission is uploaded to the vehicle first (as a
 ground station would) and flown from there, as ``gpsnav run`` without ``--mission`` flies
@@ -12,11 +13,9 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import contextlib
 import importlib
 import importlib.resources
 import logging
-import re
 import sys
 import time
 from collections.abc import Iterator
@@ -31,6 +30,7 @@ from gpsnav.link.missions import load_mission, mission_items
 from gpsnav.link.output import DutySerialOutput
 from gpsnav.service.clock import Clock, VehicleClock
 from gpsnav.service.runner import Service
+from gpsnav.sim_vehicle import VEHICLE_READY_TIMEOUT_S, SimVehicle
 
 log = logging.getLogger("gpsnav.sim")
 
@@ -61,8 +61,6 @@ sub-steps of ≤ 0.02 s whatever the step, so the step only sets when an overrid
 and when streams go out; in lock-step an answer takes effect at its fix's tick either way.
 The bundled mission's summary is the same to the digit at 0.02 and 0.1 s (rover and plane),
 and the larger step costs less CPU per simulated second."""
-VEHICLE_READY_TIMEOUT_S = 20.0
-"""How long to wait for the vehicle process to say it is ready (wall s)."""
 PROGRESS_EVERY_S = 30.0
 """Simulated seconds between progress lines."""
 
@@ -153,8 +151,9 @@ class _Progress:
         )
 
 
-async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
-    """Start the vehicle, run the service against it, stop the vehicle; the summary."""
+async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle) -> dict[str, Any]:
+    """Run the service against the fake vehicle (spawned ahead: gpsnav.sim_vehicle), stop
+    the vehicle; the summary."""
     _need("numpy", "gpsnav sim (the fake vehicle)")
     if args.plot:
         _need("matplotlib", "--plot")
@@ -164,30 +163,62 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     home = start_point(args.home, mission, mission_path, config)
     start = Waypoint(*home[:3])
     duty_serial = getattr(args, "output", "rc-override") == "duty-serial"
-    vehicle = SimVehicle(vehicle_argv(args, config, home), args.gps == "nmea", duty_serial)
     clock = VehicleClock(idle_speedup=1.0 if args.realtime else LOCKSTEP_IDLE_SPEEDUP)
     limit = _TimeLimit(args.time_limit, _Progress(args.quiet))
     # the service binds a port the OS chooses; the vehicle is told it once it is bound
     # no --mission: the bundled mission is uploaded to the vehicle (as a ground station does)
     # and the service downloads and flies it, as gpsnav run without --mission does; a file is
     # flown as gpsnav run --mission FILE flies it (its own numbers and skipped items)
-    vehicle.upload = None if given else mission
+    upload = None if given else mission
+    lockstep = not args.realtime
     service = Service(
-        replace(config, connect="udpin:127.0.0.1:0"),
+        replace(
+            config,
+            connect="udpin:127.0.0.1:0",
+            # the releases' gap in the vehicle's time: its clock runs on at the idle speed-up
+            release_spacing_s=config.release_spacing_s
+            / (LOCKSTEP_IDLE_SPEEDUP if lockstep else 1.0),
+        ),
         mission if given else None,
-        pacing=SimPacing(clock, lockstep=not args.realtime),
+        pacing=SimPacing(clock, lockstep=lockstep),
         start=start,
         progress=limit.at_fix,
         keep_track=bool(args.plot or args.gpx),
     )
     watch = asyncio.get_running_loop().create_task(limit.watch(clock, service))
+    argv = vehicle_argv(args, config, home)
+
+    async def start_vehicle() -> str | None:
+        """Start the vehicle sending to the service's bound port; the NMEA pty, if any."""
+        link = service.link
+        bound = link.local_address if link is not None else None
+        assert link is not None and bound is not None, "the link is bound before this hook"
+        out = [*argv, "--out", f"udpout:127.0.0.1:{bound[1]}"]
+        # listening before the vehicle runs: its first heartbeat tells where to upload
+        heard = asyncio.ensure_future(link.wait_heartbeat(VEHICLE_READY_TIMEOUT_S))
+        try:
+            nmea_path, mcu_path = await vehicle.start(out, args.gps == "nmea", duty_serial)
+        except BaseException:
+            heard.cancel()
+            raise
+        if mcu_path is not None:  # the duty frames to the vehicle's servo controller
+            serial = DutySerialOutput(f"duty-serial:{mcu_path}")
+            await serial.start()
+            vehicle.add_output(serial)
+            service.use_output(serial)
+        hb = await heard
+        if upload is not None:  # as a ground station does: home first, as ArduPilot keeps it
+            items = mission_items(upload, home_first=True)
+            await upload_mission(link, (hb.system, hb.component), items)
+        return nmea_path
+
     wall0 = time.perf_counter()
     try:
-        summary = await service.run(lambda: vehicle.start(service))
+        summary = await service.run(start_vehicle)
         wall_end = time.perf_counter()
     finally:
         watch.cancel()
-        await vehicle.stop()
+        vehicle.terminate()  # it exits while the summary is written: stop() waits for it
     sim_s = limit.stopped_at_s if limit.stopped_at_s is not None else clock.now()
     summary.update({
         "mission": str(mission_path.name),
@@ -199,8 +230,11 @@ async def run_sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
         "gps": args.gps,
         "output": "duty-serial" if duty_serial else "rc-override",
     })  # fmt: skip
-    _print_summary(summary)
-    _write_files(args, service, mission, start)
+    try:
+        _print_summary(summary)
+        _write_files(args, service, mission, start)
+    finally:
+        await vehicle.stop()
     return summary
 
 
@@ -224,10 +258,9 @@ def start_point(
 def vehicle_argv(
     args: argparse.Namespace, config: Config, home: tuple[float, float, float, float]
 ) -> list[str]:
-    """The fake vehicle's command line (without its ``--out``, which needs the bound port)."""
+    """The fake vehicle's options (without its ``--out``, which needs the bound port)."""
     lat, lon, alt, hdg = home
-    cmd = [sys.executable, "-m", "fake_vehicle",
-           f"--home={lat},{lon},{alt},{hdg}",  # "=": a negative latitude is not an option
+    cmd = [f"--home={lat},{lon},{alt},{hdg}",  # "=": a negative latitude is not an option
            "--profile", args.profile,
            "--seed", str(args.seed)]  # fmt: skip
     if not args.realtime:
@@ -251,59 +284,6 @@ def vehicle_argv(
 
         cmd += ["--signing-key", signing_key_from_arg(config.signing_key).hex()]
     return cmd
-
-
-class SimVehicle:
-    """The fake vehicle's process, started once the service listens, and (duty-serial) the
-    navigator's output to the servo controller on the vehicle's pty."""
-
-    def __init__(self, argv: list[str], want_nmea: bool, want_mcu: bool) -> None:
-        self.argv = argv
-        self.want_nmea = want_nmea
-        self.want_mcu = want_mcu
-        self._procs: list[asyncio.subprocess.Process] = []
-        self._outputs: list[DutySerialOutput] = []
-        self.upload: Mission | None = None
-        """Uploaded to the vehicle once it runs (its mission store), as a ground station does."""
-
-    async def start(self, service: Service) -> str | None:
-        """Start the vehicle sending to the service's bound port; the NMEA pty, if any."""
-        # the service's socket is bound by now, so the vehicle's first fix is heard
-        bound = service.link.local_address if service.link is not None else None
-        assert bound is not None, "the service's udpin link is bound before this hook"
-        argv = [*self.argv, "--out", f"udpout:127.0.0.1:{bound[1]}"]
-        log.info("starting the fake vehicle: %s", " ".join(argv))
-        proc = await asyncio.create_subprocess_exec(
-            *argv, stdout=asyncio.subprocess.PIPE, stdin=asyncio.subprocess.DEVNULL
-        )
-        self._procs.append(proc)
-        # the NMEA pty exists once the vehicle runs: the service reads it
-        nmea_path, mcu_path = await _wait_ready(proc, self.want_nmea, self.want_mcu)
-        if mcu_path is not None:  # the duty frames to the vehicle's servo controller
-            out = DutySerialOutput(f"duty-serial:{mcu_path}")
-            await out.start()
-            self._outputs.append(out)
-            service.use_output(out)
-        if self.upload is not None:
-            await _upload(service, self.upload)
-        return nmea_path
-
-    async def stop(self) -> None:
-        """Close the servo controller's output, then stop the vehicle."""
-        for out in self._outputs:
-            out.close()
-        for proc in self._procs:
-            await _stop_vehicle(proc)
-
-
-async def _upload(service: Service, mission: Mission) -> None:
-    """Upload ``mission`` to the fake vehicle over the service's link (its first heartbeat
-    tells where the vehicle is)."""
-    link = service.link
-    assert link is not None
-    hb = await link.wait_heartbeat(VEHICLE_READY_TIMEOUT_S)
-    items = mission_items(mission, home_first=True)  # the fake vehicle keeps home as ArduPilot
-    await upload_mission(link, (hb.system, hb.component), items)
 
 
 class _TimeLimit:
@@ -357,56 +337,6 @@ def _speedup(service: Service, sim_end_s: float, wall_end_s: float) -> float | N
     sim0_s, wall0_s = service.started_at
     wall_s = wall_end_s - wall0_s
     return round((sim_end_s - sim0_s) / wall_s, 1) if wall_s > 0 else None
-
-
-async def _wait_ready(
-    proc: asyncio.subprocess.Process, want_nmea: bool, want_mcu: bool = False
-) -> tuple[str | None, str | None]:
-    """Read the vehicle's stdout until it says its outputs are ready; the NMEA pty path and
-    the servo controller's pty path."""
-    assert proc.stdout is not None
-    nmea_path: str | None = None
-    mcu_path: str | None = None
-    mavlink_ready = False
-    deadline = time.monotonic() + VEHICLE_READY_TIMEOUT_S
-    while not (mavlink_ready and (nmea_path or not want_nmea) and (mcu_path or not want_mcu)):
-        remaining = deadline - time.monotonic()
-        try:
-            line = await asyncio.wait_for(proc.stdout.readline(), max(0.01, remaining))
-        except asyncio.TimeoutError:
-            raise RuntimeError("the fake vehicle did not become ready in time") from None
-        if not line:
-            raise RuntimeError(f"the fake vehicle exited (status {await proc.wait()})")
-        text = line.decode(errors="replace").strip()
-        log.debug("vehicle: %s", text)
-        if "nmea" in text or "servo-mcu" in text:
-            m = re.search(r"(/dev/\S+)", text)
-            if m and "servo-mcu" in text:
-                mcu_path = m.group(1)
-            elif m:
-                nmea_path = m.group(1)
-        elif "ready" in text:
-            mavlink_ready = True
-    asyncio.get_running_loop().create_task(_drain(proc))
-    return nmea_path, mcu_path
-
-
-async def _drain(proc: asyncio.subprocess.Process) -> None:
-    """Keep reading the vehicle's stdout so it never blocks on a full pipe."""
-    assert proc.stdout is not None
-    while await proc.stdout.readline():
-        pass
-
-
-async def _stop_vehicle(proc: asyncio.subprocess.Process) -> None:
-    if proc.returncode is None:
-        with contextlib.suppress(ProcessLookupError):
-            proc.terminate()
-        try:
-            await asyncio.wait_for(proc.wait(), 5.0)
-        except asyncio.TimeoutError:
-            proc.kill()
-            await proc.wait()
 
 
 def _print_summary(s: dict[str, Any]) -> None:
