@@ -33,6 +33,7 @@ class Sender:
         self._outbox: Command | None = None
         self._outbox_arrival_s: float | None = None  # perf_counter s of the fix it answers
         self._fix_unanswered = False  # a fix was read since the last command went out
+        self._answered: Command | None = None  # a fix's answer sent during this read
         self._centred: asyncio.Task[None] | None = None
         self.reading = False
         """True while the link's messages of one read are handled: ``batch_end`` sends."""
@@ -50,12 +51,21 @@ class Sender:
         self._outbox = values
         if self._outbox_arrival_s is None:
             self._outbox_arrival_s = arrival_s
+        if arrival_s is not None and self._fix_unanswered and self.reading:
+            # a fix's answer goes at once (what was decided before it in this read with it),
+            # not after the rest of the read: the fix → override latency is the answer's
+            self.flush()
+            self._answered = values
 
     def batch_end(self) -> None:
         """The link's messages of one read are handled: send what they decided now (the
         link's ``on_batch_end``), not one event-loop turn later (a turn costs as much CPU
-        as the navigator's fix)."""
+        as the navigator's fix). A command equal to the answer already sent in this read
+        decides nothing new and stays unsent."""
         self.reading = False
+        answered, self._answered = self._answered, None
+        if answered is not None and self._outbox == answered:
+            self._outbox = self._outbox_arrival_s = None
         self.flush()
 
     def fix_read(self) -> None:
