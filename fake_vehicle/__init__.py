@@ -17,3 +17,10 @@ The package ``__init__`` files of gpsnav re-export nothing, so importing a leaf 
 leaf. tests/test_vehicle_independence.py imports the vehicle in a fresh interpreter and fails
 if any forbidden module was loaded.
 """
+
+import os
+
+# Before any module of the vehicle imports pymavlink: MAVLink 2 framing, and ArduPilot's
+# dialect as mavutil's first one (its default "all" costs ~80 ms of imports for nothing).
+os.environ["MAVLINK20"] = "1"
+os.environ.setdefault("MAVLINK_DIALECT", "ardupilotmega")
