@@ -2,13 +2,14 @@
 
 Runs ``gpsnav sim --json OUT`` (rover, seed 1, MAVLink GPS) and reads ``sim_time_s /
 wall_time_s`` from its summary: the service's run from connect to release, the vehicle
-stepping its physics and answering every fix. The whole command's wall time (interpreter
-and vehicle start-up included) is reported beside it, the summary's own speedup from the
-first fix to the end (``wall_time_s`` also holds the vehicle process's start-up, a third to
-a half of it on a loaded machine), and the CPU time both processes used
-per fix (the whole command: a lock-step run is one round trip per fix, the two processes
-taking turns, so on a loaded machine the wall time is this CPU time plus the waits for a
-core). No reference: the figure is the simulator's own. Target: ≥ 500× real time.
+stepping its physics and answering every fix (the vehicle's process is started before
+gpsnav imports its service, so its start-up runs beside gpsnav's; what of it is not done
+by the time the service connects is in ``wall_time_s``). The whole command's wall time (both
+interpreters' start-up included) is reported beside it, the summary's own speedup from the
+first fix to the end, and the CPU time both processes used per fix (the whole command: a
+lock-step run is one round trip per fix, the two processes taking turns, so on a loaded
+machine the wall time is this CPU time plus the waits for a core). No reference: the
+figure is the simulator's own. Target: ≥ 500× real time.
 """
 
 from __future__ import annotations
@@ -83,7 +84,7 @@ def run(repeats: int = REPEATS) -> dict[str, object]:
         },
         first_fix_to_end={
             "what": "the summary's speedup: simulated / wall seconds from the first fix to the "
-            "end, without the vehicle's start-up and the configuration that wall_time_s holds",
+            "end, without the connection and configuration that wall_time_s holds",
             "value": stats(steady) if steady else None,
         },
         cpu_per_fix_us={
