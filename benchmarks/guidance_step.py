@@ -72,7 +72,7 @@ def time_law(mission: Mission, fixes: list[Fix]) -> float:
         for lat, lon, course, speed, t in fixes:
             update(lat, lon, course, speed, t)
         total_s += time.perf_counter() - t0
-    return 1e6 * total_s / (PASSES * len(fixes))
+    return float(1e6 * total_s / (PASSES * len(fixes)))
 
 
 def time_bare(fixes: list[Fix], targets: list[tuple[float, float]]) -> float:
@@ -85,7 +85,7 @@ def time_bare(fixes: list[Fix], targets: list[tuple[float, float]]) -> float:
     for _ in range(PASSES):
         for lat, lon, tlat, tlon, course in rows:
             duty_byte(bearing_deg(lat, lon, tlat, tlon) - course)
-    return 1e6 * (time.perf_counter() - t0) / (PASSES * len(rows))
+    return float(1e6 * (time.perf_counter() - t0) / (PASSES * len(rows)))
 
 
 def run(repeats: int = REPEATS) -> dict[str, object]:
