@@ -117,7 +117,7 @@ class TrackLaw:
         self.waypoints: tuple[Waypoint, ...] = tuple(waypoints)
         self.index = 0
         self.reached: list[Reached] = []
-        self._planned: list[Path] = []  # every plan made, for ``plans``
+        self._planned: list[Path] = []  # every plan followed, for ``plans``
         self.loop_backs = 0
         """Waypoints missed and planned again from where the vehicle was (loops back)."""
         self._leg_start: tuple[float, float] | None = (
@@ -160,13 +160,14 @@ class TrackLaw:
 
     @property
     def plans(self) -> list[list[tuple[float, float]]]:
-        """Every path planned, as (lat_deg, lon_deg) points every ~2 m (for plots; sampled
-        when asked, not while planning)."""
+        """Every path followed, as (lat_deg, lon_deg) points every ~2 m (for plots; sampled
+        when asked, not while planning). A replan's candidate that was not taken is not one."""
         return [plan.sampled() for plan in self._planned]
 
     @property
     def planned_radii_m(self) -> list[float]:
-        """The radius (m) each plan's arcs were planned at, in order: the radius flown."""
+        """The radius (m) each plan followed had its arcs planned at, in order: the radius
+        flown (not a rejected replan's: that path was never flown)."""
         return [plan.ground_radius_m for plan in self._planned]
 
     @property
@@ -310,6 +311,8 @@ class TrackLaw:
             error = wrap180(target - lead_deg)
             return Step("dead-band", self.index, target, dist, error, 0.0, NEUTRAL_BYTE, reached)
         plan, followed = self._replan(lead, lead_deg, followed, wind_changed, lat, lon)  # 4.
+        if not self._planned or self._planned[-1] is not plan:
+            self._planned.append(plan)
         xt_m, path_deg, kappa_path = followed
         self.xtrack_m = xt_m
         hold_s = self._hold_s(time_s)  # 5. follow
@@ -538,7 +541,6 @@ class TrackLaw:
                 plan, r_p = other, last
         self._last_r_p = plan.ground_radius_m = r_p
         plan.radius_m = self.turn_radius_m
-        self._planned.append(plan)
         return plan
 
     def _leg_m(self) -> float:
