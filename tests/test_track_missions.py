@@ -220,9 +220,23 @@ def test_no_current_fitted_to_a_boat_still_reaching_its_speed() -> None:
     assert_pinned_seed_flown_well(108, "boat")
 
 
-UTURN_RATIO = {"rover": 1.005, "plane": 1.015, "boat": 1.012}
-"""The U-turn's path / optimum at the radius flown a profile may fly (measured: 0.9994,
-1.0115, 1.0082; with the knife edge of the test below, 1.0128, 1.0251, 1.0181)."""
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize(("seed", "profile"), [(78, "rover"), (131, "boat")])
+def test_first_plan_made_on_the_mean_course_moving_off(seed: int, profile: str) -> None:
+    """Moving off from rest, the first plan is made on the course filter's estimate. That
+    kept the first course it was given, the slowest and noisiest (k / V at 0.5 m/s), with a
+    gain of Δt V² / τ of 0.006–0.025 a fix: rover seed 78 planned from a course 4.0° off
+    (the raw course of that fix: 2.5°), boat seed 131 from 6.0° off (2.8°), and the follower
+    made up for it on the first loop: 1.0192 / 1.0231 × the optimum at the radius flown. As
+    the V²-weighted mean of the courses so far (gpsnav.guidance.track_filter): 1.6° / 2.8°
+    off, 1.0096 / 1.0072."""
+    assert_pinned_seed_flown_well(seed, profile)
+
+
+UTURN_RATIO = {"rover": 1.008, "plane": 1.015, "boat": 1.012}
+"""The U-turn's path / optimum at the radius flown a profile may fly (measured, noise seed
+1: 1.0054, 1.0115, 1.0082; the rover over noise seeds 1–5: 0.9996–1.0054; with the knife
+edge of the test below, 1.0128, 1.0251, 1.0181)."""
 
 
 @pytest.mark.timeout(120)

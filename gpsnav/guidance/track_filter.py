@@ -3,10 +3,12 @@
 Position (first order, velocity-aided, against the GPS noise):
 p̂ += v Δt + a · (p − p̂ − v Δt), a = max(Δt / τ, 1 / n) (τ = ``position_tau_s``, n the fixes
 since the filter started: from a start the estimate is the mean of the fixes so far).
-Course: χ̂ += κ V Δt + a · (χ − χ̂ − κ V Δt), a = Δt V² / ``course_tau_m2ps`` (the GPS course's
-noise is k / V), predicted on the arc the last byte commands (κ, 1/m) so a steady turn is not
-lagged. Start: the first fix's position as the mean of the fixes so far, each less its
-dead-reckoned travel since the first.
+Course: χ̂ += κ V Δt + a · (χ − χ̂ − κ V Δt), a = max(Δt V² / ``course_tau_m2ps``, V² / Σ V²),
+predicted on the arc the last byte commands (κ, 1/m) so a steady turn is not lagged. The GPS
+course's noise is k / V, so a course weighs V²; Σ is over the courses since the filter
+started, so from a start (a vehicle moving off, its first courses the slowest and noisiest)
+the estimate is their V²-weighted mean, not the first course kept. Start: the first fix's
+position as the mean of the fixes so far, each less its dead-reckoned travel since the first.
 
 State: the last filtered fix, the last filtered course, the start sums.
 """
@@ -31,6 +33,8 @@ class FixFilter:
         self.count = 0
         """Fixes in the filtered position since it (re)started."""
         self._course: tuple[float, float] | None = None  # filtered (time_s, course_deg)
+        self.course_weight = 0.0
+        """Σ V² (m²/s²) of the courses averaged since the course filter (re)started."""
 
     def position(
         self, lat: float, lon: float, course_deg: float | None, speed_mps: float, time_s: float
@@ -62,13 +66,17 @@ class FixFilter:
         last = self._course
         self._course = None if course_deg is None else (time_s, course_deg)
         c = self.course_tau_m2ps
-        if course_deg is None or last is None or c <= 0.0 or speed_mps <= 0.0:
-            return course_deg
-        dt = time_s - last[0]
-        if not 0.0 < dt <= 1.0:
+        if course_deg is None:
+            self.course_weight = 0.0
+            return None
+        dt = 0.0 if last is None else time_s - last[0]
+        if last is None or c <= 0.0 or speed_mps <= 0.0 or not 0.0 < dt <= 1.0:
+            self.course_weight = speed_mps * speed_mps  # (re)started at this course
             return course_deg
         pred = last[1] + math.degrees(kappa * speed_mps * dt)
-        a = min(1.0, dt * speed_mps * speed_mps / c)
+        v2 = speed_mps * speed_mps
+        self.course_weight += v2
+        a = min(1.0, max(dt * v2 / c, v2 / self.course_weight))
         out = wrap360(pred + a * wrap180(course_deg - pred))
         self._course = (time_s, out)
         return out
