@@ -233,6 +233,16 @@ def test_first_plan_made_on_the_mean_course_moving_off(seed: int, profile: str) 
     assert_pinned_seed_flown_well(seed, profile)
 
 
+@pytest.mark.timeout(120)
+def test_a_boat_moving_off_is_steered_once_its_course_is_sure() -> None:
+    """Boat seed 138 (a zigzag): its first waypoint is 0.87 m outside the turn circle of the
+    start at the planning radius (21.42 m). Held straight until 1 m/s (min_speed_mps: 2.2 s,
+    1.28 m out) it was 0.37 m inside it, and the first plan was a loop (129 m for a 27 m leg):
+    1.094 × the optimum at the radius flown. Steered from when the filtered course is as sure
+    as one fix's at 1 m/s (Σ V² ≥ 1 m²/s²: 1.4 s, 0.56 m out): 1.000."""
+    assert_pinned_seed_flown_well(138, "boat")
+
+
 UTURN_RATIO = {"rover": 1.008, "plane": 1.015, "boat": 1.012}
 """The U-turn's path / optimum at the radius flown a profile may fly (measured, noise seed
 1: 1.0054, 1.0115, 1.0082; the rover over noise seeds 1–5: 0.9996–1.0054; with the knife

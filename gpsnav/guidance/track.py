@@ -11,7 +11,9 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    its prior, and on a stick that commands a bank its V² with the speed of now:
    gpsnav.guidance.track_radius).
 2. Filter (gpsnav.guidance.track_filter). The fix is filtered against the GPS noise and led
-   by ``lead_s`` (GPS latency + servo lag) on the arc the last byte commands.
+   by ``lead_s`` (GPS latency + servo lag) on the arc the last byte commands. Below
+   ``min_speed_mps`` the rudder is neutral, except moving off once the filtered course is as
+   sure as one fix's at that speed (``_start_sure``).
 3. Reach (module doc of ``_advance``). A waypoint is reached ("area") when the path's end
    has been passed and the vehicle came inside the reach area (radius R) on the way; if it
    did not, the path is planned again from where the vehicle is (a loop back), at most
@@ -137,6 +139,7 @@ class TrackLaw:
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
         self._fix_s: float | None = None  # time (s) of the last steering fix
         self._interval_s = 0.2  # the last interval (s) between fixes (5 Hz until measured)
+        self._moving_off = True  # not yet at min_speed_mps since the first fix (_start_sure)
         self._mission = (
             None
             if t.plan_legs == 0
@@ -289,6 +292,8 @@ class TrackLaw:
             self._radius.speed(time_s, course_deg, speed_mps, self.wind)
         raw_deg = course_deg
         course_deg = self._fixes.course(course_deg, speed_mps, time_s, self._last_kappa)
+        self._moving_off = self._moving_off and not steerable
+        steerable = steerable or self._start_sure(course_deg)
         lead, lead_deg = (lat, lon), course_deg
         if course_deg is not None:  # on the arc the last byte commands, lead_s ahead
             turn_deg = math.degrees(self._last_kappa * speed_mps * t.lead_s)
@@ -431,6 +436,19 @@ class TrackLaw:
                 self._plan = plan = new
                 followed = follow(plan, *lead)
         return plan, followed
+
+    def _start_sure(self, course_deg: float | None) -> bool:
+        """Moving off (not yet at ``min_speed_mps`` since the first fix), the vehicle is
+        steered once its filtered course is as sure as one fix's at that speed: Σ V² of the
+        courses it averages (gpsnav.guidance.track_filter) at least that speed squared, the
+        course noise being k / V. A bicycle's radius does not depend on its speed; a boat
+        driven straight to 1 m/s (2.2 s, 1.3 m) can have its first waypoint inside its turn
+        circle by then."""
+        return (
+            self._moving_off
+            and course_deg is not None
+            and self._fixes.course_weight >= self.params.min_speed_mps**2
+        )
 
     def _hold_s(self, time_s: float) -> float:
         """How long (s) this fix's byte will be held: the last interval between fixes."""
