@@ -10,10 +10,10 @@ and every third starts on a random heading. Scored as benchmarks/quality.py scor
 true track against the through-every-point Dubins optimum
 (gpsnav.guidance.dubins.dubins_mission_optimum_m, 10° arrival grid) at two radii: the
 model's own (``ratio``, what the bounds below assert, as before) and the radius the law
-flies its arcs, the median of its plans' planning radii (``ratio_flown``: the issue's "at
-the radius flown"; the law plans 2–5 % wider than the model's radius to keep authority to
-correct, and on a knife-edge mission the optimum at the true radius is one no vehicle
-flying wider can match). Both are printed by the sweep below.
+flies its arcs, the median planning radius of the plans it followed (``ratio_flown``: the
+issue's "at the radius flown"; the law plans 2–5 % wider than the model's radius to keep
+authority to correct, and on a knife-edge mission the optimum at the true radius is one no
+vehicle flying wider can match). Both are printed by the sweep below.
 
 The law in process (no link): the model steps 0.1 s, two steps a fix (5 Hz), as the quality
 benchmark's fake vehicle (``--physics-dt 0.1``): 210 flights in ~70 s on a loaded machine.
@@ -44,13 +44,14 @@ KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
 """70 missions a profile, 210 flown in all. 200 a profile, 600, take ~4 min on a loaded
 2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): at the
-true radius worst 1.082 rover, 1.081 plane, 1.086 boat, all seed 102 (a zigzag), 16, 14, 26
-of 200 over 1.02; at the radius flown worst 1.017 (seed 78), 1.015 (63), 1.025 (168, a
-zigzag), median 1.002, 0, 0, 3 over 1.02; 0 loop-backs, every waypoint reached inside its
-area."""
+true radius worst 1.085 rover, 1.081 plane, 1.096 boat, all seed 102 (a zigzag, a knife
+edge: WORST_RATIO's docstring), 18, 14, 23 of 200 over 1.02; at the radius flown worst
+1.016 (seed 111), 1.015 (63), 1.021 (63, collinear: its first loop, planned at the prior
+radius, flown 2.6 m longer than planned), median 1.002, 0, 0, 1 over 1.02; 0 loop-backs,
+every waypoint reached inside its area."""
 WORST_RATIO = 1.05
 """Worst path / optimum (at the model's true radius) a profile may fly. Measured, seeds
-1–70: rover 1.031 (seed 66), plane 1.027 (66), boat 1.035 (54). The law plans its arcs 2 %
+1–70: rover 1.029 (seed 60), plane 1.027 (66), boat 1.036 (60). The law plans its arcs 2 %
 (legs that hold no line) to 5 % (held lines) wider than the true radius, to keep authority
 to correct on them, and that margin alone costs its share on missions that are mostly arc;
 at the true radius the optimum can be a knife edge (seed 102: the optimum at 1.02 × the
@@ -59,10 +60,10 @@ circle), which no vehicle flying wider than its radius can match (seed 102 at th
 flown: not among the 5 worst)."""
 WORST_FLOWN_RATIO = 1.025
 """Worst path / optimum at the radius flown (the issue's measure; its goal is 1.02) a
-profile may fly. Measured, seeds 1–70: rover 1.017 (seed 63), plane 1.015 (63), boat 1.022
+profile may fly. Measured, seeds 1–70: rover 1.013 (seed 63), plane 1.015 (63), boat 1.021
 (63, collinear)."""
 MEDIAN_RATIO = 1.015
-"""Median path / optimum a profile may fly (measured, seeds 1–70: 1.007)."""
+"""Median path / optimum a profile may fly (measured, seeds 1–70: 1.0065–1.0067)."""
 
 
 @dataclass(frozen=True)
