@@ -1,9 +1,13 @@
-"""The track law's course filter from a start (gpsnav.guidance.track_filter): pure, no I/O."""
+"""The track law moving off: its course filter from a start (gpsnav.guidance.track_filter)
+and when it steers below min_speed_mps (TrackLaw._start_sure). Pure, no I/O."""
 
 from __future__ import annotations
 
 import math
 
+from gpsnav.guidance.law import GuidanceParams
+from gpsnav.guidance.mission import Waypoint
+from gpsnav.guidance.track import TrackLaw, TrackParams
 from gpsnav.guidance.track_filter import FixFilter
 
 TAU_M2PS = 8.0  # TrackParams.course_tau_m2ps
@@ -45,3 +49,31 @@ def test_a_gap_or_a_lost_course_restarts_the_weight() -> None:
     assert math.isclose(f.course_weight, 0.36)
     assert f.course(40.0, 1.0, 6.0, 0.0) == 40.0  # 1.8 s later
     assert math.isclose(f.course_weight, 1.0)
+
+
+def _fixes(speeds: list[float]) -> list[str]:
+    """The track law's step statuses for fixes due north at these speeds (m/s), 5 Hz, from
+    15.5° N, the only waypoint 100 m ahead."""
+    law = TrackLaw([Waypoint(15.5 + 100.0 / 111_195.0, 32.53)], GuidanceParams(min_speed_mps=1.0))
+    law.set_vehicle_type(11)
+    out, north_m = [], 0.0
+    for i, v in enumerate(speeds):
+        north_m += 0.2 * v
+        step = law.update(15.5 + north_m / 111_195.0, 32.53, 0.0, v, 0.2 * i)
+        out.append(step.status)
+    return out
+
+
+def test_moving_off_steered_once_the_course_is_as_sure_as_at_min_speed() -> None:
+    """Moving off at 0.5 → 0.9 m/s (min_speed_mps 1): steered from the fix whose Σ V² reaches
+    1 m²/s² (0.25 + 0.36 + 0.49), not held neutral until 1 m/s."""
+    statuses = _fixes([0.5, 0.6, 0.7, 0.8, 0.9])
+    assert statuses[:2] == ["slow", "slow"] and statuses[2] != "slow", statuses
+
+
+def test_a_vehicle_that_stays_under_min_speed_is_held_after_start_fixes() -> None:
+    """A vehicle that never reaches min_speed_mps (0.8 m/s with 1 m/s asked) is steered
+    moving off for at most start_fixes fixes, then held neutral ("slow") as before."""
+    statuses = _fixes([0.8] * 30)
+    n = TrackParams().start_fixes
+    assert all(s == "slow" for s in statuses[n:]), statuses

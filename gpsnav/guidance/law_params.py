@@ -63,7 +63,9 @@ class GuidanceParams:
         1.0, help="hold the rudder neutral below this ground speed", units="m/s",
         flag="--min-speed", metavar="MPS", group=GROUP,
     )  # fmt: skip
-    """Below this ground speed (m/s) the GPS course is noise: hold the rudder neutral."""
+    """Below this ground speed (m/s) the GPS course is noise: hold the rudder neutral. The
+    track law, moving off, steers below it once its averaged course is as sure as one fix's
+    at this speed (gpsnav.guidance.track ``_start_sure``)."""
     indecision_deg: float = tunable(
         160.0, help="above this |heading error| a change of turn sign is refused", units="deg",
         min=0, max=180, min_open=True,

@@ -12,8 +12,8 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    gpsnav.guidance.track_radius).
 2. Filter (gpsnav.guidance.track_filter). The fix is filtered against the GPS noise and led
    by ``lead_s`` (GPS latency + servo lag) on the arc the last byte commands. Below
-   ``min_speed_mps`` the rudder is neutral, except moving off once the filtered course is as
-   sure as one fix's at that speed (``_start_sure``).
+   ``min_speed_mps`` the rudder is neutral, except for a vehicle moving off once its filtered
+   course is as sure as one fix's at that speed (``_start_sure``).
 3. Reach (module doc of ``_advance``). A waypoint is reached ("area") when the path's end
    has been passed and the vehicle came inside the reach area (radius R) on the way; if it
    did not, the path is planned again from where the vehicle is (a loop back), at most
@@ -438,15 +438,17 @@ class TrackLaw:
         return plan, followed
 
     def _start_sure(self, course_deg: float | None) -> bool:
-        """Moving off (not yet at ``min_speed_mps`` since the first fix), the vehicle is
-        steered once its filtered course is as sure as one fix's at that speed: Σ V² of the
-        courses it averages (gpsnav.guidance.track_filter) at least that speed squared, the
-        course noise being k / V. A bicycle's radius does not depend on its speed; a boat
-        driven straight to 1 m/s (2.2 s, 1.3 m) can have its first waypoint inside its turn
-        circle by then."""
+        """Moving off (not yet at ``min_speed_mps`` since the first fix, and for at most
+        ``start_fixes`` fixes with a course), the vehicle is steered once its filtered course
+        is as sure as one fix's at that speed: Σ V² of the courses it averages
+        (gpsnav.guidance.track_filter) at least that speed squared, the course noise being
+        k / V. A bicycle's radius does not depend on its speed; a boat driven straight to
+        1 m/s (2.2 s, 1.3 m) can have its first waypoint inside its turn circle by then. A
+        vehicle that stays under ``min_speed_mps`` is held neutral after those fixes."""
         return (
             self._moving_off
             and course_deg is not None
+            and self._fixes.count <= self.track.start_fixes
             and self._fixes.course_weight >= self.params.min_speed_mps**2
         )
 
