@@ -11,7 +11,9 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    its prior, and on a stick that commands a bank its V² with the speed of now:
    gpsnav.guidance.track_radius).
 2. Filter (gpsnav.guidance.track_filter). The fix is filtered against the GPS noise and led
-   by ``lead_s`` (GPS latency + servo lag) on the arc the last byte commands.
+   by ``lead_s`` (GPS latency + servo lag) on the arc the last byte commands. Below
+   ``min_speed_mps`` the rudder is neutral, except for a vehicle moving off once its filtered
+   course is as sure as one fix's at that speed (``_start_sure``).
 3. Reach (module doc of ``_advance``). A waypoint is reached ("area") when the path's end
    has been passed and the vehicle came inside the reach area (radius R) on the way; if it
    did not, the path is planned again from where the vehicle is (a loop back), at most
@@ -117,7 +119,7 @@ class TrackLaw:
         self.waypoints: tuple[Waypoint, ...] = tuple(waypoints)
         self.index = 0
         self.reached: list[Reached] = []
-        self._planned: list[Path] = []  # every plan made, for ``plans``
+        self._planned: list[Path] = []  # every plan followed, for ``plans``
         self.loop_backs = 0
         """Waypoints missed and planned again from where the vehicle was (loops back)."""
         self._leg_start: tuple[float, float] | None = (
@@ -137,6 +139,7 @@ class TrackLaw:
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
         self._fix_s: float | None = None  # time (s) of the last steering fix
         self._interval_s = 0.2  # the last interval (s) between fixes (5 Hz until measured)
+        self._moving_off = True  # not yet at min_speed_mps since the first fix (_start_sure)
         self._mission = (
             None
             if t.plan_legs == 0
@@ -160,13 +163,14 @@ class TrackLaw:
 
     @property
     def plans(self) -> list[list[tuple[float, float]]]:
-        """Every path planned, as (lat_deg, lon_deg) points every ~2 m (for plots; sampled
-        when asked, not while planning)."""
+        """Every path followed, as (lat_deg, lon_deg) points every ~2 m (for plots; sampled
+        when asked, not while planning). A replan's candidate that was not taken is not one."""
         return [plan.sampled() for plan in self._planned]
 
     @property
     def planned_radii_m(self) -> list[float]:
-        """The radius (m) each plan's arcs were planned at, in order: the radius flown."""
+        """The radius (m) each plan followed had its arcs planned at, in order: the radius
+        flown (not a rejected replan's: that path was never flown)."""
         return [plan.ground_radius_m for plan in self._planned]
 
     @property
@@ -288,6 +292,8 @@ class TrackLaw:
             self._radius.speed(time_s, course_deg, speed_mps, self.wind)
         raw_deg = course_deg
         course_deg = self._fixes.course(course_deg, speed_mps, time_s, self._last_kappa)
+        self._moving_off = self._moving_off and not steerable
+        steerable = steerable or self._start_sure(course_deg)
         lead, lead_deg = (lat, lon), course_deg
         if course_deg is not None:  # on the arc the last byte commands, lead_s ahead
             turn_deg = math.degrees(self._last_kappa * speed_mps * t.lead_s)
@@ -310,6 +316,8 @@ class TrackLaw:
             error = wrap180(target - lead_deg)
             return Step("dead-band", self.index, target, dist, error, 0.0, NEUTRAL_BYTE, reached)
         plan, followed = self._replan(lead, lead_deg, followed, wind_changed, lat, lon)  # 4.
+        if not self._planned or self._planned[-1] is not plan:
+            self._planned.append(plan)
         xt_m, path_deg, kappa_path = followed
         self.xtrack_m = xt_m
         hold_s = self._hold_s(time_s)  # 5. follow
@@ -429,6 +437,21 @@ class TrackLaw:
                 followed = follow(plan, *lead)
         return plan, followed
 
+    def _start_sure(self, course_deg: float | None) -> bool:
+        """Moving off (not yet at ``min_speed_mps`` since the first fix, and for at most
+        ``start_fixes`` fixes with a course), the vehicle is steered once its filtered course
+        is as sure as one fix's at that speed: Σ V² of the courses it averages
+        (gpsnav.guidance.track_filter) at least that speed squared, the course noise being
+        k / V. A bicycle's radius does not depend on its speed; a boat driven straight to
+        1 m/s (2.2 s, 1.3 m) can have its first waypoint inside its turn circle by then. A
+        vehicle that stays under ``min_speed_mps`` is held neutral after those fixes."""
+        return (
+            self._moving_off
+            and course_deg is not None
+            and self._fixes.count <= self.track.start_fixes
+            and self._fixes.course_weight >= self.params.min_speed_mps**2
+        )
+
     def _hold_s(self, time_s: float) -> float:
         """How long (s) this fix's byte will be held: the last interval between fixes."""
         last, self._fix_s = self._fix_s, time_s
@@ -538,7 +561,6 @@ class TrackLaw:
                 plan, r_p = other, last
         self._last_r_p = plan.ground_radius_m = r_p
         plan.radius_m = self.turn_radius_m
-        self._planned.append(plan)
         return plan
 
     def _leg_m(self) -> float:
