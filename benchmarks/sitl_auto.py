@@ -37,16 +37,16 @@ from sitl import (  # noqa: E402
     PLANE_SQUARE_SPEEDUP,
     PLANE_SQUARE_THROTTLE_US,
     README_ROVER,
+    SQUARE_END_M,
     Observer,
     Sitl,
     driven_window,
     last_position_s,
     mission_numbers,
-    ordered_passes,
-    path_length_m,
     path_over_optimum,
     settle_cruise,
     skip_reason,
+    square_span,
     take_off_plane,
     track,
 )
@@ -327,10 +327,12 @@ def plane_square(
             out["how_reached"] = [r.get("how") for r in summary["reached"]]
         flown = track(obs, window)
         numbers = mission_numbers(flown, points, home, ordered=True)
-        first = ordered_passes(flown, points)[0][0]  # the square from its first corner on
-        square_m = sum(distance_m(*a, *b) for a, b in pairwise(points))
-        out["square_path_over_legs"] = round(path_length_m(flown[first:]) / square_m, 4)
-        out["square_time_s"] = round(flown[-1][0] - flown[first][0], 1)
+        # the square from its first corner's pass to SQUARE_END_M before its end, alike
+        span_s, span_m = square_span(flown, points)
+        square_m = sum(distance_m(*a, *b) for a, b in pairwise(points)) - SQUARE_END_M
+        out["square_path_over_legs"] = round(span_m / square_m, 4)
+        out["square_time_s"] = round(span_s, 2)
+        out["square_m"] = round(span_m, 1)
         if out.get("turn_radius_m"):  # the optimum at the radius gpsnav flew
             out["path_over_optimum"] = round(
                 path_over_optimum(flown, points, out["turn_radius_m"]), 4

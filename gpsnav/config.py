@@ -405,6 +405,12 @@ class Config:
                 )
         if self.require_signed and not self.signing_key:
             raise ConfigError("require_signed needs a signing_key")
+        within_m = self.track.cut_within_m
+        if within_m is not None and within_m >= self.guidance.reach_radius_m:
+            raise ConfigError(
+                f"cut_within_m {within_m:g} must be below the reach radius "
+                f"{self.guidance.reach_radius_m:g} m (the corner is passed inside its area)"
+            )
 
     @property
     def drives_throttle(self) -> bool:

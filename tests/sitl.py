@@ -25,6 +25,7 @@ import abc
 import contextlib
 import fcntl
 import json
+import math
 import os
 import signal
 import socket
@@ -907,3 +908,60 @@ def path_over_optimum(
     course_deg = bearing_deg(lat0, lon0, ahead[1], ahead[2])
     optimum_m = dubins_mission_optimum_m((lat0, lon0, course_deg), waypoints, radius_m)
     return path_length_m(points) / optimum_m
+
+
+SQUARE_END_M = 60.0
+"""The square's end for every flight alike (``square_span``): its first position within this
+(m) of the last waypoint. ArduPlane's AUTO counts its last waypoint reached within WP_RADIUS
+(50 m; its mission, and its observed track, end 47–52 m from it) and gpsnav within its reach
+radius (10 m), so each flight's own end is a different place; both are scored to the same
+circle, passed by both before either ends (the rest of gpsnav's flight to the point is its
+end miss)."""
+
+
+def square_span(
+    points: Sequence[tuple[float, float, float]],
+    waypoints: Sequence[tuple[float, float]],
+    end_m: float = SQUARE_END_M,
+) -> tuple[float, float]:
+    """(vehicle s, path m) of a flight over a mission from its pass of the first waypoint to
+    its first position within ``end_m`` of the last one after the pass before it: the
+    closest point of the first pass (``ordered_passes``) and the crossing of that circle,
+    each interpolated on its track segment (at 10 Hz a plane flies 2.3 m between positions).
+    The same span for any driver: like-for-like times whatever each counts as reached."""
+    from gpsnav.guidance.geodesy import distance_m, enu_offset_m
+
+    passes = ordered_passes(points, waypoints)
+    j0 = passes[0][0]
+    lat0, lon0 = waypoints[0]
+    a, b = (enu_offset_m(lat0, lon0, p[1], p[2]) for p in points[j0 : j0 + 2])
+    span = (b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2
+    f0 = (
+        0.0
+        if span == 0
+        else max(0.0, min(1.0, -(a[0] * (b[0] - a[0]) + a[1] * (b[1] - a[1])) / span))
+    )
+    lat_n, lon_n = waypoints[-1]
+    for j in range(passes[-2][0], len(points) - 1):
+        a, b = (enu_offset_m(lat_n, lon_n, p[1], p[2]) for p in points[j : j + 2])
+        if math.hypot(*b) > end_m:
+            continue
+        if math.hypot(*a) <= end_m:  # (already inside at the pass before: from here)
+            f1 = 0.0
+        else:  # |a + f (b − a)| = end_m, the root in [0, 1]
+            d = (b[0] - a[0], b[1] - a[1])
+            qa, qb = d[0] ** 2 + d[1] ** 2, 2.0 * (a[0] * d[0] + a[1] * d[1])
+            qc = a[0] ** 2 + a[1] ** 2 - end_m**2
+            f1 = (-qb - math.sqrt(max(0.0, qb * qb - 4.0 * qa * qc))) / (2.0 * qa)
+        break
+    else:
+        raise AssertionError(f"the track never came within {end_m} m of the last waypoint")
+
+    def at(i: int, f: float) -> tuple[float, float, float]:
+        p, q = points[i], points[i + 1]
+        return (p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1]), p[2] + f * (q[2] - p[2]))
+
+    start, end = at(j0, f0), at(j, f1)
+    inner = [start, *points[j0 + 1 : j + 1], end] if j > j0 else [start, end]
+    path = sum(distance_m(p[1], p[2], q[1], q[2]) for p, q in pairwise(inner))
+    return end[0] - start[0], path

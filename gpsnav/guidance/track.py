@@ -63,6 +63,7 @@ from gpsnav.guidance.track_follow import (
     offset,
 )
 from gpsnav.guidance.track_hold import LineHold, Rudder
+from gpsnav.guidance.track_inset import plan_corner
 from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.guidance.track_params import GROUP, TrackParams
 from gpsnav.guidance.track_planner import After, needed_radius_m, plan_leg, start_hold_wanted
@@ -571,8 +572,19 @@ class TrackLaw:
         def tail(r_m: float, hold_m: float) -> After | None:
             return self._mission.tail(k, r_m, hold_m) if self._mission is not None else None
 
-        leg = plan_leg(
-            en((lat, lon)), course_deg, en(self._leg_start), nxt, r_p, self.track,
-            FINAL_M, self.params.reach_radius_m, line_scale, tail,
-        )  # fmt: skip
+        leg = None
+        if self.track.cut_within_m is not None and k > 0:  # a corner cut within its area
+            before = self.waypoints[k - 2] if k >= 2 else None
+            prev = self.waypoints[k - 1]
+            if self._leg_start == (prev.lat_deg, prev.lon_deg):  # (not a leg from a skip)
+                leg = plan_corner(
+                    en((lat, lon)), course_deg,
+                    None if before is None else en((before.lat_deg, before.lon_deg)),
+                    en(self._leg_start), nxt, r_p, self.track, line_scale * r_p, FINAL_M,
+                )  # fmt: skip
+        if leg is None:
+            leg = plan_leg(
+                en((lat, lon)), course_deg, en(self._leg_start), nxt, r_p, self.track,
+                FINAL_M, self.params.reach_radius_m, line_scale, tail,
+            )  # fmt: skip
         return Path(anchor, leg.segments, leg.cut_miss_m, holds_line=leg.holds_line)

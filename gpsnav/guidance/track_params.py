@@ -45,6 +45,18 @@ class TrackParams:
         flag="--cut-corners", group=GROUP,
     )  # fmt: skip
     """Start each turn early and roll out on the next leg (the waypoint counts as "cut")."""
+    cut_within_m: float | None = tunable(
+        None, help="cut each corner between two held legs on an arc that passes this close "
+        "to the waypoint (inside its reach radius), at any turn radius", units="m", min=0,
+        min_open=True, flag="--cut-within", metavar="M", group=GROUP, default_text="off",
+    )  # fmt: skip
+    """A corner between two held legs is flown on an arc of the planning radius through the
+    point this far (m) from the waypoint on the bisector of the turn, inside it: the legs
+    are moved out (or in) so that the arc tangent to them passes there
+    (gpsnav.guidance.track_inset), and the waypoint is reached in its area, so this must be
+    below the reach radius (--radius). The nearer to it, the more the corner is cut; the
+    margin left is for the follower's error at the corner. None = through the waypoint
+    (or --cut-corners' tangent arc, however far it passes)."""
     radius_margin: float = tunable(
         0.05, help="arcs are planned this much wider than the turn radius", min=0, max=1,
         no_flag=_IN_CONFIG,
