@@ -29,6 +29,7 @@ from sitl import (
     needs_sitl,
     path_over_optimum,
     settle_cruise,
+    square_span,
     take_off_plane,
     track,
 )
@@ -85,3 +86,55 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
         assert numbers["path_over_legs"] <= PATH_OVER_LEGS, numbers
         assert numbers["path_over_optimum"] <= PATH_OVER_OPTIMUM, numbers
         assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
+
+
+CUT_ARGS = (
+    *SQUARE_ARGS, "--cut-within", "8", "--bank-limit-deg", "60", "--l1-period", "15",
+)  # fmt: skip
+"""gpsnav on the square as fast as AUTO (issue 21): each corner cut on an arc through the
+point 8 m inside it on the bisector (2 m inside the 10 m goal: the roll response's error at
+a corner), at a 60° bank (ROLL_LIMIT_DEG 65; AUTO banks to 56°), with AUTO's own L1 period
+(NAVL1_PERIOD 15 s: L1 at the radius of a 60° bank, 31 m, a 7 s period, weaves on the legs),
+and the fix led LEAD_S."""
+LEAD_S = 0.7
+"""``[track] lead_s`` (s) for the cut square: ArduPlane SITL banks 0.5–0.8 s after the fix a
+command was made from (the default 0.2 s is a rudder's)."""
+AUTO_SQUARE_S = AUTO_SQUARE_S_MEASURED = 171.5
+"""ArduPlane AUTO's time (vehicle s) on the square, ``square_span`` (from its pass of the
+first corner to 60 m from the last), measured by ``benchmarks.sitl_auto --plane-square`` at
+PLANE_SQUARE_SPEEDUP: 171.47 (AUTO runs inside SITL, so its time does not depend on the
+machine's load; gpsnav's wall-clock latency does)."""
+
+
+@pytest.mark.timeout(400)
+@needs_sitl("arduplane")
+def test_the_track_law_cuts_the_square_within_10_m_as_fast_as_auto(tmp_path: Path) -> None:
+    config = tmp_path / "lead.toml"
+    config.write_text(f"[track]\nlead_s = {LEAD_S}\n", encoding="utf-8")
+    with Sitl("arduplane", "plane", tmp_path, speed=PLANE_SQUARE_SPEEDUP) as sitl:
+        obs = sitl.observer(serial=0)
+        obs.streams({"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0})
+        take_off_plane(obs, sitl, "FBWB", PLANE_SQUARE_THROTTLE_US)
+        settle_cruise(obs)
+        run = sitl.gpsnav(*CUT_ARGS, "--config", str(config), serial=1)
+        summary = run.wait(200)
+        ended = time.monotonic()
+        assert_released_at_once(obs, {1: 1500})
+        assert "bank limit 59.9° on the roll stick" in run.log.text()
+        assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
+        assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
+        mission = load_mission(str(SQUARE))
+        assert mission.home is not None
+        wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
+        home = (mission.home.lat_deg, mission.home.lon_deg)
+        window = (driven_window(obs, {1: 1500})[0], last_position_s(obs, ended))
+        flown = track(obs, window)
+        numbers = mission_numbers(flown, wps, home, ordered=True)
+        numbers["path_over_optimum"] = round(
+            path_over_optimum(flown, wps, summary["turn_radius_m"]), 4
+        )
+        numbers["square_s"], numbers["square_m"] = (round(x, 2) for x in square_span(flown, wps))
+        print(json.dumps({"track": numbers, "turn_radius_m": summary["turn_radius_m"]}))
+        assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
+        assert numbers["path_over_optimum"] <= PATH_OVER_OPTIMUM, numbers
+        assert numbers["square_s"] <= AUTO_SQUARE_S, numbers

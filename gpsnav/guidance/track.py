@@ -573,15 +573,15 @@ class TrackLaw:
             return self._mission.tail(k, r_m, hold_m) if self._mission is not None else None
 
         leg = None
-        if self.track.cut_within_m is not None and k > 0:  # a corner cut within its area
-            before = self.waypoints[k - 2] if k >= 2 else None
-            prev = self.waypoints[k - 1]
-            if self._leg_start == (prev.lat_deg, prev.lon_deg):  # (not a leg from a skip)
-                leg = plan_corner(
-                    en((lat, lon)), course_deg,
-                    None if before is None else en((before.lat_deg, before.lon_deg)),
-                    en(self._leg_start), nxt, r_p, self.track, line_scale * r_p, FINAL_M,
-                )  # fmt: skip
+        if self.track.cut_within_m is not None:  # a corner cut within its area (track_inset)
+            # the leg's start and the one before it: W_{k−1} and W_{k−2}, or where the first
+            # leg began (its first fix); a leg from a skip has no corner before it
+            starts = [self.origin, *((w.lat_deg, w.lon_deg) for w in self.waypoints[:k])]
+            before = starts[-2] if k >= 1 and self._leg_start == starts[-1] else None
+            leg = plan_corner(
+                en((lat, lon)), course_deg, None if before is None else en(before),
+                en(self._leg_start), nxt, r_p, self.track, line_scale * r_p, FINAL_M,
+            )  # fmt: skip
         if leg is None:
             leg = plan_leg(
                 en((lat, lon)), course_deg, en(self._leg_start), nxt, r_p, self.track,
