@@ -295,7 +295,9 @@ def plane_square(
 ) -> dict[str, Any]:
     """The 1 km square on ArduPlane: ``how`` track|paper (gpsnav ``--law``, FBWB at cruise
     throttle) or auto (ArduPlane's AUTO); scored from the observer's track alike. SITL at
-    ``speedup`` (default PLANE_SQUARE_SPEEDUP)."""
+    ``speedup`` (default PLANE_SQUARE_SPEEDUP). The square's time and path are the same span
+    for both (tests/sitl.py ``square_span``): from the pass of the first corner to the first
+    position within SQUARE_END_M of the last, whatever each counts as its end."""
     points, home = waypoints(SQUARE_MISSION)
     with Sitl("arduplane", "plane", workdir, speed=speedup or PLANE_SQUARE_SPEEDUP) as sitl:
         obs = sitl.observer(serial=0)
