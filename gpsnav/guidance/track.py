@@ -63,10 +63,10 @@ from gpsnav.guidance.track_follow import (
     offset,
 )
 from gpsnav.guidance.track_hold import LineHold, Rudder
-from gpsnav.guidance.track_inset import plan_corner
+from gpsnav.guidance.track_inset import corner_before, plan_leg_or_corner
 from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.guidance.track_params import GROUP, TrackParams
-from gpsnav.guidance.track_planner import After, needed_radius_m, plan_leg, start_hold_wanted
+from gpsnav.guidance.track_planner import After, needed_radius_m, start_hold_wanted
 from gpsnav.guidance.track_radius import ROLL_STICK_RADIUS_PRIOR_M, TURN_RADIUS_PRIOR_M, TurnRadius
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.guidance.wind import WindEstimate, WindFit
@@ -572,19 +572,9 @@ class TrackLaw:
         def tail(r_m: float, hold_m: float) -> After | None:
             return self._mission.tail(k, r_m, hold_m) if self._mission is not None else None
 
-        leg = None
-        if self.track.cut_within_m is not None:  # a corner cut within its area (track_inset)
-            # the leg's start and the one before it: W_{k−1} and W_{k−2}, or where the first
-            # leg began (its first fix); a leg from a skip has no corner before it
-            starts = [self.origin, *((w.lat_deg, w.lon_deg) for w in self.waypoints[:k])]
-            before = starts[-2] if k >= 1 and self._leg_start == starts[-1] else None
-            leg = plan_corner(
-                en((lat, lon)), course_deg, None if before is None else en(before),
-                en(self._leg_start), nxt, r_p, self.track, line_scale * r_p, FINAL_M,
-            )  # fmt: skip
-        if leg is None:
-            leg = plan_leg(
-                en((lat, lon)), course_deg, en(self._leg_start), nxt, r_p, self.track,
-                FINAL_M, self.params.reach_radius_m, line_scale, tail,
-            )  # fmt: skip
+        leg = plan_leg_or_corner(
+            en((lat, lon)), course_deg, en(self._leg_start), nxt, r_p, self.track,
+            FINAL_M, self.params.reach_radius_m, line_scale, tail,
+            corner_before(self.origin, self.waypoints[max(0, k - 2) : k], self._leg_start, en),
+        )  # fmt: skip
         return Path(anchor, leg.segments, leg.cut_miss_m, holds_line=leg.holds_line)

@@ -34,11 +34,13 @@ Pure: numbers in, segments out; no state.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 from gpsnav.guidance.dubins import Segment, arc_segment, dubins_path
 from gpsnav.guidance.geodesy import wrap180
+from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.track_params import TrackParams
-from gpsnav.guidance.track_planner import LegPlan, course, line_plan, u
+from gpsnav.guidance.track_planner import LegPlan, Tail, course, line_plan, plan_leg, u
 
 Vec = tuple[float, float]
 
@@ -140,6 +142,48 @@ def plan_corner(
     else:
         segments = dubins_path(p0, course_deg, corner.point, corner.course_deg, r_p)
     return LegPlan(segments, None, bool(on_line))
+
+
+def plan_leg_or_corner(
+    p0: Vec,
+    course_deg: float,
+    prev: Vec,
+    nxt: Vec | None,
+    r_p: float,
+    track: TrackParams,
+    final_m: float,
+    reach_radius_m: float,
+    line_scale: float,
+    tail: Tail | None,
+    before: Vec | None,
+) -> LegPlan:
+    """The path into W_k: through its corner's P_k with ``cut_within_m`` where the corner
+    qualifies (``plan_corner``; ``before`` W_{k−2}, m, or None), else as the planner plans it
+    (gpsnav.guidance.track_planner.plan_leg, the same arguments)."""
+    if track.cut_within_m is not None:
+        leg = plan_corner(p0, course_deg, before, prev, nxt, r_p, track, line_scale * r_p, final_m)
+        if leg is not None:
+            return leg
+    return plan_leg(
+        p0, course_deg, prev, nxt, r_p, track, final_m, reach_radius_m, line_scale, tail
+    )
+
+
+def corner_before(
+    origin: tuple[float, float] | None,
+    passed: Sequence[Waypoint],
+    leg_start: tuple[float, float] | None,
+    en: Callable[[tuple[float, float]], Vec],
+) -> Vec | None:
+    """Where the leg before the active one began (m, ``en`` of its lat, lon): W_{k−2}, or
+    ``origin`` (the first fix) before W_0, when the active leg runs from W_{k−1}
+    (``leg_start``); ``passed`` the waypoints before W_k (the last two are enough). None for
+    the first leg or a leg from a skip: no corner moves its line's start."""
+    starts = [origin, *((w.lat_deg, w.lon_deg) for w in passed)]
+    starts = starts[-2:] if len(passed) >= 2 else starts
+    if len(starts) < 2 or starts[0] is None or leg_start != starts[-1]:
+        return None
+    return en(starts[0])
 
 
 def moved(seg: Segment, de_m: float, dn_m: float) -> Segment:
