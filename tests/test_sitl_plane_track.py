@@ -106,7 +106,7 @@ PLANE_SQUARE_SPEEDUP: 171.47, 171.54, 171.47 in three runs (AUTO runs inside SIT
 does not depend on the machine's load, so a constant here, not a second minute of SITL)."""
 BEHIND_AUTO_S = 2.0
 """Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS gpsnav flew it
-0.16–0.97 s (6–23 m) behind AUTO in 5 runs (docs/quality.md); this bounds the gap."""
+0.16–0.97 s (6–23 m) behind AUTO in 6 runs (docs/quality.md); this bounds the gap."""
 
 
 @pytest.mark.timeout(400)
