@@ -37,16 +37,16 @@ from sitl import (  # noqa: E402
     PLANE_SQUARE_SPEEDUP,
     PLANE_SQUARE_THROTTLE_US,
     README_ROVER,
+    SQUARE_END_M,
     Observer,
     Sitl,
     driven_window,
     last_position_s,
     mission_numbers,
-    ordered_passes,
-    path_length_m,
     path_over_optimum,
     settle_cruise,
     skip_reason,
+    square_span,
     take_off_plane,
     track,
 )
@@ -295,7 +295,9 @@ def plane_square(
 ) -> dict[str, Any]:
     """The 1 km square on ArduPlane: ``how`` track|paper (gpsnav ``--law``, FBWB at cruise
     throttle) or auto (ArduPlane's AUTO); scored from the observer's track alike. SITL at
-    ``speedup`` (default PLANE_SQUARE_SPEEDUP)."""
+    ``speedup`` (default PLANE_SQUARE_SPEEDUP). The square's time and path are the same span
+    for both (tests/sitl.py ``square_span``): from the pass of the first corner to the first
+    position within SQUARE_END_M of the last, whatever each counts as its end."""
     points, home = waypoints(SQUARE_MISSION)
     with Sitl("arduplane", "plane", workdir, speed=speedup or PLANE_SQUARE_SPEEDUP) as sitl:
         obs = sitl.observer(serial=0)
@@ -327,10 +329,12 @@ def plane_square(
             out["how_reached"] = [r.get("how") for r in summary["reached"]]
         flown = track(obs, window)
         numbers = mission_numbers(flown, points, home, ordered=True)
-        first = ordered_passes(flown, points)[0][0]  # the square from its first corner on
-        square_m = sum(distance_m(*a, *b) for a, b in pairwise(points))
-        out["square_path_over_legs"] = round(path_length_m(flown[first:]) / square_m, 4)
-        out["square_time_s"] = round(flown[-1][0] - flown[first][0], 1)
+        # the square from its first corner's pass to SQUARE_END_M before its end, alike
+        span_s, span_m = square_span(flown, points)
+        square_m = sum(distance_m(*a, *b) for a, b in pairwise(points)) - SQUARE_END_M
+        out["square_path_over_legs"] = round(span_m / square_m, 4)
+        out["square_time_s"] = round(span_s, 2)
+        out["square_m"] = round(span_m, 1)
         if out.get("turn_radius_m"):  # the optimum at the radius gpsnav flew
             out["path_over_optimum"] = round(
                 path_over_optimum(flown, points, out["turn_radius_m"]), 4
