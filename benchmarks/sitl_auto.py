@@ -339,7 +339,8 @@ def plane_square(
             out["path_over_optimum"] = round(
                 path_over_optimum(flown, points, out["turn_radius_m"]), 4
             )
-        out["start_m"] = round(distance_m(*flown[0][1:], *home), 1)  # where the run began
+        _, lat0, lon0 = flown[0]
+        out["start_m"] = round(distance_m(lat0, lon0, *home), 1)  # where the run began
         level = [a for _, roll, a in write_flight(obs, window, workdir / "observed.csv")]
         out["level_airspeed_mps"] = round(statistics.median(level), 2) if level else None
         hud = [m for _, m in obs.history("VFR_HUD")]
