@@ -1,5 +1,5 @@
 """The track law moving off: its course filter from a start (gpsnav.guidance.track_filter)
-and when it steers below min_speed_mps (TrackLaw._start_sure). Pure, no I/O."""
+and when it steers below min_speed_mps (FixFilter.start_sure). Pure, no I/O."""
 
 from __future__ import annotations
 

@@ -42,12 +42,11 @@ HOME = (15.5, 32.53)
 SERVO = ServoChannel()
 KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
-"""70 missions a profile, 210 flown in all. 200 a profile, 600, take ~4 min on a loaded
+"""70 missions a profile, 210 flown in all. 200 a profile, 600, take ~2–4 min on a loaded
 2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): at the
-true radius worst 1.085 rover, 1.081 plane, 1.096 boat, all seed 102 (a zigzag, a knife
-edge: WORST_RATIO's docstring), 18, 14, 23 of 200 over 1.02; at the radius flown worst
-1.016 (seed 111), 1.015 (63), 1.021 (63, collinear: its first loop, planned at the prior
-radius, flown 2.6 m longer than planned), median 1.002, 0, 0, 1 over 1.02; 0 loop-backs,
+true radius worst 1.082 rover, 1.081 plane, 1.096 boat, all seed 102 (a zigzag, a knife
+edge: WORST_RATIO's docstring), 16, 15, 20 of 200 over 1.02; at the radius flown worst
+1.013 (seed 169), 1.013 (116), 1.015 (168), median 1.002, none over 1.02; 0 loop-backs,
 every waypoint reached inside its area."""
 WORST_RATIO = 1.05
 """Worst path / optimum (at the model's true radius) a profile may fly. Measured, seeds
@@ -58,10 +57,10 @@ at the true radius the optimum can be a knife edge (seed 102: the optimum at 1.0
 radius is 1.063 × the one at the radius, as the next waypoint falls inside the turn
 circle), which no vehicle flying wider than its radius can match (seed 102 at the radius
 flown: not among the 5 worst)."""
-WORST_FLOWN_RATIO = 1.025
-"""Worst path / optimum at the radius flown (the issue's measure; its goal is 1.02) a
-profile may fly. Measured, seeds 1–70: rover 1.013 (seed 63), plane 1.015 (63), boat 1.021
-(63, collinear)."""
+WORST_FLOWN_RATIO = 1.02
+"""Worst path / optimum at the radius flown a profile may fly: the issue's goal. Measured,
+seeds 1–70: rover 1.012 (seed 17), plane 1.011 (61), boat 1.014 (63, collinear: the pinned
+test below)."""
 MEDIAN_RATIO = 1.015
 """Median path / optimum a profile may fly (measured, seeds 1–70: 1.0065–1.0067)."""
 
@@ -169,13 +168,13 @@ def test_random_missions_every_waypoint_reached_near_the_optimum(profile: str) -
     assert at_flown <= WORST_FLOWN_RATIO, (worst_flown, mission(worst_flown, r).kind, at_flown)
 
 
-def assert_pinned_seed_flown_well(seed: int, profile: str) -> None:
+def assert_pinned_seed_flown_well(seed: int, profile: str, bound: float = 1.01) -> None:
     """Random mission ``seed`` on ``profile``: every waypoint reached in its area, no
-    loop-back, within 1 % of the optimum at the radius flown."""
+    loop-back, within ``bound`` (1 % unless told) of the optimum at the radius flown."""
     m = mission(seed, true_radius_m(profile))
     f = fly(m, profile, seed)
     assert f.hows == ("area",) * len(m.waypoints) and f.loop_backs == 0, f
-    assert f.ratio_flown <= 1.01, f
+    assert f.ratio_flown <= bound, f
 
 
 @pytest.mark.timeout(120)
@@ -242,6 +241,20 @@ def test_a_boat_moving_off_is_steered_once_its_course_is_sure() -> None:
     1.094 × the optimum at the radius flown. Steered from when the filtered course is as sure
     as one fix's at 1 m/s (Σ V² ≥ 1 m²/s²: 1.4 s, 0.56 m out): 1.000."""
     assert_pinned_seed_flown_well(138, "boat")
+
+
+@pytest.mark.timeout(120)
+def test_the_first_plan_placed_again_as_the_start_is_averaged() -> None:
+    """Boat seed 63 (collinear, a first loop of 216° to the right): moving off from rest, the
+    first plan was made 1.4 s in, from the 3 fixes with a course (the position filter starts
+    again on a fix with none), 1.8 m from where the boat was (1.33 m E, 1.22 m N). The plan
+    was 1.2 m longer than one from the boat's true pose, and the boat, outside that arc at
+    full lock as the filter found where it was, came back onto it over the whole loop
+    (+2.2 m): 1.0208 × the optimum at the radius flown, the only one of 600 missions over
+    the issue's 1.02. The first plan is now made again from every fix until the filter has
+    averaged START_PLACE_FIXES, where it arrives on the same course and is no longer
+    (Path.placed_again): 1.0110."""
+    assert_pinned_seed_flown_well(63, "boat", bound=1.02)
 
 
 UTURN_RATIO = {"rover": 1.008, "plane": 1.015, "boat": 1.012}

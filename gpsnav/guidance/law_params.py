@@ -65,7 +65,7 @@ class GuidanceParams:
     )  # fmt: skip
     """Below this ground speed (m/s) the GPS course is noise: hold the rudder neutral. The
     track law, moving off, steers below it once its averaged course is as sure as one fix's
-    at this speed (gpsnav.guidance.track ``_start_sure``)."""
+    at this speed (gpsnav.guidance.track_filter ``FixFilter.start_sure``)."""
     indecision_deg: float = tunable(
         160.0, help="above this |heading error| a change of turn sign is refused", units="deg",
         min=0, max=180, min_open=True,

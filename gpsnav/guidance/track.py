@@ -13,7 +13,7 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
 2. Filter (gpsnav.guidance.track_filter). The fix is filtered against the GPS noise and led
    by ``lead_s`` (GPS latency + servo lag) on the arc the last byte commands. Below
    ``min_speed_mps`` the rudder is neutral, except for a vehicle moving off once its filtered
-   course is as sure as one fix's at that speed (``_start_sure``).
+   course is as sure as one fix's at that speed (``FixFilter.start_sure``).
 3. Reach (module doc of ``_advance``). A waypoint is reached ("area") when the path's end
    has been passed and the vehicle came inside the reach area (radius R) on the way; if it
    did not, the path is planned again from where the vehicle is (a loop back), at most
@@ -30,7 +30,11 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    unless the new path is a loop the old one is not; every plan uses the radius and wind
    of now. A leg's first plan (the mission's start) waits, the rudder neutral, until the
    position filter has averaged ``start_fixes`` fixes when the vehicle is on the line of a
-   leg that holds it.
+   leg that holds it. The mission's first plan is made again from every fix until the
+   filter has averaged START_PLACE_FIXES, and taken where it arrives on the same course
+   and is no longer than the rest of the old one plus the cross-track (``Path.placed_again``):
+   a start from n fixes is σ / √n off, and a vehicle outside a full-lock arc cannot come
+   back onto it before the arc ends.
 5. Follow (gpsnav.guidance.track_follow). L1 onto the current segment:
    κ = 4 ζ² / L1 · sin(clamp(η, ±90°)) + κ̄_p [1/m]; a settled line is held by heading
    trims instead (gpsnav.guidance.track_hold).
@@ -99,6 +103,10 @@ more than the reach radius: it is replaced when the wind is measured, even by a 
 FINAL_M = 0.0
 """Straight (m) each path into a waypoint ends with: none (a straight before a waypoint
 inside the turn circle costs a loop more often than it helps the arrival)."""
+START_PLACE_FIXES = 25
+"""The mission's first plan is made again from every fix until the position filter has
+averaged this many (5 s at 5 Hz: the start then 1.5 m / 5 = 0.3 m off, against 0.9 m from
+the 3 fixes with a course a boat moving off has when it is first steered)."""
 _WIND_PLAN_STEPS = 3
 """Plans tried in wind, each as wide as the last one's arcs need, before the widest."""
 
@@ -140,7 +148,7 @@ class TrackLaw:
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
         self._fix_s: float | None = None  # time (s) of the last steering fix
         self._interval_s = 0.2  # the last interval (s) between fixes (5 Hz until measured)
-        self._moving_off = True  # not yet at min_speed_mps since the first fix (_start_sure)
+        self._moving_off = True  # not yet at min_speed_mps since the first fix (start_sure)
         self._mission = (
             None
             if t.plan_legs == 0
@@ -294,7 +302,11 @@ class TrackLaw:
         raw_deg = course_deg
         course_deg = self._fixes.course(course_deg, speed_mps, time_s, self._last_kappa)
         self._moving_off = self._moving_off and not steerable
-        steerable = steerable or self._start_sure(course_deg)
+        steerable = (
+            steerable
+            or self._moving_off
+            and self._fixes.start_sure(course_deg, self.track.start_fixes, p.min_speed_mps)
+        )
         lead, lead_deg = (lat, lon), course_deg
         if course_deg is not None:  # on the arc the last byte commands, lead_s ahead
             turn_deg = math.degrees(self._last_kappa * speed_mps * t.lead_s)
@@ -428,6 +440,11 @@ class TrackLaw:
                 new.closest_m = plan.closest_m
                 self._plan = plan = new
                 followed = follow(plan, *lead)
+        if self._planned and plan is self._planned[0] and self._fixes.count <= START_PLACE_FIXES:
+            new = self._make_plan(*lead, lead_deg)  # the start's plan, from a surer position
+            if new.placed_again(plan, abs(followed[0])):  # (still one plan followed)
+                self._planned[0] = self._plan = plan = new
+                followed = follow(new, *lead)
         if abs(followed[0]) > t.replan_m and self._replans < t.max_replans and not plan.over:
             # off the path: a new one from here, unless that is a loop the old one is not
             self._replans += 1
@@ -437,21 +454,6 @@ class TrackLaw:
                 self._plan = plan = new
                 followed = follow(plan, *lead)
         return plan, followed
-
-    def _start_sure(self, course_deg: float | None) -> bool:
-        """Moving off (not yet at ``min_speed_mps`` since the first fix, and for at most
-        ``start_fixes`` fixes with a course), the vehicle is steered once its filtered course
-        is as sure as one fix's at that speed: Σ V² of the courses it averages
-        (gpsnav.guidance.track_filter) at least that speed squared, the course noise being
-        k / V. A bicycle's radius does not depend on its speed; a boat driven straight to
-        1 m/s (2.2 s, 1.3 m) can have its first waypoint inside its turn circle by then. A
-        vehicle that stays under ``min_speed_mps`` is held neutral after those fixes."""
-        return (
-            self._moving_off
-            and course_deg is not None
-            and self._fixes.count <= self.track.start_fixes
-            and self._fixes.course_weight >= self.params.min_speed_mps**2
-        )
 
     def _hold_s(self, time_s: float) -> float:
         """How long (s) this fix's byte will be held: the last interval between fixes."""

@@ -58,6 +58,20 @@ class FixFilter:
         self._pos = (time_s, flat, flon, course_deg, speed_mps)
         return flat, flon
 
+    def start_sure(self, course_deg: float | None, start_fixes: int, min_speed_mps: float) -> bool:
+        """A vehicle moving off (not yet at ``min_speed_mps`` since the first fix, the
+        caller's to know), for at most ``start_fixes`` fixes with a course, is steered once
+        its filtered course is as sure as one fix's at that speed: Σ V² of the courses
+        averaged at least that speed squared, the course noise being k / V. A bicycle's
+        radius does not depend on its speed; a boat driven straight to 1 m/s (2.2 s, 1.3 m)
+        can have its first waypoint inside its turn circle by then. A vehicle that stays
+        under ``min_speed_mps`` is held neutral after those fixes."""
+        return (
+            course_deg is not None
+            and self.count <= start_fixes
+            and self.course_weight >= min_speed_mps**2
+        )
+
     def course(
         self, course_deg: float | None, speed_mps: float, time_s: float, kappa: float
     ) -> float | None:

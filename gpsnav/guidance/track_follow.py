@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from gpsnav.guidance.dubins import Segment, line_segment
+from gpsnav.guidance.dubins import Segment, line_segment, path_length_m
 from gpsnav.guidance.geodesy import EARTH_RADIUS_M, distance_m, enu_offset_m, wrap180, wrap360
 from gpsnav.guidance.law import GuidanceParams
 from gpsnav.guidance.mission import Waypoint
@@ -69,6 +69,15 @@ class Path:
         """The radius estimate (m) has moved more than ``change`` (a fraction) from this
         plan's, and the plan is not over: it is made again with the radius of now."""
         return not self.over and abs(radius_m / self.radius_m - 1.0) > change
+
+    def placed_again(self, old: Path, xtrack_m: float) -> bool:
+        """This plan, made from a surer position, replaces ``old`` (the same plan made from
+        a noisier one): it arrives on the same course (to 0.1°: the legs after it are as
+        costed) and is no longer than the rest of ``old`` and the cross-track (m) onto it."""
+        end, old_end = self.end_pose(), old.end_pose()
+        if end is None or old_end is None or round(end[2], 1) != round(old_end[2], 1):
+            return False
+        return path_length_m(self.segments) <= old.remaining_m() + xtrack_m
 
     def remaining_m(self) -> float:
         """Length (m) of the path still ahead."""
