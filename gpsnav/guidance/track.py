@@ -31,8 +31,8 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    of now. A leg's first plan (the mission's start) waits, the rudder neutral, until the
    position filter has averaged ``start_fixes`` fixes when the vehicle is on the line of a
    leg that holds it. The mission's first plan is made again from every fix until the
-   filter has averaged START_PLACE_FIXES, and taken where it arrives on the same course
-   and is no longer than the rest of the old one plus the cross-track (``Path.placed_again``):
+   filter has averaged START_PLACE_FIXES (not on a bank stick), and taken where it arrives
+   on the same course and is no longer than the rest of the old one (``Path.placed_again``):
    a start from n fixes is σ / √n off, and a vehicle outside a full-lock arc cannot come
    back onto it before the arc ends.
 5. Follow (gpsnav.guidance.track_follow). L1 onto the current segment:
@@ -106,7 +106,9 @@ inside the turn circle costs a loop more often than it helps the arrival)."""
 START_PLACE_FIXES = 25
 """The mission's first plan is made again from every fix until the position filter has
 averaged this many (5 s at 5 Hz: the start then 1.5 m / 5 = 0.3 m off, against 0.9 m from
-the 3 fixes with a course a boat moving off has when it is first steered)."""
+the 3 fixes with a course a boat moving off has when it is first steered). Not on a stick
+that commands a bank: a plane flying at cruise when the mission starts, its first plan
+from a pose led on a lagging roll, gained nothing measured by it."""
 _WIND_PLAN_STEPS = 3
 """Plans tried in wind, each as wide as the last one's arcs need, before the widest."""
 
@@ -440,9 +442,11 @@ class TrackLaw:
                 new.closest_m = plan.closest_m
                 self._plan = plan = new
                 followed = follow(plan, *lead)
-        if self._planned and plan is self._planned[0] and self._fixes.count <= START_PLACE_FIXES:
+        first = bool(self._planned) and plan is self._planned[0]
+        if first and self._fixes.count <= START_PLACE_FIXES and self._rudder.bank_deg is None:
             new = self._make_plan(*lead, lead_deg)  # the start's plan, from a surer position
-            if new.placed_again(plan, abs(followed[0])):  # (still one plan followed)
+            if new.placed_again(plan):  # (still one plan followed)
+                new.closest_m, new.last_en = plan.closest_m, plan.last_en
                 self._planned[0] = self._plan = plan = new
                 followed = follow(new, *lead)
         if abs(followed[0]) > t.replan_m and self._replans < t.max_replans and not plan.over:

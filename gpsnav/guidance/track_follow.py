@@ -70,14 +70,14 @@ class Path:
         plan's, and the plan is not over: it is made again with the radius of now."""
         return not self.over and abs(radius_m / self.radius_m - 1.0) > change
 
-    def placed_again(self, old: Path, xtrack_m: float) -> bool:
+    def placed_again(self, old: Path) -> bool:
         """This plan, made from a surer position, replaces ``old`` (the same plan made from
         a noisier one): it arrives on the same course (to 0.1°: the legs after it are as
-        costed) and is no longer than the rest of ``old`` and the cross-track (m) onto it."""
+        costed) and is no longer than the rest of ``old``."""
         end, old_end = self.end_pose(), old.end_pose()
         if end is None or old_end is None or round(end[2], 1) != round(old_end[2], 1):
             return False
-        return path_length_m(self.segments) <= old.remaining_m() + xtrack_m
+        return path_length_m(self.segments) <= old.remaining_m()
 
     def remaining_m(self) -> float:
         """Length (m) of the path still ahead."""
