@@ -44,13 +44,13 @@ KINDS = ("zigzag", "hairpin", "inside", "collinear", "loop", "mixed")
 SEEDS = range(1, 71)
 """70 missions a profile, 210 flown in all. 200 a profile, 600, take ~2–4 min on a loaded
 2-core machine (``python tests/test_track_missions.py 200`` prints their numbers): at the
-true radius worst 1.082 rover, 1.081 plane, 1.096 boat, all seed 102 (a zigzag, a knife
-edge: WORST_RATIO's docstring), 16, 15, 20 of 200 over 1.02; at the radius flown worst
-1.013 (seed 169), 1.013 (116), 1.015 (168), median 1.002, none over 1.02; 0 loop-backs,
+true radius worst 1.082 rover, 1.081 plane, 1.084 boat, all seed 102 (a zigzag, a knife
+edge: WORST_RATIO's docstring), 15, 17, 21 of 200 over 1.02; at the radius flown worst
+1.013 (seed 169), 1.013 (78), 1.014 (78), median 1.002, none over 1.02; 0 loop-backs,
 every waypoint reached inside its area."""
 WORST_RATIO = 1.05
 """Worst path / optimum (at the model's true radius) a profile may fly. Measured, seeds
-1–70: rover 1.029 (seed 60), plane 1.027 (66), boat 1.036 (60). The law plans its arcs 2 %
+1–70: rover 1.029 (seed 60), plane 1.030 (66), boat 1.036 (60). The law plans its arcs 2 %
 (legs that hold no line) to 5 % (held lines) wider than the true radius, to keep authority
 to correct on them, and that margin alone costs its share on missions that are mostly arc;
 at the true radius the optimum can be a knife edge (seed 102: the optimum at 1.02 × the
@@ -59,10 +59,10 @@ circle), which no vehicle flying wider than its radius can match (seed 102 at th
 flown: not among the 5 worst)."""
 WORST_FLOWN_RATIO = 1.02
 """Worst path / optimum at the radius flown a profile may fly: the issue's goal. Measured,
-seeds 1–70: rover 1.012 (seed 17), plane 1.011 (61), boat 1.014 (63, collinear: the pinned
-test below)."""
+seeds 1–70: rover 1.012 (seed 17), plane 1.011 (61), boat 1.014 (30); boat seed 63, the
+one over it before its start's plan was placed again, 1.011 (its test below)."""
 MEDIAN_RATIO = 1.015
-"""Median path / optimum a profile may fly (measured, seeds 1–70: 1.0065–1.0067)."""
+"""Median path / optimum a profile may fly (measured, seeds 1–70: 1.0060–1.0066)."""
 
 
 @dataclass(frozen=True)

@@ -105,10 +105,10 @@ FINAL_M = 0.0
 inside the turn circle costs a loop more often than it helps the arrival)."""
 START_PLACE_FIXES = 25
 """The mission's first plan is made again from every fix until the position filter has
-averaged this many (5 s at 5 Hz: the start then 1.5 m / 5 = 0.3 m off, against 0.9 m from
-the 3 fixes with a course a boat moving off has when it is first steered). Not on a stick
-that commands a bank: a plane flying at cruise when the mission starts, its first plan
-from a pose led on a lagging roll, gained nothing measured by it."""
+averaged this many (5 s of fixes with a course at 5 Hz: the start then 1.5 m / 5 = 0.3 m
+off, against 0.9 m from the 3 fixes with a course a boat moving off has when it is first
+steered). Not on a stick that commands a bank: a plane at cruise when the mission starts,
+flying the cut square on the fake vehicle, looped back no less often with it."""
 _WIND_PLAN_STEPS = 3
 """Plans tried in wind, each as wide as the last one's arcs need, before the widest."""
 
