@@ -90,23 +90,27 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
 
 CUT_ARGS = (
     *SQUARE_ARGS, "--cut-within", "8", "--bank-limit-deg", "60", "--l1-period", "15",
+    "--no-estimate-wind",
 )  # fmt: skip
 """gpsnav on the square as fast as AUTO (issue 21): each corner cut on an arc through the
 point 8 m inside it on the bisector (2 m inside the 10 m goal: the roll response's error at
 a corner), at a 60° bank (ROLL_LIMIT_DEG 65; AUTO banks to 56°), with AUTO's own L1 period
 (NAVL1_PERIOD 15 s: L1 at the radius of a 60° bank, 31 m, a 7 s period, weaves on the legs),
-and the fix led LEAD_S."""
+the fix led LEAD_S, and no wind fitted: in calm SITL the fit takes the airspeed's swing in a
+60° turn (20.7–23.6 m/s) for 0.7–1.8 m/s of wind, and the wider ground radius it plans with
+moves each cut corner's lines 7–9 m out where 4.8 m is planned."""
 LEAD_S = 0.7
 """``[track] lead_s`` (s) for the cut square: ArduPlane SITL banks 0.5–0.8 s after the fix a
 command was made from (the default 0.2 s is a rudder's)."""
 AUTO_SQUARE_S = 171.5
 """ArduPlane AUTO's time (vehicle s) on the square, ``square_span`` (from its pass of the
 first corner to 60 m from the last), by ``benchmarks.sitl_auto --plane-square`` at
-PLANE_SQUARE_SPEEDUP: 171.47, 171.54, 171.47 in three runs (AUTO runs inside SITL: its time
-does not depend on the machine's load, so a constant here, not a second minute of SITL)."""
-BEHIND_AUTO_S = 2.0
+PLANE_SQUARE_SPEEDUP: 171.47–171.55 in seven runs (AUTO runs inside SITL: its time does not
+depend on the machine's load, so a constant here, not a second minute of SITL)."""
+BEHIND_AUTO_S = 1.0
 """Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS gpsnav flew it
-0.16–0.97 s (6–23 m) behind AUTO in 6 runs (docs/quality.md); this bounds the gap."""
+0.25–0.90 s behind AUTO in 9 runs (docs/quality.md, 2026-12-24, no wind fitted); this
+bounds the gap."""
 
 
 @pytest.mark.timeout(400)
