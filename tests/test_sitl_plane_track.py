@@ -109,7 +109,7 @@ PLANE_SQUARE_SPEEDUP: 171.47–171.55 in seven runs (AUTO runs inside SITL: its 
 depend on the machine's load, so a constant here, not a second minute of SITL)."""
 BEHIND_AUTO_S = 1.0
 """Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS gpsnav flew it
-0.25–0.90 s behind AUTO in 9 runs (docs/quality.md, 2026-12-24, no wind fitted); this
+0.25–0.90 s behind AUTO in 10 runs (docs/quality.md, 2026-12-24, no wind fitted); this
 bounds the gap."""
 
 
