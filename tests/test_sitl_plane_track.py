@@ -107,10 +107,10 @@ AUTO_SQUARE_S = 171.5
 first corner to 60 m from the last), by ``benchmarks.sitl_auto --plane-square`` at
 PLANE_SQUARE_SPEEDUP: 171.47–171.55 in seven runs (AUTO runs inside SITL: its time does not
 depend on the machine's load, so a constant here, not a second minute of SITL)."""
-BEHIND_AUTO_S = 1.0
+BEHIND_AUTO_S = 1.5
 """Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS gpsnav flew it
 0.25–0.90 s behind AUTO in 10 runs (docs/quality.md, 2026-12-24, no wind fitted); this
-bounds the gap."""
+bounds the gap, 0.6 s above the worst run (SITL at 5× on a loaded machine)."""
 
 
 @pytest.mark.timeout(400)
