@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pytest
 from sitl import (
@@ -55,23 +57,27 @@ RADIUS_RANGE_M = (100.0, 150.0)
 29.7° bank; measured 121.9–124.1 m at 21.6 m/s, from the prior V² / (g tan φ) ≈ 85 m)."""
 
 
-@pytest.mark.timeout(400)
-@needs_sitl("arduplane")
-def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path: Path) -> None:
+@dataclass(frozen=True)
+class Flown:
+    """One flight of the square by gpsnav: its summary, log and the observer's numbers."""
+
+    summary: dict[str, Any]
+    log_text: str
+    numbers: dict[str, Any]
+
+
+def fly_square(tmp_path: Path, *args: str) -> Flown:
+    """Take off, settle at cruise in FBWB and fly the square with ``gpsnav run *args``; the
+    hand-back checked, the flight scored from the observer's track in mission order."""
     with Sitl("arduplane", "plane", tmp_path, speed=PLANE_SQUARE_SPEEDUP) as sitl:
         obs = sitl.observer(serial=0)
         obs.streams({"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0})
         take_off_plane(obs, sitl, "FBWB", PLANE_SQUARE_THROTTLE_US)
         settle_cruise(obs)
-        run = sitl.gpsnav(*SQUARE_ARGS, serial=1)
+        run = sitl.gpsnav(*args, serial=1)
         summary = run.wait(200)
         ended = time.monotonic()
         assert_released_at_once(obs, {1: 1500})
-        assert "roll channel 1: MAV_TYPE 1 in FBWB" in run.log.text()
-        assert "bank limit 29.7° on the roll stick" in run.log.text()
-        assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
-        assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
-        assert RADIUS_RANGE_M[0] <= summary["turn_radius_m"] <= RADIUS_RANGE_M[1], summary
         mission = load_mission(str(SQUARE))
         assert mission.home is not None
         wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
@@ -82,10 +88,24 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
         numbers["path_over_optimum"] = round(
             path_over_optimum(flown, wps, summary["turn_radius_m"]), 4
         )
+        numbers["square_s"], numbers["square_m"] = (round(x, 2) for x in square_span(flown, wps))
         print(json.dumps({"track": numbers, "turn_radius_m": summary["turn_radius_m"]}))
-        assert numbers["path_over_legs"] <= PATH_OVER_LEGS, numbers
-        assert numbers["path_over_optimum"] <= PATH_OVER_OPTIMUM, numbers
-        assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
+        return Flown(summary, run.log.text(), numbers)
+
+
+@pytest.mark.timeout(400)
+@needs_sitl("arduplane")
+def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path: Path) -> None:
+    f = fly_square(tmp_path, *SQUARE_ARGS)
+    summary, numbers = f.summary, f.numbers
+    assert "roll channel 1: MAV_TYPE 1 in FBWB" in f.log_text
+    assert "bank limit 29.7° on the roll stick" in f.log_text
+    assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
+    assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
+    assert RADIUS_RANGE_M[0] <= summary["turn_radius_m"] <= RADIUS_RANGE_M[1], summary
+    assert numbers["path_over_legs"] <= PATH_OVER_LEGS, numbers
+    assert numbers["path_over_optimum"] <= PATH_OVER_OPTIMUM, numbers
+    assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
 
 
 CUT_ARGS = (
@@ -118,30 +138,11 @@ bounds the gap, 0.6 s above the worst run (SITL at 5× on a loaded machine)."""
 def test_the_track_law_cuts_the_square_within_10_m_nearly_as_fast_as_auto(tmp_path: Path) -> None:
     config = tmp_path / "lead.toml"
     config.write_text(f"[track]\nlead_s = {LEAD_S}\n", encoding="utf-8")
-    with Sitl("arduplane", "plane", tmp_path, speed=PLANE_SQUARE_SPEEDUP) as sitl:
-        obs = sitl.observer(serial=0)
-        obs.streams({"RC_CHANNELS": 10.0, "GLOBAL_POSITION_INT": 10.0, "VFR_HUD": 2.0})
-        take_off_plane(obs, sitl, "FBWB", PLANE_SQUARE_THROTTLE_US)
-        settle_cruise(obs)
-        run = sitl.gpsnav(*CUT_ARGS, "--config", str(config), serial=1)
-        summary = run.wait(200)
-        ended = time.monotonic()
-        assert_released_at_once(obs, {1: 1500})
-        assert "bank limit 59.9° on the roll stick" in run.log.text()
-        assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
-        assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
-        mission = load_mission(str(SQUARE))
-        assert mission.home is not None
-        wps = [(w.lat_deg, w.lon_deg) for w in mission.waypoints]
-        home = (mission.home.lat_deg, mission.home.lon_deg)
-        window = (driven_window(obs, {1: 1500})[0], last_position_s(obs, ended))
-        flown = track(obs, window)
-        numbers = mission_numbers(flown, wps, home, ordered=True)
-        numbers["path_over_optimum"] = round(
-            path_over_optimum(flown, wps, summary["turn_radius_m"]), 4
-        )
-        numbers["square_s"], numbers["square_m"] = (round(x, 2) for x in square_span(flown, wps))
-        print(json.dumps({"track": numbers, "turn_radius_m": summary["turn_radius_m"]}))
-        assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
-        assert numbers["path_over_optimum"] <= PATH_OVER_OPTIMUM, numbers
-        assert numbers["square_s"] <= AUTO_SQUARE_S + BEHIND_AUTO_S, numbers
+    f = fly_square(tmp_path, *CUT_ARGS, "--config", str(config))
+    summary, numbers = f.summary, f.numbers
+    assert "bank limit 59.9° on the roll stick" in f.log_text
+    assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
+    assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
+    assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
+    assert numbers["path_over_optimum"] <= PATH_OVER_OPTIMUM, numbers
+    assert numbers["square_s"] <= AUTO_SQUARE_S + BEHIND_AUTO_S, numbers
