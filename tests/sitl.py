@@ -710,11 +710,16 @@ def _segment_dist_m(
     xy = [enu_offset_m(lat, lon, p[1], p[2]) for p in points]
     out = []
     for (ax, ay), (bx, by) in pairwise(xy):
-        dx, dy = bx - ax, by - ay
-        seg2 = dx * dx + dy * dy
-        t = 0.0 if seg2 == 0 else max(0.0, min(1.0, -(ax * dx + ay * dy) / seg2))
-        out.append(((ax + t * dx) ** 2 + (ay + t * dy) ** 2) ** 0.5)
+        t = _closest_fraction((ax, ay), (bx, by))
+        out.append(((ax + t * (bx - ax)) ** 2 + (ay + t * (by - ay)) ** 2) ** 0.5)
     return out
+
+
+def _closest_fraction(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Where (0 at a … 1 at b) the segment from a to b (m, from a point) comes nearest it."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    seg2 = dx * dx + dy * dy
+    return 0.0 if seg2 == 0 else max(0.0, min(1.0, -(a[0] * dx + a[1] * dy) / seg2))
 
 
 def ordered_passes(
@@ -929,18 +934,13 @@ def square_span(
     closest point of the first pass (``ordered_passes``) and the crossing of that circle,
     each interpolated on its track segment (at 10 Hz a plane flies 2.3 m between positions).
     The same span for any driver: like-for-like times whatever each counts as reached."""
-    from gpsnav.guidance.geodesy import distance_m, enu_offset_m
+    from gpsnav.guidance.geodesy import enu_offset_m
 
     passes = ordered_passes(points, waypoints)
     j0 = passes[0][0]
     lat0, lon0 = waypoints[0]
     a, b = (enu_offset_m(lat0, lon0, p[1], p[2]) for p in points[j0 : j0 + 2])
-    span = (b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2
-    f0 = (
-        0.0
-        if span == 0
-        else max(0.0, min(1.0, -(a[0] * (b[0] - a[0]) + a[1] * (b[1] - a[1])) / span))
-    )
+    f0 = _closest_fraction(a, b)
     lat_n, lon_n = waypoints[-1]
     for j in range(passes[-2][0], len(points) - 1):
         a, b = (enu_offset_m(lat_n, lon_n, p[1], p[2]) for p in points[j : j + 2])
@@ -963,5 +963,4 @@ def square_span(
 
     start, end = at(j0, f0), at(j, f1)
     inner = [start, *points[j0 + 1 : j + 1], end] if j > j0 else [start, end]
-    path = sum(distance_m(p[1], p[2], q[1], q[2]) for p, q in pairwise(inner))
-    return end[0] - start[0], path
+    return end[0] - start[0], path_length_m(inner)
