@@ -152,8 +152,8 @@ class _Progress:
 
 
 async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle) -> dict[str, Any]:
-    """Run the service against the fake vehicle (spawned ahead: gpsnav.sim_vehicle), stop
-    the vehicle; the summary."""
+    """Run the service against the fake vehicle (spawned ahead: gpsnav.sim_vehicle) and
+    ask it to exit; the summary. The caller owns the vehicle and waits for its exit."""
     _need("numpy", "gpsnav sim (the fake vehicle)")
     if args.plot:
         _need("matplotlib", "--plot")
@@ -218,7 +218,7 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
         wall_end = time.perf_counter()
     finally:
         watch.cancel()
-        vehicle.terminate()  # it exits while the summary is written: stop() waits for it
+        vehicle.terminate()  # it exits while the summary is written (the caller waits)
     sim_s = limit.stopped_at_s if limit.stopped_at_s is not None else clock.now()
     summary.update({
         "mission": str(mission_path.name),
@@ -230,11 +230,8 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
         "gps": args.gps,
         "output": "duty-serial" if duty_serial else "rc-override",
     })  # fmt: skip
-    try:
-        _print_summary(summary)
-        _write_files(args, service, mission, start)
-    finally:
-        await vehicle.stop()
+    _print_summary(summary)
+    _write_files(args, service, mission, start)
     return summary
 
 
