@@ -80,10 +80,15 @@ def test_the_arc_passes_the_waypoint_at_d_on_the_bisector_at_any_radius(r_p: flo
     assert nearest_m(after.segments, (-1000.0, 0.0)) == pytest.approx(8.0, abs=0.05)
 
 
-def test_a_cut_within_the_reach_radius_or_beyond_it_is_refused() -> None:
-    assert Config(track=TrackParams(cut_within_m=8.0), guidance=GuidanceParams(reach_radius_m=10.0))
+def test_a_cut_at_the_reach_radius_or_beyond_it_is_refused() -> None:
+    inside = Config(
+        track=TrackParams(cut_within_m=8.0), guidance=GuidanceParams(reach_radius_m=10.0)
+    )
+    assert inside.track.cut_within_m == 8.0
     with pytest.raises(ConfigError, match="below the reach radius"):
         Config(track=TrackParams(cut_within_m=8.0))  # the default 3 m
+    with pytest.raises(ConfigError, match="below the reach radius"):  # on the area's edge
+        Config(track=TrackParams(cut_within_m=10.0), guidance=GuidanceParams(reach_radius_m=10.0))
 
 
 @pytest.mark.parametrize(
