@@ -69,10 +69,10 @@ from gpsnav.guidance.track_follow import (
     offset,
 )
 from gpsnav.guidance.track_hold import LineHold, Rudder
-from gpsnav.guidance.track_inset import corner_before, plan_leg_or_corner
+from gpsnav.guidance.track_inset import corner_before, plan_corner
 from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.guidance.track_params import GROUP, TrackParams
-from gpsnav.guidance.track_planner import After, needed_radius_m, start_hold_wanted
+from gpsnav.guidance.track_planner import After, needed_radius_m, plan_leg, start_hold_wanted
 from gpsnav.guidance.track_radius import ROLL_STICK_RADIUS_PRIOR_M, TURN_RADIUS_PRIOR_M, TurnRadius
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.guidance.wind import WindEstimate, WindFit
@@ -600,9 +600,10 @@ class TrackLaw:
         def tail(r_m: float, hold_m: float) -> After | None:
             return self._mission.tail(k, r_m, hold_m) if self._mission is not None else None
 
-        leg = plan_leg_or_corner(
-            en((lat, lon)), course_deg, en(self._leg_start), nxt, r_p, self.track,
-            FINAL_M, self.params.reach_radius_m, line_scale, tail,
-            corner_before(self.origin, self.waypoints[max(0, k - 2) : k], self._leg_start, en),
+        p0, prev, t = en((lat, lon)), en(self._leg_start), self.track
+        before = corner_before(self.origin, self.waypoints[max(0, k - 2) : k], self._leg_start, en)
+        leg = plan_corner(p0, course_deg, before, prev, nxt, r_p, t, line_scale * r_p, FINAL_M)
+        leg = leg or plan_leg(  # (a corner cut --cut-within where it qualifies, else as usual)
+            p0, course_deg, prev, nxt, r_p, t, FINAL_M, self.params.reach_radius_m, line_scale, tail
         )  # fmt: skip
         return Path(anchor, leg.segments, leg.cut_miss_m, holds_line=leg.holds_line)

@@ -40,7 +40,7 @@ from gpsnav.guidance.dubins import Segment, arc_segment, dubins_path
 from gpsnav.guidance.geodesy import wrap180
 from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.track_params import TrackParams
-from gpsnav.guidance.track_planner import LegPlan, Tail, course, line_plan, plan_leg, u
+from gpsnav.guidance.track_planner import LegPlan, course, line_plan, u
 
 Vec = tuple[float, float]
 
@@ -142,31 +142,6 @@ def plan_corner(
     else:
         segments = dubins_path(p0, course_deg, corner.point, corner.course_deg, r_p)
     return LegPlan(segments, None, bool(on_line))
-
-
-def plan_leg_or_corner(
-    p0: Vec,
-    course_deg: float,
-    prev: Vec,
-    nxt: Vec | None,
-    r_p: float,
-    track: TrackParams,
-    final_m: float,
-    reach_radius_m: float,
-    line_scale: float,
-    tail: Tail | None,
-    before: Vec | None,
-) -> LegPlan:
-    """The path into W_k: through its corner's P_k with ``cut_within_m`` where the corner
-    qualifies (``plan_corner``; ``before`` W_{k−2}, m, or None), else as the planner plans it
-    (gpsnav.guidance.track_planner.plan_leg, the same arguments)."""
-    if track.cut_within_m is not None:
-        leg = plan_corner(p0, course_deg, before, prev, nxt, r_p, track, line_scale * r_p, final_m)
-        if leg is not None:
-            return leg
-    return plan_leg(
-        p0, course_deg, prev, nxt, r_p, track, final_m, reach_radius_m, line_scale, tail
-    )
 
 
 def corner_before(
