@@ -33,6 +33,8 @@ class LawStatus:
     turned_deg: float
     loop_backs: int
     wind: WindFit | None
+    wind_fitted: WindFit | None = None
+    """The last wind fitted, before the dead band that takes a small one as calm."""
 
 
 class Law(Protocol):
@@ -114,6 +116,10 @@ class Law(Protocol):
 
     def set_dead_zone(self, steps: float) -> None:
         """The steering's dead zone (byte steps either side of 127)."""
+        ...
+
+    def set_air_speed(self, air_speed_mps: float, time_s: float) -> None:
+        """The vehicle measured its air speed (m/s, a sensor's) at ``time_s`` (s, law clock)."""
         ...
 
     def set_vehicle_radius(self, radius_m: float) -> None:

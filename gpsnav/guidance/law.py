@@ -237,6 +237,9 @@ class GuidanceLaw:
     def set_dead_zone(self, steps: float) -> None:
         """The steering's dead zone: eq. 5 does not start at its edge (a no-op)."""
 
+    def set_air_speed(self, air_speed_mps: float, time_s: float) -> None:
+        """A measured air speed: the paper's law fits no wind (a no-op)."""
+
     def set_vehicle_radius(self, radius_m: float) -> None:
         """A turn radius: the paper's law plans no turns (a no-op)."""
 

@@ -169,6 +169,7 @@ class TrackLaw:
             max_residual_mps=t.wind_max_residual_mps, max_error=t.wind_max_error,
             dead_fraction=t.wind_dead_fraction, settle_s=t.wind_settle_s,
         )  # fmt: skip
+        self._air: tuple[float, float] | None = None  # (air speed m/s, law time s) measured
 
     # --- the interface the navigator uses (as GuidanceLaw's) -------------------------------
 
@@ -217,12 +218,17 @@ class TrackLaw:
     def status(self) -> LawStatus:
         """The turn radius and how it was found, the loop-backs and the wind, now."""
         est, r = self._radius.estimate, self.turn_radius_m
-        return LawStatus(r, est.samples, est.turned_deg, self.loop_backs, self.wind)
+        return LawStatus(r, est.samples, est.turned_deg, self.loop_backs, self.wind, self._wind.raw)
 
     def flyable_radius_m(self) -> float:
         """The smallest ground radius (m) the vehicle can fly on every course: r in calm,
         (1 + W/V_a)² · r in wind (the downwind ground radius, gpsnav.guidance.wind)."""
         return self.turn_radius_m * self.wind.max_radius_factor()
+
+    def set_air_speed(self, air_speed_mps: float, time_s: float) -> None:
+        """The vehicle's measured air speed (m/s; an airspeed sensor's, not an estimate) at
+        ``time_s`` (s, the law's clock): the wind fit pairs the next fixes with it."""
+        self._air = (air_speed_mps, time_s)
 
     def set_vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
         """The vehicle's MAV_TYPE (and a plane's ``stick``, "roll" or "rudder") is known: its
@@ -361,12 +367,20 @@ class TrackLaw:
     # --- the steps -------------------------------------------------------------------------
 
     def _estimate_wind(self, time_s: float, course_deg: float | None, speed_mps: float) -> bool:
-        """One ground velocity for the wind fit; True when the fit changed. The first wind
-        measured restarts the radius estimate from what was learnt: the radius learnt so far
-        is the ground track's, from now on the air (water) radius is learnt."""
+        """One ground velocity for the wind fit, with the air speed measured at most
+        ``wind_air_speed_age_s`` before it (none: the constant-speed fit); True when the fit
+        changed. The first wind measured restarts the radius estimate from what was learnt:
+        the radius learnt so far is the ground track's, from now on the air (water) radius
+        is learnt."""
         t = self.track
+        air = self._air
+        air_mps = None
+        if air is not None and 0.0 <= time_s - air[1] <= t.wind_air_speed_age_s > 0.0:
+            air_mps = air[0]
         changed = (
-            t.estimate_wind and self._drifts and self._wind.update(time_s, course_deg, speed_mps)
+            t.estimate_wind
+            and self._drifts
+            and self._wind.update(time_s, course_deg, speed_mps, air_mps)
         )
         if changed and self.wind.fraction > 0.0:
             self._radius.wind_measured()

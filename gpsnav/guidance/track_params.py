@@ -313,6 +313,15 @@ class TrackParams:
     τ = 3 s: 6.7 τ, 0.1 % short; at 5 τ, 0.7 % short, a speed still rising through the
     first turn fits as a current of several % of it). A turn flown sooner is not seen
     (the plane's 180° U-turn at the start)."""
+    wind_air_speed_age_s: float = tunable(
+        0.5, help="a fix is fitted with the air speed measured at most this long before it",
+        units="s", min=0, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """Where the vehicle measures its air speed (a plane's airspeed sensor, VFR_HUD), a fix's
+    ground velocity is fitted with the latest air speed no older than this (s, on the fixes'
+    clock, counted from the fix before it arrived: at most one fix interval more than its
+    true age). 0.5 s is two intervals of the 5 Hz fixes and VFR_HUD asked for: one lost
+    message is borne. Older (the stream stopped), or 0: the fit takes a constant air speed."""
     wind_dead_fraction: float = tunable(
         0.03, help="a fitted wind below this × air speed counts as calm", min=0, max=1,
         no_flag=_IN_CONFIG,

@@ -13,9 +13,22 @@ adds points where the circle already is. The fit (Kåsa, in coordinates p_i = u_
                              2
 
 accepted when the air headings (of u_i − w) cover ``min_span_deg``, the RMS of
-|u_i − w| − V_a is at most ``max_residual`` · V_a (a changing speed or a gust fails it) and
+|u_i − w| − V_a is at most ``max_residual`` (m/s; a changing speed or a gust fails it) and
 |w| < V_a; a wind below ``dead_fraction`` · V_a is taken as calm (the fit's own bias, so
 that a calm run plans and steers exactly as without this).
+
+Measured air speed. A plane's air speed does not hold in a steep turn (ArduPlane SITL:
+20.7–23.6 m/s in a 60° bank at 22 m/s cruise), and a circle of one radius fitted to such a
+turn takes the swing for wind. Where the vehicle measures its air speed a_i (an airspeed
+sensor: MAVLink VFR_HUD.airspeed) each point keeps its own radius, s · a_i:
+
+    |u_i − w| = s · a_i,      min over (w_e, w_n, s) of Σ (|u_i − w| − s a_i)²,
+
+by the same Gauss-Newton steps (the constant-speed fit is the case a_i = 1, s = V_a). The
+scale s (≈ 1) takes the sensor's indicated air speed to the true one (ArduPlane reports an
+equivalent air speed; the true one is 1–3 % above it at the heights flown) and the pitot's
+own scale error; V_a is then s · mean a_i. A window holds points of one kind only (all
+with a measured air speed or none): a change of kind starts it again.
 
 What wind does to a turn. The vehicle turns its *heading* at ω = V_a / r at the deflection
 limit (r = the air / water turn radius, gpsnav.guidance.turn_radius). On a ground course χ,
@@ -53,6 +66,8 @@ class WindFit:
     air_speed_mps: float
     sigma_mps: float = 0.0
     """Standard error (m/s) of the wind vector (of the fit's centre)."""
+    measured_air: bool = False
+    """Fitted against the measured air speed (module doc), not a constant one."""
 
     @property
     def fraction(self) -> float:
@@ -128,10 +143,13 @@ class WindEstimate:
         self.min_speed_mps = min_speed_mps
         self.settle_s = settle_s
         self.bin_s = bin_s
-        self._bin: tuple[float, float, float, int] | None = None  # (t0 s, Σu_e, Σu_n, n)
+        self._bin: tuple[float, float, float, int, float] | None = None
+        # (t0 s, Σu_e, Σu_n, n, Σa; 0 when no air speed is measured)
         self._moving_since: float | None = None  # time (s) the vehicle last started moving
-        self._points: deque[tuple[float, float, float]] = deque(maxlen=max_points)
-        # (time_s, u_e, u_n) m/s
+        self._points: deque[tuple[float, float, float, float]] = deque(maxlen=max_points)
+        # (time_s, u_e, u_n, a) m/s: a the measured air speed, 1.0 where none is (module doc)
+        self._measured: bool | None = None  # the window's points have a measured air speed
+        self._scale: float | None = None  # s (module doc), once a wide enough arc told it
         self._reported: WindFit = CALM  # the fit last reported as a change
         self.fit: WindFit = CALM
         """The last accepted fit (CALM until one is, and while the wind is below the dead band)."""
@@ -140,9 +158,16 @@ class WindEstimate:
         self.raw: WindFit | None = None
         """The last accepted fit before the dead band (None before the first)."""
 
-    def update(self, time_s: float, course_deg: float | None, speed_mps: float) -> bool:
-        """One fix (s, deg or None, m/s); True when the accepted fit changed: from or to calm,
-        or by CHANGE_FRACTION · V_a since the last change reported."""
+    def update(
+        self,
+        time_s: float,
+        course_deg: float | None,
+        speed_mps: float,
+        air_speed_mps: float | None = None,
+    ) -> bool:
+        """One fix (s, deg or None, m/s) and the air speed measured with it (m/s; None: not
+        measured, the constant-speed fit); True when the accepted fit changed: from or to
+        calm, or by CHANGE_FRACTION · V_a since the last change reported."""
         if course_deg is None or speed_mps < self.min_speed_mps:
             self._moving_since = self._bin = None
             return False
@@ -152,19 +177,24 @@ class WindEstimate:
             return False  # still speeding up from a start: not at its air speed yet
         c = math.radians(course_deg)
         ue, un = speed_mps * math.sin(c), speed_mps * math.cos(c)
+        measured = air_speed_mps is not None and air_speed_mps > 0.0
+        a = air_speed_mps if measured and air_speed_mps is not None else 1.0
         b = self._bin
-        if b is None or time_s < b[0]:
-            self._bin = (time_s, ue, un, 1)
+        if b is None or time_s < b[0] or (b[4] > 0) != measured:
+            self._bin = (time_s, ue, un, 1, a if measured else 0.0)
             return False
-        self._bin = (b[0], b[1] + ue, b[2] + un, b[3] + 1)
+        self._bin = (b[0], b[1] + ue, b[2] + un, b[3] + 1, b[4] + a if measured else 0.0)
         if time_s - b[0] < self.bin_s:
             return False
         # the bin's mean is one point (its noise averaged; its chord's sag on a 15 °/s turn
         # is 0.3 % of V_a): the fit runs once a bin, on window_s / bin_s points
-        t0, se, sn, k = self._bin
+        t0, se, sn, k, sa = self._bin
         self._bin = None
         pts = self._points
-        pts.append((0.5 * (t0 + time_s), se / k, sn / k))
+        if self._measured is not None and self._measured != measured:
+            pts.clear()  # the air speed came or went: one kind of point in a window
+        self._measured = measured
+        pts.append((0.5 * (t0 + time_s), se / k, sn / k, sa / k if measured else 1.0))
         while pts and pts[0][0] < time_s - self.window_s:
             pts.popleft()
         fit = self._fit()
@@ -172,7 +202,10 @@ class WindEstimate:
             return False
         self.raw = fit
         self.fits += 1
-        if fit.fraction < self.dead_fraction or fit.fraction * fit.air_speed_mps < (
+        dead = self.dead_fraction
+        if self._measured and self._scale is None:
+            dead = max(dead, SCALE_DEAD_FRACTION)
+        if fit.fraction < dead or fit.fraction * fit.air_speed_mps < (
             SIGNIFICANT_SIGMAS * fit.sigma_mps
         ):
             fit = CALM
@@ -189,17 +222,23 @@ class WindEstimate:
         n = len(pts)
         if n < MIN_POINTS:
             return None
-        start = _kasa([(e, nn) for _, e, nn in pts])
+        start = _kasa([(e, nn) for _, e, nn, _ in pts])
         if start is None:
             return None  # all on a line (a straight leg): the circle is not seen yet
-        fit = _geometric(pts, *start)
+        mean_a = sum(p[3] for p in pts) / n
+        # a measured air speed's scale s: learnt on half a circle or more, held on a shorter
+        # arc once learnt (until then fitted, and a small wind taken as calm: update)
+        learn = bool(self._measured) and _span_deg(_headings(pts, *start[:2])) >= SCALE_SPAN_DEG
+        free = learn or not self._measured or self._scale is None
+        s0 = start[2] / mean_a if free or self._scale is None else self._scale
+        fit = _geometric(pts, start[0], start[1], s0, free)
         if fit is None:
             return None
         # points off the circle by far more than the noise (a start's acceleration, a
         # throttle change) leave the window; many of them: the older half flew at another speed
-        we, wn, va = fit
-        res = [abs(math.hypot(e - we, nn - wn) - va) for _, e, nn in pts]
-        cut = max(OUTLIER_MADS * 1.4826 * statistics.median(res), OUTLIER_FLOOR * va)
+        we, wn, scale = fit
+        res = [abs(math.hypot(e - we, nn - wn) - scale * a) for _, e, nn, a in pts]
+        cut = max(OUTLIER_MADS * 1.4826 * statistics.median(res), OUTLIER_FLOOR * scale * mean_a)
         keep = [p for p, x in zip(pts, res, strict=True) if x <= cut]
         if len(keep) < n:
             if len(keep) < 2 * n // 3:
@@ -210,22 +249,34 @@ class WindEstimate:
             pts.extend(keep)
             if len(pts) < MIN_POINTS:
                 return None
-            fit = _geometric(pts, we, wn, va)
+            fit = _geometric(pts, we, wn, scale, free)
             if fit is None:
                 return None
-            we, wn, va = fit
-        step = _gauss_newton(pts, we, wn, va)
+            we, wn, scale = fit
+            mean_a = sum(p[3] for p in pts) / len(pts)
+        step = _gauss_newton(pts, we, wn, scale, free)
+        va = scale * mean_a
         if step is None or not va > 0.0 or math.hypot(we, wn) >= 0.9 * va:
             return None
         _, (rms, centre_sigma) = step
         if rms > self.max_residual_mps or centre_sigma > self.max_error * va:
             return None
-        headings = [math.degrees(math.atan2(e - we, nn - wn)) % 360.0 for _, e, nn in pts]
-        if _span_deg(headings) < self.min_span_deg:
+        if _span_deg(_headings(pts, we, wn)) < self.min_span_deg:
             return None
-        return WindFit(we, wn, va, centre_sigma)
+        if learn:
+            self._scale = scale
+        return WindFit(we, wn, va, centre_sigma, bool(self._measured))
 
 
+SCALE_SPAN_DEG = 180.0
+"""The measured air speed's scale s is learnt from a window whose air headings span this
+(deg); on a shorter arc s and the wind along the arc's bisector trade (a 90° corner with the
+airspeed swinging fits either), so there s is held at the value last learnt."""
+SCALE_DEAD_FRACTION = 0.06
+"""Until s is learnt, a wind below this × V_a is taken as calm: the most a short arc's
+scale error (s within 1 ± 0.06: an indicated airspeed at up to ~3 km, a pitot's own error)
+moves the centre (a calm fake plane's first 90° corner at a 60° bank: 0.045). A real wind
+above it is planned with from the first corner."""
 CHANGE_FRACTION = 0.03
 """A fit this far (× V_a) from the last one reported is a change (a reason to re-plan)."""
 SIGNIFICANT_SIGMAS = 3.0
@@ -239,16 +290,26 @@ OUTLIER_FLOOR = 0.01
 """... but never for less than this × V_a (noise-free data)."""
 
 
+def _headings(pts: deque[tuple[float, float, float, float]], we: float, wn: float) -> list[float]:
+    """The air headings (deg, [0, 360)) of the points in the wind (w_e, w_n) (m/s)."""
+    return [math.degrees(math.atan2(e - we, nn - wn)) % 360.0 for _, e, nn, _ in pts]
+
+
 def _geometric(
-    pts: deque[tuple[float, float, float]], we: float, wn: float, va: float
+    pts: deque[tuple[float, float, float, float]],
+    we: float,
+    wn: float,
+    scale: float,
+    free: bool = True,
 ) -> tuple[float, float, float] | None:
-    """The geometric circle fit from a start (w_e, w_n, V_a), by Gauss-Newton steps."""
+    """The geometric circle fit from a start (w_e, w_n, s), by Gauss-Newton steps (s held
+    unless ``free``)."""
     for _ in range(GAUSS_NEWTON_STEPS):
-        step = _gauss_newton(pts, we, wn, va)
+        step = _gauss_newton(pts, we, wn, scale, free)
         if step is None:
             return None
-        (we, wn, va), _ = step
-    return we, wn, va
+        (we, wn, scale), _ = step
+    return we, wn, scale
 
 
 GAUSS_NEWTON_STEPS = 3
@@ -280,25 +341,32 @@ def _kasa(points: list[tuple[float, float]]) -> tuple[float, float, float] | Non
 
 
 def _gauss_newton(
-    pts: deque[tuple[float, float, float]], we: float, wn: float, va: float
+    pts: deque[tuple[float, float, float, float]],
+    we: float,
+    wn: float,
+    scale: float,
+    free: bool = True,
 ) -> tuple[tuple[float, float, float], tuple[float, float]] | None:
-    """One Gauss-Newton step of min Σ (|u_i − w| − V_a)²: ((w_e, w_n, V_a) after it,
-    (RMS residual m/s, σ of the centre m/s before it)); None when singular."""
+    """One Gauss-Newton step of min Σ (|u_i − w| − s a_i)² (module doc), s held unless
+    ``free``: ((w_e, w_n, s) after it, (RMS residual m/s, σ of the centre m/s before it));
+    None when singular."""
     a = [[0.0] * 3 for _ in range(3)]
     g = [0.0] * 3
     ss = 0.0
-    for _, e, nn in pts:
+    for _, e, nn, air in pts:
         de, dn = e - we, nn - wn
         d = math.hypot(de, dn)
         if d <= 0.0:
             continue
-        j = (-de / d, -dn / d, -1.0)
-        res = d - va
+        j = (-de / d, -dn / d, -air if free else 0.0)
+        res = d - scale * air
         ss += res * res
         for i in range(3):
             g[i] += j[i] * res
             for k in range(3):
                 a[i][k] += j[i] * j[k]
+    if not free:
+        a[2][2] = 1.0  # s held: its row solves to no step
     inv = _inverse3(a)
     if inv is None:
         return None
@@ -306,7 +374,7 @@ def _gauss_newton(
     n = len(pts)
     var = ss / max(1, n - 3)
     sigma = math.sqrt(max(0.0, var * (inv[0][0] + inv[1][1])))
-    return (we + delta[0], wn + delta[1], va + delta[2]), (math.sqrt(ss / n), sigma)
+    return (we + delta[0], wn + delta[1], scale + delta[2]), (math.sqrt(ss / n), sigma)
 
 
 def _inverse3(m: list[list[float]]) -> list[list[float]] | None:
