@@ -5,8 +5,10 @@ texts routed back), then its time taken (the service's clock follows the vehicle
 wall clock the vehicle's clock rate is measured, and the refresh follows it: a SITL at
 --speedup), then it goes to its handler, whose command the service sends. Heartbeats carry
 the vehicle's modes; GPS_RAW_INT the fixes; RC_CHANNELS the takeover switch;
-GLOBAL_POSITION_INT the track record and the speed hold's speed; every other message runs
-the navigator's timers.
+GLOBAL_POSITION_INT the track record and the speed hold's speed; VFR_HUD the airspeed the
+wind is fitted with, while SYS_STATUS says an airspeed sensor is present and healthy (without
+one ArduPlane reports its own estimate there, Rover the GPS ground speed: neither is a
+measurement); every other message runs the navigator's timers.
 Nothing is handled once the run is stopping: the release is the last word.
 """
 
@@ -54,7 +56,12 @@ class Inbox:
             M.MAVLINK_MSG_ID_GPS_RAW_INT: self._on_gps_raw_int,
             M.MAVLINK_MSG_ID_RC_CHANNELS: self._on_rc_channels,
             M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: self._on_position,
+            M.MAVLINK_MSG_ID_SYS_STATUS: self._on_sys_status,
+            M.MAVLINK_MSG_ID_VFR_HUD: self._on_vfr_hud,
         }
+        self.air_sensor = False
+        """SYS_STATUS last said an airspeed sensor (differential pressure) is present and
+        healthy: VFR_HUD.airspeed is a measurement."""
 
     def on_message(self, msg: Any, arrival_s: float) -> None:
         """One message from the link, read at ``arrival_s`` (perf_counter s)."""
@@ -125,6 +132,18 @@ class Inbox:
         if s.navigating and s.nav.speed_source.use_velocity:  # the speed hold runs on it
             speed_mps = ground_speed_from_global_position_int(msg)
             return s.nav.on_velocity(speed_mps, msg.time_boot_ms * 1e-3, now)
+        return self._on_other(msg, now, arrival_s)
+
+    def _on_sys_status(self, msg: Any, now: float, arrival_s: float) -> Values | None:
+        bit = mavlink2.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+        present = msg.onboard_control_sensors_present & msg.onboard_control_sensors_health
+        self.air_sensor = bool(present & bit)
+        return self._on_other(msg, now, arrival_s)
+
+    def _on_vfr_hud(self, msg: Any, now: float, arrival_s: float) -> Values | None:
+        s = self.service
+        if s.navigating and self.air_sensor:
+            return s.nav.on_air_speed(msg.airspeed, now)
         return self._on_other(msg, now, arrival_s)
 
     def _on_other(self, msg: Any, now: float, arrival_s: float) -> Values | None:

@@ -126,6 +126,11 @@ class FixClock:
             self._last, self._trusted = (law_s, now_s, stamp_s, where), trusted
         return law_s
 
+    @property
+    def last_s(self) -> float | None:
+        """The law time (s) of the last fix taken; None before the first."""
+        return None if self._last is None else self._last[0]
+
 
 class Navigator:
     """Fixes, heartbeats and pilot channels in; override values out (see module doc)."""
@@ -262,6 +267,16 @@ class Navigator:
         changed, self.throttle_us = us != self.throttle_us, us
         self._drive = self._drive_command()
         return self._update(now_s, answer=changed)
+
+    def on_air_speed(self, air_speed_mps: float, now_s: float) -> Values | None:
+        """The vehicle's airspeed sensor read ``air_speed_mps`` (m/s): the law fits the wind
+        with it. Stamped with the last fix's law time (the fixes' clock, which a SITL's
+        speedup does not bend as it does the wall's): the next fixes are paired with it while
+        it is no older than the law's bound. The timers run."""
+        law_s = self.fix_clock.last_s
+        if law_s is not None:
+            self.law.set_air_speed(air_speed_mps, law_s)
+        return self._update(now_s)
 
     def on_rc_channels(self, switch_us: int, now_s: float) -> Values | None:
         """The pilot's receiver channels arrived; ``switch_us`` is the takeover switch (µs).

@@ -41,6 +41,7 @@ from gpsnav.service.vehicle_setup import (
     Outputs,
     mode_and_arm,
     read_outputs,
+    vehicle_family,
     vehicle_mode_name,
 )
 
@@ -132,7 +133,9 @@ class MavlinkSession:
         # the streams are asked for in the background: their acks need not hold up steering;
         # RC_CHANNELS only for a takeover switch
         rc_rate_hz = c.rate_hz if c.switch_channel is not None else None
-        s.spawn(request_streams(link, rc_rate_hz, gps=not s.external_gps))
+        plane = vehicle_family(vehicle.mav_type) == "plane"
+        air_speed = plane and c.law == "track" and c.track.estimate_wind  # for the wind fit
+        s.spawn(request_streams(link, rc_rate_hz, gps=not s.external_gps, air_speed=air_speed))
         mode = c.set_mode.upper() if c.set_mode else vehicle_mode_name(vehicle)
         out = await read_outputs(link, c, vehicle.mav_type, mode, vehicle.autopilot)
         advice = signing_advice(link.counts, c.signing_key is not None)

@@ -28,6 +28,9 @@ ARM_RETRY_S = 1.0
 """With --arm: wall seconds between arming attempts while the pre-arm checks refuse."""
 GPS_REQUEST_RATE_HZ = 5.0
 """GPS_RAW_INT rate asked of the autopilot (Hz): a typical receiver's update rate."""
+SYS_STATUS_RATE_HZ = 1.0
+"""SYS_STATUS rate asked of a plane whose wind is fitted (Hz): its sensor health, which
+says whether VFR_HUD.airspeed is measured, changes seldom."""
 TURN_RADIUS = "TURN_RADIUS"
 """ArduPilot Rover's turn radius (m) at 100 % steering (its Steering mode's V² / R; 0.9 m by
 default, and SITL's Rover model turns on 0.9 m at full lock): the track law's prior, scaled to
@@ -66,11 +69,20 @@ def is_armed(base_mode: int) -> bool:
     return bool(base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
 
 
-async def request_streams(link: MavlinkLink, rc_rate_hz: float | None, gps: bool) -> None:
+async def request_streams(
+    link: MavlinkLink, rc_rate_hz: float | None, gps: bool, air_speed: bool = False
+) -> None:
     """Ask for RC_CHANNELS at ``rc_rate_hz`` (None: not at all, no takeover switch to watch:
-    each one would be decoded for nothing, at both ends of a lock-step run) and GPS_RAW_INT
-    when ``gps``; log how."""
+    each one would be decoded for nothing, at both ends of a lock-step run), GPS_RAW_INT
+    when ``gps``, and when ``air_speed`` (a plane whose wind is fitted) VFR_HUD at the fix
+    rate and SYS_STATUS (whether an airspeed sensor is there and healthy) at
+    SYS_STATUS_RATE_HZ; log how."""
     requests = []
+    if air_speed:
+        requests += [
+            link.request_message_interval(mavlink2.MAVLINK_MSG_ID_VFR_HUD, GPS_REQUEST_RATE_HZ),
+            link.request_message_interval(mavlink2.MAVLINK_MSG_ID_SYS_STATUS, SYS_STATUS_RATE_HZ),
+        ]
     if rc_rate_hz is not None:
         rc = mavlink2.MAVLINK_MSG_ID_RC_CHANNELS
         requests.append(link.request_message_interval(rc, rc_rate_hz))

@@ -49,6 +49,11 @@ def run_summary(
                 "from_deg": round(w.from_deg, 1),
                 "air_speed_mps": round(w.air_speed_mps, 2) if w.speed_mps else None,
             }
+            raw = status.wind_fitted  # before the dead band; fitted against a measured airspeed?
+            if raw is not None:
+                out["wind"]["fitted_mps"] = round(raw.speed_mps, 2)
+                out["wind"]["fitted_air_speed_mps"] = round(raw.air_speed_mps, 2)
+                out["wind"]["measured_air"] = raw.measured_air
     out["stopped_because"] = stopped_because
     out["events"] = events
     return out
