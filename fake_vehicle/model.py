@@ -24,6 +24,10 @@ M3. Turn rate ω [rad/s]. Bicycle model (rover, boat): ω = v / L · tan(δ), δ
    A plane on the roll stick (``bank_steering``, ArduPlane's FBWA/FBWB/CRUISE): the stick is
    a bank demand φ = d · φ_max (the servo lag standing for the roll response) and
    ω = c · g · tan φ / v, c = ``bank_turn_ratio`` (SITL's plane: 0.72 of a coordinated turn).
+   Its air speed swings as the bank changes: v gains k · Δ(1/cos φ − 1) [m/s] (k =
+   ``bank_speed_mps``), rolling in it surges, rolling out it dips, and eq. M2's lag takes it
+   back to the target (SITL's plane rolling into and out of a 64° bank at 22 m/s: +2.3,
+   then −2.5 m/s, back within ~4 s).
 M4. Wind / current w = (w_e, w_n) [m/s] blowing *from* θ_w: w = −W (sin θ_w, cos θ_w) plus a
    gust per axis, a first-order Gauss-Markov process g(t + h) = a g + σ √(1 − a²) N(0, 1),
    a = exp(−h / τ_gust), whose stationary σ is the configured one. Ground velocity
@@ -113,6 +117,9 @@ class Profile:
     the bank φ = d · this at deflection d (ArduPlane's ROLL_LIMIT_DEG, no dead zone)."""
     bank_turn_ratio: float = 1.0
     """The turn rate on the roll stick as a fraction of a coordinated turn's g · tan φ / v."""
+    bank_speed_mps: float = 0.0
+    """On the roll stick: the air speed gained (m/s) per unit change of the load factor
+    1/cos φ − 1 (eq. M3; rolling in gains, rolling out loses)."""
 
     def __post_init__(self) -> None:
         bicycle = self.wheelbase_m is not None and self.max_steer_deg is not None
@@ -170,6 +177,7 @@ PROFILES: dict[str, Profile] = {
         # g · tan φ / v gives 4.5): ~390 m at the limit at 22.5 m/s, 175 m at 15 m/s
         bank_limit_deg=65.0,
         bank_turn_ratio=0.72,
+        bank_speed_mps=1.8,  # SITL: +2.3 / −2.5 m/s rolling into / out of 64° (n − 1 = 1.32)
     ),
     # A ~1.5 m survey boat at 2 m/s; a hull pivots like a bicycle of effective length 2 m
     # (turning circle independent of speed): r ≈ 2.9 m at full rudder, 21 m at the limit.
@@ -353,6 +361,7 @@ class VehicleModel:
         self._yaw_max_rad = math.radians(profile.max_yaw_rate_dps or 0.0)
         self.bank_steering = False
         """The plane steers on the roll stick (a bank demand), not the rudder (eq. M3)."""
+        self._load = 0.0  # the load factor 1/cos φ − 1 at the last sub-step (eq. M3)
         self.airspeed_demand_mps: float | None = None
         """A plane in FBWB / CRUISE: the airspeed (m/s) its throttle stick asks for, its
         target speed (eq. M2); None: the cruise speed (fake_vehicle.airspeed)."""
@@ -446,6 +455,7 @@ class VehicleModel:
                 continue
             v_mean = v_t + (v - v_t) * kv_mean
             v = v_t + (v - v_t) * kv
+            v += self._bank_speed_step(d)
             omega = self._yaw_rate(v_mean, d_mean)
             half = 0.5 * omega * h  # half the heading change (rad)
             # chord of the arc (eq. M5): v h · sin(x)/x, x = Δψ/2; series below 1e-4 rad
@@ -481,6 +491,16 @@ class VehicleModel:
         if self._inv_l:
             return v_mps * math.tan(deflection * self._steer_max_rad) * self._inv_l
         return deflection * self._yaw_max_rad
+
+    def _bank_speed_step(self, deflection: float) -> float:
+        """The air speed (m/s) the bank's change since the last sub-step gains (eq. M3)."""
+        k = self.profile.bank_speed_mps
+        if not (self.bank_steering and k and self.profile.bank_limit_deg is not None):
+            self._load = 0.0
+            return 0.0
+        bank = math.radians(min(80.0, abs(deflection * self.profile.bank_limit_deg)))
+        load, self._load = self._load, 1.0 / math.cos(bank) - 1.0
+        return k * (self._load - load)
 
     def _step_wind(self, dt_s: float) -> tuple[float, float]:
         """Wind (east, north) (m/s) for this step: the mean plus the updated gust (eq. M4)."""

@@ -214,13 +214,16 @@ class Telemetry:
         )
 
     def _send_sys_status(self) -> None:
-        health = _SENSORS
+        sensors = _SENSORS
+        if self._mav_type == mav2.MAV_TYPE_FIXED_WING:  # an airspeed sensor, as SITL's plane
+            sensors |= mav2.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+        health = sensors
         faults = self._faults
         if "gps-dropout" in faults or "fix-loss" in faults:
             health &= ~mav2.MAV_SYS_STATUS_SENSOR_GPS
         self._send(
             mav2.MAVLink_sys_status_message(
-                _SENSORS, _SENSORS, health, 100, 12600, 100, 100, 0, 0, 0, 0, 0, 0
+                sensors, sensors, health, 100, 12600, 100, 100, 0, 0, 0, 0, 0, 0
             )
         )
 
