@@ -27,8 +27,11 @@ sensor: MAVLink VFR_HUD.airspeed) each point keeps its own radius, s · a_i:
 by the same Gauss-Newton steps (the constant-speed fit is the case a_i = 1, s = V_a). The
 scale s (≈ 1) takes the sensor's indicated air speed to the true one (ArduPlane reports an
 equivalent air speed; the true one is 1–3 % above it at the heights flown) and the pitot's
-own scale error; V_a is then s · mean a_i. A window holds points of one kind only (all
-with a measured air speed or none): a change of kind starts it again.
+own scale error; V_a is then s · mean a_i. On a short arc s and the wind along the arc's
+bisector trade, so s is learnt where the headings span SCALE_SPAN_DEG and held on shorter
+arcs; before it is learnt a wind below SCALE_DEAD_FRACTION · V_a is calm, and an s outside
+SCALE_RANGE is refused always. A window holds points of one kind only (all with a measured
+air speed or none): a change of kind starts it again. State: s once learnt.
 
 What wind does to a turn. The vehicle turns its *heading* at ω = V_a / r at the deflection
 limit (r = the air / water turn radius, gpsnav.guidance.turn_radius). On a ground course χ,
@@ -258,6 +261,8 @@ class WindEstimate:
         va = scale * mean_a
         if step is None or not va > 0.0 or math.hypot(we, wn) >= 0.9 * va:
             return None
+        if self._measured and not SCALE_RANGE[0] <= scale <= SCALE_RANGE[1]:
+            return None  # no airspeed sensor reads that far off: a short arc's trade
         _, (rms, centre_sigma) = step
         if rms > self.max_residual_mps or centre_sigma > self.max_error * va:
             return None
@@ -272,11 +277,15 @@ SCALE_SPAN_DEG = 180.0
 """The measured air speed's scale s is learnt from a window whose air headings span this
 (deg); on a shorter arc s and the wind along the arc's bisector trade (a 90° corner with the
 airspeed swinging fits either), so there s is held at the value last learnt."""
-SCALE_DEAD_FRACTION = 0.06
-"""Until s is learnt, a wind below this × V_a is taken as calm: the most a short arc's
-scale error (s within 1 ± 0.06: an indicated airspeed at up to ~3 km, a pitot's own error)
-moves the centre (a calm fake plane's first 90° corner at a 60° bank: 0.045). A real wind
-above it is planned with from the first corner."""
+SCALE_RANGE = (0.97, 1.25)
+"""The scales s (-) a fit against a measured air speed may find; a fit outside is refused.
+A true over an indicated air speed is 1 at sea level and 1.22 at 4 km (ISA), and a pitot's
+own error a few % (ArduPlane SITL's s: 1.04); a short arc that trades s for a wind can fit
+far outside (0.91, with 3.2 m/s of wind, in calm SITL)."""
+SCALE_DEAD_FRACTION = 0.1
+"""Until s is learnt, a wind below this × V_a is taken as calm: a short arc's trade of s for
+a wind fits up to 7 % of V_a in calm SITL (cut square, 60° bank). A stronger wind is planned
+with from the first corner, a weaker one once half a circle is flown."""
 CHANGE_FRACTION = 0.03
 """A fit this far (× V_a) from the last one reported is a change (a reason to re-plan)."""
 SIGNIFICANT_SIGMAS = 3.0
