@@ -89,8 +89,11 @@ def fly_square(tmp_path: Path, *args: str) -> Flown:
             path_over_optimum(flown, wps, summary["turn_radius_m"]), 4
         )
         numbers["square_s"], numbers["square_m"] = (round(x, 2) for x in square_span(flown, wps))
-        print(json.dumps({"track": numbers, "turn_radius_m": summary["turn_radius_m"]}))
-        return Flown(summary, run.log.text(), numbers)
+        log_text = run.log.text()
+        winds = [line.split(": ", 2)[-1] for line in log_text.splitlines() if "s: wind " in line]
+        print(json.dumps({"track": numbers, "turn_radius_m": summary["turn_radius_m"],
+                          "wind": summary.get("wind"), "winds": winds}))  # fmt: skip
+        return Flown(summary, log_text, numbers)
 
 
 @pytest.mark.timeout(400)
@@ -110,15 +113,15 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
 
 CUT_ARGS = (
     *SQUARE_ARGS, "--cut-within", "8", "--bank-limit-deg", "60", "--l1-period", "15",
-    "--no-estimate-wind",
 )  # fmt: skip
 """gpsnav on the square as fast as AUTO (issue 21): each corner cut on an arc through the
 point 8 m inside it on the bisector (2 m inside the 10 m goal: the roll response's error at
 a corner), at a 60° bank (ROLL_LIMIT_DEG 65; AUTO banks to 56°), with AUTO's own L1 period
 (NAVL1_PERIOD 15 s: L1 at the radius of a 60° bank, 31 m, a 7 s period, weaves on the legs),
-the fix led LEAD_S, and no wind fitted: in calm SITL the fit takes the airspeed's swing in a
-60° turn (20.7–23.6 m/s) for 0.7–1.8 m/s of wind, and the wider ground radius it plans with
-moves each cut corner's lines 7–9 m out where 4.8 m is planned."""
+the fix led LEAD_S, and the wind fitted against the airspeed SITL's sensor reports (VFR_HUD;
+the airspeed swings from 24.3 to 19.5 m/s rolling into and out of a steep bank, and fitted
+at a constant airspeed that swing read as 0.7–1.8 m/s of wind): in calm SITL it fits
+0.01–0.03 m/s and plans with none."""
 LEAD_S = 0.7
 """``[track] lead_s`` (s) for the cut square: ArduPlane SITL banks 0.5–0.8 s after the fix a
 command was made from (the default 0.2 s is a rudder's)."""
@@ -129,8 +132,9 @@ PLANE_SQUARE_SPEEDUP: 171.47–171.55 in seven runs (AUTO runs inside SITL: its 
 depend on the machine's load, so a constant here, not a second minute of SITL)."""
 BEHIND_AUTO_S = 1.5
 """Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS gpsnav flew it
-0.25–0.90 s behind AUTO in 10 runs (docs/quality.md, 2026-12-24, no wind fitted); this
-bounds the gap, 0.6 s above the worst run (SITL at 5× on a loaded machine)."""
+0.70–0.84 s behind AUTO in 4 runs with the wind fitted against the airspeed (0.25–0.90 s in
+10 runs with no wind fitted, docs/quality.md); this bounds the gap, 0.6 s above the worst
+run (SITL at 5× on a loaded machine)."""
 
 
 @pytest.mark.timeout(400)
@@ -141,6 +145,8 @@ def test_the_track_law_cuts_the_square_within_10_m_nearly_as_fast_as_auto(tmp_pa
     f = fly_square(tmp_path, *CUT_ARGS, "--config", str(config))
     summary, numbers = f.summary, f.numbers
     assert "bank limit 59.9° on the roll stick" in f.log_text
+    assert summary["wind"]["measured_air"] is True, summary["wind"]  # SITL's airspeed sensor
+    assert "planned and steered with" not in f.log_text  # calm: no wind planned with
     assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
     assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
     assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
