@@ -106,6 +106,38 @@ def test_one_corner_cannot_tell_a_small_wind_from_the_airspeed_scale_but_finds_a
     assert windy.fit.from_deg == pytest.approx(90.0, abs=5.0)
 
 
+SITL_INPUTS = Path(__file__).parent / "data" / "sitl" / "plane_cut_square_wind_inputs.txt"
+"""What the wind fit was given on ArduPlane SITL's calm cut square (the file's header)."""
+
+
+def replay_sitl(airspeed: bool) -> tuple[WindEstimate, list[float]]:
+    """SITL's fixes (and airspeeds) into the fit as the track law gives them (wind_settle_s
+    20 s): the estimate, and each wind (m/s) it reported as a change."""
+    est = WindEstimate(settle_s=20.0)
+    changes = []
+    for line in SITL_INPUTS.read_text(encoding="utf-8").splitlines():
+        if line.startswith("#"):
+            continue
+        t, course, speed, air = (float(x) for x in line.split())
+        if est.update(t, course, speed, air if airspeed and air > 0.0 else None):
+            changes.append(est.fit.speed_mps)
+    return est, changes
+
+
+def test_calm_sitl_fitted_against_its_airspeed_is_calm_throughout() -> None:
+    est, changes = replay_sitl(airspeed=True)
+    assert changes == []  # never a wind planned with
+    assert est.raw is not None and est.raw.measured_air
+    assert est.raw.speed_mps < 0.1
+    assert est.raw.air_speed_mps == pytest.approx(22.85, abs=0.1)  # VFR_HUD 22.0 × s 1.04
+
+
+def test_calm_sitl_fitted_at_a_constant_airspeed_plans_with_winds_that_are_not_there() -> None:
+    # the defect: 2.37, then 0.84, 0.86, 0.88 m/s, each back to calm a corner later
+    _, changes = replay_sitl(airspeed=False)
+    assert max(changes) > 2.0 and sum(w > 0.5 for w in changes) >= 3, changes
+
+
 # --- the fake plane's airspeed in a steep turn, as SITL's --------------------------------
 
 
