@@ -80,6 +80,35 @@ def test_a_known_wind_is_fitted_with_the_airspeed_and_its_indicated_scale() -> N
     assert est.fit.air_speed_mps == pytest.approx(CRUISE_MPS, abs=0.1)
 
 
+def circle_with_airspeed_given(est: WindEstimate, lag_fixes: int) -> None:
+    """Two minutes circling at 6 °/s in calm (fixes at 5 Hz), the airspeed swinging and given
+    to ``air_speed`` stamped ``lag_fixes`` fixes before each fix."""
+    for i in range(600):
+        t = 0.2 * i
+        heading = (6.0 * t) % 360.0
+        true_mps = CRUISE_MPS + swing_mps(heading)
+        est.air_speed(true_mps, t - 0.2 * lag_fixes)
+        est.update(t, heading, true_mps)
+
+
+@pytest.mark.parametrize(("lag_fixes", "paired"), [(1, True), (2, True), (3, False)])
+def test_a_fix_is_paired_with_an_airspeed_no_older_than_its_bound(
+    lag_fixes: int, paired: bool
+) -> None:
+    est = WindEstimate(settle_s=0.0, air_speed_age_s=0.5)  # 0.2 and 0.4 s old: paired
+    circle_with_airspeed_given(est, lag_fixes)
+    if paired:
+        assert est.raw is not None and est.raw.measured_air and est.raw.speed_mps < 0.05
+    else:  # the constant-speed fit, on which the swing is no circle of one radius
+        assert est.raw is None or not est.raw.measured_air
+
+
+def test_an_airspeed_bound_of_0_never_pairs() -> None:
+    est = WindEstimate(settle_s=0.0, air_speed_age_s=0.0)
+    circle_with_airspeed_given(est, 0)
+    assert est.raw is None or not est.raw.measured_air
+
+
 def corner(est: WindEstimate, wind: tuple[float, float]) -> None:
     """20 s straight north, a 100° right turn at 10 °/s whose airspeed surges 2 m/s and then
     dips, 20 s straight on (fixes at 5 Hz); the sensor reads the true airspeed ÷ 1.04."""

@@ -168,8 +168,8 @@ class TrackLaw:
             window_s=t.wind_window_s, min_span_deg=t.wind_min_span_deg,
             max_residual_mps=t.wind_max_residual_mps, max_error=t.wind_max_error,
             dead_fraction=t.wind_dead_fraction, settle_s=t.wind_settle_s,
+            air_speed_age_s=t.wind_air_speed_age_s,
         )  # fmt: skip
-        self._air: tuple[float, float] | None = None  # (air speed m/s, law time s) measured
 
     # --- the interface the navigator uses (as GuidanceLaw's) -------------------------------
 
@@ -228,7 +228,7 @@ class TrackLaw:
     def set_air_speed(self, air_speed_mps: float, time_s: float) -> None:
         """The vehicle's measured air speed (m/s; an airspeed sensor's, not an estimate) at
         ``time_s`` (s, the law's clock): the wind fit pairs the next fixes with it."""
-        self._air = (air_speed_mps, time_s)
+        self._wind.air_speed(air_speed_mps, time_s)
 
     def set_vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
         """The vehicle's MAV_TYPE (and a plane's ``stick``, "roll" or "rudder") is known: its
@@ -367,20 +367,12 @@ class TrackLaw:
     # --- the steps -------------------------------------------------------------------------
 
     def _estimate_wind(self, time_s: float, course_deg: float | None, speed_mps: float) -> bool:
-        """One ground velocity for the wind fit, with the air speed measured at most
-        ``wind_air_speed_age_s`` before it (none: the constant-speed fit); True when the fit
-        changed. The first wind measured restarts the radius estimate from what was learnt:
-        the radius learnt so far is the ground track's, from now on the air (water) radius
-        is learnt."""
+        """One ground velocity for the wind fit; True when the fit changed. The first wind
+        measured restarts the radius estimate from what was learnt: the radius learnt so far
+        is the ground track's, from now on the air (water) radius is learnt."""
         t = self.track
-        air = self._air
-        air_mps = None
-        if air is not None and 0.0 <= time_s - air[1] <= t.wind_air_speed_age_s > 0.0:
-            air_mps = air[0]
         changed = (
-            t.estimate_wind
-            and self._drifts
-            and self._wind.update(time_s, course_deg, speed_mps, air_mps)
+            t.estimate_wind and self._drifts and self._wind.update(time_s, course_deg, speed_mps)
         )
         if changed and self.wind.fraction > 0.0:
             self._radius.wind_measured()

@@ -137,6 +137,7 @@ class WindEstimate:
         settle_s: float = 15.0,
         bin_s: float = 1.0,
         max_points: int = 600,
+        air_speed_age_s: float = 0.5,
     ) -> None:
         self.window_s = window_s
         self.min_span_deg = min_span_deg
@@ -146,6 +147,10 @@ class WindEstimate:
         self.min_speed_mps = min_speed_mps
         self.settle_s = settle_s
         self.bin_s = bin_s
+        self.air_speed_age_s = air_speed_age_s
+        """A fix is fitted with the air speed measured at most this long (s) before it (0:
+        never); ``update``'s own air speed argument goes first."""
+        self._air: tuple[float, float] | None = None  # (air speed m/s, time s) last measured
         self._bin: tuple[float, float, float, int, float] | None = None
         # (t0 s, Σu_e, Σu_n, n, Σa; 0 when no air speed is measured)
         self._moving_since: float | None = None  # time (s) the vehicle last started moving
@@ -168,9 +173,13 @@ class WindEstimate:
         speed_mps: float,
         air_speed_mps: float | None = None,
     ) -> bool:
-        """One fix (s, deg or None, m/s) and the air speed measured with it (m/s; None: not
-        measured, the constant-speed fit); True when the accepted fit changed: from or to
-        calm, or by CHANGE_FRACTION · V_a since the last change reported."""
+        """One fix (s, deg or None, m/s) and the air speed measured with it (m/s; None: the
+        last one given to ``air_speed`` while it is fresh, else the constant-speed fit); True
+        when the accepted fit changed: from or to calm, or by CHANGE_FRACTION · V_a since the
+        last change reported."""
+        air = self._air
+        if air_speed_mps is None and air is not None and self.air_speed_age_s > 0.0:
+            air_speed_mps = air[0] if 0.0 <= time_s - air[1] <= self.air_speed_age_s else None
         if course_deg is None or speed_mps < self.min_speed_mps:
             self._moving_since = self._bin = None
             return False
@@ -219,6 +228,11 @@ class WindEstimate:
             return False  # the same wind, a little better known: not worth a new plan
         self._reported = fit
         return True
+
+    def air_speed(self, air_speed_mps: float, time_s: float) -> None:
+        """The vehicle measured its air speed (m/s) at ``time_s`` (s): the next fixes, while
+        ``air_speed_age_s`` allows, are fitted with it."""
+        self._air = (air_speed_mps, time_s)
 
     def _fit(self) -> WindFit | None:
         pts = self._points
