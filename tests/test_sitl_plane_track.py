@@ -132,7 +132,7 @@ PLANE_SQUARE_SPEEDUP: 171.47–171.55 in seven runs (AUTO runs inside SITL: its 
 depend on the machine's load, so a constant here, not a second minute of SITL)."""
 BEHIND_AUTO_S = 1.5
 """Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS gpsnav flew it
-0.70–0.84 s behind AUTO in 4 runs with the wind fitted against the airspeed (0.25–0.90 s in
+0.66–0.84 s behind AUTO in 5 runs with the wind fitted against the airspeed (0.25–0.90 s in
 10 runs with no wind fitted, docs/quality.md); this bounds the gap, 0.6 s above the worst
 run (SITL at 5× on a loaded machine)."""
 
