@@ -96,6 +96,12 @@ def rows(r: dict[str, Any]) -> list[list[str]]:
                     f"p50 {_n(g['p50'])} / p99 {_n(g['p99'])} / max {_n(g['max'])} ms",
                     f"p50 {_n(e['p50'])} / p99 {_n(e['p99'])} / max {_n(e['max'])} ms",
                     f"{_n(p['p50_ratio'])}× p50, {_n(p['p99_ratio'])}× p99", "", ""])  # fmt: skip
+        if "asyncio_echo_ms" in p:
+            a = p["asyncio_echo_ms"]
+            out.append(["↳ the echo on asyncio (the loop's floor)",
+                        f"p50 {_n(a['p50'])} / p99 {_n(a['p99'])} / max {_n(a['max'])} ms",
+                        f"p50 {_n(e['p50'])} ms", f"{_n(p['asyncio_echo_p50_ratio'])}× p50",
+                        "(no target)", ""])  # fmt: skip
         cpu = r.get("cpu_per_fix_us", {})
         if cpu.get("gpsnav") and cpu.get("echo"):
             out.append(["↳ CPU per fix", f"{_n(cpu['gpsnav'])} µs", f"{_n(cpu['echo'])} µs",

@@ -8,16 +8,21 @@ MAV_GCS_SYSID, so gpsnav waits for no timeout. GPS_RAW_INT is sent when the benc
 
 ``python -m benchmarks._autopilot echo PORT`` is the reference: a bare pymavlink process that
 decodes each GPS_RAW_INT it receives, encodes an RC_CHANNELS_OVERRIDE and sends it back.
+``python -m benchmarks._autopilot asyncio-echo PORT`` does the same work on an asyncio event
+loop (a reader callback on the non-blocking socket, a 10 Hz timer and a 1 Hz heartbeat, as a
+service is built): the floor of any asyncio navigator, between the echo and gpsnav.
 """
 
 from __future__ import annotations
 
+import asyncio
 import math
 import select
 import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -181,9 +186,9 @@ def start_gpsnav(port: int, mission: Path, *extra: str) -> subprocess.Popen[byte
     return subprocess.Popen(argv, env=env(), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
 
 
-def start_echo(port: int) -> subprocess.Popen[bytes]:
-    """The echo reference process, sending to our UDP port."""
-    argv = [python(), "-m", "benchmarks._autopilot", "echo", str(port)]
+def start_echo(port: int, kind: str = "echo") -> subprocess.Popen[bytes]:
+    """An echo reference process (``kind`` echo or asyncio-echo), sending to our UDP port."""
+    argv = [python(), "-m", "benchmarks._autopilot", kind, str(port)]
     return subprocess.Popen(argv, env=env(), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
 
 
@@ -198,25 +203,63 @@ def stop(proc: subprocess.Popen[bytes], timeout_s: float = 10.0) -> int:
     return proc.wait()
 
 
+class _Echo:
+    """The echo's work on one UDP socket: say hello, answer each GPS_RAW_INT in ``data``."""
+
+    def __init__(self, port: int) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.peer = ("127.0.0.1", port)
+        self.mav = mavlink2.MAVLink(_Out(), srcSystem=255, srcComponent=190)
+        self.heartbeat = mavlink2.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3)  # a GCS
+        self.channels = [0] * 18
+        self.beat()
+
+    def beat(self) -> None:
+        self.sock.sendto(self.heartbeat.pack(self.mav), self.peer)
+
+    def answer(self, data: bytes) -> None:
+        for msg in self.mav.parse_buffer(data) or ():
+            if msg.get_type() == "GPS_RAW_INT":
+                self.channels[0] = 1500 + msg.cog // 100  # the decoded fix, as a navigator's
+                out = mavlink2.MAVLink_rc_channels_override_message(1, 1, *self.channels)
+                self.sock.sendto(out.pack(self.mav), self.peer)
+
+
 def echo(port: int) -> None:
     """The bare echo: GPS_RAW_INT in → decode → RC_CHANNELS_OVERRIDE out, until killed."""
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    peer = ("127.0.0.1", port)
-    mav = mavlink2.MAVLink(_Out(), srcSystem=255, srcComponent=190)
-    heartbeat = mavlink2.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3)  # a GCS: says hello
-    sock.sendto(heartbeat.pack(mav), peer)
-    channels = [0] * 18
+    e = _Echo(port)
     while True:
-        data = sock.recv(65536)
-        for msg in mav.parse_buffer(data) or ():
-            if msg.get_type() == "GPS_RAW_INT":
-                channels[0] = 1500 + msg.cog // 100  # use the decoded fix, as a navigator would
-                out = mavlink2.MAVLink_rc_channels_override_message(1, 1, *channels)
-                sock.sendto(out.pack(mav), peer)
+        e.answer(e.sock.recv(65536))
+
+
+async def asyncio_echo(port: int) -> None:
+    """The echo on an asyncio loop, with a service's two timers (10 Hz, 1 Hz), until killed."""
+    e = _Echo(port)
+    e.sock.setblocking(False)
+    loop = asyncio.get_running_loop()
+
+    def readable() -> None:
+        while True:
+            try:
+                data = e.sock.recv(65536)
+            except BlockingIOError:
+                return
+            e.answer(data)
+
+    def every(period_s: float, work: Callable[[], None]) -> None:
+        work()
+        loop.call_later(period_s, every, period_s, work)
+
+    loop.add_reader(e.sock.fileno(), readable)
+    every(0.1, lambda: None)  # the override refresh's timer: a loop turn, nothing sent
+    every(HEARTBEAT_PERIOD_S, e.beat)
+    await asyncio.Event().wait()
 
 
 if __name__ == "__main__":
     if len(sys.argv) == 3 and sys.argv[1] == "echo":
         echo(int(sys.argv[2]))
+    elif len(sys.argv) == 3 and sys.argv[1] == "asyncio-echo":
+        asyncio.run(asyncio_echo(int(sys.argv[2])))
     else:
-        sys.exit("usage: python -m benchmarks._autopilot echo PORT")
+        sys.exit("usage: python -m benchmarks._autopilot echo|asyncio-echo PORT")

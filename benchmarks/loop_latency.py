@@ -4,10 +4,13 @@ This process plays the autopilot (plain pymavlink on a UDP socket, ``_autopilot`
 HEARTBEAT and a GPS_RAW_INT every 20 ms to ``gpsnav run`` in another process and times each
 fix from just before its ``sendto`` to the arrival of the RC_CHANNELS_OVERRIDE that answers
 it. The reference is a bare echo process (decode GPS_RAW_INT, encode RC_CHANNELS_OVERRIDE,
-send) on the same path, fed in the same run: its fix goes out 10 ms after gpsnav's, so
-the two never overlap. Timing starts once each has answered a first fix; the mission's
-waypoint is 44 km away, so gpsnav steers all along. A fix not answered within 10 ms
-counts as 10 ms (and is counted). The FIXES are cut in REPEATS blocks for the spread.
+send) on the same path, fed in the same run; beside it the same echo on an asyncio event
+loop with a service's timers (``_autopilot.asyncio_echo``): the floor of any asyncio
+navigator, so the table shows what the loop costs and what gpsnav's own work does. Each
+process's fix goes out a third of a period after the last one's, so they never overlap.
+Timing starts once each has answered a first fix; the mission's waypoint is 44 km away, so
+gpsnav steers all along. A fix not answered by the next one's slot (6.7 ms) counts as that
+(and is counted). The FIXES are cut in REPEATS blocks for the spread.
 Beside the latencies, the CPU time (user + system, /proc) each process used per fix while
 the fixes were sent: a figure the machine's load changes less than the latencies, and what
 the gap to the echo is made of (decode, the navigator, the timers, the send).
@@ -27,8 +30,10 @@ from benchmarks._stats import REPEATS, NothingMeasured, emit, result, scaled
 
 RATE_HZ = 50.0
 FIXES = scaled(5000, 250)
-ANSWER_TIMEOUT_S = 0.5 / RATE_HZ
-"""A fix not answered by the time the other process's fix is due counts as this (s)."""
+SIDES = ("gpsnav", "echo", "asyncio-echo")
+"""The processes fed fixes in turn: gpsnav, then the two references."""
+ANSWER_TIMEOUT_S = 1.0 / (RATE_HZ * len(SIDES))
+"""A fix not answered by the time the next process's fix is due counts as this (s)."""
 TARGET_P99_MS = 0.7
 TARGET_P50_RATIO = 1.1
 """gpsnav's p50 within this many times the bare echo's p50 (pooled over every fix)."""
@@ -96,33 +101,41 @@ def measure(sides: list[FakeAutopilot], fixes: int) -> tuple[list[list[float]], 
 
 def run(fixes: int = FIXES, repeats: int = REPEATS) -> dict[str, object]:
     """Measure and return the JSON object."""
-    nav, ref = FakeAutopilot(), FakeAutopilot()
+    aps = [FakeAutopilot() for _ in SIDES]
+    nav = aps[0]
     with tempfile.TemporaryDirectory() as tmp:
         gpsnav = start_gpsnav(nav.port, far_mission(Path(tmp)))
-        echo = start_echo(ref.port)
+        echoes = zip(aps[1:], SIDES[1:], strict=True)
+        procs = [gpsnav, *(start_echo(ap.port, kind) for ap, kind in echoes)]
         try:
-            nav.connect()
-            ref.connect()
+            for ap in aps:
+                ap.connect()
             print(f"loop_latency: {fixes} fixes at {RATE_HZ:g} Hz to each", file=sys.stderr)
-            cpu0 = [cpu_s(p.pid) for p in (gpsnav, echo)]
-            (lat_nav, lat_ref), (miss_nav, miss_ref) = measure([nav, ref], fixes)
-            cpu1 = [cpu_s(p.pid) for p in (gpsnav, echo)]
+            cpu0 = [cpu_s(p.pid) for p in procs]
+            lats, misses = measure(aps, fixes)
+            cpu1 = [cpu_s(p.pid) for p in procs]
             steer = nav.last_override
         finally:
             code = stop(gpsnav)
-            stop(echo)
-            nav.close()
-            ref.close()
-    if miss_nav > fixes // 10 or miss_ref > fixes // 10:
+            for p in procs[1:]:
+                stop(p)
+            for ap in aps:
+                ap.close()
+    if max(misses) > fixes // 10:
         raise NothingMeasured(
-            f"unanswered fixes: gpsnav {miss_nav}, echo {miss_ref} of {fixes} "
+            f"unanswered fixes of {fixes}: {dict(zip(SIDES, misses, strict=True))} "
             f"(gpsnav exit status {code})"
         )
+    (lat_nav, lat_ref, lat_loop), (miss_nav, miss_ref, miss_loop) = lats, misses
     block = fixes // repeats
     blocks = [slice(b * block, (b + 1) * block) for b in range(repeats)]
     p99_nav = [1e3 * percentile(lat_nav[s], 99) for s in blocks]
     p99_ref = [1e3 * percentile(lat_ref[s], 99) for s in blocks]
-    pooled_nav, pooled_ref = summary_ms(lat_nav), summary_ms(lat_ref)
+    pooled_nav, pooled_ref, pooled_loop = (
+        summary_ms(lat_nav),
+        summary_ms(lat_ref),
+        summary_ms(lat_loop),
+    )
     ratio = pooled_nav["p99"] / pooled_ref["p99"]
     p50_ratio = pooled_nav["p50"] / pooled_ref["p50"]
     return result(
@@ -141,13 +154,16 @@ def run(fixes: int = FIXES, repeats: int = REPEATS) -> dict[str, object]:
             "echo_ms": pooled_ref,
             "p99_ratio": round(ratio, 3),
             "p50_ratio": round(p50_ratio, 3),
-            "unanswered": {"gpsnav": miss_nav, "echo": miss_ref},
+            "asyncio_echo_ms": pooled_loop,
+            "asyncio_echo_p50_ratio": round(pooled_loop["p50"] / pooled_ref["p50"], 3),
+            "unanswered": {"gpsnav": miss_nav, "echo": miss_ref, "asyncio_echo": miss_loop},
         },
         cpu_per_fix_us={
             "what": "CPU time (user + system) of each process per fix while the fixes were "
             "sent (gpsnav: its timers and heartbeat included)",
             "gpsnav": cpu_per_fix_us(cpu0[0], cpu1[0], fixes),
             "echo": cpu_per_fix_us(cpu0[1], cpu1[1], fixes),
+            "asyncio_echo": cpu_per_fix_us(cpu0[2], cpu1[2], fixes),
         },
         gpsnav_exit_code=code,
         last_steer_us=getattr(steer, "chan1_raw", None),
