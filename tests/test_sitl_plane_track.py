@@ -116,31 +116,31 @@ CUT_ARGS = (
 point 8 m inside it on the bisector (2 m inside the 10 m goal: the roll response's error at
 a corner), at a 60° bank (ROLL_LIMIT_DEG 65; AUTO banks to 56°), with AUTO's own L1 period
 (NAVL1_PERIOD 15 s: L1 at the radius of a 60° bank, 31 m, a 7 s period, weaves on the legs),
-the fix led LEAD_S, and no wind fitted: in calm SITL the fit takes the airspeed's swing in a
-60° turn (20.7–23.6 m/s) for 0.7–1.8 m/s of wind, and the wider ground radius it plans with
-moves each cut corner's lines 7–9 m out where 4.8 m is planned."""
-LEAD_S = 0.7
-"""``[track] lead_s`` (s) for the cut square: ArduPlane SITL banks 0.5–0.8 s after the fix a
-command was made from (the default 0.2 s is a rudder's)."""
+and no wind fitted: in calm SITL the fit takes the airspeed's swing in a 60° turn
+(20.7–23.6 m/s) for 0.7–1.8 m/s of wind, and the wider ground radius it plans with moves
+each cut corner's lines 7–9 m out where 4.8 m is planned. No lead is configured: gpsnav
+reads RLL2SRV_TCONST 0.25 s and RLL2SRV_RMAX 90 °/s and leads the fix 0.2 + 0.50 s
+(gpsnav.guidance.track_roll)."""
 AUTO_SQUARE_S = 171.5
 """ArduPlane AUTO's time (vehicle s) on the square, ``square_span`` (from its pass of the
 first corner to 60 m from the last), by ``benchmarks.sitl_auto --plane-square`` at
 PLANE_SQUARE_SPEEDUP: 171.47–171.55 in seven runs (AUTO runs inside SITL: its time does not
 depend on the machine's load, so a constant here, not a second minute of SITL)."""
 BEHIND_AUTO_S = 1.5
-"""Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS gpsnav flew it
-0.25–0.90 s behind AUTO in 10 runs (docs/quality.md, 2026-12-24, no wind fitted); this
-bounds the gap, 0.6 s above the worst run (SITL at 5× on a loaded machine)."""
+"""Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS and the lead
+from the roll response gpsnav flew it in 171.95–172.11 s (0.45–0.61 s behind AUTO, corners
+4.0–7.9 m, 0 loop-backs, 3 runs, 2026-12-24; with ``[track] lead_s = 0.7`` configured by
+hand before: 0.25–0.90 s behind in 10 runs); this bounds the gap (SITL at 5× on a loaded
+machine)."""
 
 
 @pytest.mark.timeout(400)
 @needs_sitl("arduplane")
 def test_the_track_law_cuts_the_square_within_10_m_nearly_as_fast_as_auto(tmp_path: Path) -> None:
-    config = tmp_path / "lead.toml"
-    config.write_text(f"[track]\nlead_s = {LEAD_S}\n", encoding="utf-8")
-    f = fly_square(tmp_path, *CUT_ARGS, "--config", str(config))
+    f = fly_square(tmp_path, *CUT_ARGS)
     summary, numbers = f.summary, f.numbers
     assert "bank limit 59.9° on the roll stick" in f.log_text
+    assert "roll response τ 0.25 s (RLL2SRV_TCONST), roll rate 90 °/s (RLL2SRV_RMAX)" in f.log_text
     assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
     assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
     assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers

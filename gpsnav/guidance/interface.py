@@ -14,11 +14,14 @@ names it); the interface only says how it is read and told.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from gpsnav.guidance.law import GuidanceParams, Reached, Step
 from gpsnav.guidance.mission import Waypoint
 from gpsnav.guidance.wind import WindFit
+
+if TYPE_CHECKING:
+    from gpsnav.guidance.track_roll import RollResponse
 
 
 @dataclass(frozen=True)
@@ -107,9 +110,9 @@ class Law(Protocol):
         """The vehicle's MAV_TYPE (and a plane's stick, "roll" or "rudder") is known."""
         ...
 
-    def set_bank_limit(self, steps: int, bank_deg: float) -> None:
+    def set_bank_limit(self, steps: int, bank_deg: float, roll: RollResponse | None = None) -> None:
         """The stick commands a bank: the deflection limit is ``steps`` byte steps, which
-        bank the vehicle ``bank_deg`` (deg)."""
+        bank the vehicle ``bank_deg`` (deg); it rolls as ``roll`` (None: not known)."""
         ...
 
     def set_dead_zone(self, steps: float) -> None:

@@ -11,7 +11,8 @@ byte, 127 ± limit). Where the paper's law points at the waypoint, this one foll
    its prior, and on a stick that commands a bank its V² with the speed of now:
    gpsnav.guidance.track_radius).
 2. Filter (gpsnav.guidance.track_filter). The fix is filtered against the GPS noise and led
-   by ``lead_s`` (GPS latency + servo lag) on the arc the last byte commands. Below
+   on the arc the last byte commands by ``lead_s`` (GPS latency + servo lag), on a stick
+   that commands a bank by its roll's course delay more (gpsnav.guidance.track_roll). Below
    ``min_speed_mps`` the rudder is neutral, except for a vehicle moving off once its filtered
    course is as sure as one fix's at that speed (``FixFilter.start_sure``).
 3. Reach (module doc of ``_advance``). A waypoint is reached ("area") when the path's end
@@ -66,7 +67,6 @@ from gpsnav.guidance.track_follow import (
     follow,
     inside,
     mean_curvature,
-    offset,
 )
 from gpsnav.guidance.track_hold import LineHold, Rudder
 from gpsnav.guidance.track_inset import corner_before, plan_corner
@@ -74,6 +74,7 @@ from gpsnav.guidance.track_mission import MissionPlan
 from gpsnav.guidance.track_params import GROUP, TrackParams
 from gpsnav.guidance.track_planner import After, needed_radius_m, plan_leg, start_hold_wanted
 from gpsnav.guidance.track_radius import ROLL_STICK_RADIUS_PRIOR_M, TURN_RADIUS_PRIOR_M, TurnRadius
+from gpsnav.guidance.track_roll import Lead, RollResponse
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.guidance.wind import WindEstimate, WindFit
 from gpsnav.pwm.duty import NEUTRAL_BYTE
@@ -148,6 +149,7 @@ class TrackLaw:
         self._replans = 0
         self._last_r_p: float | None = None  # the planning radius (m) of the last plan
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
+        self._lead = Lead(t.lead_s)  # the fix led by the latencies (and a bank's roll-in)
         self._fix_s: float | None = None  # time (s) of the last steering fix
         self._interval_s = 0.2  # the last interval (s) between fixes (5 Hz until measured)
         self._moving_off = True  # not yet at min_speed_mps since the first fix (start_sure)
@@ -242,12 +244,13 @@ class TrackLaw:
         if self._plan is not None:
             self._plan.radius_m = math.inf  # _radius_moved: planned again at the next fix
 
-    def set_bank_limit(self, steps: int, bank_deg: float) -> None:
+    def set_bank_limit(self, steps: int, bank_deg: float, roll: RollResponse | None = None) -> None:
         """The stick commands a bank (a plane on its roll stick): the deflection limit is
-        ``steps`` byte steps, which bank the vehicle ``bank_deg``. The prior radius at it is
-        the coordinated turn's V² / (g tan φ), at the speed of each fix (as the estimate
-        measured from then on: gpsnav.guidance.track_radius), unless one was configured or a
-        turn measured."""
+        ``steps`` byte steps, which bank the vehicle ``bank_deg``; it rolls as ``roll`` (the
+        fix is led on that roll: gpsnav.guidance.track_roll; None: a rudder's lead). The
+        prior radius at it is the coordinated turn's V² / (g tan φ), at the speed of each fix
+        (gpsnav.guidance.track_radius), unless one was configured or a turn measured."""
+        self._lead.set_roll(bank_deg, roll)
         self.params = replace(self.params, limit=steps)
         self._rudder.limit = steps
         self._rudder.bank_deg = bank_deg
@@ -310,10 +313,8 @@ class TrackLaw:
             and self._fixes.start_sure(course_deg, self.track.start_fixes, p.min_speed_mps)
         )
         lead, lead_deg = (lat, lon), course_deg
-        if course_deg is not None:  # on the arc the last byte commands, lead_s ahead
-            turn_deg = math.degrees(self._last_kappa * speed_mps * t.lead_s)
-            lead = offset(lat, lon, course_deg + 0.5 * turn_deg, speed_mps * t.lead_s)
-            lead_deg = course_deg + turn_deg
+        if course_deg is not None:  # on the arc the last byte commands (track_roll)
+            lead, lead_deg = self._lead.at(lat, lon, course_deg, speed_mps, self._last_kappa)
         followed = follow(self._plan, *lead) if self._plan is not None and steerable else None
         reached = self._advance(lat, lon, time_s, lead)  # 3. reach
         if self.done:

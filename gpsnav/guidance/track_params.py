@@ -125,7 +125,28 @@ class TrackParams:
         0.2, help="lead of the position and course: GPS latency plus servo lag", units="s",
         min=0, no_flag=_IN_CONFIG,
     )  # fmt: skip
-    """The position is led by this (s): GPS latency plus the servo's lag."""
+    """The position is led by this (s) on the arc the last byte commands: GPS latency plus
+    the link's and the servo's lag. A stick that commands a bank adds its roll's course
+    delay (``roll_tau_s``; gpsnav.guidance.track_roll)."""
+    roll_tau_s: float = tunable(
+        0.0, help="on a stick that commands a bank, its roll time constant (0: the "
+        "autopilot's RLL2SRV_TCONST or FW_R_TC, read at start)", units="s", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """On a stick that commands a bank: the time constant τ (s) of the bank's approach to the
+    demand, which with ``roll_rate_max_dps`` gives the course's delay D the fix is led by
+    beyond ``lead_s`` (gpsnav.guidance.track_roll). 0 = the autopilot's own (ArduPlane
+    RLL2SRV_TCONST, PX4 FW_R_TC), read at start, or its firmware default if not answered.
+    Raise it if the plane rolls out of turns late and overshoots the next leg; lower it if
+    it rolls out early and misses the corner's arc on the inside."""
+    roll_rate_max_dps: float = tunable(
+        0.0, help="on a stick that commands a bank, its largest roll rate (0: the "
+        "autopilot's RLL2SRV_RMAX or FW_R_RMAX, read at start)", units="deg/s", min=0,
+        no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """On a stick that commands a bank: the largest roll rate (deg/s) its roll controller
+    asks for (a step to a steep bank is a ramp at this rate first). 0 = the autopilot's own
+    (ArduPlane RLL2SRV_RMAX, PX4 FW_R_RMAX, read at start; 0 there = no limit)."""
     max_misses: int = tunable(
         2, help="loops back to a missed waypoint before it counts as passed", min=0,
         no_flag=_IN_CONFIG,

@@ -40,6 +40,7 @@ from gpsnav.guidance.mission import Mission
 from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
 from gpsnav.guidance.plausibility import FixGate, Seen
 from gpsnav.guidance.track import TrackLaw
+from gpsnav.guidance.track_roll import RollResponse
 from gpsnav.guidance.turn_radius import radius_at_limit_m
 from gpsnav.guidance.wind import WindFit
 from gpsnav.link.fix import Fix
@@ -513,14 +514,19 @@ class Navigator:
         return self.law.turn_radius_m
 
     def vehicle_type(
-        self, mav_type: int, stick: str | None = None, bank: tuple[int, float] | None = None
+        self,
+        mav_type: int,
+        stick: str | None = None,
+        bank: tuple[int, float] | None = None,
+        roll: RollResponse | None = None,
     ) -> None:
         """The vehicle's HEARTBEAT type (and a plane's stick, "roll" or "rudder") is known:
         the law takes its prior turn radius; on a stick that commands a bank, ``bank``
-        (its limit in byte steps, the bank in deg it commands: vehicle_setup.bank_limit)."""
+        (its limit in byte steps, the bank in deg it commands: vehicle_setup.bank_limit)
+        and its ``roll`` response (roll_setup)."""
         self.law.set_vehicle_type(mav_type, stick)
         if bank is not None:
-            self.law.set_bank_limit(*bank)
+            self.law.set_bank_limit(*bank, roll)
         self._log_turn_radius(None)
         self._law_facts.append(lambda: self.vehicle_type(mav_type, stick))
 

@@ -76,6 +76,8 @@ START_PARAMS = (
     "COM_FAIL_ACT_T",
     "FW_MAN_R_MAX",
     "FW_R_LIM",
+    "FW_R_TC",
+    "FW_R_RMAX",
 )
 """What gpsnav reads of a PX4 at start (none of ArduPilot's names)."""
 BANK_MODES = frozenset({"STABILIZED", "ALTCTL"})

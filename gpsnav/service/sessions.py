@@ -138,7 +138,7 @@ class MavlinkSession:
         advice = signing_advice(link.counts, c.signing_key is not None)
         if advice is not None:
             log.warning(advice)
-        s.nav.vehicle_type(vehicle.mav_type, out.plane_stick, out.bank)
+        s.nav.vehicle_type(vehicle.mav_type, out.plane_stick, out.bank, out.roll)
         driven = replace(
             c, channel=out.channel, servo=out.servo, throttle_channel=out.throttle_channel
         )

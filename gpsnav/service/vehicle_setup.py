@@ -18,12 +18,20 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from gpsnav.config import DEFAULT_CHANNEL, Config, ConfigError
+from gpsnav.guidance.track_roll import RollResponse
 from gpsnav.link.heartbeat import Heartbeat
 from gpsnav.link.mavlink import MavlinkLink, mavlink2, mavutil
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
 from gpsnav.service import px4
+from gpsnav.service.roll_setup import (
+    ARDUPLANE_ROLL_DEFAULT,
+    ARDUPLANE_ROLL_PARAMS,
+    PX4_ROLL_DEFAULT,
+    PX4_ROLL_PARAMS,
+    roll_response,
+)
 
 log = logging.getLogger("gpsnav.service")
 
@@ -100,6 +108,8 @@ class Outputs:
     bank: tuple[int, float] | None = None
     """On a stick that commands a bank: (the deflection limit in byte steps, the bank in
     deg it commands); None: the paper's limit."""
+    roll: RollResponse | None = None
+    """On a stick that commands a bank: the autopilot's roll response (roll_setup)."""
 
 
 ROLL_LIMIT_PARAMS = ("ROLL_LIMIT_DEG", "LIM_ROLL_CD")
@@ -248,7 +258,7 @@ def choose_outputs(
                 )
     chosen = vehicle_family(mav_type) == "plane" and config.channel is None
     stick = plane_stick(mode) if chosen else None
-    bank = None
+    bank, roll = None, None
     limit_deg, limit_src = roll_limit_deg(params)
     if stick == "roll" and config.law == "track" and limit_deg is not None:
         bank = lim, phi = bank_limit(config.bank_limit_deg, limit_deg)
@@ -257,13 +267,19 @@ def choose_outputs(
             f"{config.bank_limit_deg:g}, {limit_src} {limit_deg:g}): duty 127 ± {lim} = "
             f"{servo.byte_to_us(127 + lim)}…{servo.byte_to_us(127 - lim)} µs"
         )
+        roll, note = roll_response(
+            config.track, params, ARDUPLANE_ROLL_PARAMS, ARDUPLANE_ROLL_DEFAULT, phi
+        )
+        notes.append(note)
     elif chosen:
         lim = config.guidance.limit
         notes.append(
             f"the paper's deflection limit on that stick: duty 127 ± {lim} = "
             f"{servo.byte_to_us(127 + lim)}…{servo.byte_to_us(127 - lim)} µs"
         )
-    return Outputs(channel, servo, throttle, tuple(notes), tuple(warnings), stick, bank=bank)
+    return Outputs(
+        channel, servo, throttle, tuple(notes), tuple(warnings), stick, bank=bank, roll=roll
+    )
 
 
 def switch_refusal(config: Config, mav_type: int, params: Params) -> str | None:
@@ -313,7 +329,7 @@ async def read_outputs(
         return names
 
     if family == "plane" and config.law == "track":
-        extra += ROLL_LIMIT_PARAMS  # the bank limit (choose_outputs)
+        extra += ROLL_LIMIT_PARAMS + ARDUPLANE_ROLL_PARAMS  # the bank limit and roll
     first = [*GCS_ID_PARAMS, *RCMAP_PARAMS, *extra, *limits_wanted({})]
     params = await read_params(link, list(dict.fromkeys(first)))
     for warning in gcs_id_warnings(params, config.source_system):
@@ -383,13 +399,16 @@ def choose_px4_outputs(
         )
     if vehicle_family(mav_type) is None:
         warnings.append(f"MAV_TYPE {mav_type} is not a rover, boat or plane")
-    bank = None
+    bank, roll = None, None
     if vehicle_family(mav_type) == "plane" and config.law == "track":
         bank, note = px4_bank_limit(config.bank_limit_deg, params, mode)
         notes.append(note)
+    if bank is not None:
+        roll, note = roll_response(config.track, params, PX4_ROLL_PARAMS, PX4_ROLL_DEFAULT, bank[1])
+        notes.append(note)
     return Outputs(
         channel, servo, thr, tuple(notes), tuple(warnings), kind=choice.kind, hold=choice.hold,
-        bank=bank,
+        bank=bank, roll=roll,
     )  # fmt: skip
 
 

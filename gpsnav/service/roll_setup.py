@@ -1,0 +1,60 @@
+"""A bank stick's roll response, from the autopilot's parameters read at start.
+
+The track law leads its fix on a stick that commands a bank by the course's delay of the
+autopilot's roll (gpsnav.guidance.track_roll): ArduPlane's roll controller asks for the roll
+rate (bank error) / RLL2SRV_TCONST, at most RLL2SRV_RMAX (``AP_RollController``), PX4's
+(bank error) / FW_R_TC, at most FW_R_RMAX. The ``[track]`` keys ``roll_tau_s`` and
+``roll_rate_max_dps`` override them; a parameter the autopilot does not answer is its
+firmware's default.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from gpsnav.guidance.track_params import TrackParams
+from gpsnav.guidance.track_roll import RollResponse, course_delay_s
+
+ARDUPLANE_ROLL_PARAMS = ("RLL2SRV_TCONST", "RLL2SRV_RMAX")
+"""ArduPlane's roll time constant (s) and roll rate limit (deg/s, 0 = none)."""
+ARDUPLANE_ROLL_DEFAULT = RollResponse(0.5, None)
+"""ArduPlane's defaults for them (RLL2SRV_TCONST 0.5 s, RLL2SRV_RMAX 0)."""
+PX4_ROLL_PARAMS = ("FW_R_TC", "FW_R_RMAX")
+"""PX4's fixed-wing roll time constant (s) and roll rate limit (deg/s)."""
+PX4_ROLL_DEFAULT = RollResponse(0.4, 70.0)
+"""PX4's defaults for them (FW_R_TC 0.4 s, FW_R_RMAX 70 °/s)."""
+
+
+def roll_response(
+    track: TrackParams,
+    params: Mapping[str, float | None],
+    names: tuple[str, str],
+    default: RollResponse,
+    bank_deg: float,
+    lead_s: float | None = None,
+) -> tuple[RollResponse, str]:
+    """The roll response of a stick whose limit banks ``bank_deg`` (deg), from ``params``'
+    ``names`` (time constant s, rate limit deg/s) unless ``track`` gives them, ``default``
+    for one not answered; and the note that logs it with the lead it gives (s)."""
+    tau_name, rate_name = names
+    tau, rate = params.get(tau_name), params.get(rate_name)
+    tau_src = tau_name if tau is not None and tau > 0.0 else f"{tau_name} default"
+    if tau is None or tau <= 0.0:
+        tau = default.tau_s
+    if rate is None:
+        rate, rate_src = default.rate_max_dps, f"{rate_name} default"
+    else:
+        rate_src = rate_name
+    if track.roll_tau_s > 0.0:
+        tau, tau_src = track.roll_tau_s, "[track] roll_tau_s"
+    if track.roll_rate_max_dps > 0.0:
+        rate, rate_src = track.roll_rate_max_dps, "[track] roll_rate_max_dps"
+    response = RollResponse(tau, rate if rate is not None and rate > 0.0 else None)
+    delay = course_delay_s(response, bank_deg)
+    lead = track.lead_s if lead_s is None else lead_s
+    rate_text = f"{rate:g} °/s" if response.rate_max_dps is not None else "no limit"
+    return response, (
+        f"roll response τ {tau:g} s ({tau_src}), roll rate {rate_text} ({rate_src}): the "
+        f"course lags a step to {bank_deg:.1f}° by {delay:.2f} s; the fix is led "
+        f"{lead:g} + {delay:.2f} s"
+    )
