@@ -22,7 +22,9 @@ M3. Turn rate ω [rad/s]. Bicycle model (rover, boat): ω = v / L · tan(δ), δ
    point; v < 0 reverses and turns the other way, as a car does). Coordinated turn
    (plane, rudder only): ω = d · ω_max, radius r = v / ω [m], bank φ = atan(v ω / g).
    A plane on the roll stick (``bank_steering``, ArduPlane's FBWA/FBWB/CRUISE): the stick is
-   a bank demand φ = d · φ_max (the servo lag standing for the roll response) and
+   a bank demand φ_d = d · φ_max, which the bank φ follows as ArduPlane's roll controller
+   makes it: dφ/dt = clamp((φ_d(t − t_d) − φ) / τ_roll, ±p_max) (``roll_delay_s``,
+   ``roll_tau_s``, ``roll_rate_max_dps``; without τ_roll φ = φ_d), and
    ω = c · g · tan φ / v, c = ``bank_turn_ratio`` (SITL's plane: 0.72 of a coordinated turn).
 M4. Wind / current w = (w_e, w_n) [m/s] blowing *from* θ_w: w = −W (sin θ_w, cos θ_w) plus a
    gust per axis, a first-order Gauss-Markov process g(t + h) = a g + σ √(1 − a²) N(0, 1),
@@ -113,6 +115,16 @@ class Profile:
     the bank φ = d · this at deflection d (ArduPlane's ROLL_LIMIT_DEG, no dead zone)."""
     bank_turn_ratio: float = 1.0
     """The turn rate on the roll stick as a fraction of a coordinated turn's g · tan φ / v."""
+    roll_tau_s: float | None = None
+    """A plane on the roll stick: the time constant (s) of its bank's approach to the demand
+    (ArduPlane's RLL2SRV_TCONST: roll rate = bank error / this); None: the bank is the
+    (servo-lagged) demand at once."""
+    roll_rate_max_dps: float | None = None
+    """A plane on the roll stick: the largest roll rate (deg/s) it rolls at (ArduPlane's
+    RLL2SRV_RMAX); None: no limit."""
+    roll_delay_s: float = 0.0
+    """A plane on the roll stick with ``roll_tau_s``: the dead time (s) before its bank
+    answers the stick, beyond the servo lag (SITL's rate loop)."""
 
     def __post_init__(self) -> None:
         bicycle = self.wheelbase_m is not None and self.max_steer_deg is not None
@@ -170,6 +182,13 @@ PROFILES: dict[str, Profile] = {
         # g · tan φ / v gives 4.5): ~390 m at the limit at 22.5 m/s, 175 m at 15 m/s
         bank_limit_deg=65.0,
         bank_turn_ratio=0.72,
+        # ArduPlane SITL's step of the stick to 60° (plane.parm: RLL2SRV_TCONST 0.25 s,
+        # RLL2SRV_RMAX 90 °/s) at 10/50/90 % after 0.24/0.52/0.80 s, to 30° after
+        # 0.20/0.36/0.52 s: fitted by 0.16 s of dead time, the ramp at 90 °/s, then 0.125 s
+        # (0.23/0.50/0.78 and 0.20/0.34/0.54 s; tests/test_sitl_plane_roll.py)
+        roll_tau_s=0.125,
+        roll_rate_max_dps=90.0,
+        roll_delay_s=0.16,
     ),
     # A ~1.5 m survey boat at 2 m/s; a hull pivots like a bicycle of effective length 2 m
     # (turning circle independent of speed): r ≈ 2.9 m at full rudder, 21 m at the limit.
@@ -257,6 +276,9 @@ class State:
     course_deg: float
     """Course over ground [0, 360) from the ground velocity; the heading when at rest."""
     armed: bool
+    bank_deg: float | None = None
+    """A plane on the roll stick with a roll response: its bank (deg, right positive; eq.
+    M3); None: a coordinated turn's, atan(v ω / g), or level."""
 
 
 @dataclass(frozen=True)
@@ -337,6 +359,11 @@ class VehicleModel:
             speed_mps = 0.0 if profile.throttle_driven else profile.cruise_speed_mps
         self._v = speed_mps
         self._d = 0.0
+        self._bank_deg = 0.0
+        """A plane on the roll stick: its bank (deg, right positive; eq. M3)."""
+        self._demands: deque[tuple[float, float]] = deque()
+        """A plane on the roll stick: (s since the oldest kept, demand deg) of the sub-steps
+        within ``roll_delay_s`` (eq. M3's dead time), the oldest first."""
         self._armed = True
         # wind: mean vector toward from_deg + 180 (eq. M4), gust state per axis
         from_rad = math.radians(wind.from_deg)
@@ -442,11 +469,12 @@ class VehicleModel:
         for _ in range(n_sub):
             d_mean = d_cmd + (d - d_cmd) * ks_mean
             d = d_cmd + (d - d_cmd) * ks
+            bank_mean = self._roll(d_mean, h)
             if not self._armed:
                 continue
             v_mean = v_t + (v - v_t) * kv_mean
             v = v_t + (v - v_t) * kv
-            omega = self._yaw_rate(v_mean, d_mean)
+            omega = self._yaw_rate(v_mean, d_mean, bank_mean)
             half = 0.5 * omega * h  # half the heading change (rad)
             # chord of the arc (eq. M5): v h · sin(x)/x, x = Δψ/2; series below 1e-4 rad
             chord = (
@@ -472,15 +500,63 @@ class VehicleModel:
             self._east_m = self._north_m = 0.0
         self._record()
 
-    def _yaw_rate(self, v_mps: float, deflection: float) -> float:
-        """Yaw rate (rad/s, right positive) of the turn model at this speed and deflection."""
+    def _roll(self, deflection: float, h_s: float) -> float | None:
+        """A plane on the roll stick with a roll response: the bank moves over ``h_s`` (s)
+        toward the stick's demand (eq. M3); returns its mean over the step (deg), else None."""
+        p = self.profile
+        if not self.bank_steering or p.bank_limit_deg is None or p.roll_tau_s is None:
+            self._demands.clear()
+            return None
+        demand = self._delayed(max(-80.0, min(80.0, deflection * p.bank_limit_deg)), h_s)
+        start = self._bank_deg
+        error = demand - start
+        rate = error / p.roll_tau_s
+        cap = p.roll_rate_max_dps
+        if cap is not None and abs(rate) > cap:  # rate-limited: a ramp, then the decay
+            ramp_s = min(h_s, (abs(error) - cap * p.roll_tau_s) / cap)
+            start += math.copysign(cap * ramp_s, error)
+            mean_sum = 0.5 * (self._bank_deg + start) * ramp_s
+            h_s -= ramp_s
+        else:
+            mean_sum, ramp_s = 0.0, 0.0
+        k = math.exp(-h_s / p.roll_tau_s)
+        self._bank_deg = demand + (start - demand) * k
+        if h_s > 0.0:  # the exact mean of the exponential part
+            mean_sum += (demand + (start - demand) * p.roll_tau_s / h_s * (1.0 - k)) * h_s
+        return mean_sum / (ramp_s + h_s) if ramp_s + h_s > 0.0 else self._bank_deg
+
+    def _delayed(self, demand_deg: float, h_s: float) -> float:
+        """The bank demand (deg) of ``roll_delay_s`` ago, ``demand_deg`` the one of the
+        sub-step of ``h_s`` (s) now; 0 before the first (eq. M3's dead time)."""
+        delay_s = self.profile.roll_delay_s
+        if delay_s <= 0.0:
+            return demand_deg
+        q = self._demands
+        q.append((h_s, demand_deg))
+        held_s = sum(dt for dt, _ in q)
+        while len(q) > 1 and held_s - q[0][0] >= delay_s - 1e-9:
+            held_s -= q.popleft()[0]
+        return q[0][1] if held_s >= delay_s - 1e-9 else 0.0
+
+    def _yaw_rate(self, v_mps: float, deflection: float, bank_deg: float | None = None) -> float:
+        """Yaw rate (rad/s, right positive) of the turn model at this speed and deflection
+        (a plane on the roll stick: at ``bank_deg``, or the stick's demand when None)."""
         p = self.profile
         if self.bank_steering and p.bank_limit_deg is not None:
-            bank = math.radians(max(-80.0, min(80.0, deflection * p.bank_limit_deg)))
+            if bank_deg is None:
+                bank_deg = deflection * p.bank_limit_deg
+            bank = math.radians(max(-80.0, min(80.0, bank_deg)))
             return p.bank_turn_ratio * GRAVITY_MPS2 * math.tan(bank) / max(v_mps, 1.0)
         if self._inv_l:
             return v_mps * math.tan(deflection * self._steer_max_rad) * self._inv_l
         return deflection * self._yaw_max_rad
+
+    def _roll_bank(self) -> float | None:
+        """The bank (deg) the turn model turns at now; None: the stick's demand (eq. M3)."""
+        p = self.profile
+        if self.bank_steering and p.bank_limit_deg is not None and p.roll_tau_s is not None:
+            return self._bank_deg
+        return None
 
     def _step_wind(self, dt_s: float) -> tuple[float, float]:
         """Wind (east, north) (m/s) for this step: the mean plus the updated gust (eq. M4)."""
@@ -525,10 +601,15 @@ class VehicleModel:
             heading_deg=heading,
             speed_mps=self._v,
             deflection=self._d,
-            yaw_rate_dps=math.degrees(self._yaw_rate(self._v, self._d)) if self._armed else 0.0,
+            yaw_rate_dps=(
+                math.degrees(self._yaw_rate(self._v, self._d, self._roll_bank()))
+                if self._armed
+                else 0.0
+            ),
             ground_speed_mps=gs,
             course_deg=wrap360(math.degrees(math.atan2(ve, vn))) if gs > 1e-9 else heading,
             armed=self._armed,
+            bank_deg=self._roll_bank(),
         )
 
     def gps_fix(self) -> GpsFix:

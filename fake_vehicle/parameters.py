@@ -101,6 +101,9 @@ def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int
                        "AIRSPEED_STALL": (0.0, f32)})  # fmt: skip
     if cfg.profile == "plane" and p.bank_limit_deg is not None:
         params["ROLL_LIMIT_DEG"] = (p.bank_limit_deg, f32)  # the roll stick's full bank
+    if cfg.profile == "plane":  # plane.parm's roll controller (the model rolls as SITL does)
+        params["RLL2SRV_TCONST"] = (0.25, f32)
+        params["RLL2SRV_RMAX"] = (90.0, f32)
     profile_numbers = {
         "FAKE_CRUISE_SPD": p.cruise_speed_mps,
         "FAKE_MAX_SPD": p.max_speed_mps,

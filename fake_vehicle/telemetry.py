@@ -194,6 +194,8 @@ class Telemetry:
         yaw_rate = math.radians(s.yaw_rate_dps)
         # coordinated turn bank φ = atan(v ω / g) for the plane; ground vehicles stay level
         roll = 0.0 if self._level else math.atan(s.speed_mps * yaw_rate / 9.80665)
+        if s.bank_deg is not None:  # on the roll stick: the bank the roll response reached
+            roll = math.radians(s.bank_deg)
         yaw = math.radians(s.heading_deg if s.heading_deg <= 180.0 else s.heading_deg - 360.0)
         self._send(
             mav2.MAVLink_attitude_message(self._clock.boot_ms(), roll, 0.0, yaw, 0.0, 0.0, yaw_rate)

@@ -463,3 +463,38 @@ def test_a_plane_on_the_roll_stick_banks_and_turns_as_arduplane_sitl() -> None:
     rudder = VehicleModel(PROFILES["plane"], *HOME, gps=QUIET)  # MANUAL: the rudder plane
     _, _, r_rudder = fit_circle(run(rudder, 60.0, limit_us, TRIM_US)[1500:])
     assert r_rudder == pytest.approx(61.0, rel=0.05)
+
+
+def bank_step_times(samples: list[tuple[float, float]], demand_deg: float) -> tuple[float, float]:
+    """(time to 50 %, time to 90 %) (s) of a bank step from 0 to ``demand_deg`` (deg), from
+    (s after the step, bank deg) samples."""
+    t50 = next(t for t, b in samples if b >= 0.5 * demand_deg)
+    t90 = next(t for t, b in samples if b >= 0.9 * demand_deg)
+    return t50, t90
+
+
+def test_a_plane_on_the_roll_stick_rolls_as_arduplanes_roll_controller() -> None:
+    """The bank follows the stick's demand 0.16 s late, at RLL2SRV_RMAX 90 °/s, then with
+    0.125 s: a step of the stick to 60° is at 50 % after 0.50 s and 90 % after 0.78 s (SITL:
+    0.52 and 0.80 s, tests/test_sitl_plane_roll.py), and the plane turns at the bank it has
+    reached, not at the stick's."""
+    plane = VehicleModel(PROFILES["plane"], *HOME, gps=QUIET)
+    plane.bank_steering = True
+    demand = 60.0
+    stick_us = TRIM_US + round(demand / 65.0 * 400)  # the fake's RC 1100/1500/1900
+    samples, rates = [], []
+    for i in range(1, 151):
+        s = plane.step(0.02, stick_us, TRIM_US)
+        assert s.bank_deg is not None
+        samples.append((i * 0.02, s.bank_deg))
+        rates.append(s.yaw_rate_dps)
+    t50, t90 = bank_step_times(samples, demand)
+    assert t50 == pytest.approx(0.50, abs=0.03) and t90 == pytest.approx(0.78, abs=0.03)
+    banks = [b for _, b in samples]
+    assert max(b2 - b1 for b1, b2 in zip(banks, banks[1:], strict=False)) <= 90.0 * 0.02 + 1e-9
+    assert banks[-1] == pytest.approx(plane.steer_deflection(stick_us) * 65.0, abs=0.05)
+    steady = 0.72 * 9.80665 * math.tan(math.radians(banks[-1])) / 15.0
+    assert rates[-1] == pytest.approx(math.degrees(steady), rel=1e-3)
+    assert rates[10] < 0.2 * rates[-1]  # 0.2 s in: a bank of ~10°, not the stick's 60°
+    rudder = VehicleModel(PROFILES["plane"], *HOME, gps=QUIET)  # MANUAL: no bank state
+    assert rudder.step(0.02, stick_us, TRIM_US).bank_deg is None

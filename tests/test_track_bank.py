@@ -48,6 +48,8 @@ SIH = replace(
     servo_tau_s=0.5,
     bank_limit_deg=STICK_BANK_DEG,
     bank_turn_ratio=SIH_TURN_RATIO,
+    roll_tau_s=None,  # (the servo lag stands for SIH's roll response)
+    roll_rate_max_dps=None,
 )
 FIRST_FIX_MPS = 8.2
 """The speed (m/s) at gpsnav's first fix, just after PX4's take-off (SIH: 8.2–9.3)."""

@@ -29,6 +29,7 @@ from gpsnav.guidance.track import TrackLaw
 from gpsnav.guidance.track_follow import point_on
 from gpsnav.guidance.track_inset import corner_at, plan_corner
 from gpsnav.guidance.track_params import TrackParams
+from gpsnav.guidance.track_roll import RollResponse
 from gpsnav.pwm.servo import ServoChannel
 from gpsnav.service.vehicle_setup import bank_limit
 
@@ -118,24 +119,27 @@ SQUARE = [
 """tests/data/sitl/plane_square.waypoints' 1 km square (clockwise, its first corner again)."""
 SERVO = ServoChannel()
 PLANE = replace(
-    PROFILES["plane"], cruise_speed_mps=22.9, max_speed_mps=30.0, servo_tau_s=0.3,
-    bank_limit_deg=65.0, bank_turn_ratio=1.0,
+    PROFILES["plane"], cruise_speed_mps=22.9, max_speed_mps=30.0, bank_limit_deg=65.0,
+    bank_turn_ratio=0.75,
 )  # fmt: skip
 """ArduPlane SITL's plane as the fake vehicle models it: 22.9 m/s over ground at its cruise,
-ROLL_LIMIT_DEG 65, coordinated turns, a 0.3 s roll response."""
+ROLL_LIMIT_DEG 65, rolling as SITL does (the profile's roll: tests/test_sitl_plane_roll.py),
+turning at 0.75 of a coordinated turn's rate (SITL at 30° and 60°: 0.74–0.76)."""
+ROLL = RollResponse(0.25, 90.0)
+"""What gpsnav reads of SITL's roll: RLL2SRV_TCONST, RLL2SRV_RMAX (plane.parm)."""
 
 
 def fly_square(within_m: float | None, seed: int = 1) -> tuple[TrackLaw, list[float], float]:
-    """The law on the square (reach radius 10 m, a 60° bank limit, L1 period 15 s, fixes led
-    0.6 s) from 500 m south-west of its first corner: the law, each corner's closest
-    approach (m) and the square's path (m, ``square_span``)."""
+    """The law on the square (reach radius 10 m, a 60° bank limit, L1 period 15 s, the fix
+    led by the roll's delay: 0.2 + 0.50 s) from 500 m south-west of its first corner: the
+    law, each corner's closest approach (m) and the square's path (m, ``square_span``)."""
     start = destination(*destination(*HOME, 0.0, 480.0), 270.0, 310.0)
     model = VehicleModel(PLANE, *start, heading_deg=40.0, speed_mps=22.9, seed=seed)
     model.bank_steering = True
-    params = TrackParams(cut_within_m=within_m, period_s=15.0, lead_s=0.6)
+    params = TrackParams(cut_within_m=within_m, period_s=15.0)
     law = TrackLaw([Waypoint(*w) for w in SQUARE], GuidanceParams(reach_radius_m=10.0), params)
     law.set_vehicle_type(1, "roll")
-    law.set_bank_limit(*bank_limit(60.0, 65.0))
+    law.set_bank_limit(*bank_limit(60.0, 65.0), ROLL)
     steer_us, t = SERVO.trim_us, 0.0
     flown: list[tuple[float, float, float]] = []
     while t < 300.0 and not law.done:
@@ -147,15 +151,24 @@ def fly_square(within_m: float | None, seed: int = 1) -> tuple[TrackLaw, list[fl
     return law, closest, square_span(flown, SQUARE)[1]
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
-def test_the_plane_square_cut_within_8_m_passes_every_corner_in_its_area_on_a_shorter_path(
-    seed: int,
-) -> None:
-    law, closest, path_m = fly_square(8.0, seed)
+SWEEP_SEEDS = range(1, 21)
+"""Noise seeds of the fake plane's cut square: no loop-back on any. (With the roll a 0.3 s
+first-order lag of the stick and the fix led 0.6 s, the plane looped back on 8 of seeds
+1–30, 6 of them at the square's cut corners; rolling as SITL does, led 0.2 + 0.50 s: none.)"""
+
+
+def test_the_plane_square_cut_within_8_m_passes_every_corner_in_its_area() -> None:
+    for seed in SWEEP_SEEDS:
+        law, closest, _ = fly_square(8.0, seed)
+        assert law.done and [r.how for r in law.reached] == ["area"] * 5, (seed, law.reached)
+        assert law.loop_backs == 0, seed
+        assert all(2.0 < m < 10.0 for m in closest), (seed, closest)
+
+
+def test_the_plane_square_cut_within_8_m_is_shorter_than_through_the_corners() -> None:
+    law, _, path_m = fly_square(8.0)
+    _, through, through_m = fly_square(None)
     assert law.done and law.loop_backs == 0
-    assert [r.how for r in law.reached] == ["area"] * 5
-    assert all(2.0 < m < 10.0 for m in closest), closest
-    _, through, through_m = fly_square(None, seed)
     assert max(through) < 6.0  # (through the corners themselves)
     assert path_m < through_m - 10.0, (path_m, through_m)
 
