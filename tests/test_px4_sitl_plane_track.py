@@ -35,6 +35,9 @@ def test_the_track_law_banks_a_px4_airplane_within_its_own_limits(tmp_path: Path
         assert "output MANUAL_CONTROL" in text
         # SIH's defaults: FW_MAN_R_MAX 45, FW_R_LIM 50: 30° is 127 · 30 / 45 → ± 84, 29.8°
         assert "bank limit 29.8° on the roll stick (--bank-limit-deg 30, FW_MAN_R_MAX 45, " in text
+        roll = next(line for line in text.splitlines() if "roll response τ" in line)
+        print(roll)  # the lead gpsnav takes from PX4's roll controller
+        assert "(FW_R_TC)" in roll and "(FW_R_RMAX)" in roll, roll
         assert summary["all_reached"], text[-2000:]
         assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
         track = obs.positions(since)
