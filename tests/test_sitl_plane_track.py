@@ -129,7 +129,7 @@ depend on the machine's load, so a constant here, not a second minute of SITL)."
 BEHIND_AUTO_S = 1.5
 """Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS and the lead
 from the roll response gpsnav flew it in 171.95–172.26 s (0.45–0.76 s behind AUTO, corners
-4.0–7.9 m, 0 loop-backs, 4 runs, 2026-12-24; with ``[track] lead_s = 0.7`` configured by
+4.0–7.9 m, 0 loop-backs, 5 runs, 2026-12-24; with ``[track] lead_s = 0.7`` configured by
 hand before: 0.25–0.90 s behind in 10 runs). Where the time goes (one run measured): each
 exit overshoots the next leg by 18–24 m, 13–19 m past its moved line, after passing the
 corner 4–6 m off where 8 m was planned (SITL's course runs ahead of a steady turn by up to

@@ -21,7 +21,9 @@ delay behind a step of the bank demand to the bank limit φ_m:
 
 the turn a step to φ_m makes lags the turn at φ_m from the step on by D · V · κ_m. A
 first-order bank without a rate limit gives D ≈ τ; ArduPlane SITL's plane.parm (τ 0.25 s,
-p_max 90 °/s) at φ_m 60° gives 0.50 s, at 30° 0.28 s. Pure: numbers in, numbers out.
+p_max 90 °/s) at φ_m 60° gives 0.50 s, at 30° 0.28 s. (SITL's bank itself answers ~0.16 s
+late and then settles faster than τ, but its course lags a steady 60° turn by 0.39–0.52 s:
+tests/test_sitl_plane_roll.py.) Pure: numbers in, numbers out.
 """
 
 from __future__ import annotations
