@@ -118,13 +118,11 @@ CUT_ARGS = (
 point 8 m inside it on the bisector (2 m inside the 10 m goal: the roll response's error at
 a corner), at a 60° bank (ROLL_LIMIT_DEG 65; AUTO banks to 56°), with AUTO's own L1 period
 (NAVL1_PERIOD 15 s: L1 at the radius of a 60° bank, 31 m, a 7 s period, weaves on the legs),
-the fix led LEAD_S, and the wind fitted against the airspeed SITL's sensor reports (VFR_HUD;
-the airspeed swings from 24.3 to 19.5 m/s rolling into and out of a steep bank, and fitted
-at a constant airspeed that swing read as 0.7–1.8 m/s of wind): in calm SITL it fits
-0.01–0.03 m/s and plans with none."""
-LEAD_S = 0.7
-"""``[track] lead_s`` (s) for the cut square: ArduPlane SITL banks 0.5–0.8 s after the fix a
-command was made from (the default 0.2 s is a rudder's)."""
+and the wind fitted against the airspeed SITL's sensor reports (VFR_HUD; rolling into and
+out of a steep bank it swings from 24.3 to 19.5 m/s, which a fit at a constant airspeed read
+as 0.7–1.8 m/s of wind): in calm SITL it fits 0.01–0.03 m/s and plans with none. No lead is
+configured: gpsnav reads RLL2SRV_TCONST 0.25 s and RLL2SRV_RMAX 90 °/s and leads the fix
+0.2 + 0.50 s (gpsnav.guidance.track_roll)."""
 AUTO_SQUARE_S = 171.5
 """ArduPlane AUTO's time (vehicle s) on the square, ``square_span`` (from its pass of the
 first corner to 60 m from the last), by ``benchmarks.sitl_auto --plane-square`` at
@@ -140,13 +138,12 @@ run (SITL at 5× on a loaded machine)."""
 @pytest.mark.timeout(400)
 @needs_sitl("arduplane")
 def test_the_track_law_cuts_the_square_within_10_m_nearly_as_fast_as_auto(tmp_path: Path) -> None:
-    config = tmp_path / "lead.toml"
-    config.write_text(f"[track]\nlead_s = {LEAD_S}\n", encoding="utf-8")
-    f = fly_square(tmp_path, *CUT_ARGS, "--config", str(config))
+    f = fly_square(tmp_path, *CUT_ARGS)
     summary, numbers = f.summary, f.numbers
     assert "bank limit 59.9° on the roll stick" in f.log_text
     assert summary["wind"]["measured_air"] is True, summary["wind"]  # SITL's airspeed sensor
     assert "planned and steered with" not in f.log_text  # calm: no wind planned with
+    assert "roll response τ 0.25 s (RLL2SRV_TCONST), roll rate 90 °/s (RLL2SRV_RMAX)" in f.log_text
     assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
     assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
     assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
