@@ -104,6 +104,7 @@ def initial_params(cfg: VehicleConfig, p: Profile) -> dict[str, tuple[float, int
     if cfg.profile == "plane":  # plane.parm's roll controller (the model rolls as SITL does)
         params["RLL2SRV_TCONST"] = (0.25, f32)
         params["RLL2SRV_RMAX"] = (90.0, f32)
+        params["NAVL1_PERIOD"] = (15.0, f32)  # plane.parm's L1 period
     profile_numbers = {
         "FAKE_CRUISE_SPD": p.cruise_speed_mps,
         "FAKE_MAX_SPD": p.max_speed_mps,

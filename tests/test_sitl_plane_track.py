@@ -111,13 +111,12 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
     assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
 
 
-CUT_ARGS = (
-    *SQUARE_ARGS, "--cut-within", "8", "--bank-limit-deg", "60", "--l1-period", "15",
-)  # fmt: skip
+CUT_ARGS = (*SQUARE_ARGS, "--cut-within", "8", "--bank-limit-deg", "60")
 """gpsnav on the square as fast as AUTO (issue 21): each corner cut on an arc through the
 point 8 m inside it on the bisector (2 m inside the 10 m goal: the roll response's error at
 a corner), at a 60° bank (ROLL_LIMIT_DEG 65; AUTO banks to 56°), with AUTO's own L1 period
-(NAVL1_PERIOD 15 s: L1 at the radius of a 60° bank, 31 m, a 7 s period, weaves on the legs),
+as its shortest (NAVL1_PERIOD 15 s, read at start: L1 at the radius of a 60° bank, 31 m, is
+a 7 s period, which weaves on the legs),
 and the wind fitted against the airspeed SITL's sensor reports (VFR_HUD; rolling into and
 out of a steep bank it swings from 24.3 to 19.5 m/s, which a fit at a constant airspeed read
 as 0.7–1.8 m/s of wind): in calm SITL it fits 0.01–0.03 m/s and plans with none. No lead is
@@ -148,6 +147,7 @@ def test_the_track_law_cuts_the_square_within_10_m_nearly_as_fast_as_auto(tmp_pa
     assert summary["wind"]["measured_air"] is True, summary["wind"]  # SITL's airspeed sensor
     assert "planned and steered with" not in f.log_text  # calm: no wind planned with
     assert "roll response τ 0.25 s (RLL2SRV_TCONST), roll rate 90 °/s (RLL2SRV_RMAX)" in f.log_text
+    assert "L1 period at least 15 s (NAVL1_PERIOD" in f.log_text
     assert [r["how"] for r in summary["reached"]] == ["area"] * 5, summary["reached"]
     assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
     assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers

@@ -10,9 +10,13 @@ import math
 import pytest
 
 from gpsnav.config import Config
-from gpsnav.guidance.geodesy import distance_m
+from gpsnav.guidance.geodesy import destination, distance_m
+from gpsnav.guidance.mission import Mission, Waypoint
+from gpsnav.guidance.track import TrackLaw
+from gpsnav.guidance.track_follow import L1Lateral
 from gpsnav.guidance.track_params import TrackParams
 from gpsnav.guidance.track_roll import Lead, RollResponse, course_delay_s
+from gpsnav.service.navigator import Navigator
 from gpsnav.service.roll_setup import ARDUPLANE_ROLL_DEFAULT, PX4_ROLL_DEFAULT
 from gpsnav.service.vehicle_setup import choose_outputs, choose_px4_outputs
 
@@ -99,3 +103,35 @@ def test_px4s_roll_parameters_are_read_for_a_fixed_wing_in_altctl() -> None:
         PX4_ROLL_DEFAULT
     )
     assert choose_px4_outputs(Config(law="track"), PLANE, params, "MANUAL").roll is None
+
+
+def test_the_autopilots_own_tracking_period_is_read_and_floors_the_default_l1() -> None:
+    params = {"RCMAP_ROLL": 1.0, "ROLL_LIMIT_DEG": 65.0, "NAVL1_PERIOD": 15.0}
+    out = choose_outputs(Config(law="track", bank_limit_deg=60.0), PLANE, params, "FBWB")
+    assert out.l1_period_s == 15.0
+    assert any(n.startswith("L1 period at least 15 s (NAVL1_PERIOD") for n in out.notes)
+    set_period = Config(law="track", track=TrackParams(period_s=10.0))
+    assert choose_outputs(set_period, PLANE, params, "FBWB").l1_period_s is None  # given: kept
+    px4 = {"FW_MAN_R_MAX": 45.0, "FW_R_LIM": 50.0, "NPFG_PERIOD": 10.0, "COM_RC_IN_MODE": 1.0}
+    assert choose_px4_outputs(Config(law="track"), PLANE, px4, "ALTCTL").l1_period_s == 10.0
+    l1 = L1Lateral(TrackParams(), indecision_deg=0.0)
+    l1.max_period_s = 20.0
+    r_m, v_mps = 35.0, 22.0  # a 60° bank's radius: its own period π r / (ζ V) is 6.7 s
+    assert l1.dist_m(v_mps, r_m) == r_m
+    l1.min_period_s = 15.0
+    assert l1.dist_m(v_mps, r_m) == pytest.approx(0.75 * 15.0 * v_mps / math.pi)  # 78.8 m
+    assert l1.dist_m(v_mps, 150.0) == pytest.approx(0.75 * 20.0 * v_mps / math.pi)  # the cap
+
+
+def test_a_new_missions_law_is_told_the_bank_limit_roll_and_period_again() -> None:
+    config = Config(law="track")
+    home = Waypoint(15.5, 32.53)
+    mission = Mission((Waypoint(*destination(15.5, 32.53, 0.0, 500.0)),), home=home)
+    nav = Navigator(config, mission)
+    nav.vehicle_type(PLANE, "roll", (75, 59.9), SITL_ROLL, 15.0)
+    nav.set_mission(Mission((Waypoint(*destination(15.5, 32.53, 90.0, 500.0)),), home=home), 0, 1.0)
+    law = nav.law
+    assert isinstance(law, TrackLaw)
+    assert law.params.limit == 75  # the bank stick's, not the paper's ±20
+    assert law._l1.min_period_s == 15.0
+    assert law._lead.horizon_s == pytest.approx(0.2 + course_delay_s(SITL_ROLL, 59.9))

@@ -112,9 +112,16 @@ class Law(Protocol):
         """The vehicle's MAV_TYPE (and a plane's stick, "roll" or "rudder") is known."""
         ...
 
-    def set_bank_limit(self, steps: int, bank_deg: float, roll: RollResponse | None = None) -> None:
+    def set_bank_limit(
+        self,
+        steps: int,
+        bank_deg: float,
+        roll: RollResponse | None = None,
+        min_period_s: float | None = None,
+    ) -> None:
         """The stick commands a bank: the deflection limit is ``steps`` byte steps, which
-        bank the vehicle ``bank_deg`` (deg); it rolls as ``roll`` (None: not known)."""
+        bank the vehicle ``bank_deg`` (deg); it rolls as ``roll`` (None: not known); the
+        autopilot's own tracking period is ``min_period_s`` (s; None: not known)."""
         ...
 
     def set_dead_zone(self, steps: float) -> None:

@@ -231,9 +231,11 @@ class GuidanceLaw:
     def set_vehicle_type(self, mav_type: int, stick: str | None = None) -> None:
         """The vehicle's type: eq. 5 is the same on every vehicle (a no-op)."""
 
-    def set_bank_limit(self, steps: int, bank_deg: float, roll: object = None) -> None:
-        """A bank-commanding stick (and its roll response): the paper's limit stays ``limit``
-        (a no-op)."""
+    def set_bank_limit(
+        self, steps: int, bank_deg: float, roll: object = None, min_period_s: float | None = None
+    ) -> None:
+        """A bank-commanding stick (its roll response, its autopilot's tracking period): the
+        paper's limit stays ``limit`` (a no-op)."""
 
     def set_dead_zone(self, steps: float) -> None:
         """The steering's dead zone: eq. 5 does not start at its edge (a no-op)."""

@@ -153,13 +153,8 @@ class TrackLaw:
         self._fix_s: float | None = None  # time (s) of the last steering fix
         self._interval_s = 0.2  # the last interval (s) between fixes (5 Hz until measured)
         self._moving_off = True  # not yet at min_speed_mps since the first fix (start_sure)
-        self._mission = (
-            None
-            if t.plan_legs == 0
-            else MissionPlan(
-                [(w.lat_deg, w.lon_deg) for w in self.waypoints], t.line_join_r, t.plan_legs
-            )
-        )  # the whole mission's arrival courses (track_mission)
+        wps = [(w.lat_deg, w.lon_deg) for w in self.waypoints]  # arrival courses: track_mission
+        self._mission = MissionPlan(wps, t.line_join_r, t.plan_legs) if t.plan_legs else None
         self._fixes = FixFilter(t.position_tau_s, t.course_tau_m2ps)
         self._l1 = L1Lateral(t, self.params.indecision_deg)
         self._line = LineHold(t)
@@ -250,13 +245,16 @@ class TrackLaw:
         if self._plan is not None:
             self._plan.radius_m = math.inf  # _radius_moved: planned again at the next fix
 
-    def set_bank_limit(self, steps: int, bank_deg: float, roll: RollResponse | None = None) -> None:
-        """The stick commands a bank (a plane on its roll stick): the deflection limit is
-        ``steps`` byte steps, which bank the vehicle ``bank_deg``; it rolls as ``roll`` (the
-        fix is led on that roll: gpsnav.guidance.track_roll; None: a rudder's lead). The
-        prior radius at it is the coordinated turn's V² / (g tan φ), at the speed of each fix
-        (gpsnav.guidance.track_radius), unless one was configured or a turn measured."""
+    def set_bank_limit(
+        self, steps: int, bank_deg: float, roll: RollResponse | None = None,
+        min_period_s: float | None = None,
+    ) -> None:  # fmt: skip
+        """The stick commands a bank (a plane on its roll stick): the limit is ``steps`` byte
+        steps, which bank it ``bank_deg``; it rolls as ``roll`` (the fix led on it:
+        track_roll; None: a rudder's lead); L1's period is at least ``min_period_s`` (s, the
+        autopilot's own). The prior radius is V² / (g tan φ) (track_radius)."""
         self._lead.set_roll(bank_deg, roll)
+        self._l1.min_period_s = min_period_s
         self.params = replace(self.params, limit=steps)
         self._rudder.limit = steps
         self._rudder.bank_deg = bank_deg

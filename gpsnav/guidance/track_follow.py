@@ -177,17 +177,24 @@ class L1Lateral:
         self.indecision_deg = indecision_deg
         self.max_period_s: float | None = None
         """The vehicle type's longest default period (s), None = no cap."""
+        self.min_period_s: float | None = None
+        """A bank stick's shortest default period (s): its autopilot's own (ArduPlane
+        NAVL1_PERIOD, PX4 NPFG_PERIOD), tuned to its roll; None = no floor."""
         self.last_Nu = 0.0  # noqa: N815 - AP_L1's name for the last η (rad), the ±180° guard
 
     def dist_m(self, speed_mps: float, radius_m: float) -> float:
         """L1 = ζ T V / π (m); with no period set, the turn radius, at most the L1 distance
-        of the vehicle type's longest period (``max_period_s``)."""
+        of the vehicle type's longest period (``max_period_s``) and at least that of the
+        autopilot's own (``min_period_s``): on a steep bank the turn radius is a period
+        (π r / ζ V, ~7 s at 60° and 22 m/s) that weaves under a plane's 0.5 s roll-in."""
         t = self.track
         if t.period_s is None:
-            if self.max_period_s is None:
-                return radius_m
-            cap_m = t.damping * self.max_period_s * speed_mps / math.pi
-            return max(1.0, min(radius_m, cap_m))
+            dist_m = radius_m
+            if self.max_period_s is not None:
+                dist_m = min(dist_m, t.damping * self.max_period_s * speed_mps / math.pi)
+            if self.min_period_s is not None:
+                dist_m = max(dist_m, t.damping * self.min_period_s * speed_mps / math.pi)
+            return max(1.0, dist_m)
         return max(1.0, t.damping * t.period_s * speed_mps / math.pi)
 
     def gain(self, speed_mps: float, radius_m: float) -> float:

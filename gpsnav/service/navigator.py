@@ -532,16 +532,16 @@ class Navigator:
         stick: str | None = None,
         bank: tuple[int, float] | None = None,
         roll: RollResponse | None = None,
+        l1_period_s: float | None = None,
     ) -> None:
         """The vehicle's HEARTBEAT type (and a plane's stick, "roll" or "rudder") is known:
-        the law takes its prior turn radius; on a stick that commands a bank, ``bank``
-        (its limit in byte steps, the bank in deg it commands: vehicle_setup.bank_limit)
-        and its ``roll`` response (roll_setup)."""
+        the law takes its prior turn radius; on a bank stick, ``bank`` (byte steps, the bank
+        deg: vehicle_setup.bank_limit), ``roll`` and ``l1_period_s`` (s, roll_setup)."""
         self.law.set_vehicle_type(mav_type, stick)
         if bank is not None:
-            self.law.set_bank_limit(*bank, roll)
+            self.law.set_bank_limit(*bank, roll, l1_period_s)
         self._log_turn_radius(None)
-        self._law_facts.append(lambda: self.vehicle_type(mav_type, stick))
+        self._law_facts.append(lambda: self.vehicle_type(mav_type, stick, bank, roll, l1_period_s))
 
     def steering_dead_zone(self, dead_zone_us: int, servo: ServoChannel) -> float:
         """The steering channel's dead zone (µs either side of trim, RCn_DZ) on ``servo``:

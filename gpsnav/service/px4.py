@@ -78,6 +78,7 @@ START_PARAMS = (
     "FW_R_LIM",
     "FW_R_TC",
     "FW_R_RMAX",
+    "NPFG_PERIOD",
 )
 """What gpsnav reads of a PX4 at start (none of ArduPilot's names)."""
 BANK_MODES = frozenset({"STABILIZED", "ALTCTL"})

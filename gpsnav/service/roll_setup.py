@@ -1,4 +1,4 @@
-"""A bank stick's roll response, from the autopilot's parameters read at start.
+"""A bank stick's roll response and tracking period, from the autopilot's parameters read at start.
 
 The track law leads its fix on a stick that commands a bank by the course's delay of the
 autopilot's roll (gpsnav.guidance.track_roll): ArduPlane's roll controller asks for the roll
@@ -6,6 +6,11 @@ rate (bank error) / RLL2SRV_TCONST, at most RLL2SRV_RMAX (``AP_RollController``)
 (bank error) / FW_R_TC, at most FW_R_RMAX. The ``[track]`` keys ``roll_tau_s`` and
 ``roll_rate_max_dps`` override them; a parameter the autopilot does not answer is its
 firmware's default.
+
+The autopilot's own tracking period on the airframe (ArduPlane NAVL1_PERIOD, PX4
+NPFG_PERIOD), tuned to that roll, is the track law's shortest L1 period there when none is
+set (``l1_period``): the law's default, the period whose L1 distance is the turn radius, is
+~7 s at a 60° bank, and the fake plane rolling as SITL does weaved into a loop-back on it.
 """
 
 from __future__ import annotations
@@ -23,6 +28,10 @@ PX4_ROLL_PARAMS = ("FW_R_TC", "FW_R_RMAX")
 """PX4's fixed-wing roll time constant (s) and roll rate limit (deg/s)."""
 PX4_ROLL_DEFAULT = RollResponse(0.4, 70.0)
 """PX4's defaults for them (FW_R_TC 0.4 s, FW_R_RMAX 70 °/s)."""
+ARDUPLANE_L1_PERIOD = "NAVL1_PERIOD"
+"""ArduPlane's L1 period (s) on the airframe."""
+PX4_L1_PERIOD = "NPFG_PERIOD"
+"""PX4's fixed-wing path-following (NPFG) period (s) on the airframe."""
 
 
 def roll_response(
@@ -58,3 +67,15 @@ def roll_response(
         f"course lags a step to {bank_deg:.1f}° by {delay:.2f} s; the fix is led "
         f"{lead:g} + {delay:.2f} s"
     )
+
+
+def l1_period(
+    track: TrackParams, params: Mapping[str, float | None], name: str
+) -> tuple[float | None, str | None]:
+    """The autopilot's tracking period (s) from ``params``' ``name``, the law's shortest
+    default L1 period on a bank stick; None when one is set (``track.period_s``) or it is not
+    answered. And the note that logs it (None: nothing to say)."""
+    value = params.get(name)
+    if track.period_s is not None or value is None or not value > 0.0:
+        return None, None
+    return value, f"L1 period at least {value:g} s ({name}: the autopilot's own on this airframe)"

@@ -26,10 +26,13 @@ from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
 from gpsnav.service import px4
 from gpsnav.service.roll_setup import (
+    ARDUPLANE_L1_PERIOD,
     ARDUPLANE_ROLL_DEFAULT,
     ARDUPLANE_ROLL_PARAMS,
+    PX4_L1_PERIOD,
     PX4_ROLL_DEFAULT,
     PX4_ROLL_PARAMS,
+    l1_period,
     roll_response,
 )
 
@@ -110,6 +113,8 @@ class Outputs:
     deg it commands); None: the paper's limit."""
     roll: RollResponse | None = None
     """On a stick that commands a bank: the autopilot's roll response (roll_setup)."""
+    l1_period_s: float | None = None
+    """On a stick that commands a bank: the autopilot's own tracking period (s, roll_setup)."""
 
 
 ROLL_LIMIT_PARAMS = ("ROLL_LIMIT_DEG", "LIM_ROLL_CD")
@@ -258,7 +263,7 @@ def choose_outputs(
                 )
     chosen = vehicle_family(mav_type) == "plane" and config.channel is None
     stick = plane_stick(mode) if chosen else None
-    bank, roll = None, None
+    bank, roll, period = None, None, None
     limit_deg, limit_src = roll_limit_deg(params)
     if stick == "roll" and config.law == "track" and limit_deg is not None:
         bank = lim, phi = bank_limit(config.bank_limit_deg, limit_deg)
@@ -271,6 +276,8 @@ def choose_outputs(
             config.track, params, ARDUPLANE_ROLL_PARAMS, ARDUPLANE_ROLL_DEFAULT, phi
         )
         notes.append(note)
+        period, period_note = l1_period(config.track, params, ARDUPLANE_L1_PERIOD)
+        notes += [period_note] if period_note else []
     elif chosen:
         lim = config.guidance.limit
         notes.append(
@@ -278,7 +285,15 @@ def choose_outputs(
             f"{servo.byte_to_us(127 + lim)}…{servo.byte_to_us(127 - lim)} µs"
         )
     return Outputs(
-        channel, servo, throttle, tuple(notes), tuple(warnings), stick, bank=bank, roll=roll
+        channel,
+        servo,
+        throttle,
+        tuple(notes),
+        tuple(warnings),
+        stick,
+        bank=bank,
+        roll=roll,
+        l1_period_s=period,
     )
 
 
@@ -329,7 +344,7 @@ async def read_outputs(
         return names
 
     if family == "plane" and config.law == "track":
-        extra += ROLL_LIMIT_PARAMS + ARDUPLANE_ROLL_PARAMS  # the bank limit and roll
+        extra += [*ROLL_LIMIT_PARAMS, *ARDUPLANE_ROLL_PARAMS, ARDUPLANE_L1_PERIOD]  # the bank
     first = [*GCS_ID_PARAMS, *RCMAP_PARAMS, *extra, *limits_wanted({})]
     params = await read_params(link, list(dict.fromkeys(first)))
     for warning in gcs_id_warnings(params, config.source_system):
@@ -399,16 +414,17 @@ def choose_px4_outputs(
         )
     if vehicle_family(mav_type) is None:
         warnings.append(f"MAV_TYPE {mav_type} is not a rover, boat or plane")
-    bank, roll = None, None
+    bank, roll, period = None, None, None
     if vehicle_family(mav_type) == "plane" and config.law == "track":
         bank, note = px4_bank_limit(config.bank_limit_deg, params, mode)
         notes.append(note)
     if bank is not None:
         roll, note = roll_response(config.track, params, PX4_ROLL_PARAMS, PX4_ROLL_DEFAULT, bank[1])
-        notes.append(note)
+        period, period_note = l1_period(config.track, params, PX4_L1_PERIOD)
+        notes += [note, period_note] if period_note else [note]
     return Outputs(
         channel, servo, thr, tuple(notes), tuple(warnings), kind=choice.kind, hold=choice.hold,
-        bank=bank, roll=roll,
+        bank=bank, roll=roll, l1_period_s=period,
     )  # fmt: skip
 
 
