@@ -115,21 +115,25 @@ _TAU = 2.0 * math.pi
 _QUARTER = 0.5 * math.pi
 
 
+_FULL_TURN_SLACK_DEG = 1e-7
+"""A sweep this close below 360° (deg) is rounding of "no turn": a path's straight leaving
+on a course a hair past the arc's end the wrong way (a goal dead ahead, or a free path's
+arrival course imposed again) turns by nothing, not a full circle."""
+_FULL_TURN_SLACK_RAD = math.radians(_FULL_TURN_SLACK_DEG)
+
+
 def _sweep(angle_rad: float) -> float:
     """An angle (rad) → the same turn in [0, 2π) (rad), as ``_sweep_rad`` in radians."""
     out = math.fmod(angle_rad, _TAU)
     if out < 0.0:
         out += _TAU
-    return 0.0 if out >= _TAU else out
-
-
-_FULL_TURN_SLACK_DEG = 1e-7
-"""In a CS path, a sweep this close below 360° (deg) is rounding of "no turn" (see below)."""
+    return 0.0 if out >= _TAU - _FULL_TURN_SLACK_RAD else out
 
 
 def _sweep_rad(turn: int, from_deg: float, to_deg: float) -> float:
     """Angle (rad, in [0, 2π)) swept turning ``turn`` from one course to another."""
-    return math.radians(wrap360(turn * (to_deg - from_deg)))
+    sweep_deg = wrap360(turn * (to_deg - from_deg))
+    return 0.0 if sweep_deg > 360.0 - _FULL_TURN_SLACK_DEG else math.radians(sweep_deg)
 
 
 # -- the words' geometry, written once: the lengths and the segments both come from it ----
