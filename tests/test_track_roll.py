@@ -17,7 +17,7 @@ from gpsnav.guidance.track_follow import L1Lateral
 from gpsnav.guidance.track_params import TrackParams
 from gpsnav.guidance.track_roll import Lead, RollResponse, course_delay_s
 from gpsnav.service.navigator import Navigator
-from gpsnav.service.roll_setup import ARDUPLANE_ROLL_DEFAULT, PX4_ROLL_DEFAULT
+from gpsnav.service.roll_setup import ARDUPLANE, PX4
 from gpsnav.service.vehicle_setup import choose_outputs, choose_px4_outputs
 
 SITL_ROLL = RollResponse(0.25, 90.0)
@@ -83,7 +83,7 @@ def test_arduplanes_roll_parameters_are_read_and_logged_with_the_lead_they_give(
         "lags a step to 59.9° by 0.50 s; the fix is led 0.2 + 0.50 s"
     )
     unread = choose_outputs(Config(law="track"), PLANE, {"ROLL_LIMIT_DEG": 65.0}, "FBWB")
-    assert unread.roll == ARDUPLANE_ROLL_DEFAULT  # ArduPlane's defaults: 0.5 s, no limit
+    assert unread.roll == ARDUPLANE.default  # ArduPlane's defaults: 0.5 s, no limit
     assert any("RLL2SRV_TCONST default" in n for n in unread.notes)
     given = Config(law="track", track=TrackParams(roll_tau_s=0.4, roll_rate_max_dps=60.0))
     assert choose_outputs(given, PLANE, params, "FBWB").roll == RollResponse(0.4, 60.0)
@@ -99,9 +99,7 @@ def test_px4s_roll_parameters_are_read_for_a_fixed_wing_in_altctl() -> None:
     assert any(n.startswith("roll response τ 0.4 s (FW_R_TC)") for n in out.notes), out.notes
     unread = {k: v for k, v in params.items() if not k.startswith("FW_R_")}
     unread["FW_R_LIM"] = 50.0
-    assert choose_px4_outputs(Config(law="track"), PLANE, unread, "ALTCTL").roll == (
-        PX4_ROLL_DEFAULT
-    )
+    assert choose_px4_outputs(Config(law="track"), PLANE, unread, "ALTCTL").roll == (PX4.default)
     assert choose_px4_outputs(Config(law="track"), PLANE, params, "MANUAL").roll is None
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
+from gpsnav.service import roll_setup
 
 Params = Mapping[str, float | None]
 
@@ -76,9 +77,7 @@ START_PARAMS = (
     "COM_FAIL_ACT_T",
     "FW_MAN_R_MAX",
     "FW_R_LIM",
-    "FW_R_TC",
-    "FW_R_RMAX",
-    "NPFG_PERIOD",
+    *roll_setup.PX4.names,  # the roll stick's roll response and tracking period
 )
 """What gpsnav reads of a PX4 at start (none of ArduPilot's names)."""
 BANK_MODES = frozenset({"STABILIZED", "ALTCTL"})

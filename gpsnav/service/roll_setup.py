@@ -16,36 +16,52 @@ set (``l1_period``): the law's default, the period whose L1 distance is the turn
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 from gpsnav.guidance.track_params import TrackParams
 from gpsnav.guidance.track_roll import RollResponse, course_delay_s
 
-ARDUPLANE_ROLL_PARAMS = ("RLL2SRV_TCONST", "RLL2SRV_RMAX")
-"""ArduPlane's roll time constant (s) and roll rate limit (deg/s, 0 = none)."""
-ARDUPLANE_ROLL_DEFAULT = RollResponse(0.5, None)
-"""ArduPlane's defaults for them (RLL2SRV_TCONST 0.5 s, RLL2SRV_RMAX 0)."""
-PX4_ROLL_PARAMS = ("FW_R_TC", "FW_R_RMAX")
-"""PX4's fixed-wing roll time constant (s) and roll rate limit (deg/s)."""
-PX4_ROLL_DEFAULT = RollResponse(0.4, 70.0)
-"""PX4's defaults for them (FW_R_TC 0.4 s, FW_R_RMAX 70 °/s)."""
-ARDUPLANE_L1_PERIOD = "NAVL1_PERIOD"
-"""ArduPlane's L1 period (s) on the airframe."""
-PX4_L1_PERIOD = "NPFG_PERIOD"
-"""PX4's fixed-wing path-following (NPFG) period (s) on the airframe."""
+
+@dataclass(frozen=True)
+class RollParams:
+    """An autopilot's names for a bank stick's roll time constant (s), roll rate limit
+    (deg/s, 0 = none) and tracking period (s), and its firmware's roll defaults."""
+
+    tau: str
+    rate: str
+    period: str
+    default: RollResponse
+
+    @property
+    def names(self) -> tuple[str, str, str]:
+        """The three parameters to read at start."""
+        return self.tau, self.rate, self.period
+
+
+ARDUPLANE = RollParams("RLL2SRV_TCONST", "RLL2SRV_RMAX", "NAVL1_PERIOD", RollResponse(0.5, None))
+"""ArduPlane's (defaults RLL2SRV_TCONST 0.5 s, RLL2SRV_RMAX 0; its L1 period NAVL1_PERIOD)."""
+PX4 = RollParams("FW_R_TC", "FW_R_RMAX", "NPFG_PERIOD", RollResponse(0.4, 70.0))
+"""PX4's fixed wing's (defaults FW_R_TC 0.4 s, FW_R_RMAX 70 °/s; its NPFG period)."""
+
+
+def bank_response(
+    track: TrackParams, params: Mapping[str, float | None], names: RollParams, bank_deg: float
+) -> tuple[RollResponse, float | None, list[str]]:
+    """A stick whose limit banks ``bank_deg`` (deg): its roll response (``roll_response``),
+    the autopilot's tracking period (s, ``l1_period``; None: not answered, or one is set),
+    and the notes that log them."""
+    roll, note = roll_response(track, params, names, bank_deg)
+    period, period_note = l1_period(track, params, names.period)
+    return roll, period, [note] if period_note is None else [note, period_note]
 
 
 def roll_response(
-    track: TrackParams,
-    params: Mapping[str, float | None],
-    names: tuple[str, str],
-    default: RollResponse,
-    bank_deg: float,
-    lead_s: float | None = None,
+    track: TrackParams, params: Mapping[str, float | None], names: RollParams, bank_deg: float
 ) -> tuple[RollResponse, str]:
     """The roll response of a stick whose limit banks ``bank_deg`` (deg), from ``params``'
-    ``names`` (time constant s, rate limit deg/s) unless ``track`` gives them, ``default``
-    for one not answered; and the note that logs it with the lead it gives (s)."""
-    tau_name, rate_name = names
+    time constant (s) and rate limit (deg/s) unless ``track`` gives them, the firmware's
+    default for one not answered; and the note that logs it with the lead it gives (s)."""
+    tau_name, rate_name, default = names.tau, names.rate, names.default
     tau, rate = params.get(tau_name), params.get(rate_name)
     tau_src = tau_name if tau is not None and tau > 0.0 else f"{tau_name} default"
     if tau is None or tau <= 0.0:
@@ -60,12 +76,11 @@ def roll_response(
         rate, rate_src = track.roll_rate_max_dps, "[track] roll_rate_max_dps"
     response = RollResponse(tau, rate if rate is not None and rate > 0.0 else None)
     delay = course_delay_s(response, bank_deg)
-    lead = track.lead_s if lead_s is None else lead_s
     rate_text = f"{rate:g} °/s" if response.rate_max_dps is not None else "no limit"
     return response, (
         f"roll response τ {tau:g} s ({tau_src}), roll rate {rate_text} ({rate_src}): the "
         f"course lags a step to {bank_deg:.1f}° by {delay:.2f} s; the fix is led "
-        f"{lead:g} + {delay:.2f} s"
+        f"{track.lead_s:g} + {delay:.2f} s"
     )
 
 

@@ -24,17 +24,7 @@ from gpsnav.link.mavlink import MavlinkLink, mavlink2, mavutil
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 from gpsnav.pwm.override import OVERRIDE_CHANNELS
 from gpsnav.pwm.servo import ServoChannel
-from gpsnav.service import px4
-from gpsnav.service.roll_setup import (
-    ARDUPLANE_L1_PERIOD,
-    ARDUPLANE_ROLL_DEFAULT,
-    ARDUPLANE_ROLL_PARAMS,
-    PX4_L1_PERIOD,
-    PX4_ROLL_DEFAULT,
-    PX4_ROLL_PARAMS,
-    l1_period,
-    roll_response,
-)
+from gpsnav.service import px4, roll_setup
 
 log = logging.getLogger("gpsnav.service")
 
@@ -272,12 +262,10 @@ def choose_outputs(
             f"{config.bank_limit_deg:g}, {limit_src} {limit_deg:g}): duty 127 ± {lim} = "
             f"{servo.byte_to_us(127 + lim)}…{servo.byte_to_us(127 - lim)} µs"
         )
-        roll, note = roll_response(
-            config.track, params, ARDUPLANE_ROLL_PARAMS, ARDUPLANE_ROLL_DEFAULT, phi
+        roll, period, roll_notes = roll_setup.bank_response(
+            config.track, params, roll_setup.ARDUPLANE, phi
         )
-        notes.append(note)
-        period, period_note = l1_period(config.track, params, ARDUPLANE_L1_PERIOD)
-        notes += [period_note] if period_note else []
+        notes += roll_notes
     elif chosen:
         lim = config.guidance.limit
         notes.append(
@@ -344,7 +332,7 @@ async def read_outputs(
         return names
 
     if family == "plane" and config.law == "track":
-        extra += [*ROLL_LIMIT_PARAMS, *ARDUPLANE_ROLL_PARAMS, ARDUPLANE_L1_PERIOD]  # the bank
+        extra += [*ROLL_LIMIT_PARAMS, *roll_setup.ARDUPLANE.names]  # the bank, its roll
     first = [*GCS_ID_PARAMS, *RCMAP_PARAMS, *extra, *limits_wanted({})]
     params = await read_params(link, list(dict.fromkeys(first)))
     for warning in gcs_id_warnings(params, config.source_system):
@@ -419,9 +407,10 @@ def choose_px4_outputs(
         bank, note = px4_bank_limit(config.bank_limit_deg, params, mode)
         notes.append(note)
     if bank is not None:
-        roll, note = roll_response(config.track, params, PX4_ROLL_PARAMS, PX4_ROLL_DEFAULT, bank[1])
-        period, period_note = l1_period(config.track, params, PX4_L1_PERIOD)
-        notes += [note, period_note] if period_note else [note]
+        roll, period, roll_notes = roll_setup.bank_response(
+            config.track, params, roll_setup.PX4, bank[1]
+        )
+        notes += roll_notes
     return Outputs(
         channel, servo, thr, tuple(notes), tuple(warnings), kind=choice.kind, hold=choice.hold,
         bank=bank, roll=roll, l1_period_s=period,
