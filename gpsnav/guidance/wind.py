@@ -189,13 +189,13 @@ class WindEstimate:
             return False  # still speeding up from a start: not at its air speed yet
         c = math.radians(course_deg)
         ue, un = speed_mps * math.sin(c), speed_mps * math.cos(c)
-        measured = air_speed_mps is not None and air_speed_mps > 0.0
-        a = air_speed_mps if measured and air_speed_mps is not None else 1.0
+        a = air_speed_mps if air_speed_mps is not None and air_speed_mps > 0.0 else 0.0
+        measured = a > 0.0
         b = self._bin
         if b is None or time_s < b[0] or (b[4] > 0) != measured:
-            self._bin = (time_s, ue, un, 1, a if measured else 0.0)
+            self._bin = (time_s, ue, un, 1, a)
             return False
-        self._bin = (b[0], b[1] + ue, b[2] + un, b[3] + 1, b[4] + a if measured else 0.0)
+        self._bin = (b[0], b[1] + ue, b[2] + un, b[3] + 1, b[4] + a)
         if time_s - b[0] < self.bin_s:
             return False
         # the bin's mean is one point (its noise averaged; its chord's sag on a 15 °/s turn
@@ -246,8 +246,9 @@ class WindEstimate:
         # a measured air speed's scale s: learnt on half a circle or more, held on a shorter
         # arc once learnt (until then fitted, and a small wind taken as calm: update)
         learn = bool(self._measured) and _span_deg(_headings(pts, *start[:2])) >= SCALE_SPAN_DEG
-        free = learn or not self._measured or self._scale is None
-        s0 = start[2] / mean_a if free or self._scale is None else self._scale
+        held = None if learn or not self._measured else self._scale  # s held: learnt before
+        free = held is None
+        s0 = start[2] / mean_a if held is None else held
         fit = _geometric(pts, start[0], start[1], s0, free)
         if fit is None:
             return None
