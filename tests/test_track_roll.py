@@ -126,7 +126,7 @@ def test_a_new_missions_law_is_told_the_bank_limit_roll_and_period_again() -> No
     home = Waypoint(15.5, 32.53)
     mission = Mission((Waypoint(*destination(15.5, 32.53, 0.0, 500.0)),), home=home)
     nav = Navigator(config, mission)
-    nav.vehicle_type(PLANE, "roll", (75, 59.9), SITL_ROLL, 15.0)
+    nav.facts.vehicle_type(PLANE, "roll", (75, 59.9), SITL_ROLL, 15.0)
     nav.set_mission(Mission((Waypoint(*destination(15.5, 32.53, 90.0, 500.0)),), home=home), 0, 1.0)
     law = nav.law
     assert isinstance(law, TrackLaw)

@@ -27,7 +27,6 @@ service tells the ground station both: gcs_report.py).
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
@@ -40,15 +39,12 @@ from gpsnav.guidance.mission import Mission
 from gpsnav.guidance.orbit import OrbitGuard, OrbitParams
 from gpsnav.guidance.plausibility import FixGate, Seen
 from gpsnav.guidance.track import TrackLaw
-from gpsnav.guidance.track_roll import RollResponse
-from gpsnav.guidance.turn_radius import radius_at_limit_m
-from gpsnav.guidance.wind import WindFit
 from gpsnav.link.fix import Fix
 from gpsnav.link.output import RELEASE, Command
 from gpsnav.pwm.duty import NEUTRAL_BYTE
-from gpsnav.pwm.servo import BYTE_MAX, ServoChannel
 from gpsnav.pwm.speed import SpeedHold
 from gpsnav.pwm.takeover import pilot_has_taken_over
+from gpsnav.service.law_facts import LawFacts
 from gpsnav.service.speed_source import SpeedSource, warn_unheld_speeds
 
 log = logging.getLogger("gpsnav.service")
@@ -146,11 +142,10 @@ class Navigator:
         on_event: Callable[[NavEvent], None] | None = None,
     ) -> None:
         self.mission = mission
-        self.law: Law = _make_law(config, mission)
-        self._law_facts: list[Callable[[], object]] = []  # what the vehicle told the law
+        self.facts = LawFacts(_make_law(config, mission))
+        """What the vehicle told the law (its type, bank limit, dead zone, TURN_RADIUS)."""
+        self.law: Law = self.facts.law
         self._where: tuple[float, float] | None = None  # the last fix steered on (deg)
-        self._radius_logged_m: float | None = None
-        self._wind_logged: WindFit | None = None
         self.orbit = OrbitGuard(OrbitParams(config.orbit_turn_deg, config.orbit_progress_m))
         self.given_up: list[GivenUp] = []
         self._refused: str | None = None  # why the mission may not start, once decided
@@ -248,8 +243,8 @@ class Navigator:
             for r in step.reached:
                 self._log_reached(r)
             step = self._orbit_guard(step, fix, now_s, law_s)
-            self._log_turn_radius(now_s)
-            self._log_wind(now_s)
+            self.facts.log_turn_radius(now_s)
+            self.facts.log_wind(now_s)
             self.last_step = step
             duty = step.duty if step.status in ("steer", "dead-band") else NEUTRAL_BYTE
             self.steer_byte, self.steer_us = duty, self.servo.byte_to_us(duty)
@@ -333,10 +328,7 @@ class Navigator:
         """Fly ``mission`` from target ``index`` instead (a new upload): a new law, told what
         the vehicle told the old one; the fix gate, the law's clock and the state go on."""
         self.mission = mission
-        self.law = _make_law(self.config, mission)
-        facts, self._law_facts = self._law_facts, []
-        for fact in facts:  # each tells the new law and is kept again
-            fact()
+        self.law = self.facts.renew(_make_law(self.config, mission))
         self.given_up = []
         self.go_to(index, now_s, f"new mission {mission.name} ({len(mission.waypoints)} waypoints)")
 
@@ -520,106 +512,6 @@ class Navigator:
             log.info("%.2f s: speed %g m/s%s", now_s, demand, where)
             self.demand_mps = demand
         return demand
-
-    @property
-    def turn_radius_m(self) -> float | None:
-        """The law's turn radius (m) at the deflection limit now; None: it uses none."""
-        return self.law.turn_radius_m
-
-    def vehicle_type(
-        self,
-        mav_type: int,
-        stick: str | None = None,
-        bank: tuple[int, float] | None = None,
-        roll: RollResponse | None = None,
-        l1_period_s: float | None = None,
-    ) -> None:
-        """The vehicle's HEARTBEAT type (and a plane's stick, "roll" or "rudder") is known:
-        the law takes its prior turn radius; on a bank stick, ``bank`` (byte steps, the bank
-        deg: vehicle_setup.bank_limit), ``roll`` and ``l1_period_s`` (s, roll_setup)."""
-        self.law.set_vehicle_type(mav_type, stick)
-        if bank is not None:
-            self.law.set_bank_limit(*bank, roll, l1_period_s)
-        self._log_turn_radius(None)
-        self._law_facts.append(lambda: self.vehicle_type(mav_type, stick, bank, roll, l1_period_s))
-
-    def steering_dead_zone(self, dead_zone_us: int, servo: ServoChannel) -> float:
-        """The steering channel's dead zone (µs either side of trim, RCn_DZ) on ``servo``:
-        the law's commands start at its edge. Returns it in byte steps (0: none, or a law
-        without steering_facts)."""
-        if not self.law.steering_facts or dead_zone_us <= 0:
-            return 0.0
-        right, left = (servo.us_to_steps(servo.trim_us + s * dead_zone_us) for s in (1, -1))
-        steps = (abs(right) + abs(left)) / 2.0  # both sides' mean
-        self.law.set_dead_zone(steps)
-        self._law_facts.append(lambda: self.steering_dead_zone(dead_zone_us, servo))
-        return steps
-
-    def vehicle_turn_radius(
-        self, full_lock_m: float, dead_zone_us: int, servo: ServoChannel
-    ) -> float | None:
-        """ArduPilot Rover's TURN_RADIUS (m, at 100 % steering) → the track law's prior at its
-        deflection limit on ``servo`` beyond the dead zone (µs); None when not taken (a law
-        without steering_facts, a configured radius, a turn already measured, or no steering
-        left)."""
-        law = self.law
-        if not law.steering_facts or not full_lock_m > 0.0:
-            return None
-        us_per_step = (servo.max_us - servo.min_us) / BYTE_MAX
-        full_us = 0.5 * (servo.max_us - servo.min_us) - dead_zone_us
-        limit_us = law.params.limit * us_per_step - dead_zone_us
-        if full_us <= 0.0 or limit_us <= 0.0:
-            return None
-        before = law.turn_radius_m
-        law.set_vehicle_radius(radius_at_limit_m(full_lock_m, min(1.0, limit_us / full_us)))
-        self._law_facts.append(lambda: self.vehicle_turn_radius(full_lock_m, dead_zone_us, servo))
-        if law.turn_radius_m == before:
-            return None
-        self._log_turn_radius(None)
-        return law.turn_radius_m
-
-    def _log_turn_radius(self, now_s: float | None) -> None:
-        """Log the law's turn radius when it changes by 2 % or more (measured online)."""
-        r = self.law.turn_radius_m
-        if r is None:
-            return
-        last = self._radius_logged_m
-        if last is None or abs(r - last) >= 0.02 * last:
-            self._radius_logged_m = r
-            st = self.law.status()
-            when = "" if now_s is None else f"{now_s:.2f} s: "
-            how = f"measured over {st.turned_deg:.0f}° of turns" if st and st.samples else "prior"
-            log.info("%sturn radius %.1f m at the deflection limit (%s)", when, r, how)
-
-    @property
-    def loop_backs(self) -> int:
-        """Waypoints the law missed and flew back to (0 for the paper's law)."""
-        return self.law.loop_backs
-
-    @property
-    def wind(self) -> WindFit | None:
-        """The wind (current) the law measured and steers with; None for the paper's."""
-        return self.law.wind
-
-    def _log_wind(self, now_s: float) -> None:
-        """Log the track law's wind when it is first measured or moves by 5 % of the air speed."""
-        w = self.wind
-        last = self._wind_logged
-        if w is None or (last is None and w.speed_mps == 0.0):
-            return
-        if (
-            last is None
-            or math.hypot(w.east_mps - last.east_mps, w.north_mps - last.north_mps)
-            >= 0.05 * w.air_speed_mps
-        ):
-            self._wind_logged = w
-            if w.speed_mps == 0.0:
-                log.info("%.2f s: wind below the dead band: planned and steered as calm", now_s)
-                return
-            log.info(
-                "%.2f s: wind %.1f m/s from %.0f° (air speed %.1f m/s), planned and steered with",
-                now_s, w.speed_mps, w.from_deg, w.air_speed_mps,
-            )  # fmt: skip
 
     def _log_reached(self, r: Reached) -> None:
         log.info(

@@ -141,7 +141,9 @@ class MavlinkSession:
         advice = signing_advice(link.counts, c.signing_key is not None)
         if advice is not None:
             log.warning(advice)
-        s.nav.vehicle_type(vehicle.mav_type, out.plane_stick, out.bank, out.roll, out.l1_period_s)
+        s.nav.facts.vehicle_type(
+            vehicle.mav_type, out.plane_stick, out.bank, out.roll, out.l1_period_s
+        )
         driven = replace(
             c, channel=out.channel, servo=out.servo, throttle_channel=out.throttle_channel
         )

@@ -142,7 +142,7 @@ async def read_steering_params(
         log.info("%s not read: the track law assumes no steering dead zone", name)
     full_lock_m = values.get(TURN_RADIUS)
     if full_lock_m is not None:
-        prior_m = nav.vehicle_turn_radius(full_lock_m, int(value or 0), servo)
+        prior_m = nav.facts.vehicle_turn_radius(full_lock_m, int(value or 0), servo)
         if prior_m is not None:
             log.info(
                 "%s %.2f m at full steering: the track law's prior is %.1f m at its limit",
@@ -150,7 +150,7 @@ async def read_steering_params(
             )  # fmt: skip
     if value is None:
         return
-    steps = nav.steering_dead_zone(int(value), servo)
+    steps = nav.facts.steering_dead_zone(int(value), servo)
     if steps:
         log.info(
             "steering dead zone ±%d µs (%s) = %.1f byte steps: pulses within it do not "
