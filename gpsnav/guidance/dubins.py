@@ -37,6 +37,12 @@ _EPS_M = 1e-9
 Vec = tuple[float, float]
 
 
+def _dist(dx: float, dy: float) -> float:
+    """|(dx, dy)| (m) as √(dx² + dy²): rounded as numpy rounds it (gpsnav.guidance.dubins_batch),
+    so both find the same words at D = 2r and D = 4r (math.hypot rounds differently)."""
+    return math.sqrt(dx * dx + dy * dy)
+
+
 def _u(course_deg: float) -> Vec:
     """Unit vector (east, north) of a course (deg clockwise from north)."""
     c = math.radians(course_deg)
@@ -82,7 +88,7 @@ def fixed_length_from_centres_m(
     for s1, ca in ((1, starts[0]), (-1, starts[1])):
         for s2, cb in ((1, ends[0]), (-1, ends[1])):
             dx, dy = cb[0] - ca[0], cb[1] - ca[1]
-            dist_m = math.hypot(dx, dy)
+            dist_m = _dist(dx, dy)
             if s1 == s2:  # the same circle: one arc, no straight
                 psi, straight_m = (a1, 0.0) if dist_m < _EPS_M else (math.atan2(dx, dy), dist_m)
             elif dist_m < two_r:
@@ -95,7 +101,7 @@ def fixed_length_from_centres_m(
                 best = length
         cb = ends[0 if s1 == 1 else 1]
         dx, dy = cb[0] - ca[0], cb[1] - ca[1]
-        dist_m = math.hypot(dx, dy)
+        dist_m = _dist(dx, dy)
         if dist_m > 2.0 * two_r or dist_m < _EPS_M:
             continue
         h = math.sqrt(max(0.0, two_r * two_r - dist_m * dist_m / 4.0))
@@ -152,7 +158,7 @@ def _csc_word(ca: Vec, cb: Vec, s1: int, s2: int, r: float) -> tuple[float, floa
     ψ = bearing(C1 → C2) − s2 · atan2(2r, L).
     """
     dx, dy = cb[0] - ca[0], cb[1] - ca[1]
-    dist_m = math.hypot(dx, dy)
+    dist_m = _dist(dx, dy)
     if s1 == s2:
         return (math.nan, 0.0) if dist_m < _EPS_M else (math.degrees(math.atan2(dx, dy)), dist_m)
     if dist_m < 2.0 * r:
@@ -171,7 +177,7 @@ def _ccc_words(ca: Vec, cb: Vec, s: int, r: float) -> list[tuple[Vec, float, flo
     touch at the midpoints M13, M32, where the course is read off the end circle.
     """
     dx, dy = cb[0] - ca[0], cb[1] - ca[1]
-    dist_m = math.hypot(dx, dy)
+    dist_m = _dist(dx, dy)
     if dist_m > 4.0 * r or dist_m < _EPS_M:
         return []  # too far apart; coincident circles are the single arc of the CSC words
     h = math.sqrt(max(0.0, 4.0 * r * r - dist_m * dist_m / 4.0))
@@ -238,7 +244,7 @@ def _free_words(
     out = []
     for s in (1, -1):
         c = _centre(p0, c0_deg, s, r)
-        dist_m = math.hypot(goal[0] - c[0], goal[1] - c[1])
+        dist_m = _dist(goal[0] - c[0], goal[1] - c[1])
         if dist_m >= r:  # CS
             straight_m = math.sqrt(max(0.0, dist_m * dist_m - r * r))
             psi_deg = _bearing_deg(c, goal) + s * math.degrees(math.atan2(r, straight_m))
@@ -275,7 +281,7 @@ def dubins_path_free_course(
 ) -> tuple[float, float]:
     """Shortest path to a point with any final course: (length_m, arrival_course_deg)."""
     _check_radius(radius_m)
-    if math.hypot(goal_e - start_e, goal_n - start_n) < _EPS_M:
+    if _dist(goal_e - start_e, goal_n - start_n) < _EPS_M:
         return 0.0, wrap360(start_course_deg)
     words = _free_words((start_e, start_n), start_course_deg, (goal_e, goal_n), radius_m)
     length_m, course_deg, _ = min(words, key=lambda w: w[0])
@@ -474,7 +480,7 @@ def dubins_path(
     """
     _check_radius(radius_m)
     if goal_course_deg is None:
-        if math.hypot(goal[0] - start[0], goal[1] - start[1]) < _EPS_M:
+        if _dist(goal[0] - start[0], goal[1] - start[1]) < _EPS_M:
             return []
         pieces = min(_free_words(start, start_course_deg, goal, radius_m), key=lambda w: w[0])[2]
     else:
