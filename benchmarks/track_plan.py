@@ -8,7 +8,8 @@ the old command stands (a Raspberry Pi is ~10× slower than a desktop core; at S
 plan. Target: the worst plan ≤ 10 ms here. The worst plan is the first of a run of short
 legs (the zigzag): the whole-mission values of every leg ahead, to the horizon's end or
 the second held leg (gpsnav.guidance.track_mission, "Cost"). The JSON's
-``worst_plan_mission_dubins`` counts that part's Dubins lengths: no load changes it.
+``worst_plan_mission_dubins`` counts that part's Dubins lengths, each element of a batch
+(gpsnav.guidance.dubins_batch) one: no load changes it.
 
 Also the whole-mission plan (gpsnav.guidance.track_mission) of a long mission: the arrival
 courses of every waypoint of a seeded random mission of MISSION_WAYPOINTS waypoints (legs
@@ -51,7 +52,8 @@ class _TimedLaw(TrackLaw):
         super().__init__(*args, **kwargs)
         self.plan_ms: list[float] = []
         self.plan_lengths: list[int] = []
-        """Dubins lengths the whole-mission plan computed in each plan (load-independent)."""
+        """Dubins lengths the whole-mission plan computed in each plan (each element of its
+        batches; load-independent)."""
 
     def _make_plan(self, lat: float, lon: float, course_deg: float) -> Path:
         before = self._mission.evaluations if self._mission is not None else 0

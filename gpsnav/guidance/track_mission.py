@@ -29,20 +29,20 @@ V_k for any ψ (not only on the grid), expected over an arrival ±ARRIVAL_SPREAD
     T_k(ψ) = ¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ),
 
 for the planner's choice of the arrival course at the active waypoint W_k
-(gpsnav.guidance.track_planner.corner). The minimum over ψ' is a branch and bound on two
-lower bounds of the Dubins length from (W_j, ψ) to (W_{j+1}, ψ'): the shortest path to
-W_{j+1} on a free arrival course, F(ψ) (one length per ψ), and the shortest from a free
-start course into (W_{j+1}, ψ'), B(ψ') (per ψ' and radius, kept with V_{j+1}): ψ' in
-increasing V_{j+1}(ψ') + B(ψ'), stopped once that cannot beat the best, skipped when
-V_{j+1}(ψ') + F(ψ) cannot; exact (the same minimum), and a few Dubins lengths a course.
+(gpsnav.guidance.track_planner.corner). The minimum over ψ' is taken over the whole grid at
+once: for N start courses ψ the Dubins lengths from (W_j, ψ) to (W_{j+1}, ψ') are an N × 36
+matrix (gpsnav.guidance.dubins_batch.fixed_lengths_m), V_{j+1} is added to each row and the
+row's least kept; V_j on the grid is one 36 × 36 matrix a leg, and T_k at the planner's
+candidate courses one N × 36 matrix a stage of its search (the courses ψ − δ, ψ, ψ + δ of
+all its candidates together).
 
-Cost: a plan's values are (legs to the horizon's end or the second held leg, at most
-``horizon``) × 36 grid courses × the branch and bound's few Dubins lengths (a held leg's
-direct path is bounded by its line's cost less DETOUR_R · r, so it mostly stops at the
-first bound), computed once
-per horizon end and radius and kept (the next waypoint's plan at the same radius reuses
-them); then for T_k the 36 coarse arrival courses at V_k alone and ~15 finer ones × 3
-(gpsnav.guidance.track_planner.argmin_course; benchmarks/track_plan.py measures both).
+Cost: a plan's values need the grid's lengths of the legs to the horizon's end or the
+second held leg (at most ``horizon``): 36 × 36 a leg and a held leg's first and last pieces
+36 each, all of them one batch, kept by leg and radius (the next waypoint's plan at the same
+radius reuses them, at any horizon); then for T_k the coarse arrival courses are V_k on the
+grid (no new lengths), and the ~15 finer ones of each later stage of the search × 3 one
+batch of × 37 (gpsnav.guidance.track_planner.argmin_course; benchmarks/track_plan.py
+measures both, and ``evaluations`` counts the lengths).
 
 Pure: numbers in, numbers out. State: the legs, and the values of the horizons asked for.
 """
@@ -51,16 +51,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from itertools import pairwise
-from typing import NamedTuple
 
-from gpsnav.guidance.dubins import (
-    dubins_length_m,
-    dubins_path_free_course,
-    fixed_length_from_centres_m,
-    turn_centres,
+import numpy as np
+
+from gpsnav.guidance.dubins_batch import (
+    F64,
+    fixed_lengths_groups_m,
+    fixed_lengths_m,
+    free_lengths_m,
 )
-from gpsnav.guidance.geodesy import enu_offset_m, wrap180
+from gpsnav.guidance.geodesy import enu_offset_m
 from gpsnav.guidance.track_planner import DETOUR_R, After, course, u
 
 GRID_DEG = 10.0
@@ -76,34 +78,42 @@ cliffs (the next waypoint just outside the turn circle of the arrival: a short a
 inside: a loop), the cheapest course is at a cliff's edge, and an arrival a degree off
 falls over it; the expectation keeps the course off the edge unless the loop it risks
 costs less than what the edge saves."""
-_LB_SLACK_M = 1e-9
-"""Taken off each lower bound (m): the free-course lengths' rounding against a fixed one's."""
-_CENTRES = 20000
-"""Turn centres kept (of waypoint poses on the grid; cleared when full)."""
 _TAILS = 8
 """V_k off the grid kept, by waypoint, radius and hold length (most recently asked last): a
 replan at the same waypoint, and the plan at the last plan's radius beside the one at the
 radius of now (TrackLaw._make_plan), ask for the same courses again."""
 _CACHED = 256
 """Waypoints' values kept (of every horizon end and radius a plan asks for)."""
+_GRIDS = 256
+"""Legs' lengths on the grid kept, by leg and radius (cleared when full)."""
 
 Vec = tuple[float, float]
 
 
-_Into = tuple[float, float, float, tuple[Vec, Vec]]
-"""(lower bound m, V m, course deg, turn centres m) of one arrival course: ``_into``."""
+@dataclass
+class _Values:
+    """V_j on the course grid (m), and (at its first use) min over ψ' of in_j(ψ') + V_j(ψ')
+    on a held leg j (``_best_into``; V_j is kept per planning radius, so one number)."""
+
+    v: F64
+    best_in: float | None = None
 
 
-class _Values(NamedTuple):
-    """V_j on the course grid (m), its (V, course deg) pairs in increasing V, and (filled
-    at the first use, per planning radius) the pairs ordered by V_j(ψ') + the shortest path
-    from W_{j−1} on any course into (W_j, ψ'): the branch and bound's order (``_into``)."""
+@dataclass
+class _Pieces:
+    """The Dubins lengths (m) of one leg j at one radius for N start courses ψ at W_{j−1}:
+    ``direct`` to (W_j, ψ') for each grid ψ' (N × 36; into the last waypoint, ψ' free: N),
+    ``out`` onto the line b after W_{j−1}, less b (N), and on the grid only, ``into`` from
+    the line a before W_j into (W_j, ψ') (36, not less a)."""
 
-    v: list[float]
-    order: list[tuple[float, float]]
-    into: dict[float, list[_Into]]
-    best_in: dict[float, float]
-    """Per planning radius: min over ψ' of in_j(ψ') + V_j(ψ') on a held leg j (``_best_into``)."""
+    direct: F64
+    out: F64
+    into: F64 | None = None
+
+
+def _key(psi_deg: float) -> float:
+    """The course (deg) a cost is computed and kept at: ψ in [0, 360), to the µ°."""
+    return round(psi_deg % 360.0, 6)
 
 
 class MissionPlan:
@@ -119,12 +129,12 @@ class MissionPlan:
         """Leg j + 1's offset (m, east, north) from W_j to W_{j+1}, in the frame at W_j."""
         self.line_join_r = line_join_r
         self.horizon = horizon
-        self.grid = [i * GRID_DEG for i in range(round(360.0 / GRID_DEG))]
+        self.grid: F64 = np.arange(round(360.0 / GRID_DEG), dtype=np.float64) * GRID_DEG
         self._cache: dict[tuple[int, int, bool, float, float], _Values] = {}
-        self._centres: dict[tuple[int, float, float], tuple[Vec, Vec]] = {}
-        self._tails: dict[tuple[int, float, float], dict[float, tuple[float, float]]] = {}
+        self._grids: dict[tuple[int, float], _Pieces] = {}
+        self._tails: dict[tuple[int, float, float], dict[float, float]] = {}
         self.evaluations = 0
-        """Dubins lengths computed so far (for the benchmark)."""
+        """Dubins lengths computed so far (each element of a batch; for the benchmark)."""
 
     @property
     def count(self) -> int:
@@ -132,48 +142,42 @@ class MissionPlan:
         return len(self.legs) + 1
 
     def tail(self, k: int, r_m: float, hold_m: float) -> After | None:
-        """V_k: the cost (m, up to a constant) of the legs after W_k for an arrival course at
+        """V_k: the cost (m, up to a constant) of the legs after W_k for arrival courses at
         W_k (deg), planned at radius r_m (m) with lines held on legs of at least hold_m (m),
-        expected over ±ARRIVAL_SPREAD_DEG of it; inf when it is not below a cap (m, the
-        second argument); None at the last waypoint."""
+        expected over ±ARRIVAL_SPREAD_DEG of each; None at the last waypoint."""
         if k + 1 >= self.count:
             return None
         after = self._values(k + 1, r_m, hold_m)
-        leg_m = math.hypot(*self.legs[k])
-        # no leg k + 1 costs less than its chord plus the least V after it (a held one: -b)
-        floor_m = -math.inf if leg_m >= hold_m else leg_m + (min(after.v) if after else 0.0)
         key = (k, r_m, hold_m)
-        seen = self._tails.pop(key, None)  # ψ → (V_k(ψ), the cap it was found under)
-        if seen is None:
-            seen = {}
+        seen = self._tails.pop(key, None)  # course key → V_k there
+        if seen is None:  # V_k on the grid first: the grid's lengths are kept
+            on_grid = self._leg_costs(k + 1, self._grid(k + 1, r_m), after, r_m, hold_m)
+            seen = dict(zip(self.grid.tolist(), on_grid.tolist(), strict=True))
             if len(self._tails) >= _TAILS:
                 self._tails.pop(next(iter(self._tails)))
         self._tails[key] = seen  # the next plan at W_k and this radius asks for the same ψ
 
-        def at(psi_deg: float, cap: float) -> float:
-            key = round(psi_deg % 360.0, 6)
-            hit = seen.get(key)
-            if hit is not None and (hit[0] < hit[1] or hit[1] >= cap):
-                return hit[0]
-            value = self._leg_cost(k + 1, key, after, r_m, hold_m, cap)
-            seen[key] = (value, cap)
-            return value
+        def at(keys: list[float]) -> F64:
+            missing = [x for x in dict.fromkeys(keys) if x not in seen]
+            if missing:
+                psis = np.array(missing)
+                pieces = self._pieces(k + 1, psis, r_m, hold_m)
+                values = self._leg_costs(k + 1, pieces, after, r_m, hold_m, psis)
+                seen.update(zip(missing, values.tolist(), strict=True))
+            return np.array([seen[x] for x in keys])
 
-        def spread(psi_deg: float, cap: float, spread: bool = True) -> float:
-            """¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ) (spread False: V_k(ψ)), inf when not
-            below cap."""
+        def spread(psi_deg: F64, spread: bool = True) -> F64:
+            """¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ) at each ψ (spread False: V_k(ψ))."""
+            psis = np.asarray(psi_deg, dtype=np.float64).tolist()
             if not spread:
-                return at(psi_deg, cap)
+                return at([_key(p) for p in psis])
             d = ARRIVAL_SPREAD_DEG
-            mid = at(psi_deg, 2.0 * cap - floor_m)  # each bounded by what the rest allow
-            if mid == math.inf:
-                return math.inf
-            low = at(psi_deg - d, 4.0 * cap - 2.0 * mid - floor_m)
-            if low == math.inf:
-                return math.inf
-            high = at(psi_deg + d, 4.0 * cap - 2.0 * mid - low)
-            value = 0.25 * low + 0.5 * mid + 0.25 * high
-            return value if value < cap else math.inf
+            keys = [_key(p) for p in psis]
+            mid, low, high = at(
+                keys + [_key(p - d) for p in psis] + [_key(p + d) for p in psis]
+            ).reshape(3, -1)
+            out: F64 = 0.25 * low + 0.5 * mid + 0.25 * high
+            return out
 
         return spread
 
@@ -182,7 +186,8 @@ class MissionPlan:
         if k + 1 >= self.count:
             return [0.0] * len(self.grid)
         after = self._values(k + 1, r_m, hold_m)
-        return [self._leg_cost(k + 1, a, after, r_m, hold_m) for a in self.grid]
+        pieces = self._grid(k + 1, r_m)
+        return [float(x) for x in self._leg_costs(k + 1, pieces, after, r_m, hold_m)]
 
     def _values(self, j: int, r_m: float, hold_m: float) -> _Values | None:
         """V_j on the grid over the horizon from the active leg j − 1; None at the last
@@ -200,151 +205,145 @@ class MissionPlan:
     ) -> _Values | None:
         """V_j (m) with the horizon ending at W_last (held: leg ``last`` holds its line, V
         before it is its first piece alone). Kept for every j by its horizon's end, so the
-        next waypoint's plan at the same radius reuses the values this one computed."""
+        next waypoint's plan at the same radius reuses the values this one computed; the
+        lengths of the legs to W_last on the grid are computed together first."""
         key = (j, last, held, r_m, hold_m)
         values = self._cache.get(key)
         if values is not None:
             return values
+        if j == last:  # beyond the horizon: 0, or nothing after the end
+            return _Values(np.zeros(len(self.grid))) if last < self.count - 1 else None
+        self._fill_grids(range(j, last + 1), r_m)
         if held and j == last - 1:  # its line decouples what follows: its first piece
-            values = self._of([self._out_m(last, a, r_m) for a in self.grid])
-        elif j == last:  # beyond the horizon: 0, or nothing after the end
-            return self._of([0.0] * len(self.grid)) if last < self.count - 1 else None
+            values = _Values(self._grid(last, r_m).out)
         else:  # V_j from V_{j+1}
             after = self._values_to(j + 1, last, held, r_m, hold_m)
-            values = self._of([self._leg_cost(j + 1, a, after, r_m, hold_m) for a in self.grid])
+            values = _Values(self._leg_costs(j + 1, self._grid(j + 1, r_m), after, r_m, hold_m))
         if len(self._cache) >= _CACHED:
             self._cache.pop(next(iter(self._cache)))
         self._cache[key] = values
         return values
 
-    def _of(self, v: list[float]) -> _Values:
-        return _Values(v, sorted(zip(v, self.grid, strict=True)), {}, {})
-
-    def _leg_cost(
+    def _leg_costs(
         self,
         j: int,
-        psi_deg: float,
+        pieces: _Pieces,
         after: _Values | None,
         r_m: float,
         hold_m: float,
-        cap: float = math.inf,
-    ) -> float:
-        """min over ψ' of cost_j(ψ, ψ') + V_j(ψ') (m): leg j from W_{j−1} left on ψ (deg);
-        ``after`` is V_j on the grid, None when W_j is the last waypoint (ψ' free)."""
+        psi_deg: F64 | None = None,
+    ) -> F64:
+        """min over ψ' of cost_j(ψ, ψ') + V_j(ψ') (m) for each start course ψ (deg) at
+        W_{j−1} of ``pieces`` (psi_deg; None: the grid); ``after`` is V_j on the grid, None
+        when W_j is the last waypoint (ψ' free)."""
         d = self.legs[j - 1]
         leg_m = math.hypot(*d)
         if leg_m <= 0.0:  # a duplicate: reached at once, on the same course
-            return 0.0 if after is None else _interpolate(self.grid, after.v, psi_deg)
-        c = course((0.0, 0.0), d)
-        if leg_m >= hold_m:
-            out = self._out_m(j, psi_deg, r_m)
-            if after is None:
-                return out  # along the line into the last waypoint
-            line = out + self._best_into(j, d, c, leg_m, after, r_m)
-            # the follower flies the direct path instead when it is shorter by DETOUR_R · r
-            # (track_planner.detour); both less the leg
-            bound = min(cap, line - DETOUR_R * r_m)
-            direct = self._direct(j, psi_deg, after, r_m, bound + leg_m) - leg_m
-            best = direct if direct < bound else line
-            return best if best < cap else math.inf
-        return self._direct(j, psi_deg, after, r_m, cap)
+            psis = self.grid if psi_deg is None else psi_deg
+            return np.zeros(psis.shape) if after is None else _interpolate(self.grid, after.v, psis)
+        if after is None:  # into the last waypoint: ψ' free, or along the held line
+            return pieces.direct if leg_m < hold_m else pieces.out
+        x: F64 = (after.v[None, :] + pieces.direct).min(axis=1)
+        if leg_m < hold_m:
+            return x
+        line = pieces.out + self._best_into(j, after, r_m)
+        # the follower flies the direct path instead when it is shorter by DETOUR_R · r
+        # (track_planner.detour); both less the leg
+        bound = line - DETOUR_R * r_m
+        direct = x - leg_m
+        chosen: F64 = np.where(direct < bound, direct, line)
+        return chosen
 
-    def _direct(
-        self, j: int, psi_deg: float, after: _Values | None, r_m: float, cap: float
-    ) -> float:
-        """min over ψ' of the Dubins path from (W_{j−1}, ψ) to (W_j, ψ') + V_j(ψ') (m), inf
-        when not below cap; ψ' free when W_j is the last waypoint (``after`` None)."""
-        d = self.legs[j - 1]
-        if after is None:
-            self.evaluations += 1
-            return dubins_path_free_course(0.0, 0.0, psi_deg, *d, r_m)[0]
-        # no path from (W_{j−1}, ψ) to W_j is shorter than the shortest on a free arrival
-        # course, nor one into (W_j, ψ') than the shortest from a free start course
-        self.evaluations += 1
-        from_m = dubins_path_free_course(0.0, 0.0, psi_deg, *d, r_m)[0] - _LB_SLACK_M
-        best = cap  # none below it: inf
-        if after.order[0][0] + from_m >= best:
-            return math.inf
-        starts = turn_centres((0.0, 0.0), psi_deg, r_m)
-        for bound, v, b_deg, ends in self._into(j, after, r_m):
-            if bound >= best:  # in increasing bound: none better
-                break
-            if v + from_m >= best:
-                continue
-            # nor turns less than from ψ to ψ' (curvature at most 1 / r)
-            if v + r_m * math.radians(abs(wrap180(b_deg - psi_deg))) >= best:
-                continue
-            self.evaluations += 1
-            value = v + fixed_length_from_centres_m(starts, psi_deg, ends, b_deg, r_m)
-            if value < best:
-                best = value
-        return best if best < cap else math.inf
-
-    def _into(self, j: int, after: _Values, r_m: float) -> list[_Into]:
-        """(V_j(ψ') + the shortest path from W_{j−1} on any course into (W_j, ψ') (m), V_j(ψ'),
-        ψ' deg, the turn centres of (W_j, ψ')) in increasing first term, on short leg j at
-        radius r_m (m): a lower bound of each ψ' for every start course (the path reversed
-        is the free-course path from (W_j, ψ' + 180°) to W_{j−1}), computed once per V_j and
-        radius."""
-        out = after.into.get(r_m)
-        if out is None:
-            d = self.legs[j - 1]
-            self.evaluations += len(after.order)
-            out = after.into[r_m] = sorted(
-                (v + dubins_path_free_course(*d, b_deg + 180.0, 0.0, 0.0, r_m)[0] - _LB_SLACK_M,
-                 v, b_deg, self._ends(j, b_deg, r_m))
-                for v, b_deg in after.order
-            )  # fmt: skip
-        return out
+    def _best_into(self, j: int, after: _Values, r_m: float) -> float:
+        """min over ψ' of in_j(ψ') + V_j(ψ') (m) on a held leg j: from the line a before W_j
+        into (W_j, ψ'), less a; computed once per V_j (it does not depend on the course
+        W_{j−1} is left on)."""
+        if after.best_in is None:
+            into = self._grid(j, r_m).into
+            assert into is not None
+            a = min(self.line_join_r * r_m, math.hypot(*self.legs[j - 1]) / 2.0)
+            after.best_in = float((after.v + into - a).min())
+        return after.best_in
 
     def _held(self, j: int, hold_m: float) -> bool:
         """Leg j holds its line (at least hold_m long, m)."""
         return math.hypot(*self.legs[j - 1]) >= hold_m
 
-    def _out_m(self, j: int, psi_deg: float, r_m: float) -> float:
-        """out_j(ψ) (m): from W_{j−1} left on ψ (deg) onto held leg j's line b after it, less b."""
-        d = self.legs[j - 1]
-        b = min(self.line_join_r * r_m, math.hypot(*d) / 2.0)
-        c = course((0.0, 0.0), d)
-        ue, un = u(c)
-        self.evaluations += 1
-        return dubins_length_m(0.0, 0.0, psi_deg, b * ue, b * un, c, r_m) - b
+    def _grid(self, j: int, r_m: float) -> _Pieces:
+        """Leg j's lengths (m) from the grid's courses at radius r_m (m), kept."""
+        self._fill_grids([j], r_m)
+        return self._grids[(j, r_m)]
 
-    def _ends(self, j: int, b_deg: float, r_m: float) -> tuple[Vec, Vec]:
-        """The turn centres (m) of the pose (W_j, b_deg) in the frame at W_{j−1}, kept."""
-        key = (j, b_deg, r_m)
-        out = self._centres.get(key)
-        if out is None:
-            if len(self._centres) > _CENTRES:
-                self._centres.clear()
-            out = self._centres[key] = turn_centres(self.legs[j - 1], b_deg, r_m)
-        return out
+    def _fill_grids(self, legs: Sequence[int], r_m: float) -> None:
+        """Compute and keep the grid's lengths of those of ``legs`` (from W_{j−1}; 0 and
+        duplicates skipped) not kept at radius r_m (m): the direct N × 36 matrices of all of
+        them in one batch, their lines' pieces in another."""
+        todo = [j for j in legs if 0 < j < self.count and (j, r_m) not in self._grids]
+        if not todo:
+            return
+        if len(self._grids) + len(todo) > _GRIDS:
+            self._grids.clear()
+        g = self.grid
+        d = np.array([self.legs[j - 1] for j in todo])
+        de, dn = d[:, 0, None], d[:, 1, None]
+        fixed = [i for i, j in enumerate(todo) if j + 1 < self.count]
+        c = np.array([course((0.0, 0.0), self.legs[j - 1]) for j in todo])[:, None]
+        line_m = np.array([min(self.line_join_r * r_m, math.hypot(*self.legs[j - 1]) / 2.0)
+                           for j in todo])[:, None]  # fmt: skip
+        ue, un = np.sin(np.radians(c)), np.cos(np.radians(c))
+        direct, out, into = fixed_lengths_groups_m(
+            [
+                (0.0, 0.0, g[None, :, None], de[fixed, None], dn[fixed, None], g[None, None, :]),
+                (0.0, 0.0, g, line_m * ue, line_m * un, c),  # onto the line b after W_{j−1}
+                (de - line_m * ue, dn - line_m * un, c, de, dn, g),  # from a before W_j
+            ],
+            r_m,
+        )
+        out = out - line_m
+        self.evaluations += direct.size + out.size + into.size
+        for i, j in enumerate(todo):
+            if j + 1 < self.count:
+                pieces = _Pieces(direct[fixed.index(i)], out[i], into[i])
+            else:
+                self.evaluations += len(g)
+                pieces = _Pieces(free_lengths_m(0.0, 0.0, g, *self.legs[j - 1], r_m), out[i])
+            self._grids[(j, r_m)] = pieces
 
-    def _best_into(
-        self, j: int, d: Vec, c: float, leg_m: float, after: _Values, r_m: float
-    ) -> float:
-        """min over ψ' of in_j(ψ') + V_j(ψ') (m) on a held leg j, computed once per V_j and
-        radius (it does not depend on the course W_{j−1} is left on)."""
-        kept = after.best_in.get(r_m)
-        if kept is not None:
-            return kept
-        a = min(self.line_join_r * r_m, leg_m / 2.0)
-        ue, un = u(c)
-        start = (d[0] - a * ue, d[1] - a * un)
-        best = math.inf
-        for v, b_deg in after.order:
-            if v >= best:  # in_j ≥ 0: none better
-                break
-            self.evaluations += 1
-            best = min(best, v + dubins_length_m(*start, c, *d, b_deg, r_m) - a)
-        after.best_in[r_m] = best
-        return best
+    def _pieces(self, j: int, psi_deg: F64, r_m: float, hold_m: float) -> _Pieces:
+        """Leg j's lengths (m) from W_{j−1} on each start course of psi_deg (deg), one
+        batch: the direct ones (a matrix, or free into the last waypoint), and a held leg's
+        first piece onto its line b after W_{j−1}, less b (else empty)."""
+        de, dn = self.legs[j - 1]
+        leg_m = math.hypot(de, dn)
+        none = np.zeros(0)
+        if leg_m <= 0.0:
+            return _Pieces(none, none)
+        last = j + 1 >= self.count
+        if leg_m < hold_m and last:
+            self.evaluations += psi_deg.size
+            return _Pieces(free_lengths_m(0.0, 0.0, psi_deg, de, dn, r_m), none)
+        # the ends: the line's point b after W_{j−1} on its course c (held), then W_j on each
+        # grid course (not into the last waypoint)
+        ends = [] if last else [(de, dn, x) for x in self.grid.tolist()]
+        b = min(self.line_join_r * r_m, leg_m / 2.0)
+        if leg_m >= hold_m:
+            c = course((0.0, 0.0), (de, dn))
+            ue, un = u(c)
+            ends.insert(0, (b * ue, b * un, c))
+        e, n, c_deg = (np.array(x) for x in zip(*ends, strict=True))
+        lengths = fixed_lengths_m(0.0, 0.0, psi_deg[:, None], e, n, c_deg, r_m)
+        self.evaluations += lengths.size
+        if leg_m < hold_m:
+            return _Pieces(lengths, none)
+        return _Pieces(lengths[:, 1:], lengths[:, 0] - b)
 
 
-def _interpolate(grid: list[float], values: list[float], psi_deg: float) -> float:
-    """values (on the course grid) at ψ (deg), linearly between grid courses."""
+def _interpolate(grid: F64, values: F64, psi_deg: F64) -> F64:
+    """values (on the course grid) at each ψ (deg), linearly between grid courses."""
     step = grid[1] - grid[0] if len(grid) > 1 else 360.0
-    x = (psi_deg % 360.0) / step
-    i = math.floor(x)
+    x = np.mod(psi_deg, 360.0) / step
+    i = np.floor(x).astype(np.int64)
     f = x - i
-    return (1.0 - f) * values[i % len(values)] + f * values[(i + 1) % len(values)]
+    n = len(values)
+    out: F64 = (1.0 - f) * values[i % n] + f * values[(i + 1) % n]
+    return out

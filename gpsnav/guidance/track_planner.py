@@ -28,6 +28,9 @@ import math
 from collections.abc import Callable, Sequence
 from typing import NamedTuple, Protocol
 
+import numpy as np
+import numpy.typing as npt
+
 from gpsnav.guidance.dubins import (
     Segment,
     dubins_length_m,
@@ -35,6 +38,7 @@ from gpsnav.guidance.dubins import (
     dubins_path_free_course,
     line_segment,
 )
+from gpsnav.guidance.dubins_batch import F64, Value, fixed_lengths_m, free_lengths_m
 from gpsnav.guidance.geodesy import wrap180, wrap360
 from gpsnav.guidance.track_params import TrackParams
 from gpsnav.guidance.wind import WindFit
@@ -43,16 +47,16 @@ Vec = tuple[float, float]
 
 
 class After(Protocol):
-    """(arrival course deg, cap m) → the cost (m) of the legs after W_k; inf if not below
-    cap. ``spread`` False: at that course alone, not expected over the arrival's spread."""
+    """Arrival courses (deg, an array) → the cost (m) of the legs after W_k at each.
+    ``spread`` False: at each course alone, not expected over the arrival's spread."""
 
-    def __call__(self, psi_deg: float, cap: float, spread: bool = True) -> float: ...
+    def __call__(self, psi_deg: F64, spread: bool = True) -> F64: ...
 
 
 Tail = Callable[[float, float], After | None]
 """(radius m, hold-from m) → the cost of the legs after W_k (``After``)."""
-Cost = Callable[[float, float], float]
-"""(course deg, bound m) → a cost (m); inf if it is not below bound."""
+Cost = Callable[[F64], F64]
+"""Courses (deg, an array) → their costs (m), one batch."""
 
 ON_LINE_DEG = 10.0
 """A pose within replan_m of a leg line and this close (deg) to its course joins it by the
@@ -185,43 +189,70 @@ def corner(
     ve, vn = u(c_next)
     after = None if tail is None else tail(r_p, t.line_min_r * line_r_p)
 
-    def into_a(psi: float, a: float) -> float:
+    # the first piece's starts: the held line a_max before W_k, and the pose (the line not
+    # held, or a held line's direct path beside it); one batch of lengths for both
+    starts = [(-a_grid[-1] * ue, -a_grid[-1] * un, c_k)] if hold else []
+    if not hold or line_m is not None:
+        starts.append((*p0, course_deg))
+    start_e, start_n, start_c = (np.array(x)[:, None] for x in zip(*starts, strict=True))
+
+    firsts: dict[float, float] = {}  # course (deg, a cost's key) → its first piece (m)
+
+    def first_pieces(keys: list[float]) -> None:
+        """The first piece (m) into W_k at each course (deg) not yet costed, one batch: a
+        held line whose direct path is shorter by DETOUR_R · r_p is flown as that, and
+        costed so, as the whole-mission plan costs the held legs after W_k."""
+        new = [x for x in dict.fromkeys(keys) if x not in firsts]
+        if not new:
+            return
+        lengths = into_m((start_e, start_n), start_c, np.array(new), r_p, final_m)
         if not hold:
-            return into_m(p0, course_deg, psi, r_p, final_m)
-        return into_m((-a * ue, -a * un), c_k, psi, r_p, final_m) - a
+            values = lengths[0]
+        else:
+            values = lengths[0] - a_grid[-1]
+            if line_m is not None:
+                direct = lengths[1] - line_m
+                values = np.where(detour(values, direct, r_p), direct, values)
+        firsts.update(zip(new, values.tolist(), strict=True))
 
-    def first_piece(psi: float) -> tuple[float, bool]:
-        # a held line whose direct path is shorter by DETOUR_R · r_p is flown as that:
-        # costed so, as the whole-mission plan costs the held legs after W_k
-        line = into_a(psi, a_grid[-1])
-        if line_m is None:
-            return line, False
-        direct = into_m(p0, course_deg, psi, r_p, final_m) - line_m
-        return (direct, True) if detour(line, direct, r_p) else (line, False)
+    def first_piece(psi: F64) -> F64:
+        keys = psi.tolist()
+        first_pieces(keys)
+        return np.array([firsts[x] for x in keys])
 
-    def out(psi: float, cap: float = math.inf, spread: bool = True) -> float:
+    def out(psi: F64, spread: bool = True) -> F64:
         if after is not None:
-            return after(psi, cap, spread)
+            return after(psi, spread)
         if not hold_next:
-            return dubins_path_free_course(0.0, 0.0, psi, *nxt, r_p)[0]
-        return dubins_length_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
+            return free_lengths_m(0.0, 0.0, psi, *nxt, r_p)
+        return fixed_lengths_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
-    def cost(psi: float, bound: float = math.inf) -> float:
-        first = first_piece(psi)[0]
-        return first + out(psi, bound - first)
+    def cost(psi: F64) -> F64:
+        return first_piece(psi) + out(psi)
 
-    def rough(psi: float, bound: float = math.inf) -> float:
-        first = first_piece(psi)[0]
-        return first + out(psi, bound - first, False)
+    def rough(psi: F64) -> F64:
+        return first_piece(psi) + out(psi, False)
 
     seeds = []
     if not hold or line_m is not None:  # into W_k from the pose: its free-course arrival
         seeds.append(dubins_path_free_course(*p0, course_deg, 0.0, 0.0, r_p)[1])
+    # the first pieces of every course the search can try, in one batch: the whole degrees
+    # (its grids and 1° steps) and each seed's ±6° (its ±2°, then ±4° about the best)
+    first_pieces([float(i) for i in range(360)]
+                 + [round((x + m) % 360.0, 6) for x in seeds for m in range(-6, 7)])  # fmt: skip
     psi = argmin_course(cost, seeds, rough if after is not None else None)
-    extras = [into_a(psi, a) for a in a_grid]
+    if not hold:  # from the pose: every a alike (and none flown)
+        return psi, a_grid[0], False
+    # into W_k from the line left at each a, and the pose's direct path: one batch
+    froms = [(-a * ue, -a * un, c_k) for a in a_grid]
+    froms += [(*p0, course_deg)] if line_m is not None else []
+    e, n, c = (np.array(x) for x in zip(*froms, strict=True))
+    lengths = into_m((e, n), c, np.array(psi), r_p, final_m).tolist()
+    extras = [x - a for x, a in zip(lengths, a_grid, strict=False)]
     best = min(extras)
     a = next(a for a, x in zip(a_grid, extras, strict=True) if x <= best + t.join_slack_r * r_p)
-    return psi, a, first_piece(psi)[1]
+    flown = line_m is not None and bool(detour(extras[-1], lengths[-1] - line_m, r_p))
+    return psi, a, flown
 
 
 def line_plan(
@@ -289,12 +320,12 @@ def line_plan(
     return segments
 
 
-def detour(line_m: float, direct_m: float, r_p: float) -> bool:
+def detour(line_m: Value, direct_m: Value, r_p: float) -> bool | npt.NDArray[np.bool_]:
     """Whether a path along the held line (``line_m``, m) is longer than the direct Dubins
     path between the same poses (``direct_m``, m; both may be less the same constant) by
     more than DETOUR_R · r_p (m): the arrival is so far off the line's course that joining
     it is an S onto the line and off again (a next waypoint inside the turn circle behind
-    W_k, a hairpin's loop)."""
+    W_k, a hairpin's loop). Elementwise on arrays (an array of bools)."""
     return direct_m < line_m - DETOUR_R * r_p
 
 
@@ -318,10 +349,15 @@ def into(
     return [*dubins_path(start, course_deg, pre, psi_deg, r_p), line_segment(pre, psi_deg, final_m)]
 
 
-def into_m(start: Vec, course_deg: float, psi_deg: float, r_p: float, final_m: float) -> float:
-    """Length (m) of ``into``."""
-    ue, un = u(psi_deg)
-    return dubins_length_m(*start, course_deg, -final_m * ue, -final_m * un, psi_deg, r_p) + final_m
+def into_m(start: tuple[Value, Value], course_deg: Value, psi_deg: F64, r_p: float,
+           final_m: float) -> F64:  # fmt: skip
+    """Lengths (m) of ``into`` for each arrival course of psi_deg (deg; the start poses, m
+    and deg, may be arrays too, broadcast)."""
+    c = np.radians(psi_deg)
+    ue, un = np.sin(c), np.cos(c)
+    lengths = fixed_lengths_m(*start, course_deg, -final_m * ue, -final_m * un, psi_deg, r_p)
+    out: F64 = lengths + final_m
+    return out
 
 
 def on_line(start: Vec, here: Vec, course_deg: float, within_m: float, within_deg: float) -> bool:
@@ -361,44 +397,37 @@ def course(a: Vec, b: Vec) -> float:
 def argmin_course(cost: Cost, seeds: Sequence[float] = (), rough: Cost | None = None) -> float:
     """The course (deg) of least cost: a _COARSE_DEG grid, then _ARRIVAL_GRID_DEG around its
     _KEEP best (cost has more than one valley: loops either way), then 1° around the best
-    (~45 evaluations). ``seeds``: courses tried besides the grid, each with 1° around it (a
-    valley narrower than the grid: the arrival of a waypoint near the turn circle).
-
-    ``cost(course, bound)`` may answer inf for a course whose cost is not below ``bound``
-    (it is not the answer): the grid's courses are bounded by the _KEEP-th best so far, the
-    rest by the best; bounds only tighten, so an inf stays true.
+    (~45 courses). ``seeds``: courses tried besides the grid, each with 2° around it (a
+    valley narrower than the grid: the arrival of a waypoint near the turn circle). Each
+    stage's new courses are one batch of ``cost``; a course is costed once (to the µ°), and
+    of equal costs the first in the stage's order is taken.
 
     ``rough``: a cheaper cost the coarse grid is ranked by instead (the legs after W_k at
     the course alone, not over the arrival's spread: a third of the lengths, and on the
     coarse courses the values the whole-mission plan keeps); the _KEEP valleys it finds are
     then searched on ``cost``."""
     seen: dict[float, float] = {}
-    kept: list[float] = []  # the _KEEP least costs so far
 
-    def c(course_deg: float) -> float:
-        key = round(course_deg % 360.0, 6)
-        if key not in seen:
-            bound = kept[-1] if len(kept) >= _KEEP else math.inf
-            seen[key] = value = cost(key, bound)
-            kept[:] = sorted([*kept, value])[:_KEEP]
-        return seen[key]
+    def least(courses: list[float]) -> float:
+        """The course of least cost among ``courses`` (the first of equal ones)."""
+        keys = [round(x % 360.0, 6) for x in courses]
+        new = [k for k in dict.fromkeys(keys) if k not in seen]
+        if new:
+            seen.update(zip(new, cost(np.array(new)).tolist(), strict=True))
+        return min(zip(courses, keys, strict=True), key=lambda ck: seen[ck[1]])[0]
 
     grid = [i * _COARSE_DEG for i in range(round(360.0 / _COARSE_DEG))]
     if rough is None:
-        coarse = sorted(grid, key=c)
-        kept[:] = kept[:1]  # from here the best bounds every course
+        least(grid)
+        ranked = [seen[x] for x in grid]
     else:
-        ranked: dict[float, float] = {}
-        for x in grid:
-            bound = sorted(ranked.values())[_KEEP - 1] if len(ranked) >= _KEEP else math.inf
-            ranked[x] = rough(x, bound)
-        coarse = sorted(grid, key=ranked.__getitem__)
-        kept[:] = []
-        c(coarse[0])  # from here the best bounds every course
+        ranked = rough(np.array(grid)).tolist()
+    order = sorted(range(len(grid)), key=ranked.__getitem__)  # (stable: ties in grid order)
     steps = round(_COARSE_DEG / _ARRIVAL_GRID_DEG)
-    mid = [b + k * _ARRIVAL_GRID_DEG for b in coarse[:_KEEP] for k in range(-steps + 1, steps)]
-    best = min(mid, key=c)
+    best = least(
+        [grid[i] + k * _ARRIVAL_GRID_DEG for i in order[:_KEEP] for k in range(-steps + 1, steps)]
+    )
     near = [x + d for x in seeds for d in range(-2, 3)]
     if near:
-        best = min([best, *near], key=c)
-    return wrap360(min((best + d for d in range(-4, 5)), key=c))
+        best = least([best, *near])
+    return wrap360(least([best + d for d in range(-4, 5)]))
