@@ -18,8 +18,9 @@ is shortest. Free final course (what a waypoint is): the shortest path is CS or 
 
 Each word's geometry is written once (``_csc_word``, ``_ccc_words``, ``_free_words``): the
 lengths (``dubins_length_m``, ``dubins_path_free_course``) and the segments to follow
-(``dubins_path``) are both read off it; the fixed-course length skips building pieces, as
-the track law's planning asks for thousands a plan (benchmarks/track_plan.py).
+(``dubins_path``) are both read off it; the fixed-course length skips building pieces.
+The track law's planning asks for thousands of lengths a plan: gpsnav.guidance.dubins_batch
+computes them on arrays, with these words' equations.
 """
 
 from __future__ import annotations
@@ -64,24 +65,11 @@ def _centre(p: Vec, course_deg: float, turn: int, radius_m: float) -> Vec:
 
 
 def _fixed_length_m(p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, r: float) -> float:
-    """Length (m) of the shortest of ``_fixed_words``, without building its pieces (the
-    track law's planning evaluates thousands a plan)."""
+    """Length (m) of the shortest of ``_fixed_words``, without building its pieces: the
+    words of ``_csc_word`` and ``_ccc_words`` inlined in radians (what the track law's small
+    batches compute one by one, gpsnav.guidance.dubins_batch)."""
     starts = (_centre(p0, c0_deg, 1, r), _centre(p0, c0_deg, -1, r))
     ends = (_centre(p1, c1_deg, 1, r), _centre(p1, c1_deg, -1, r))
-    return fixed_length_from_centres_m(starts, c0_deg, ends, c1_deg, r)
-
-
-def turn_centres(p: Vec, course_deg: float, r: float) -> tuple[Vec, Vec]:
-    """The centres (m) of the right and the left turn circle of a pose (``_centre``)."""
-    return _centre(p, course_deg, 1, r), _centre(p, course_deg, -1, r)
-
-
-def fixed_length_from_centres_m(
-    starts: tuple[Vec, Vec], c0_deg: float, ends: tuple[Vec, Vec], c1_deg: float, r: float
-) -> float:
-    """``_fixed_length_m`` from the poses' turn centres (right, left: ``turn_centres``), for
-    a caller that reuses them over many lengths (the whole-mission plan): the words of
-    ``_csc_word`` and ``_ccc_words`` inlined in radians (the plan's inner loop)."""
     a0, a1 = math.radians(c0_deg), math.radians(c1_deg)
     two_r = 2.0 * r
     best = math.inf
