@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from gpsnav.guidance.dubins import dubins_length_m, dubins_path_free_course
 from gpsnav.guidance.dubins_batch import (
+    CHUNK,
     SCALAR_BELOW,
     fixed_lengths_groups_m,
     fixed_lengths_m,
@@ -120,7 +121,9 @@ def _check_fixed(batch: list[tuple[Pose, Pose, float]], r: float) -> None:
 def test_fixed_lengths_equal_the_scalar_ones(batch: list[tuple[Pose, Pose, float]]) -> None:
     r = batch[0][2]  # one radius a batch; the degenerate poses were built for their own
     rebuilt = [b for b in batch if b[2] == r] or batch[:1]
-    _check_fixed(rebuilt * max(1, SCALAR_BELOW // len(rebuilt) + 1), r)  # numpy
+    _check_fixed(rebuilt * max(1, SCALAR_BELOW // len(rebuilt) + 1), r)  # numpy, every word
+    far = ((0.0, 0.0, 0.0), (5000.0, 5000.0, 90.0), r)  # no CCC word: those computed apart
+    _check_fixed(rebuilt + [far] * max(SCALAR_BELOW, 3 * len(rebuilt)), r)
     _check_fixed(rebuilt[: SCALAR_BELOW - 1], r)  # one by one
 
 
@@ -162,3 +165,20 @@ def test_groups_are_their_own_batches_computed_together() -> None:
     for group, out in zip(groups, outs, strict=True):
         assert np.max(np.abs(out - fixed_lengths_m(*group, 27.0))) < TOL_M
     assert abs(float(outs[2]) - 50.0) < TOL_M  # straight ahead
+
+
+def test_a_batch_larger_than_a_chunk_is_the_same_in_chunks() -> None:
+    # five legs' matrices (6 480 lengths, over CHUNK): computed in chunks of legs
+    grid = np.arange(36) * 10.0
+    legs = np.array([(40.0, 30.0), (-80.0, 10.0), (5.0, -200.0), (0.0, 54.0), (300.0, 1.0)])
+    assert legs.shape[0] * 36 * 36 > CHUNK
+    tensor = fixed_lengths_m(
+        0.0, 0.0, grid[None, :, None], legs[:, 0, None, None], legs[:, 1, None, None],
+        grid[None, None, :], 27.0,
+    )  # fmt: skip
+    assert tensor.shape == (5, 36, 36)
+    for leg, (e, n) in enumerate(legs.tolist()):
+        one = fixed_lengths_m(0.0, 0.0, grid[:, None], e, n, grid[None, :], 27.0)
+        assert np.max(np.abs(tensor[leg] - one)) < TOL_M
+        for i, j in ((0, 0), (7, 29), (35, 35)):
+            assert abs(one[i, j] - dubins_length_m(0, 0, grid[i], e, n, grid[j], 27.0)) < TOL_M

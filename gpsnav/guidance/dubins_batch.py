@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -87,6 +88,25 @@ each on a desktop core): numpy's ~60 array operations a batch cost more than tha
 µs) below ~16 lengths, whatever their size (tests/test_dubins_batch.py)."""
 
 
+CHUNK = 4096
+"""Larger batches are computed in chunks of about this many lengths along their first axis:
+each array operation's temporaries then stay in the core's cache (a chunk of 1 300–4 000
+lengths costs ~0.7 × as much a length as one of 10 000)."""
+
+
+_FEW_CCC = 0.4
+"""CCC words are computed on the lengths that have one alone when at most this fraction
+(-) has: gathering them costs about what computing the rest would above it."""
+
+
+def _take(x: npt.NDArray[Any], at: tuple[npt.NDArray[np.intp], ...], lead: int) -> npt.NDArray[Any]:
+    """The elements ``at`` (indices into the broadcast shape) of x, whose first ``lead``
+    axes are kept and whose other axes are that shape's or 1 (broadcast)."""
+    zero = np.zeros_like(at[0])
+    index = tuple(i if n > 1 else zero for i, n in zip(at, x.shape[lead:], strict=True))
+    return x[(slice(None),) * lead + index]
+
+
 def _one_by_one(length_m: Callable[..., float], poses: list[F64], shape: tuple[int, ...]) -> F64:
     """``length_m`` of each element of the broadcast ``poses``, as an array of ``shape``."""
     columns = [np.broadcast_to(x, shape).ravel().tolist() for x in poses]
@@ -133,6 +153,13 @@ def fixed_lengths_m(
             poses,
             shape,
         )
+    if math.prod(shape) > CHUNK and shape[0] > 1:  # in chunks along the first axis
+        step = max(1, CHUNK * shape[0] // math.prod(shape))
+        parts = []
+        for i in range(0, shape[0], step):
+            e0, n0, c0, e1, n1, c1 = (x[i : i + step] if x.shape[0] > 1 else x for x in poses)
+            parts.append(fixed_lengths_m(e0, n0, c0, e1, n1, c1, r))
+        return np.concatenate(parts)
     e0, n0, c0, e1, n1, c1 = poses
     a0, a1 = np.radians(c0), np.radians(c1)
     se, sn = _centres(e0, n0, c0, r)
@@ -154,9 +181,22 @@ def fixed_lengths_m(
         opposite = r * (_sweep(s * (psi - a0)) + _sweep(-s * (a1 - psi))) + straight_m
         opposite = np.where(odist_m < two_r, np.inf, opposite)
         best: F64 = np.minimum(same, opposite).min(axis=0)
+        # CCC (RLR, LRL) where the circles of a turn are 0 < D ≤ 4r apart; on those lengths
+        # alone when they are few (a held line's, far from its start)
         ok = (dist_m <= 2.0 * two_r) & ~near
-        if ok.any():  # (else the circles are all too far apart for a CCC word)
+        wanted = ok.any(axis=0)
+        count = int(np.count_nonzero(wanted))
+        if count > _FEW_CCC * wanted.size:
             best = np.minimum(best, _ccc_m(se, sn, ee, en, dx, dy, dist_m, ok, s, a0, a1, r))
+        elif count:
+            at = np.nonzero(wanted)
+            se, sn, ee, en, dx, dy, dist_m, ok = (
+                _take(x, at, 1) for x in (se, sn, ee, en, dx, dy, dist_m, ok)
+            )
+            a0, a1 = _take(a0, at, 0), _take(a1, at, 0)
+            best[at] = np.minimum(
+                best[at], _ccc_m(se, sn, ee, en, dx, dy, dist_m, ok, _TURNS[:, None], a0, a1, r)
+            )
     lengths: F64 = best
     return lengths
 

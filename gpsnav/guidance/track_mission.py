@@ -78,6 +78,8 @@ cliffs (the next waypoint just outside the turn circle of the arrival: a short a
 inside: a loop), the cheapest course is at a cliff's edge, and an arrival a degree off
 falls over it; the expectation keeps the course off the edge unless the loop it risks
 costs less than what the edge saves."""
+_LB_SLACK_M = 1e-9
+"""Taken off a lower bound (m): the free-course lengths' rounding against a fixed one's."""
 _TAILS = 8
 """V_k off the grid kept, by waypoint, radius and hold length (most recently asked last): a
 replan at the same waypoint, and the plan at the last plan's radius beside the one at the
@@ -102,13 +104,16 @@ class _Values:
 @dataclass
 class _Pieces:
     """The Dubins lengths (m) of one leg j at one radius for N start courses ψ at W_{j−1}:
-    ``direct`` to (W_j, ψ') for each grid ψ' (N × 36; into the last waypoint, ψ' free: N),
+    ``direct`` to (W_j, ψ') for each grid ψ' (N × 36; into the last waypoint, ψ' free: N;
+    on the grid, for a held leg: None until its line's cost lets the direct path be flown),
     ``out`` onto the line b after W_{j−1}, less b (N), and on the grid only, ``into`` from
-    the line a before W_j into (W_j, ψ') (36, not less a)."""
+    the line a before W_j into (W_j, ψ') (36, not less a) and ``free`` to W_j on any course
+    (N, a held leg's: a lower bound of each row of ``direct``)."""
 
-    direct: F64
+    direct: F64 | None
     out: F64
     into: F64 | None = None
+    free: F64 | None = None
 
 
 def _key(psi_deg: float) -> float:
@@ -151,7 +156,8 @@ class MissionPlan:
         key = (k, r_m, hold_m)
         seen = self._tails.pop(key, None)  # course key → V_k there
         if seen is None:  # V_k on the grid first: the grid's lengths are kept
-            on_grid = self._leg_costs(k + 1, self._grid(k + 1, r_m), after, r_m, hold_m)
+            pieces = self._grid(k + 1, r_m, hold_m)
+            on_grid = self._leg_costs(k + 1, pieces, after, r_m, hold_m)
             seen = dict(zip(self.grid.tolist(), on_grid.tolist(), strict=True))
             if len(self._tails) >= _TAILS:
                 self._tails.pop(next(iter(self._tails)))
@@ -186,7 +192,7 @@ class MissionPlan:
         if k + 1 >= self.count:
             return [0.0] * len(self.grid)
         after = self._values(k + 1, r_m, hold_m)
-        pieces = self._grid(k + 1, r_m)
+        pieces = self._grid(k + 1, r_m, hold_m)
         return [float(x) for x in self._leg_costs(k + 1, pieces, after, r_m, hold_m)]
 
     def _values(self, j: int, r_m: float, hold_m: float) -> _Values | None:
@@ -213,12 +219,13 @@ class MissionPlan:
             return values
         if j == last:  # beyond the horizon: 0, or nothing after the end
             return _Values(np.zeros(len(self.grid))) if last < self.count - 1 else None
-        self._fill_grids(range(j, last + 1), r_m)
+        self._fill_grids(range(j, last + 1), r_m, hold_m)
         if held and j == last - 1:  # its line decouples what follows: its first piece
-            values = _Values(self._grid(last, r_m).out)
+            values = _Values(self._grid(last, r_m, hold_m).out)
         else:  # V_j from V_{j+1}
             after = self._values_to(j + 1, last, held, r_m, hold_m)
-            values = _Values(self._leg_costs(j + 1, self._grid(j + 1, r_m), after, r_m, hold_m))
+            pieces = self._grid(j + 1, r_m, hold_m)
+            values = _Values(self._leg_costs(j + 1, pieces, after, r_m, hold_m))
         if len(self._cache) >= _CACHED:
             self._cache.pop(next(iter(self._cache)))
         self._cache[key] = values
@@ -242,24 +249,40 @@ class MissionPlan:
             psis = self.grid if psi_deg is None else psi_deg
             return np.zeros(psis.shape) if after is None else _interpolate(self.grid, after.v, psis)
         if after is None:  # into the last waypoint: ψ' free, or along the held line
+            assert pieces.direct is not None
             return pieces.direct if leg_m < hold_m else pieces.out
-        x: F64 = (after.v[None, :] + pieces.direct).min(axis=1)
         if leg_m < hold_m:
-            return x
+            least: F64 = (after.v[None, :] + self._direct(j, pieces, r_m)).min(axis=1)
+            return least
         line = pieces.out + self._best_into(j, after, r_m)
         # the follower flies the direct path instead when it is shorter by DETOUR_R · r
         # (track_planner.detour); both less the leg
         bound = line - DETOUR_R * r_m
+        if pieces.direct is None:  # (the grid's) none shorter than on a free arrival course
+            assert pieces.free is not None
+            lowest = pieces.free + float(after.v.min()) - _LB_SLACK_M - leg_m
+            if not (lowest < bound).any():
+                return line
+        x: F64 = (after.v[None, :] + self._direct(j, pieces, r_m)).min(axis=1)
         direct = x - leg_m
         chosen: F64 = np.where(direct < bound, direct, line)
         return chosen
+
+    def _direct(self, j: int, pieces: _Pieces, r_m: float) -> F64:
+        """``pieces.direct``, the grid's computed (and kept) at its first use."""
+        if pieces.direct is None:
+            de, dn = self.legs[j - 1]
+            g = self.grid
+            pieces.direct = fixed_lengths_m(0.0, 0.0, g[:, None], de, dn, g[None, :], r_m)
+            self.evaluations += pieces.direct.size
+        return pieces.direct
 
     def _best_into(self, j: int, after: _Values, r_m: float) -> float:
         """min over ψ' of in_j(ψ') + V_j(ψ') (m) on a held leg j: from the line a before W_j
         into (W_j, ψ'), less a; computed once per V_j (it does not depend on the course
         W_{j−1} is left on)."""
         if after.best_in is None:
-            into = self._grid(j, r_m).into
+            into = self._grids[(j, r_m)].into  # (filled with V_{j−1}'s legs)
             assert into is not None
             a = min(self.line_join_r * r_m, math.hypot(*self.legs[j - 1]) / 2.0)
             after.best_in = float((after.v + into - a).min())
@@ -269,15 +292,17 @@ class MissionPlan:
         """Leg j holds its line (at least hold_m long, m)."""
         return math.hypot(*self.legs[j - 1]) >= hold_m
 
-    def _grid(self, j: int, r_m: float) -> _Pieces:
-        """Leg j's lengths (m) from the grid's courses at radius r_m (m), kept."""
-        self._fill_grids([j], r_m)
+    def _grid(self, j: int, r_m: float, hold_m: float) -> _Pieces:
+        """Leg j's lengths (m) from the grid's courses at radius r_m (m), kept (lines held
+        on legs of at least hold_m, m)."""
+        self._fill_grids([j], r_m, hold_m)
         return self._grids[(j, r_m)]
 
-    def _fill_grids(self, legs: Sequence[int], r_m: float) -> None:
+    def _fill_grids(self, legs: Sequence[int], r_m: float, hold_m: float) -> None:
         """Compute and keep the grid's lengths of those of ``legs`` (from W_{j−1}; 0 and
-        duplicates skipped) not kept at radius r_m (m): the direct N × 36 matrices of all of
-        them in one batch, their lines' pieces in another."""
+        duplicates skipped) not kept at radius r_m (m), in three batches: the direct 36 × 36
+        matrices of the legs shorter than hold_m (m), every leg's line pieces, and the
+        free-course lengths of the held legs and into the last waypoint."""
         todo = [j for j in legs if 0 < j < self.count and (j, r_m) not in self._grids]
         if not todo:
             return
@@ -286,27 +311,35 @@ class MissionPlan:
         g = self.grid
         d = np.array([self.legs[j - 1] for j in todo])
         de, dn = d[:, 0, None], d[:, 1, None]
-        fixed = [i for i, j in enumerate(todo) if j + 1 < self.count]
+        last = [j + 1 >= self.count for j in todo]
+        fixed = [i for i, j in enumerate(todo) if not last[i] and not self._held(j, hold_m)]
+        free = [i for i, j in enumerate(todo) if last[i] or self._held(j, hold_m)]
         c = np.array([course((0.0, 0.0), self.legs[j - 1]) for j in todo])[:, None]
         line_m = np.array([min(self.line_join_r * r_m, math.hypot(*self.legs[j - 1]) / 2.0)
                            for j in todo])[:, None]  # fmt: skip
         ue, un = np.sin(np.radians(c)), np.cos(np.radians(c))
-        direct, out, into = fixed_lengths_groups_m(
+        # (the matrices apart: their turn centres are of 36 courses, not of every element)
+        direct = fixed_lengths_m(
+            0.0, 0.0, g[None, :, None], de[fixed, None], dn[fixed, None], g[None, None, :], r_m
+        )
+        out, into = fixed_lengths_groups_m(
             [
-                (0.0, 0.0, g[None, :, None], de[fixed, None], dn[fixed, None], g[None, None, :]),
                 (0.0, 0.0, g, line_m * ue, line_m * un, c),  # onto the line b after W_{j−1}
                 (de - line_m * ue, dn - line_m * un, c, de, dn, g),  # from a before W_j
             ],
             r_m,
         )
         out = out - line_m
-        self.evaluations += direct.size + out.size + into.size
+        frees = free_lengths_m(0.0, 0.0, g, de[free], dn[free], r_m)
+        self.evaluations += direct.size + out.size + into.size + frees.size
         for i, j in enumerate(todo):
-            if j + 1 < self.count:
-                pieces = _Pieces(direct[fixed.index(i)], out[i], into[i])
+            pieces = _Pieces(None, out[i], into[i])
+            if i in fixed:
+                pieces.direct = direct[fixed.index(i)]
+            elif last[i]:
+                pieces.direct = frees[free.index(i)]
             else:
-                self.evaluations += len(g)
-                pieces = _Pieces(free_lengths_m(0.0, 0.0, g, *self.legs[j - 1], r_m), out[i])
+                pieces.free = frees[free.index(i)]
             self._grids[(j, r_m)] = pieces
 
     def _pieces(self, j: int, psi_deg: F64, r_m: float, hold_m: float) -> _Pieces:
