@@ -217,7 +217,8 @@ def corner(
 
     def first_piece(psi: F64) -> F64:
         keys = psi.tolist()
-        first_pieces(keys)
+        if any(x not in firsts for x in keys):  # with the 1° steps the search takes next
+            first_pieces(keys + [round((x + d) % 360.0, 6) for x in keys for d in range(-4, 5)])
         return np.array([firsts[x] for x in keys])
 
     def out(psi: F64, spread: bool = True) -> F64:
@@ -236,10 +237,10 @@ def corner(
     seeds = []
     if not hold or line_m is not None:  # into W_k from the pose: its free-course arrival
         seeds.append(dubins_path_free_course(*p0, course_deg, 0.0, 0.0, r_p)[1])
-    # the first pieces of every course the search can try, in one batch: the whole degrees
-    # (its grids and 1° steps) and each seed's ±6° (its ±2°, then ±4° about the best)
-    first_pieces([float(i) for i in range(360)]
-                 + [round((x + m) % 360.0, 6) for x in seeds for m in range(-6, 7)])  # fmt: skip
+    # the first pieces of the coarse grid and each seed's ±6° (its ±2°, then ±4° about the
+    # best) in one batch; those of the valleys' courses and their 1° steps in another
+    grid = [i * _COARSE_DEG for i in range(round(360.0 / _COARSE_DEG))]
+    first_pieces(grid + [round((x + m) % 360.0, 6) for x in seeds for m in range(-6, 7)])
     psi = argmin_course(cost, seeds, rough if after is not None else None)
     if not hold:  # from the pose: every a alike (and none flown)
         return psi, a_grid[0], False
