@@ -228,7 +228,14 @@ def corner(
             return free_lengths_m(0.0, 0.0, psi, *nxt, r_p)
         return fixed_lengths_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
+    cold = [True]  # the tail not yet asked off the coarse grid
+
     def cost(psi: F64) -> F64:
+        if after is not None and cold:  # first the tail of every course the rest of the
+            cold.clear()  # search can ask, in one batch: each valley's 1° steps ±4° and their
+            # spread ±3° (of the seeds: ±2°, ±4°, ±3°)
+            ahead = [x + d for x in psi.tolist() for d in range(-7, 8)]
+            after(np.array(ahead + [x + d for x in seeds for d in range(-9, 10)]), False)
         return first_piece(psi) + out(psi)
 
     def rough(psi: F64) -> F64:
