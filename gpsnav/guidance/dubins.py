@@ -18,8 +18,9 @@ is shortest. Free final course (what a waypoint is): the shortest path is CS or 
 
 Each word's geometry is written once (``_csc_word``, ``_ccc_words``, ``_free_words``): the
 lengths (``dubins_length_m``, ``dubins_path_free_course``) and the segments to follow
-(``dubins_path``) are both read off it; the fixed-course length skips building pieces, as
-the track law's planning asks for thousands a plan (benchmarks/track_plan.py).
+(``dubins_path``) are both read off it; the fixed-course length skips building pieces.
+The track law's planning asks for thousands of lengths a plan: gpsnav.guidance.dubins_batch
+computes them on arrays, with these words' equations.
 """
 
 from __future__ import annotations
@@ -35,6 +36,12 @@ _EPS_M = 1e-9
 """Lengths (m) below this are treated as zero (coincident circle centres)."""
 
 Vec = tuple[float, float]
+
+
+def _dist(dx: float, dy: float) -> float:
+    """|(dx, dy)| (m) as √(dx² + dy²): rounded as numpy rounds it (gpsnav.guidance.dubins_batch),
+    so both find the same words at D = 2r and D = 4r (math.hypot rounds differently)."""
+    return math.sqrt(dx * dx + dy * dy)
 
 
 def _u(course_deg: float) -> Vec:
@@ -58,31 +65,18 @@ def _centre(p: Vec, course_deg: float, turn: int, radius_m: float) -> Vec:
 
 
 def _fixed_length_m(p0: Vec, c0_deg: float, p1: Vec, c1_deg: float, r: float) -> float:
-    """Length (m) of the shortest of ``_fixed_words``, without building its pieces (the
-    track law's planning evaluates thousands a plan)."""
+    """Length (m) of the shortest of ``_fixed_words``, without building its pieces: the
+    words of ``_csc_word`` and ``_ccc_words`` inlined in radians (what the track law's small
+    batches compute one by one, gpsnav.guidance.dubins_batch)."""
     starts = (_centre(p0, c0_deg, 1, r), _centre(p0, c0_deg, -1, r))
     ends = (_centre(p1, c1_deg, 1, r), _centre(p1, c1_deg, -1, r))
-    return fixed_length_from_centres_m(starts, c0_deg, ends, c1_deg, r)
-
-
-def turn_centres(p: Vec, course_deg: float, r: float) -> tuple[Vec, Vec]:
-    """The centres (m) of the right and the left turn circle of a pose (``_centre``)."""
-    return _centre(p, course_deg, 1, r), _centre(p, course_deg, -1, r)
-
-
-def fixed_length_from_centres_m(
-    starts: tuple[Vec, Vec], c0_deg: float, ends: tuple[Vec, Vec], c1_deg: float, r: float
-) -> float:
-    """``_fixed_length_m`` from the poses' turn centres (right, left: ``turn_centres``), for
-    a caller that reuses them over many lengths (the whole-mission plan): the words of
-    ``_csc_word`` and ``_ccc_words`` inlined in radians (the plan's inner loop)."""
     a0, a1 = math.radians(c0_deg), math.radians(c1_deg)
     two_r = 2.0 * r
     best = math.inf
     for s1, ca in ((1, starts[0]), (-1, starts[1])):
         for s2, cb in ((1, ends[0]), (-1, ends[1])):
             dx, dy = cb[0] - ca[0], cb[1] - ca[1]
-            dist_m = math.hypot(dx, dy)
+            dist_m = _dist(dx, dy)
             if s1 == s2:  # the same circle: one arc, no straight
                 psi, straight_m = (a1, 0.0) if dist_m < _EPS_M else (math.atan2(dx, dy), dist_m)
             elif dist_m < two_r:
@@ -95,7 +89,7 @@ def fixed_length_from_centres_m(
                 best = length
         cb = ends[0 if s1 == 1 else 1]
         dx, dy = cb[0] - ca[0], cb[1] - ca[1]
-        dist_m = math.hypot(dx, dy)
+        dist_m = _dist(dx, dy)
         if dist_m > 2.0 * two_r or dist_m < _EPS_M:
             continue
         h = math.sqrt(max(0.0, two_r * two_r - dist_m * dist_m / 4.0))
@@ -152,7 +146,7 @@ def _csc_word(ca: Vec, cb: Vec, s1: int, s2: int, r: float) -> tuple[float, floa
     ψ = bearing(C1 → C2) − s2 · atan2(2r, L).
     """
     dx, dy = cb[0] - ca[0], cb[1] - ca[1]
-    dist_m = math.hypot(dx, dy)
+    dist_m = _dist(dx, dy)
     if s1 == s2:
         return (math.nan, 0.0) if dist_m < _EPS_M else (math.degrees(math.atan2(dx, dy)), dist_m)
     if dist_m < 2.0 * r:
@@ -171,7 +165,7 @@ def _ccc_words(ca: Vec, cb: Vec, s: int, r: float) -> list[tuple[Vec, float, flo
     touch at the midpoints M13, M32, where the course is read off the end circle.
     """
     dx, dy = cb[0] - ca[0], cb[1] - ca[1]
-    dist_m = math.hypot(dx, dy)
+    dist_m = _dist(dx, dy)
     if dist_m > 4.0 * r or dist_m < _EPS_M:
         return []  # too far apart; coincident circles are the single arc of the CSC words
     h = math.sqrt(max(0.0, 4.0 * r * r - dist_m * dist_m / 4.0))
@@ -238,7 +232,7 @@ def _free_words(
     out = []
     for s in (1, -1):
         c = _centre(p0, c0_deg, s, r)
-        dist_m = math.hypot(goal[0] - c[0], goal[1] - c[1])
+        dist_m = _dist(goal[0] - c[0], goal[1] - c[1])
         if dist_m >= r:  # CS
             straight_m = math.sqrt(max(0.0, dist_m * dist_m - r * r))
             psi_deg = _bearing_deg(c, goal) + s * math.degrees(math.atan2(r, straight_m))
@@ -275,7 +269,7 @@ def dubins_path_free_course(
 ) -> tuple[float, float]:
     """Shortest path to a point with any final course: (length_m, arrival_course_deg)."""
     _check_radius(radius_m)
-    if math.hypot(goal_e - start_e, goal_n - start_n) < _EPS_M:
+    if _dist(goal_e - start_e, goal_n - start_n) < _EPS_M:
         return 0.0, wrap360(start_course_deg)
     words = _free_words((start_e, start_n), start_course_deg, (goal_e, goal_n), radius_m)
     length_m, course_deg, _ = min(words, key=lambda w: w[0])
@@ -474,7 +468,7 @@ def dubins_path(
     """
     _check_radius(radius_m)
     if goal_course_deg is None:
-        if math.hypot(goal[0] - start[0], goal[1] - start[1]) < _EPS_M:
+        if _dist(goal[0] - start[0], goal[1] - start[1]) < _EPS_M:
             return []
         pieces = min(_free_words(start, start_course_deg, goal, radius_m), key=lambda w: w[0])[2]
     else:
