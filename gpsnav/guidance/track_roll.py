@@ -89,6 +89,24 @@ def course_delay_s(response: RollResponse, bank_deg: float) -> float:
     return delay
 
 
+def roll_out_s(response: RollResponse, bank_deg: float) -> float:
+    """The turn (as time at ``bank_deg``, s) a roll-out from ``bank_deg`` (deg) to level
+    still makes: ∫ tan φ(t) / tan φ_0 dt, integrated as ``course_delay_s``. A first-order
+    bank without a rate limit gives ≈ τ; a rate-limited one less (tan is steepest at the
+    bank the roll-out begins from), where a roll-in's delay is more."""
+    if bank_deg <= 0.0:
+        return 0.0
+    tan_0 = math.tan(math.radians(min(bank_deg, MAX_BANK_DEG)))
+    phi, turned = min(bank_deg, MAX_BANK_DEG), 0.0
+    for _ in range(DELAY_MAX_STEPS):
+        nxt = response.step(phi, 0.0, DELAY_STEP_S)
+        turned += math.tan(math.radians(0.5 * (phi + nxt))) / tan_0 * DELAY_STEP_S
+        phi = nxt
+        if phi < DELAY_SETTLED * bank_deg:
+            break
+    return turned
+
+
 class Lead:
     """The fix led by the vehicle's latencies (module doc). State: the horizon (s), fixed
     once the stick and its roll response are known (``set_roll``)."""
@@ -99,12 +117,19 @@ class Lead:
         self.horizon_s = lead_s
         """How far ahead (s) the fix is led: lead_s, plus on a bank stick with a known roll
         response the course's delay behind a step to its bank limit (``course_delay_s``)."""
+        self.out_s = lead_s
+        """How long (s) before a turn's end its roll-out begins: lead_s, plus on a bank stick
+        with a known roll response the turn its roll-out from the limit still makes
+        (``roll_out_s``)."""
 
     def set_roll(self, bank_limit_deg: float, response: RollResponse | None) -> None:
         """A bank stick whose limit banks ``bank_limit_deg`` (deg), rolling as ``response``
         (None: unknown, a rudder's lead)."""
         roll_s = 0.0 if response is None else course_delay_s(response, bank_limit_deg)
         self.horizon_s = self.lead_s + roll_s
+        self.out_s = self.lead_s + (
+            0.0 if response is None else roll_out_s(response, bank_limit_deg)
+        )
 
     def at(
         self, lat: float, lon: float, course_deg: float, speed_mps: float, kappa: float
