@@ -132,4 +132,4 @@ def test_a_new_missions_law_is_told_the_bank_limit_roll_and_period_again() -> No
     assert isinstance(law, TrackLaw)
     assert law.params.limit == 75  # the bank stick's, not the paper's ±20
     assert law._l1.min_period_s == 15.0
-    assert law._lead.horizon_s == pytest.approx(0.2 + course_delay_s(SITL_ROLL, 59.9))
+    assert law._turn.lead.horizon_s == pytest.approx(0.2 + course_delay_s(SITL_ROLL, 59.9))

@@ -75,6 +75,7 @@ from gpsnav.guidance.track_params import GROUP, TrackParams
 from gpsnav.guidance.track_planner import After, needed_radius_m, plan_leg, start_hold_wanted
 from gpsnav.guidance.track_radius import ROLL_STICK_RADIUS_PRIOR_M, TURN_RADIUS_PRIOR_M, TurnRadius
 from gpsnav.guidance.track_roll import Lead, RollResponse
+from gpsnav.guidance.track_turn import CornerTurn
 from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.guidance.wind import WindEstimate, WindFit
 from gpsnav.pwm.duty import NEUTRAL_BYTE
@@ -145,11 +146,9 @@ class TrackLaw:
         """Cross-track (m, + = right) from the planned path at the last steering fix."""
         self._plan: Path | None = None
         self._resume: tuple[float, float, float] | None = None  # next plan starts here
-        self._misses = 0
-        self._replans = 0
+        self._misses = self._replans = 0  # loop-backs and off-path replans on this leg
         self._last_r_p: float | None = None  # the planning radius (m) of the last plan
         self._last_kappa = 0.0  # curvature (1/m, + = right) the last byte commands
-        self._lead = Lead(t.lead_s)  # the fix led by the latencies (and a bank's roll-in)
         self._fix_s: float | None = None  # time (s) of the last steering fix
         self._interval_s = 0.2  # the last interval (s) between fixes (5 Hz until measured)
         self._moving_off = True  # not yet at min_speed_mps since the first fix (start_sure)
@@ -159,6 +158,7 @@ class TrackLaw:
         self._l1 = L1Lateral(t, self.params.indecision_deg)
         self._line = LineHold(t)
         self._rudder = Rudder(t, self.params.limit)
+        self._turn = CornerTurn(t.cut_within_m, Lead(t.lead_s), self._rudder)  # led fix, turns
         self._radius = TurnRadius(t.turn_radius_m, self._rudder)  # prior, estimate, speed
         self._drifts = True  # wind or current can move the track (not NO_DRIFT_TYPES)
         self._wind = WindEstimate(
@@ -253,7 +253,7 @@ class TrackLaw:
         steps, which bank it ``bank_deg``; it rolls as ``roll`` (the fix led on it:
         track_roll; None: a rudder's lead); L1's period is at least ``min_period_s`` (s, the
         autopilot's own). The prior radius is V² / (g tan φ) (track_radius)."""
-        self._lead.set_roll(bank_deg, roll)
+        self._turn.lead.set_roll(bank_deg, roll)
         self._l1.min_period_s = min_period_s
         self.params = replace(self.params, limit=steps)
         self._rudder.limit = steps
@@ -318,7 +318,7 @@ class TrackLaw:
         )
         lead, lead_deg = (lat, lon), course_deg
         if course_deg is not None:  # on the arc the last byte commands (track_roll)
-            lead, lead_deg = self._lead.at(lat, lon, course_deg, speed_mps, self._last_kappa)
+            lead, lead_deg = self._turn.lead.at(lat, lon, course_deg, speed_mps, self._last_kappa)
         followed = follow(self._plan, *lead) if self._plan is not None and steerable else None
         reached = self._advance(lat, lon, time_s, lead)  # 3. reach
         if self.done:
@@ -356,7 +356,8 @@ class TrackLaw:
         held = self._line.offset(
             plan, xt_m, raw_err, speed_mps, hold_s, rudder.m_per_step(r_g), l1_m, rudder, self.index
         )
-        duty = rudder.byte(steps if held is None else held, self.index)
+        steps = self._turn.steps(plan, steps, held, (lat, lon, course_deg), (speed_mps, r_g))
+        duty = rudder.byte(steps, self.index)
         self._last_kappa = rudder.curvature(duty, r_g)
         self._radius_update(time_s, raw_deg, speed_mps, rudder.estimate_duty(duty))
         eta_deg = math.degrees(eta)
@@ -366,13 +367,13 @@ class TrackLaw:
     # --- the steps -------------------------------------------------------------------------
 
     def _estimate_wind(self, time_s: float, course_deg: float | None, speed_mps: float) -> bool:
-        """One ground velocity for the wind fit; True when the fit changed. The first wind
-        measured restarts the radius estimate from what was learnt: the radius learnt so far
-        is the ground track's, from now on the air (water) radius is learnt."""
+        """One ground velocity for the wind fit (none while a cut corner is turned at the bank
+        limit: track_turn); True when the fit changed. The first wind measured restarts the
+        radius estimate from what was learnt: the radius learnt so far is the ground track's,
+        from now on the air (water) radius is learnt."""
         t = self.track
-        changed = (
-            t.estimate_wind and self._drifts and self._wind.update(time_s, course_deg, speed_mps)
-        )
+        drifts = self._drifts and not self._turn.side  # (none in a corner's turn: track_turn)
+        changed = t.estimate_wind and drifts and self._wind.update(time_s, course_deg, speed_mps)
         if changed and self.wind.fraction > 0.0:
             self._radius.wind_measured()
         return changed
@@ -510,7 +511,7 @@ class TrackLaw:
                 if not inside(lat, lon, wp, self.params):
                     break
                 how = "area"  # inside at activation: a duplicate, or the start
-            elif not plan.over:
+            elif not plan.over or self._turn.passing(plan, lat, lon):  # (or a corner's turn)
                 approach(plan, lat, lon, wp, lead, self.params)
                 break
             elif plan.cut_miss_m is not None:
@@ -607,8 +608,8 @@ class TrackLaw:
 
         p0, prev, t = en((lat, lon)), en(self._leg_start), self.track
         before = corner_before(self.origin, self.waypoints[max(0, k - 2) : k], self._leg_start, en)
-        leg = plan_corner(p0, course_deg, before, prev, nxt, r_p, t, line_scale * r_p, FINAL_M)
-        leg = leg or plan_leg(  # (a corner cut --cut-within where it qualifies, else as usual)
+        cut = plan_corner(p0, course_deg, before, prev, nxt, r_p, t, line_scale * r_p, FINAL_M)
+        leg = cut or plan_leg(  # (a corner cut --cut-within where it qualifies, else as usual)
             p0, course_deg, prev, nxt, r_p, t, FINAL_M, self.params.reach_radius_m, line_scale, tail
         )  # fmt: skip
-        return Path(anchor, leg.segments, leg.cut_miss_m, holds_line=leg.holds_line)
+        return Path(anchor, leg.segments, leg.cut_miss_m, leg.holds_line, corner=cut is not None)

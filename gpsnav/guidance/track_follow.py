@@ -48,6 +48,8 @@ class Path:
     """Set when the path ends where a cut corner's turn begins: the planned miss (m)."""
     holds_line: bool = False
     """The plan holds the leg line (a leg of at least line_min_r planning radii)."""
+    corner: bool = False
+    """The path ends on the first half of a corner cut ``--cut-within`` (track_inset)."""
     joined: int = -1
     """The last segment whose start the line hold judged (``join_l1``)."""
     ground_radius_m: float = 0.0

@@ -1,0 +1,218 @@
+"""A corner cut on a bank stick flown as one turn at the bank limit: roll in, hold, roll out.
+
+A corner cut through the point d = ``cut_within_m`` inside it (gpsnav.guidance.track_inset)
+is planned as an arc of r_p = (1 + margin) · r. The follower flies it on its feed-forward
+κ̄_p, a bank short of the limit (κ̄_p · r_g = 1 / (1 + margin) of it), led on the arc of
+the byte it sends (gpsnav.guidance.track_roll), and so sees the plane on the arc while it
+falls outside it. A banked turn is tightest at the limit; from 250 m before a 90° corner to
+250 m after it the path is
+
+    ℓ = 500 − √2 · p + (L − Δy − x_b)   [m]
+
+for a pass p (m inside W_k), L the turn's path from its roll-in to the new course, Δy its
+advance along the new course and x_b its furthest reach along the outward bisector, all from
+the roll-in (an instant arc of r: r (π/2 − √2) = 0.157 r; the legs' offsets cost only a
+second-order path). So the corner is flown as one turn at the limit (``CornerTurn``), and
+the pass, not the arc, is what is aimed at:
+
+1. Roll-in, at the fix nearest where the turn begun at it would reach the aimed pass
+   p* = d − PASS_MARGIN_M (less FIRST_MARGIN_M again for the first FIRST_TURNS turns):
+   w ≥ −p* − E, w the fix along the corner's outward bisector (m from W_k) and E the
+   turn's reach from the fix (``reach_m``): V · t_lead · sin(Δ/2) + r_c (1 − cos(Δ/2)), the
+   fix's lead t_lead (its latencies and the roll's delay) flown straight and then a
+   coordinated turn r_c = V² / (g tan φ_m) at the limit, plus what the passes so far have
+   taught (``shift_m``). Until then the follower turns no further toward the arc.
+2. Hold: the byte at the limit, through the path's end at P and the next path's first arc.
+3. Roll-out, at the fix nearest where the course is θ_out = ω · t_out short of the exit
+   course (the half arc's end course plus its sweep again: the halves are alike), ω = V / r_g
+   the turn rate at the limit, t_out = ``lead_s`` plus the turn a roll-out still makes
+   (gpsnav.guidance.track_roll ``roll_out_s``); then the follower's byte again.
+
+The pass is measured from the fixes (their closest chord to W_k during the turn) and, less
+the part the fix it began at explains, moves E by ROLL_IN_GAIN of its error for the next
+corner. The waypoint's reach is judged once the turn has passed W_k (``passing``): the led
+fix, turning at the limit, leaves the path's end before the plane comes nearest. No ground
+velocity of the turn goes to the wind fit (gpsnav.guidance.track.TrackLaw): in ArduPlane
+SITL's calm its roll-in at the limit read as 0.8–1.7 m/s of wind for a fix or two.
+
+State: what was taught (m); the turn going on (side, exit course, W_k, the closest pass so
+far, the last fix and course). Pure: numbers in, numbers out.
+"""
+
+from __future__ import annotations
+
+import math
+
+from gpsnav.guidance.geodesy import enu_offset_m, wrap180, wrap360
+from gpsnav.guidance.track_follow import Path, dist_to_chord_m
+from gpsnav.guidance.track_hold import Rudder
+from gpsnav.guidance.track_planner import u
+from gpsnav.guidance.track_radius import GRAVITY_MPS2
+from gpsnav.guidance.track_roll import Lead
+
+ROLL_IN_GAIN = 0.5
+"""The fraction (-) of a pass's error (m) the next turn's reach is moved by (1: all of it;
+less, a pass's noise moves it less)."""
+PASS_MARGIN_M = 1.0
+"""A turn aims this much (m) nearer W_k than ``cut_within_m``: begun at the fix nearest its
+roll-in, its pass is within half a fix's advance along the bisector of the aim (±1.6 m at 5
+Hz and 22.9 m/s), and a pass outside the reach area is a loop back."""
+FIRST_MARGIN_M = 1.5
+"""The first FIRST_TURNS turns aim this much (m) nearer W_k again: the model of the reach
+is untaught before the first, and taught by a corner off the first leg (joined from where
+the mission began, at another angle) before the second."""
+FIRST_TURNS = 2
+LATE_M = 4.0
+"""A corner plan made (a replan) this far (m, along the outward bisector) past its roll-in
+still begins the turn at its first fix; later, the follower flies it."""
+MAX_SHIFT_M = 15.0
+"""What the passes teach moves the turn's reach (``CornerTurn.reach_m``) at most this
+far (m) either way."""
+
+
+class CornerTurn:
+    """A cut corner flown at the bank limit (module doc)."""
+
+    def __init__(self, cut_within_m: float | None, lead: Lead, rudder: Rudder) -> None:
+        self.cut_within_m = cut_within_m
+        self.lead = lead
+        """The fix's lead (gpsnav.guidance.track_roll); its ``out_s`` is t_out (s)."""
+        self.rudder = rudder
+        """The byte's limit (``span``) and whether the stick commands a bank (``bank_deg``)."""
+        self.shift_m = 0.0
+        """What the passes taught (m): added to the turn's modelled reach E."""
+        self.side = 0
+        """+1 a right turn at the limit going on, −1 left, 0 none."""
+        self.exit_deg = 0.0
+        """The course (deg) the turn going on ends on."""
+        self.passes_m: list[float] = []
+        """Each corner's pass (m from W_k, the fixes' closest chord), in order."""
+        self._plan: Path | None = None  # the last corner plan a turn was begun for
+        self._anchor: tuple[float, float] | None = None  # W_k (lat, lon) of the turn
+        self._last_en: tuple[float, float] | None = None  # the last fix (m from W_k)
+        self._pass_m = math.inf
+        self._early_m = 0.0  # how far (m along o) before its ideal fix the turn was begun
+        self._w: tuple[Path, float] | None = None  # the last fix's w on a corner plan (m)
+        self._course_deg: float | None = None  # the last fix's course in the turn (deg)
+
+    def steps(
+        self,
+        plan: Path,
+        steps: float,
+        held: float | None,
+        fix: tuple[float, float, float | None],
+        motion: tuple[float, float],
+    ) -> float:
+        """The byte offset (steps, + = right) for this fix (lat, lon deg, filtered course deg
+        or None; ``motion``: V m/s, r_g the ground radius at the limit m): the limit's
+        through a corner's turn (module doc), else the follower's (``held`` by the line
+        hold, else ``steps``)."""
+        steps = steps if held is None else held
+        if self.cut_within_m is None or self.rudder.bank_deg is None:
+            return steps
+        lat, lon, course_deg = fix
+        speed_mps, r_g = motion
+        begin = plan.corner and plan.holds_line and plan is not self._plan
+        if self.side == 0 and begin:
+            ahead = self._maybe_begin(plan, (lat, lon), speed_mps)
+            if ahead and plan.index == len(plan.segments) - 1 and not plan.over:
+                # on the arc before the roll-in: no turn toward it yet (only away from it)
+                return 0.0 if plan.segments[-1].turn * steps > 0.0 else steps
+        if self.side == 0:
+            return steps
+        self._track((lat, lon))
+        if course_deg is None:
+            return self.side * max(self.side * steps, self.rudder.span)
+        if self._rolls_out(course_deg, speed_mps / max(r_g, 1.0)):
+            self._end()
+            return steps
+        return self.side * max(self.side * steps, self.rudder.span)
+
+    def _coordinated_m(self, speed_mps: float) -> float:
+        """r_c (m): a coordinated turn's radius at the bank limit, V² / (g tan φ_m)."""
+        bank = math.radians(self.rudder.bank_deg or 45.0)
+        return speed_mps**2 / (GRAVITY_MPS2 * math.tan(bank))
+
+    def _rolls_out(self, course_deg: float, rate_rps: float) -> bool:
+        """The course (deg) is within θ_out = ω · t_out of the exit course (ω = ``rate_rps``,
+        rad/s), to the nearest fix (half the last fix's turn before it)."""
+        last, self._course_deg = self._course_deg, course_deg
+        per_fix = 0.0 if last is None else max(0.0, self.side * wrap180(course_deg - last))
+        to_go_deg = self.side * wrap180(self.exit_deg - course_deg) - 0.5 * per_fix
+        return to_go_deg <= math.degrees(rate_rps * self.lead.out_s)
+
+    def target_m(self) -> float:
+        """p* (m inside W_k): the pass a turn is begun for, ``cut_within_m`` less
+        PASS_MARGIN_M, the first FIRST_TURNS' FIRST_MARGIN_M less again."""
+        assert self.cut_within_m is not None
+        first = len(self.passes_m) < FIRST_TURNS
+        return self.cut_within_m - PASS_MARGIN_M - (FIRST_MARGIN_M if first else 0.0)
+
+    def reach_m(self, half_deg: float, speed_mps: float) -> float:
+        """E (m): how far along the corner's outward bisector a turn at the limit begun at
+        this fix reaches, for a corner of 2 · ``half_deg`` (deg) at V (m/s):
+        V · t_lead · sin(Δ/2) + r_c (1 − cos(Δ/2)) + ``shift_m`` (module doc). r_c is the
+        coordinated turn's at the bank limit, not the radius estimate: ArduPlane SITL's
+        course runs ahead of its steady turn (0.75 of coordinated) for the first second of
+        a steep bank, where the reach is made."""
+        half = math.radians(half_deg)
+        lag_m = speed_mps * self.lead.horizon_s
+        r_c = self._coordinated_m(speed_mps)
+        return lag_m * math.sin(half) + r_c * (1.0 - math.cos(half)) + self.shift_m
+
+    def _maybe_begin(self, plan: Path, fix: tuple[float, float], speed_mps: float) -> bool:
+        """Begin the turn once a turn at the limit begun now would pass at the target: the
+        fix's reach along the corner's outward bisector o (m from W_k) is w ≥ −p − E
+        (``target_m``, ``reach_m``), to the nearest fix (half the last fix's advance along o
+        before it). True while that is still ahead; a plan made past it (by LATE_M, a
+        replan) is the follower's to fly."""
+        arc = plan.segments[-1] if plan.segments else None
+        if arc is None or arc.turn == 0 or self.cut_within_m is None:
+            return False
+        half_deg = math.degrees(arc.length_m / arc.radius_m)  # Δ / 2: the half arc's sweep
+        if half_deg >= 90.0:
+            return False
+        oe, on = u(arc.end_course_deg - 90.0 * arc.turn)  # o: away from the turn's inside
+        e, n = enu_offset_m(plan.anchor[0], plan.anchor[1], fix[0], fix[1])
+        w = e * oe + n * on
+        last = self._w[1] if self._w is not None and self._w[0] is plan else None
+        self._w = (plan, w)
+        start = -self.target_m() - self.reach_m(half_deg, speed_mps)
+        per_fix = 0.0 if last is None else max(0.0, w - last)  # to the nearest fix
+        if w + 0.5 * per_fix < start:
+            return True
+        if w - start > (LATE_M if last is None else per_fix):
+            return False  # (past it at the fix before too, or made late)
+        self.side, self._plan, self._anchor = arc.turn, plan, plan.anchor
+        self._early_m = start - w  # (> 0: begun before the ideal fix, the pass the more inside)
+        self.exit_deg = wrap360(arc.end_course_deg + arc.turn * half_deg)
+        self._last_en, self._pass_m, self._course_deg = None, math.inf, None
+        return False
+
+    def passing(self, plan: Path, lat: float, lon: float) -> bool:
+        """The turn begun for ``plan`` is still coming nearer its W_k (the fix at lat, lon
+        deg; the last fix's distance): its pass is judged once it has passed it, not when
+        the led fix, turning at the limit ahead of the path, leaves the path's end."""
+        if self.side == 0 or plan is not self._plan or self._last_en is None:
+            return False
+        en = enu_offset_m(plan.anchor[0], plan.anchor[1], lat, lon)
+        return math.hypot(*en) < math.hypot(*self._last_en)
+
+    def _track(self, fix: tuple[float, float]) -> None:
+        """The closest chord (m) of the fixes to W_k so far in this turn."""
+        assert self._anchor is not None
+        en = enu_offset_m(self._anchor[0], self._anchor[1], fix[0], fix[1])
+        if self._last_en is not None:
+            self._pass_m = min(self._pass_m, dist_to_chord_m(self._last_en, en))
+        self._last_en = en
+
+    def _end(self) -> None:
+        """The roll-out: the pass measured, the next corner's roll-in moved by its error."""
+        self.side = 0
+        if self.cut_within_m is None or not math.isfinite(self._pass_m):
+            return
+        # the reach's error: the pass's, less the part the fix it began at explains
+        error_m = self.target_m() - self._pass_m + self._early_m  # > 0: it reached further
+        self.passes_m.append(self._pass_m)
+        shift = self.shift_m + ROLL_IN_GAIN * error_m
+        self.shift_m = max(-MAX_SHIFT_M, min(MAX_SHIFT_M, shift))
