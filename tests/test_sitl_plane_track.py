@@ -128,14 +128,12 @@ first corner to 60 m from the last), by ``benchmarks.sitl_auto --plane-square`` 
 PLANE_SQUARE_SPEEDUP: 171.47–171.55 in seven runs (AUTO runs inside SITL: its time does not
 depend on the machine's load, so a constant here, not a second minute of SITL)."""
 BEHIND_AUTO_S = 1.5
-"""Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS, the lead from
-the roll response and the wind fitted against the airspeed gpsnav flew it in 171.73–172.27 s
-(0.23–0.77 s behind AUTO, corners 7.1–8.8 m worst, 0 loop-backs, 3 runs, 2026-12-25; with
-no wind fitted 171.95–172.26 s in 5 runs). Where the time goes (one run measured): each
-exit overshoots the next leg by 18–24 m, 13–19 m past its moved line, after passing the
-corner 4–6 m off where 8 m was planned (SITL's course runs ahead of a steady turn by up to
-22° in the first 2 s of a steep bank, then stalls). This bounds the gap (SITL at 5× on a
-loaded machine)."""
+"""Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS, each corner
+flown as one turn at the bank limit (gpsnav.guidance.track_turn), gpsnav flew it in
+171.52–172.01 s (0.02–0.51 s behind AUTO, corners 7.6–9.8 m worst, 0 loop-backs, 4 runs,
+2026-12-25; 171.73–172.27 s before it). The turn's shape is SITL's best; what is left is
+the pass, aimed 1–2.5 m inside the 8 m planned because at 5 Hz it spreads ±2 m and the
+goal is 10 m (docs/quality.md). This bounds the gap (SITL at 5× on a loaded machine)."""
 
 
 @pytest.mark.timeout(400)
