@@ -81,14 +81,19 @@ def test_the_turn_begins_at_the_fix_nearest_its_roll_in_and_holds_the_limit() ->
     turn, plan = corner_turn()
     line_e = plan.segments[-2].start_e  # the moved line (x = s, west of W: outward)
     assert line_e < 0.0
-    r_c = V_MPS**2 / (GRAVITY_MPS2 * math.tan(math.radians(59.9)))
-    half = math.radians(45.0)
-    reach = V_MPS * turn.lead.horizon_s * math.sin(half) + r_c * (1.0 - math.cos(half))
-    assert turn.reach_m(45.0, V_MPS) == pytest.approx(reach)
     aim = 8.0 - PASS_MARGIN_M - FIRST_MARGIN_M
     assert turn.target_m() == aim
-    # w = (p − W) · o, o = (−1, 1) / √2: w = (n − e) / √2 along the line
-    n_start = math.sqrt(2.0) * (-aim - reach) + line_e
+    # the pass of a turn begun at (line_e, n) going north: the lead straight, then the
+    # coordinated turn's circle, its centre r_c to the right
+    r_c = V_MPS**2 / (GRAVITY_MPS2 * math.tan(math.radians(59.9)))
+    lag = V_MPS * turn.lead.horizon_s
+
+    def predicted(n: float) -> float:
+        return math.hypot(line_e + r_c, n + lag) - r_c
+
+    assert turn.predicted_pass_m(plan, at(line_e, -40.0), 0.0, V_MPS) == pytest.approx(
+        predicted(-40.0), abs=0.01
+    )
     fired = None
     for i in range(200):
         n = -120.0 + 4.58 * i  # 5 Hz at 22.9 m/s
@@ -101,38 +106,37 @@ def test_the_turn_begins_at_the_fix_nearest_its_roll_in_and_holds_the_limit() ->
         # before it: nothing toward the turn once the led fix is on the arc
         assert steps in (0.0, 3.0)
     assert fired is not None
-    assert abs(fired - n_start) <= 0.5 * 4.58 + 1e-9  # the nearest fix
+    # the nearest fix: within half a fix's change of the predicted pass of the aim
+    step_m = predicted(fired - 4.58) - predicted(fired)
+    assert abs(predicted(fired) - aim) <= 0.5 * step_m + 1e-6
     assert turn.exit_deg == pytest.approx(90.0, abs=0.5)
     # held whatever the follower asks, until the course is θ_out short of the exit course
     theta_out = math.degrees(V_MPS / 40.0 * turn.lead.out_s)
+    fix = at(line_e, fired)
     for course in (10.0, 30.0, 50.0, 90.0 - theta_out - 8.0):
-        assert turn.steps(plan, -50.0, None, (*at(line_e, fired), course), (V_MPS, 40.0)) == (
-            turn.rudder.span
-        )
-    assert turn.steps(plan, -50.0, None, (*at(line_e, fired), 90.0 - theta_out), (V_MPS, 40.0)) == (
-        -50.0
-    )  # rolled out: the follower's byte again
+        assert turn.steps(plan, -50.0, None, (*fix, course), (V_MPS, 40.0)) == turn.rudder.span
+    rolled = turn.steps(plan, -50.0, None, (*fix, 90.0 - theta_out), (V_MPS, 40.0))
+    assert rolled == -50.0  # rolled out: the follower's byte again
     assert turn.side == 0
 
 
-def test_a_pass_teaches_the_next_turns_reach() -> None:
+def test_a_pass_teaches_the_next_turns_lag() -> None:
     turn, plan = corner_turn()
     turn.side, turn.exit_deg = 1, 90.0
     turn._anchor = W
-    turn._early_m = 0.5  # begun half a metre early: the pass that much further inside
-    # the fixes pass W 3 m away (inside: south-east), aimed at 5 m
+    turn._predicted_m, turn._sin_half = 4.0, math.sin(math.radians(45.0))
+    # the fixes pass W 3 m away (inside: south-east), where 4 m was predicted
     c, d = 3.0 / math.sqrt(2.0), 1.0 / math.sqrt(2.0)  # the nearest point, the line's way
     for t in (-20.0, -4.0, 12.0):
         turn._track(at(c + t * d, -c + t * d))
     assert turn.passes_m == []
     turn._end()
     assert turn.passes_m == [pytest.approx(3.0, abs=0.01)]
-    error_m = (8.0 - PASS_MARGIN_M - FIRST_MARGIN_M) - 3.0 + 0.5
-    assert turn.shift_m == pytest.approx(ROLL_IN_GAIN * error_m, abs=0.01)
-    assert FIRST_TURNS == 2
-    assert turn.target_m() == 8.0 - PASS_MARGIN_M - FIRST_MARGIN_M  # one corner taught it
-    turn.passes_m.append(7.0)
-    assert turn.target_m() == 8.0 - PASS_MARGIN_M  # two: no first margin
+    # 1 m nearer than predicted: the straight before the turn 1 / sin 45° m longer, taught
+    assert turn.shift_m == pytest.approx(ROLL_IN_GAIN * 1.0 / math.sin(math.radians(45.0)),
+                                         abs=0.01)  # fmt: skip
+    assert FIRST_TURNS == 1
+    assert turn.target_m() == 8.0 - PASS_MARGIN_M  # taught: no first margin
 
 
 def test_no_turn_without_a_cut_or_a_bank_stick_or_on_a_plan_made_past_its_roll_in() -> None:

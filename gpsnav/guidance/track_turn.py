@@ -15,25 +15,27 @@ the roll-in (an instant arc of r: r (π/2 − √2) = 0.157 r; the legs' offsets
 second-order path). So the corner is flown as one turn at the limit (``CornerTurn``), and
 the pass, not the arc, is what is aimed at:
 
-1. Roll-in, at the fix nearest where the turn begun at it would reach the aimed pass
-   p* = d − PASS_MARGIN_M (less FIRST_MARGIN_M again for the first FIRST_TURNS turns):
-   w ≥ −p* − E, w the fix along the corner's outward bisector (m from W_k) and E the
-   turn's reach from the fix (``reach_m``): V · t_lead · sin(Δ/2) + r_c (1 − cos(Δ/2)), the
-   fix's lead t_lead (its latencies and the roll's delay) flown straight and then a
-   coordinated turn r_c = V² / (g tan φ_m) at the limit, plus what the passes so far have
-   taught (``shift_m``). Until then the follower turns no further toward the arc.
+1. Roll-in, at the fix nearest the one whose turn at the limit would pass W_k at the aim
+   p* = d − PASS_MARGIN_M (the first turn FIRST_MARGIN_M nearer again): the turn from the
+   fix predicted as its lead (t_lead: its latencies and the roll's delay) flown straight,
+   V · t_lead plus what the passes taught (``shift_m``), then a coordinated turn
+   r_c = V² / (g tan φ_m) at the limit, whose circle passes W_k at |W_k − C| − r_c
+   (``predicted_pass_m``; on a line moved out far, as after the radius estimate has grown,
+   the turn's deepest point along the bisector is not its nearest to W_k). Until then the
+   follower turns no further toward the arc.
 2. Hold: the byte at the limit, through the path's end at P and the next path's first arc.
 3. Roll-out, at the fix nearest where the course is θ_out = ω · t_out short of the exit
    course (the half arc's end course plus its sweep again: the halves are alike), ω = V / r_g
    the turn rate at the limit, t_out = ``lead_s`` plus the turn a roll-out still makes
    (gpsnav.guidance.track_roll ``roll_out_s``); then the follower's byte again.
 
-The pass is measured from the fixes (their closest chord to W_k during the turn) and, less
-the part the fix it began at explains, moves E by ROLL_IN_GAIN of its error for the next
-corner. The waypoint's reach is judged once the turn has passed W_k (``passing``): the led
-fix, turning at the limit, leaves the path's end before the plane comes nearest. No ground
-velocity of the turn goes to the wind fit (gpsnav.guidance.track.TrackLaw): in ArduPlane
-SITL's calm its roll-in at the limit read as 0.8–1.7 m/s of wind for a fix or two.
+The pass is measured from the fixes (their closest chord to W_k during the turn); the
+model's error at the fix the turn began at lengthens (or shortens) the straight by
+ROLL_IN_GAIN · error / sin(Δ/2) for the next corner. The waypoint's reach is judged once
+the turn has passed W_k (``passing``): the led fix, turning at the limit, leaves the path's
+end before the plane comes nearest. No ground velocity of the turn goes to the wind fit
+(gpsnav.guidance.track.TrackLaw): in ArduPlane SITL's calm its roll-in at the limit read as
+0.8–1.7 m/s of wind for a fix or two.
 
 State: what was taught (m); the turn going on (side, exit course, W_k, the closest pass so
 far, the last fix and course). Pure: numbers in, numbers out.
@@ -55,19 +57,17 @@ ROLL_IN_GAIN = 0.5
 less, a pass's noise moves it less)."""
 PASS_MARGIN_M = 1.0
 """A turn aims this much (m) nearer W_k than ``cut_within_m``: begun at the fix nearest its
-roll-in, its pass is within half a fix's advance along the bisector of the aim (±1.6 m at 5
-Hz and 22.9 m/s), and a pass outside the reach area is a loop back."""
+roll-in, its pass is within half a fix's change of the aim (±1.6 m at 5 Hz and 22.9 m/s),
+and a pass outside the reach area is a loop back."""
 FIRST_MARGIN_M = 1.5
-"""The first FIRST_TURNS turns aim this much (m) nearer W_k again: the model of the reach
-is untaught before the first, and taught by a corner off the first leg (joined from where
-the mission began, at another angle) before the second."""
-FIRST_TURNS = 2
+"""The first FIRST_TURNS turns aim this much (m) nearer W_k again: the model is untaught."""
+FIRST_TURNS = 1
 LATE_M = 4.0
 """A corner plan made (a replan) this far (m, along the outward bisector) past its roll-in
 still begins the turn at its first fix; later, the follower flies it."""
 MAX_SHIFT_M = 15.0
-"""What the passes teach moves the turn's reach (``CornerTurn.reach_m``) at most this
-far (m) either way."""
+"""What the passes teach moves the straight before a turn (``CornerTurn.shift_m``) at most
+this far (m) either way."""
 
 
 class CornerTurn:
@@ -80,7 +80,7 @@ class CornerTurn:
         self.rudder = rudder
         """The byte's limit (``span``) and whether the stick commands a bank (``bank_deg``)."""
         self.shift_m = 0.0
-        """What the passes taught (m): added to the turn's modelled reach E."""
+        """What the passes taught (m): added to the straight a turn's roll-in flies first."""
         self.side = 0
         """+1 a right turn at the limit going on, −1 left, 0 none."""
         self.exit_deg = 0.0
@@ -91,8 +91,9 @@ class CornerTurn:
         self._anchor: tuple[float, float] | None = None  # W_k (lat, lon) of the turn
         self._last_en: tuple[float, float] | None = None  # the last fix (m from W_k)
         self._pass_m = math.inf
-        self._early_m = 0.0  # how far (m along o) before its ideal fix the turn was begun
-        self._w: tuple[Path, float] | None = None  # the last fix's w on a corner plan (m)
+        self._predicted_m = 0.0  # the pass (m) the turn going on was begun for
+        self._sin_half = 1.0  # sin(Δ/2) of the turn going on
+        self._w: tuple[Path, float] | None = None  # the last fix's predicted pass on a plan (m)
         self._course_deg: float | None = None  # the last fix's course in the turn (deg)
 
     def steps(
@@ -114,7 +115,7 @@ class CornerTurn:
         speed_mps, r_g = motion
         begin = plan.corner and plan.holds_line and plan is not self._plan
         if self.side == 0 and begin:
-            ahead = self._maybe_begin(plan, (lat, lon), speed_mps)
+            ahead = self._maybe_begin(plan, (lat, lon), course_deg, speed_mps)
             if ahead and plan.index == len(plan.segments) - 1 and not plan.over:
                 # on the arc before the roll-in: no turn toward it yet (only away from it)
                 return 0.0 if plan.segments[-1].turn * steps > 0.0 else steps
@@ -148,43 +149,54 @@ class CornerTurn:
         first = len(self.passes_m) < FIRST_TURNS
         return self.cut_within_m - PASS_MARGIN_M - (FIRST_MARGIN_M if first else 0.0)
 
-    def reach_m(self, half_deg: float, speed_mps: float) -> float:
-        """E (m): how far along the corner's outward bisector a turn at the limit begun at
-        this fix reaches, for a corner of 2 · ``half_deg`` (deg) at V (m/s):
-        V · t_lead · sin(Δ/2) + r_c (1 − cos(Δ/2)) + ``shift_m`` (module doc). r_c is the
-        coordinated turn's at the bank limit, not the radius estimate: ArduPlane SITL's
-        course runs ahead of its steady turn (0.75 of coordinated) for the first second of
-        a steep bank, where the reach is made."""
-        half = math.radians(half_deg)
-        lag_m = speed_mps * self.lead.horizon_s
+    def predicted_pass_m(
+        self, plan: Path, fix: tuple[float, float], course_deg: float, speed_mps: float
+    ) -> float:
+        """The pass (m from W_k, + inside) of a turn at the limit begun at this fix (lat,
+        lon deg) on ``course_deg`` (deg) at V (m/s): the fix's lead flown straight,
+        V · t_lead + ``shift_m``, then a coordinated turn r_c at the limit, its circle's
+        centre C passing W_k at |W_k − C| − r_c (the near side of the circle is where the
+        turn comes nearest W_k). r_c is the coordinated turn's, not the radius estimate:
+        ArduPlane SITL's course runs ahead of its steady turn (0.75 of coordinated) in the
+        first second of a steep bank, where the pass is made."""
         r_c = self._coordinated_m(speed_mps)
-        return lag_m * math.sin(half) + r_c * (1.0 - math.cos(half)) + self.shift_m
+        e, n = enu_offset_m(plan.anchor[0], plan.anchor[1], fix[0], fix[1])
+        lag_m = speed_mps * self.lead.horizon_s + self.shift_m
+        ue, un = u(course_deg)
+        ce, cn = u(course_deg + 90.0 * self.side_of(plan))
+        return math.hypot(e + lag_m * ue + r_c * ce, n + lag_m * un + r_c * cn) - r_c
 
-    def _maybe_begin(self, plan: Path, fix: tuple[float, float], speed_mps: float) -> bool:
-        """Begin the turn once a turn at the limit begun now would pass at the target: the
-        fix's reach along the corner's outward bisector o (m from W_k) is w ≥ −p − E
-        (``target_m``, ``reach_m``), to the nearest fix (half the last fix's advance along o
-        before it). True while that is still ahead; a plan made past it (by LATE_M, a
-        replan) is the follower's to fly."""
+    @staticmethod
+    def side_of(plan: Path) -> int:
+        """The turn's side (+1 right, −1 left): the corner arc's (the plan's last segment)."""
+        return plan.segments[-1].turn
+
+    def _maybe_begin(
+        self, plan: Path, fix: tuple[float, float], course_deg: float | None, speed_mps: float
+    ) -> bool:
+        """Begin the turn at the fix nearest the one whose turn at the limit passes W_k at
+        the aim (``predicted_pass_m`` ≤ ``target_m``, to half the last fix's change). True
+        while that is still ahead; a plan made past it (by LATE_M, a replan) is the
+        follower's to fly."""
         arc = plan.segments[-1] if plan.segments else None
         if arc is None or arc.turn == 0 or self.cut_within_m is None:
             return False
         half_deg = math.degrees(arc.length_m / arc.radius_m)  # Δ / 2: the half arc's sweep
         if half_deg >= 90.0:
             return False
-        oe, on = u(arc.end_course_deg - 90.0 * arc.turn)  # o: away from the turn's inside
-        e, n = enu_offset_m(plan.anchor[0], plan.anchor[1], fix[0], fix[1])
-        w = e * oe + n * on
+        in_deg = arc.end_course_deg - arc.turn * half_deg  # the line's course into the arc
+        pass_m = self.predicted_pass_m(plan, fix, in_deg if course_deg is None else course_deg,
+                                       speed_mps)  # fmt: skip
         last = self._w[1] if self._w is not None and self._w[0] is plan else None
-        self._w = (plan, w)
-        start = -self.target_m() - self.reach_m(half_deg, speed_mps)
-        per_fix = 0.0 if last is None else max(0.0, w - last)  # to the nearest fix
-        if w + 0.5 * per_fix < start:
+        self._w = (plan, pass_m)
+        aim_m = self.target_m()
+        per_fix = 0.0 if last is None else max(0.0, last - pass_m)  # to the nearest fix
+        if pass_m - 0.5 * per_fix > aim_m:
             return True
-        if w - start > (LATE_M if last is None else per_fix):
+        if aim_m - pass_m > (LATE_M if last is None else per_fix):
             return False  # (past it at the fix before too, or made late)
         self.side, self._plan, self._anchor = arc.turn, plan, plan.anchor
-        self._early_m = start - w  # (> 0: begun before the ideal fix, the pass the more inside)
+        self._predicted_m, self._sin_half = pass_m, max(0.1, math.sin(math.radians(half_deg)))
         self.exit_deg = wrap360(arc.end_course_deg + arc.turn * half_deg)
         self._last_en, self._pass_m, self._course_deg = None, math.inf, None
         return False
@@ -211,8 +223,8 @@ class CornerTurn:
         self.side = 0
         if self.cut_within_m is None or not math.isfinite(self._pass_m):
             return
-        # the reach's error: the pass's, less the part the fix it began at explains
-        error_m = self.target_m() - self._pass_m + self._early_m  # > 0: it reached further
+        # the model's error at the fix it began at: > 0, the turn came nearer W_k than it said
+        error_m = self._predicted_m - self._pass_m
         self.passes_m.append(self._pass_m)
-        shift = self.shift_m + ROLL_IN_GAIN * error_m
+        shift = self.shift_m + ROLL_IN_GAIN * error_m / self._sin_half  # (∂p/∂lag = −sin Δ/2)
         self.shift_m = max(-MAX_SHIFT_M, min(MAX_SHIFT_M, shift))
