@@ -108,8 +108,9 @@ def roll_out_s(response: RollResponse, bank_deg: float) -> float:
 
 
 class Lead:
-    """The fix led by the vehicle's latencies (module doc). State: the horizon (s), fixed
-    once the stick and its roll response are known (``set_roll``)."""
+    """The fix led by the vehicle's latencies (module doc). State: the horizons (s), the
+    roll-in's and the roll-out's, fixed once the stick and its roll response are known
+    (``set_roll``)."""
 
     def __init__(self, lead_s: float) -> None:
         self.lead_s = lead_s

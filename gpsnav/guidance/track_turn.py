@@ -55,10 +55,11 @@ from gpsnav.guidance.track_roll import Lead
 ROLL_IN_GAIN = 0.5
 """The fraction (-) of a pass's error (m) the next turn's reach is moved by (1: all of it;
 less, a pass's noise moves it less)."""
-PASS_MARGIN_M = 1.0
+PASS_MARGIN_M = 0.5
 """A turn aims this much (m) nearer W_k than ``cut_within_m``: begun at the fix nearest its
 roll-in, its pass is within half a fix's change of the aim (±1.6 m at 5 Hz and 22.9 m/s),
-and a pass outside the reach area is a loop back."""
+and a pass outside the reach area is a loop back (ArduPlane SITL at --cut-within 8: passes
+−2.8 to +1.4 m about the aim; at no margin one corner in 16 was 10.07 m)."""
 FIRST_MARGIN_M = 1.5
 """The first FIRST_TURNS turns aim this much (m) nearer W_k again: the model is untaught."""
 FIRST_TURNS = 1
