@@ -131,10 +131,9 @@ BEHIND_AUTO_S = 1.5
 """Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS, each corner
 flown as one turn at the bank limit (gpsnav.guidance.track_turn), gpsnav flew it in
 171.38–171.82 s (−0.12 to 0.32 s behind AUTO, corners 7.6–9.4 m worst, 0 loop-backs, 7 runs,
-2026-12-25; 171.73–172.27 s before it); begun between fixes (a first byte part of the limit)
-171.43–171.74 s, corners ≤ 8.57 m, 5 runs. The turn's shape is SITL's best; what is left is
-the pass, aimed at 7.5 m (0.5 m inside the 8 planned, the first corner 2 m): aimed at 8 m,
-one corner in 12 was 11.05 m and the goal is 10 m (docs/quality.md). This bounds the gap (SITL
+2026-12-25; 171.73–172.27 s before it). The turn's shape is SITL's best; what is left is
+the pass, aimed at 7.5 m (0.5 m inside the 8 planned, the first corner 2 m) because at 5 Hz
+it spreads −2.8 to +1.4 m and the goal is 10 m (docs/quality.md). This bounds the gap (SITL
 at 5× on a loaded machine)."""
 
 

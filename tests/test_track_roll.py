@@ -15,7 +15,7 @@ from gpsnav.guidance.mission import Mission, Waypoint
 from gpsnav.guidance.track import TrackLaw
 from gpsnav.guidance.track_follow import L1Lateral
 from gpsnav.guidance.track_params import TrackParams
-from gpsnav.guidance.track_roll import Lead, RollResponse, course_delay_s, partial_fraction
+from gpsnav.guidance.track_roll import Lead, RollResponse, course_delay_s
 from gpsnav.service.navigator import Navigator
 from gpsnav.service.roll_setup import ARDUPLANE, PX4
 from gpsnav.service.vehicle_setup import choose_outputs, choose_px4_outputs
@@ -54,28 +54,6 @@ def test_the_courses_delay_is_tau_for_a_small_free_step_and_longer_for_a_steep_o
         RollResponse(0.0)
     with pytest.raises(ValueError, match="rate limit"):
         RollResponse(0.25, 0.0)
-
-
-def test_a_part_of_the_limit_for_one_fix_begins_the_turn_that_much_later() -> None:
-    step_s = course_delay_s(SITL_ROLL, 59.9)
-    # nothing for a fix, then the limit: a fix later; the limit at once: no later
-    assert course_delay_s(SITL_ROLL, 59.9, 0.0, 0.2) == pytest.approx(step_s + 0.2, abs=1e-9)
-    assert course_delay_s(SITL_ROLL, 59.9, 1.0, 0.2) == pytest.approx(step_s, abs=1e-9)
-    assert partial_fraction(SITL_ROLL, 59.9, 0.0, 0.2) == 1.0
-    assert partial_fraction(SITL_ROLL, 59.9, 0.2, 0.2) == 0.0
-    fractions = [partial_fraction(SITL_ROLL, 59.9, late_s, 0.2) for late_s in (0.02, 0.1, 0.18)]
-    assert fractions == sorted(fractions, reverse=True)  # later: less of the limit
-    for late_s, f in zip((0.02, 0.1, 0.18), fractions, strict=True):
-        delay_s = course_delay_s(SITL_ROLL, 59.9, f, 0.2) - step_s
-        assert delay_s == pytest.approx(late_s, abs=0.001)
-    # the rate limit: half the limit for a fix rolls nearly as the limit does (a ramp at
-    # 90 °/s either way for the first 0.2 s), so a turn 0.02 s late asks for about half
-    assert 0.4 < fractions[0] < 0.6
-    # no roll response known: the fix nearest the roll-in begins the turn
-    lead = Lead(0.2)
-    assert (lead.first_fraction(0.09, 0.2), lead.first_fraction(0.11, 0.2)) == (1.0, 0.0)
-    lead.set_roll(59.9, SITL_ROLL)
-    assert lead.first_fraction(0.1, 0.2) == partial_fraction(SITL_ROLL, 59.9, 0.1, 0.2)
 
 
 def test_the_fix_is_led_by_lead_s_on_a_rudder_and_by_the_rolls_delay_more_on_a_bank() -> None:

@@ -1,7 +1,7 @@
 """A corner cut on a bank stick flown as one turn at the bank limit (gpsnav.guidance.track_turn):
-the roll-in between the fixes about the one whose turn reaches the aimed pass (its first byte
-a part of the limit), the limit held, the roll-out θ_out short of the exit course, the pass
-measured and taught; and the roll-out's own time (gpsnav.guidance.track_roll ``roll_out_s``).
+the roll-in at the fix nearest the one whose turn reaches the aimed pass, the limit held, the
+roll-out θ_out short of the exit course, the pass measured and taught; and the roll-out's own
+time (gpsnav.guidance.track_roll ``roll_out_s``).
 
 Sketch (a right turn at W, north then east; o the outward bisector, P the aimed pass):
 
@@ -36,8 +36,6 @@ SITL_ROLL = RollResponse(0.25, 90.0)
 W = (15.5, 32.53)
 """W_k (lat, lon): the corner."""
 V_MPS = 22.9
-FIX_S = 0.2
-"""The time (s) from one fix to the next: 5 Hz."""
 R_P = 36.0
 LIMIT = 117
 
@@ -79,7 +77,7 @@ def at(e_m: float, n_m: float) -> tuple[float, float]:
     return shift(*W, e_m, n_m)
 
 
-def test_the_turn_begins_between_the_fixes_about_its_roll_in_and_holds_the_limit() -> None:
+def test_the_turn_begins_at_the_fix_nearest_its_roll_in_and_holds_the_limit() -> None:
     turn, plan = corner_turn()
     line_e = plan.segments[-2].start_e  # the moved line (x = s, west of W: outward)
     assert line_e < 0.0
@@ -89,7 +87,6 @@ def test_the_turn_begins_between_the_fixes_about_its_roll_in_and_holds_the_limit
     # coordinated turn's circle, its centre r_c to the right
     r_c = V_MPS**2 / (GRAVITY_MPS2 * math.tan(math.radians(59.9)))
     lag = V_MPS * turn.lead.horizon_s
-    step_n = V_MPS * FIX_S
 
     def predicted(n: float) -> float:
         return math.hypot(line_e + r_c, n + lag) - r_c
@@ -97,39 +94,28 @@ def test_the_turn_begins_between_the_fixes_about_its_roll_in_and_holds_the_limit
     assert turn.predicted_pass_m(plan, at(line_e, -40.0), 0.0, V_MPS) == pytest.approx(
         predicted(-40.0), abs=0.01
     )
-    fired = first = None
+    fired = None
     for i in range(200):
-        n = -120.0 + step_n * i
+        n = -120.0 + 4.58 * i  # 5 Hz at 22.9 m/s
         follow(plan, *at(line_e, n))
-        steps = turn.steps(plan, 3.0, None, (*at(line_e, n), 0.0), (V_MPS, 40.0, FIX_S))
+        steps = turn.steps(plan, 3.0, None, (*at(line_e, n), 0.0), (V_MPS, 40.0))
         if turn.side:
-            fired, first = n, steps
+            fired = n
+            assert steps == turn.rudder.span  # the limit, toward the turn (right)
             break
         # before it: nothing toward the turn once the led fix is on the arc
         assert steps in (0.0, 3.0)
-    assert fired is not None and first is not None
-    # the last fix before the aim: begun at the next fix the turn would pass inside it
-    per_fix_m = predicted(fired - step_n) - predicted(fired)
-    assert predicted(fired) >= aim - 1e-6 and predicted(fired) - per_fix_m < aim
-    # its first byte a part of the limit: the turn begun as much later as the aim is away
-    late_s = FIX_S * (predicted(fired) - aim) / per_fix_m
-    fraction = turn.lead.first_fraction(late_s, FIX_S)
-    assert 0.0 <= fraction < 1.0
-    assert first == pytest.approx(fraction * turn.rudder.span, abs=1e-6)
-    # and that is the turn whose course lags a step to the limit at once by late_s
-    delay_s = course_delay_s(SITL_ROLL, 59.9, fraction, FIX_S) - course_delay_s(SITL_ROLL, 59.9)
-    assert delay_s == pytest.approx(late_s, abs=0.002)
-    next_fix = at(line_e, fired + step_n)
-    assert turn.steps(plan, 3.0, None, (*next_fix, 5.0), (V_MPS, 40.0, FIX_S)) == turn.rudder.span
+    assert fired is not None
+    # the nearest fix: within half a fix's change of the predicted pass of the aim
+    step_m = predicted(fired - 4.58) - predicted(fired)
+    assert abs(predicted(fired) - aim) <= 0.5 * step_m + 1e-6
     assert turn.exit_deg == pytest.approx(90.0, abs=0.5)
     # held whatever the follower asks, until the course is θ_out short of the exit course
     theta_out = math.degrees(V_MPS / 40.0 * turn.lead.out_s)
     fix = at(line_e, fired)
     for course in (10.0, 30.0, 50.0, 90.0 - theta_out - 8.0):
-        assert (
-            turn.steps(plan, -50.0, None, (*fix, course), (V_MPS, 40.0, FIX_S)) == turn.rudder.span
-        )
-    rolled = turn.steps(plan, -50.0, None, (*fix, 90.0 - theta_out), (V_MPS, 40.0, FIX_S))
+        assert turn.steps(plan, -50.0, None, (*fix, course), (V_MPS, 40.0)) == turn.rudder.span
+    rolled = turn.steps(plan, -50.0, None, (*fix, 90.0 - theta_out), (V_MPS, 40.0))
     assert rolled == -50.0  # rolled out: the follower's byte again
     assert turn.side == 0
 
@@ -156,15 +142,15 @@ def test_a_pass_teaches_the_next_turns_lag() -> None:
 def test_no_turn_without_a_cut_or_a_bank_stick_or_on_a_plan_made_past_its_roll_in() -> None:
     off, plan = corner_turn(None)
     follow(plan, *at(0.0, -20.0))
-    assert off.steps(plan, 7.0, None, (*at(0.0, -20.0), 0.0), (V_MPS, 40.0, FIX_S)) == 7.0
+    assert off.steps(plan, 7.0, None, (*at(0.0, -20.0), 0.0), (V_MPS, 40.0)) == 7.0
     assert off.side == 0
     turn, plan = corner_turn()
     turn.rudder.bank_deg = None  # a rudder
-    assert turn.steps(plan, 7.0, 2.0, (*at(0.0, -20.0), 0.0), (V_MPS, 40.0, FIX_S)) == 2.0  # held
+    assert turn.steps(plan, 7.0, 2.0, (*at(0.0, -20.0), 0.0), (V_MPS, 40.0)) == 2.0  # held
     turn, plan = corner_turn()
     line_e = plan.segments[-2].start_e
     follow(plan, *at(line_e, -5.0))  # the first fix on this plan is well past the roll-in
-    assert turn.steps(plan, 7.0, None, (*at(line_e, -5.0), 0.0), (V_MPS, 40.0, FIX_S)) == 7.0
+    assert turn.steps(plan, 7.0, None, (*at(line_e, -5.0), 0.0), (V_MPS, 40.0)) == 7.0
     assert turn.side == 0  # the follower flies it
 
 

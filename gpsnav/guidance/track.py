@@ -356,12 +356,12 @@ class TrackLaw:
         held = self._line.offset(
             plan, xt_m, raw_err, speed_mps, hold_s, rudder.m_per_step(r_g), l1_m, rudder, self.index
         )
-        motion = (speed_mps, r_g, hold_s)  # (the time to the next fix: track_turn's first byte)
-        steps = self._turn.steps(plan, steps, held, (lat, lon, course_deg), motion)
+        steps = self._turn.steps(plan, steps, held, (lat, lon, course_deg), (speed_mps, r_g))
         duty = rudder.byte(steps, self.index)
         self._last_kappa = rudder.curvature(duty, r_g)
         self._radius_update(time_s, raw_deg, speed_mps, rudder.estimate_duty(duty))
-        eta_deg, status = math.degrees(eta), "steer" if duty != NEUTRAL_BYTE else "dead-band"
+        eta_deg = math.degrees(eta)
+        status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
         return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
 
     # --- the steps -------------------------------------------------------------------------

@@ -71,54 +71,22 @@ class RollResponse:
         return demand_deg + (bank_deg - demand_deg) * math.exp(-dt_s / self.tau_s)
 
 
-def course_delay_s(
-    response: RollResponse, bank_deg: float, first_fraction: float = 1.0, first_s: float = 0.0
-) -> float:
+def course_delay_s(response: RollResponse, bank_deg: float) -> float:
     """The course's delay (s) behind a step of the bank demand from 0 to ``bank_deg`` (deg):
     D = ∫ (1 − tan φ(t) / tan φ_d) dt, the time by which the turn made lags a turn at φ_d
     from the step on (κ ∝ tan φ), integrated in DELAY_STEP_S steps until the bank is within
-    DELAY_SETTLED of the demand. A first-order bank without a rate limit gives ≈ τ. With
-    ``first_s`` (s) > 0 the demand is ``first_fraction`` · φ_d for that long first (a turn
-    begun between two fixes: ``partial_fraction``)."""
+    DELAY_SETTLED of the demand. A first-order bank without a rate limit gives ≈ τ."""
     if bank_deg <= 0.0:
         return 0.0
     tan_d = math.tan(math.radians(min(bank_deg, MAX_BANK_DEG)))
-    phi = delay = t_s = 0.0
+    phi = delay = 0.0
     for _ in range(DELAY_MAX_STEPS):
-        demand = bank_deg if t_s >= first_s - 1e-9 else first_fraction * bank_deg
-        nxt = response.step(phi, demand, DELAY_STEP_S)
+        nxt = response.step(phi, bank_deg, DELAY_STEP_S)
         delay += (1.0 - math.tan(math.radians(0.5 * (phi + nxt))) / tan_d) * DELAY_STEP_S
-        phi, t_s = nxt, t_s + DELAY_STEP_S
-        if t_s >= first_s and bank_deg - phi < DELAY_SETTLED * bank_deg:
+        phi = nxt
+        if bank_deg - phi < DELAY_SETTLED * bank_deg:
             break
     return delay
-
-
-PARTIAL_STEPS = 12
-"""Bisections of ``partial_fraction`` (the fraction to 1/4096)."""
-
-
-def partial_fraction(
-    response: RollResponse, bank_deg: float, late_s: float, first_s: float
-) -> float:
-    """The fraction f (0–1) of the bank limit ``bank_deg`` (deg) to demand for the first
-    ``first_s`` (s, until the next fix) of a turn that should begin ``late_s`` (s) after
-    this fix: the one whose course delay (``course_delay_s`` with that first stage) is the
-    step's own plus ``late_s``. A turn's timing is otherwise a whole fix's (0.2 s at 5 Hz:
-    4.6 m at 23 m/s); D falls from D₁ + first_s at f = 0 to D₁ at f = 1."""
-    if late_s <= 0.0 or first_s <= 0.0:
-        return 1.0
-    if late_s >= first_s:
-        return 0.0
-    want_s = course_delay_s(response, bank_deg) + late_s
-    low, high = 0.0, 1.0
-    for _ in range(PARTIAL_STEPS):
-        mid = 0.5 * (low + high)
-        if course_delay_s(response, bank_deg, mid, first_s) > want_s:
-            low = mid  # still later than wanted: demand more
-        else:
-            high = mid
-    return 0.5 * (low + high)
 
 
 def roll_out_s(response: RollResponse, bank_deg: float) -> float:
@@ -154,21 +122,10 @@ class Lead:
         """How long (s) before a turn's end its roll-out begins: lead_s, plus on a bank stick
         with a known roll response the turn its roll-out from the limit still makes
         (``roll_out_s``)."""
-        self._roll: tuple[float, RollResponse] | None = None  # (bank limit deg, response)
-
-    def first_fraction(self, late_s: float, first_s: float) -> float:
-        """The fraction of the limit to demand until the next fix, ``first_s`` (s) away, for
-        a turn at the limit that should begin ``late_s`` (s) after this fix
-        (``partial_fraction``); without a known roll response the fix nearest it begins it
-        (1: now, 0: at the next fix)."""
-        if self._roll is None:
-            return 1.0 if late_s < 0.5 * first_s else 0.0
-        return partial_fraction(self._roll[1], self._roll[0], late_s, first_s)
 
     def set_roll(self, bank_limit_deg: float, response: RollResponse | None) -> None:
         """A bank stick whose limit banks ``bank_limit_deg`` (deg), rolling as ``response``
         (None: unknown, a rudder's lead)."""
-        self._roll = None if response is None else (bank_limit_deg, response)
         roll_s = 0.0 if response is None else course_delay_s(response, bank_limit_deg)
         self.horizon_s = self.lead_s + roll_s
         self.out_s = self.lead_s + (

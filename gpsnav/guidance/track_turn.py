@@ -15,12 +15,8 @@ the roll-in (an instant arc of r: r (π/2 − √2) = 0.157 r; the legs' offsets
 second-order path). So the corner is flown as one turn at the limit (``CornerTurn``), and
 the pass, not the arc, is what is aimed at:
 
-1. Roll-in, between the fixes about the moment a turn at the limit would pass W_k at the aim
-   p* = d − PASS_MARGIN_M (the first turn FIRST_MARGIN_M nearer again): at the last fix
-   whose turn passes no nearer than p*, its byte the fraction of the limit whose roll lags a
-   step to it by the part of a fix still to go, (p_k − p*) / (p_k − p_{k+1}) of the time to
-   the next fix (gpsnav.guidance.track_roll ``partial_fraction``; the limit from the next fix
-   on), so the turn's timing is not a whole fix's (4.6 m at 5 Hz and 22.9 m/s). The turn from the
+1. Roll-in, at the fix nearest the one whose turn at the limit would pass W_k at the aim
+   p* = d − PASS_MARGIN_M (the first turn FIRST_MARGIN_M nearer again): the turn from the
    fix predicted as its lead (t_lead: its latencies and the roll's delay) flown straight,
    V · t_lead plus what the passes taught (``shift_m``), then a coordinated turn
    r_c = V² / (g tan φ_m) at the limit, whose circle passes W_k at |W_k − C| − r_c
@@ -60,10 +56,10 @@ ROLL_IN_GAIN = 0.5
 """The fraction (-) of a pass's error (m) the next turn's reach is moved by (1: all of it;
 less, a pass's noise moves it less)."""
 PASS_MARGIN_M = 0.5
-"""A turn aims this much (m) nearer W_k than ``cut_within_m``: a pass outside the reach area
-is a loop back (ArduPlane SITL at --cut-within 8, the turn begun between fixes: passes −1.0
-to +1.1 m about the aim in 5 flights; at no margin, and the first turn 0.5 m, one corner in
-12 was 11.05 m, a loop back)."""
+"""A turn aims this much (m) nearer W_k than ``cut_within_m``: begun at the fix nearest its
+roll-in, its pass is within half a fix's change of the aim (±1.6 m at 5 Hz and 22.9 m/s),
+and a pass outside the reach area is a loop back (ArduPlane SITL at --cut-within 8: passes
+−2.8 to +1.4 m about the aim; at no margin one corner in 16 was 10.07 m)."""
 FIRST_MARGIN_M = 1.5
 """The first FIRST_TURNS turns aim this much (m) nearer W_k again: the model is untaught."""
 FIRST_TURNS = 1
@@ -100,7 +96,6 @@ class CornerTurn:
         self._sin_half = 1.0  # sin(Δ/2) of the turn going on
         self._w: tuple[Path, float] | None = None  # the last fix's predicted pass on a plan (m)
         self._course_deg: float | None = None  # the last fix's course in the turn (deg)
-        self._first = 1.0  # the fraction of the limit the turn's first fix demands
 
     def steps(
         self,
@@ -108,29 +103,26 @@ class CornerTurn:
         steps: float,
         held: float | None,
         fix: tuple[float, float, float | None],
-        motion: tuple[float, float, float],
+        motion: tuple[float, float],
     ) -> float:
         """The byte offset (steps, + = right) for this fix (lat, lon deg, filtered course deg
-        or None; ``motion``: V m/s, r_g the ground radius at the limit m, the time to the
-        next fix s): the limit's through a corner's turn (module doc), its first fix's a part
-        of it, else the follower's (``held`` by the line hold, else ``steps``)."""
+        or None; ``motion``: V m/s, r_g the ground radius at the limit m): the limit's
+        through a corner's turn (module doc), else the follower's (``held`` by the line
+        hold, else ``steps``)."""
         steps = steps if held is None else held
         if self.cut_within_m is None or self.rudder.bank_deg is None:
             return steps
         lat, lon, course_deg = fix
-        speed_mps, r_g, next_s = motion
+        speed_mps, r_g = motion
         begin = plan.corner and plan.holds_line and plan is not self._plan
         if self.side == 0 and begin:
-            ahead = self._maybe_begin(plan, (lat, lon), course_deg, speed_mps, next_s)
+            ahead = self._maybe_begin(plan, (lat, lon), course_deg, speed_mps)
             if ahead and plan.index == len(plan.segments) - 1 and not plan.over:
                 # on the arc before the roll-in: no turn toward it yet (only away from it)
                 return 0.0 if plan.segments[-1].turn * steps > 0.0 else steps
         if self.side == 0:
             return steps
         self._track((lat, lon))
-        first, self._first = self._first, 1.0
-        if first < 1.0:  # the turn's first fix: a part of the limit begins it between fixes
-            return self.side * first * self.rudder.span
         if course_deg is None:
             return self.side * max(self.side * steps, self.rudder.span)
         if self._rolls_out(course_deg, speed_mps / max(r_g, 1.0)):
@@ -181,12 +173,7 @@ class CornerTurn:
         return plan.segments[-1].turn
 
     def _maybe_begin(
-        self,
-        plan: Path,
-        fix: tuple[float, float],
-        course_deg: float | None,
-        speed_mps: float,
-        next_s: float,
+        self, plan: Path, fix: tuple[float, float], course_deg: float | None, speed_mps: float
     ) -> bool:
         """Begin the turn at the fix nearest the one whose turn at the limit passes W_k at
         the aim (``predicted_pass_m`` ≤ ``target_m``, to half the last fix's change). True
@@ -204,17 +191,13 @@ class CornerTurn:
         last = self._w[1] if self._w is not None and self._w[0] is plan else None
         self._w = (plan, pass_m)
         aim_m = self.target_m()
-        per_fix = 0.0 if last is None else max(0.0, last - pass_m)  # its change a fix
-        if pass_m - per_fix > aim_m:
-            return True  # (the next fix's turn is still begun early enough)
+        per_fix = 0.0 if last is None else max(0.0, last - pass_m)  # to the nearest fix
+        if pass_m - 0.5 * per_fix > aim_m:
+            return True
         if aim_m - pass_m > (LATE_M if last is None else per_fix):
             return False  # (past it at the fix before too, or made late)
-        # the aim is passed between this fix and the next: begun late by that part of a fix
-        late = 0.0 if per_fix <= 0.0 else max(0.0, min(1.0, (pass_m - aim_m) / per_fix))
-        self._first = self.lead.first_fraction(late * next_s, next_s)
         self.side, self._plan, self._anchor = arc.turn, plan, plan.anchor
-        self._predicted_m = pass_m - late * per_fix
-        self._sin_half = max(0.1, math.sin(math.radians(half_deg)))
+        self._predicted_m, self._sin_half = pass_m, max(0.1, math.sin(math.radians(half_deg)))
         self.exit_deg = wrap360(arc.end_course_deg + arc.turn * half_deg)
         self._last_en, self._pass_m, self._course_deg = None, math.inf, None
         return False
