@@ -63,21 +63,13 @@ from gpsnav.guidance.dubins_batch import (
     free_lengths_m,
 )
 from gpsnav.guidance.geodesy import enu_offset_m
-from gpsnav.guidance.track_planner import DETOUR_R, After, course, u
+from gpsnav.guidance.track_planner import ARRIVAL_SPREAD_DEG, DETOUR_R, After, course, u
 
 GRID_DEG = 10.0
 """Arrival courses (deg apart) of the dynamic programme: the report's optimum's grid."""
 HORIZON_LEGS = 8
 """Legs after the active one whose courses are planned together (V = 0 beyond)."""
 
-ARRIVAL_SPREAD_DEG = 3.0
-"""How far (deg) the arrival course at W_k may end up from the planned one (the follower's
-error at the waypoint, or a radius estimate that moves a percent). ``tail`` is the cost of
-the legs after W_k expected over that spread, ¼ V(ψ − δ) + ½ V(ψ) + ¼ V(ψ + δ): V has
-cliffs (the next waypoint just outside the turn circle of the arrival: a short arc; just
-inside: a loop), the cheapest course is at a cliff's edge, and an arrival a degree off
-falls over it; the expectation keeps the course off the edge unless the loop it risks
-costs less than what the edge saves."""
 _LB_SLACK_M = 1e-9
 """Taken off a lower bound (m): the free-course lengths' rounding against a fixed one's."""
 _TAILS = 8

@@ -67,6 +67,19 @@ _KEEP = 3
 """Coarse courses whose neighbourhoods are searched at _ARRIVAL_GRID_DEG."""
 _ARRIVAL_GRID_DEG = 5.0
 """The middle grid (deg) of the search for ψ_k."""
+_SEED_DEG = 2
+"""A seed of the search (a free-course arrival) is tried with the courses this far (deg, 1°
+apart) either side of it."""
+_FINE_DEG = 4
+"""The search ends on the best course so far and those this far (deg, 1° apart) either side."""
+ARRIVAL_SPREAD_DEG = 3.0
+"""How far (deg) the arrival course at W_k may end up from the planned one (the follower's
+error at the waypoint, or a radius estimate that moves a percent). ``tail`` is the cost of
+the legs after W_k expected over that spread, ¼ V(ψ − δ) + ½ V(ψ) + ¼ V(ψ + δ): V has
+cliffs (the next waypoint just outside the turn circle of the arrival: a short arc; just
+inside: a loop), the cheapest course is at a cliff's edge, and an arrival a degree off
+falls over it; the expectation keeps the course off the edge unless the loop it risks
+costs less than what the edge saves."""
 DETOUR_R = 0.25
 """A held line is flown unless the direct path into W_k is shorter by this (× r_p, m). A
 held leg is at least line_min_r · r_p long, so its line costs at most ~4 % of it; after
@@ -218,7 +231,8 @@ def corner(
     def first_piece(psi: F64) -> F64:
         keys = psi.tolist()
         if any(x not in firsts for x in keys):  # with the 1° steps the search takes next
-            first_pieces(keys + [round((x + d) % 360.0, 6) for x in keys for d in range(-4, 5)])
+            fine = range(-_FINE_DEG, _FINE_DEG + 1)
+            first_pieces(keys + [round((x + d) % 360.0, 6) for x in keys for d in fine])
         return np.array([firsts[x] for x in keys])
 
     def out(psi: F64, spread: bool = True) -> F64:
@@ -229,13 +243,15 @@ def corner(
         return fixed_lengths_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
     cold = [True]  # the tail not yet asked off the coarse grid
+    spread = math.ceil(ARRIVAL_SPREAD_DEG)  # the tail at ψ asks for ψ and ψ ± the spread
 
     def cost(psi: F64) -> F64:
         if after is not None and cold:  # first the tail of every course the rest of the
             cold.clear()  # search can ask, in one batch: each valley's 1° steps ±4° and their
             # spread ±3° (of the seeds: ±2°, ±4°, ±3°)
-            ahead = [x + d for x in psi.tolist() for d in range(-7, 8)]
-            after(np.array(ahead + [x + d for x in seeds for d in range(-9, 10)]), False)
+            near, far = _FINE_DEG + spread, _SEED_DEG + _FINE_DEG + spread
+            ahead = [x + d for x in psi.tolist() for d in range(-near, near + 1)]
+            after(np.array(ahead + [x + d for x in seeds for d in range(-far, far + 1)]), False)
         return first_piece(psi) + out(psi)
 
     def rough(psi: F64) -> F64:
@@ -247,7 +263,8 @@ def corner(
     # the first pieces of the coarse grid and each seed's ±6° (its ±2°, then ±4° about the
     # best) in one batch; those of the valleys' courses and their 1° steps in another
     grid = [i * _COARSE_DEG for i in range(round(360.0 / _COARSE_DEG))]
-    first_pieces(grid + [round((x + m) % 360.0, 6) for x in seeds for m in range(-6, 7)])
+    seeds_m = range(-_SEED_DEG - _FINE_DEG, _SEED_DEG + _FINE_DEG + 1)
+    first_pieces(grid + [round((x + m) % 360.0, 6) for x in seeds for m in seeds_m])
     psi = argmin_course(cost, seeds, rough if after is not None else None)
     if not hold:  # from the pose: every a alike (and none flown)
         return psi, a_grid[0], False
@@ -435,7 +452,7 @@ def argmin_course(cost: Cost, seeds: Sequence[float] = (), rough: Cost | None = 
     best = least(
         [grid[i] + k * _ARRIVAL_GRID_DEG for i in order[:_KEEP] for k in range(-steps + 1, steps)]
     )
-    near = [x + d for x in seeds for d in range(-2, 3)]
+    near = [x + d for x in seeds for d in range(-_SEED_DEG, _SEED_DEG + 1)]
     if near:
         best = least([best, *near])
-    return wrap360(least([best + d for d in range(-4, 5)]))
+    return wrap360(least([best + d for d in range(-_FINE_DEG, _FINE_DEG + 1)]))
