@@ -201,6 +201,11 @@ class LineLog:
         with self._cond:
             return "\n".join(self.lines)
 
+    def join(self, timeout_s: float) -> None:
+        """Wait (at most ``timeout_s``) until the child's output has ended and every line of
+        it is here: after the child exits its last lines may still be in the pipe."""
+        self._thread.join(timeout_s)
+
 
 class Observer:
     """An independent pymavlink ground station on one of SITL's MAVLink ports.
@@ -463,7 +468,7 @@ class GpsnavRun:
         return None
 
     def _summary(self, rc: int) -> dict[str, Any]:
-        self.log.wait_for("", 5, start=0)
+        self.log.join(5.0)
         assert rc == 0, f"gpsnav exited {rc}:\n{self.log.text()[-3000:]}"
         return dict(json.loads(self.json_path.read_text()))
 
