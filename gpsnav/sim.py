@@ -154,7 +154,6 @@ class _Progress:
 async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle) -> dict[str, Any]:
     """Run the service against the fake vehicle (spawned ahead: gpsnav.sim_vehicle) and
     ask it to exit; the summary. The caller owns the vehicle and waits for its exit."""
-    _need("numpy", "gpsnav sim (the fake vehicle)")
     if args.plot:
         _need("matplotlib", "--plot")
     given = config.mission not in (None, "vehicle")

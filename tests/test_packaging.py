@@ -16,8 +16,8 @@ else:  # pragma: no cover - Python 3.10
 
 ROOT = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
-DESK_ONLY = ("numpy", "matplotlib", "mavsdk")
-"""Packages of the extras (gpsnav sim, --plot, the tests): never needed by gpsnav run."""
+DESK_ONLY = ("matplotlib", "mavsdk")
+"""Packages of the extras (--plot, the tests): never needed by gpsnav run or gpsnav sim."""
 
 
 def test_one_version_string() -> None:
@@ -75,9 +75,10 @@ def test_gpsnav_run_works_without_the_extras(tmp_path: Path) -> None:
     assert "ModuleNotFoundError" not in done.stderr
 
 
-def test_gpsnav_sim_without_the_extras_names_the_extra() -> None:
+def test_gpsnav_sim_plot_without_the_extras_names_the_extra(tmp_path: Path) -> None:
+    argv = ["sim", "-q", "--plot", str(tmp_path / "track.png")]
     done = subprocess.run(
-        [sys.executable, "-c", BLOCK, "sim", "-q"], capture_output=True, text=True, timeout=60
+        [sys.executable, "-c", BLOCK, *argv], capture_output=True, text=True, timeout=60
     )
     assert done.returncode == 2
     assert "pip install 'gpsnav[sim]'" in done.stderr
