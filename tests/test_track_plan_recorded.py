@@ -9,15 +9,17 @@ from __future__ import annotations
 
 import json
 import random
+import sys
 from pathlib import Path
-from typing import Any
 
 import pytest
 
 from gpsnav.guidance.geodesy import destination, wrap180
-from gpsnav.guidance.track import FINAL_M, TrackParams
+from gpsnav.guidance.track import TrackParams
 from gpsnav.guidance.track_mission import MissionPlan
-from gpsnav.guidance.track_planner import plan_leg
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from record_track_plans import plan_case  # noqa: E402 - the recorder's own replay
 
 RECORDED = json.loads(
     (Path(__file__).parent / "data" / "track_plans_main.json").read_text(encoding="utf-8")
@@ -27,27 +29,6 @@ HOME = (15.5, 32.53)
 """Where the benchmark's long missions start (benchmarks.track_plan.plan_whole_mission_ms)."""
 
 
-def _plan(case: dict[str, Any], plans: dict[tuple[int, str], MissionPlan]) -> dict[str, Any]:
-    t = TrackParams(**case["track"])
-    key = (case["mission"], json.dumps(case["track"]))
-    if key not in plans:  # one plan a mission, as the law keeps it (its caches shared)
-        wps = [(a, b) for a, b in RECORDED["missions"][case["mission"]]]
-        plans[key] = MissionPlan(wps, t.line_join_r, t.plan_legs)
-    plan, k = plans[key], case["k"]
-    nxt = tuple(case["nxt"]) if case["nxt"] is not None else None
-    leg = plan_leg(
-        tuple(case["p0"]), case["course_deg"], tuple(case["prev"]), nxt, case["r_p"], t,
-        FINAL_M, case["reach_m"], case["line_scale"], lambda r, h: plan.tail(k, r, h),
-    )  # fmt: skip
-    segs = leg.segments
-    return {
-        "length_m": sum(s.length_m for s in segs),
-        "psi_deg": segs[-1].course_deg % 360.0 if segs else None,
-        "segments": len(segs),
-        "holds_line": leg.holds_line,
-    }
-
-
 @pytest.mark.timeout(300)
 def test_the_plans_are_the_scalar_plans() -> None:
     plans: dict[tuple[int, str], MissionPlan] = {}
@@ -55,7 +36,7 @@ def test_the_plans_are_the_scalar_plans() -> None:
     assert len(cases) >= 400
     off = []
     for i, case in enumerate(cases):
-        got = _plan(case, plans)
+        got = plan_case(case, RECORDED["missions"], plans)
         d_psi = 0.0 if case["psi_deg"] is None else abs(wrap180(got["psi_deg"] - case["psi_deg"]))
         same = (got["segments"], got["holds_line"]) == (case["segments"], case["holds_line"])
         if abs(got["length_m"] - case["length_m"]) > TOL or d_psi > TOL or not same:

@@ -31,15 +31,25 @@ def _r(x: float, places: int = 6) -> float:
     return round(x, places)
 
 
-def _plan(case: dict[str, Any], missions: list[list[list[float]]]) -> dict[str, Any]:
-    """Plan one case (its inputs) with the gpsnav on the path: the recorded outputs."""
+def plan_case(
+    case: dict[str, Any], missions: list[list[list[float]]], plans: dict[Any, Any] | None = None
+) -> dict[str, Any]:
+    """Plan one case (its inputs) with the gpsnav on the path: the recorded outputs. ``plans``
+    keeps one MissionPlan a mission and track (as the law keeps it, its caches shared: the
+    same values, faster); None: a new one a case. tests/test_track_plan_recorded.py replays
+    the recorded cases with it."""
     from gpsnav.guidance.track import FINAL_M, TrackParams
     from gpsnav.guidance.track_mission import MissionPlan
     from gpsnav.guidance.track_planner import plan_leg
 
     t = TrackParams(**case["track"])
-    wps = [(a, b) for a, b in missions[case["mission"]]]
-    plan = MissionPlan(wps, t.line_join_r, t.plan_legs)
+    key = (case["mission"], json.dumps(case["track"]))
+    plan = None if plans is None else plans.get(key)
+    if plan is None:
+        wps = [(a, b) for a, b in missions[case["mission"]]]
+        plan = MissionPlan(wps, t.line_join_r, t.plan_legs)
+        if plans is not None:
+            plans[key] = plan
     k = case["k"]
     nxt = tuple(case["nxt"]) if case["nxt"] is not None else None
     leg = plan_leg(
@@ -164,7 +174,7 @@ def main(path: str, note: str) -> None:
     # the flights' missions rounded as recorded (their waypoints are the law's own)
     cases += random_cases(missions)
     for case in cases:
-        case.update(_plan(case, missions))
+        case.update(plan_case(case, missions))
     Path(path).write_text(
         json.dumps(
             {
