@@ -123,7 +123,7 @@ def test_the_turn_begins_at_the_fix_nearest_its_roll_in_and_holds_the_limit() ->
 def test_a_pass_teaches_the_next_turns_lag() -> None:
     turn, plan = corner_turn()
     turn.side, turn.exit_deg = 1, 90.0
-    turn._anchor = W
+    turn._plan = plan  # (W_k: the plan's anchor, W)
     turn._predicted_m, turn._sin_half = 4.0, math.sin(math.radians(45.0))
     # the fixes pass W 3 m away (inside: south-east), where 4 m was predicted
     c, d = 3.0 / math.sqrt(2.0), 1.0 / math.sqrt(2.0)  # the nearest point, the line's way
@@ -156,7 +156,7 @@ def test_no_turn_without_a_cut_or_a_bank_stick_or_on_a_plan_made_past_its_roll_i
 
 def test_the_reach_is_judged_once_the_turn_has_passed_the_waypoint() -> None:
     turn, plan = corner_turn()
-    turn.side, turn._plan, turn._anchor = 1, plan, W
+    turn.side, turn._plan = 1, plan
     turn._track(at(-10.0, -10.0))
     assert turn.passing(plan, *at(-5.0, -5.0))  # nearer
     assert not turn.passing(plan, *at(-20.0, -20.0))  # further again

@@ -89,7 +89,6 @@ class CornerTurn:
         self.passes_m: list[float] = []
         """Each corner's pass (m from W_k, the fixes' closest chord), in order."""
         self._plan: Path | None = None  # the last corner plan a turn was begun for
-        self._anchor: tuple[float, float] | None = None  # W_k (lat, lon) of the turn
         self._last_en: tuple[float, float] | None = None  # the last fix (m from W_k)
         self._pass_m = math.inf
         self._predicted_m = 0.0  # the pass (m) the turn going on was begun for
@@ -123,9 +122,7 @@ class CornerTurn:
         if self.side == 0:
             return steps
         self._track((lat, lon))
-        if course_deg is None:
-            return self.side * max(self.side * steps, self.rudder.span)
-        if self._rolls_out(course_deg, speed_mps / max(r_g, 1.0)):
+        if course_deg is not None and self._rolls_out(course_deg, speed_mps / max(r_g, 1.0)):
             self._end()
             return steps
         return self.side * max(self.side * steps, self.rudder.span)
@@ -196,7 +193,7 @@ class CornerTurn:
             return True
         if aim_m - pass_m > (LATE_M if last is None else per_fix):
             return False  # (past it at the fix before too, or made late)
-        self.side, self._plan, self._anchor = arc.turn, plan, plan.anchor
+        self.side, self._plan = arc.turn, plan
         self._predicted_m, self._sin_half = pass_m, max(0.1, math.sin(math.radians(half_deg)))
         self.exit_deg = wrap360(arc.end_course_deg + arc.turn * half_deg)
         self._last_en, self._pass_m, self._course_deg = None, math.inf, None
@@ -213,8 +210,8 @@ class CornerTurn:
 
     def _track(self, fix: tuple[float, float]) -> None:
         """The closest chord (m) of the fixes to W_k so far in this turn."""
-        assert self._anchor is not None
-        en = enu_offset_m(self._anchor[0], self._anchor[1], fix[0], fix[1])
+        assert self._plan is not None
+        en = enu_offset_m(self._plan.anchor[0], self._plan.anchor[1], fix[0], fix[1])
         if self._last_en is not None:
             self._pass_m = min(self._pass_m, dist_to_chord_m(self._last_en, en))
         self._last_en = en
