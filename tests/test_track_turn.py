@@ -120,6 +120,56 @@ def test_the_turn_begins_at_the_fix_nearest_its_roll_in_and_holds_the_limit() ->
     assert turn.side == 0
 
 
+def test_on_the_autopilots_positions_the_turn_begins_at_the_one_nearest_its_roll_in() -> None:
+    # the same approach, fixes at 5 Hz and the autopilot's positions at 25 Hz between them:
+    # the fixes only arm the turn once positions come; the roll-in falls at the position
+    # nearest it, predicted with the roll's delay alone as lead (the position is of now)
+    turn, plan = corner_turn()
+    line_e = plan.segments[-2].start_e
+    aim = turn.target_m()
+    r_c = V_MPS**2 / (GRAVITY_MPS2 * math.tan(math.radians(59.9)))
+    lag = V_MPS * (turn.lead.horizon_s - turn.lead.lead_s)
+
+    def predicted(n: float) -> float:
+        return math.hypot(line_e + r_c, n + lag) - r_c
+
+    fired = None
+    for i in range(200):
+        n = -120.0 + 4.58 * i
+        follow(plan, *at(line_e, n))
+        turn.steps(plan, 3.0, None, (*at(line_e, n), 0.0), (V_MPS, 40.0))
+        assert turn.side == 0 or fired is not None  # a fix never begins it once positions came
+        begun = None
+        for k in range(5):
+            n_k = n + V_MPS * 0.04 * k
+            begun = turn.position((*at(line_e, n_k), 0.0, V_MPS))
+            if begun is not None:
+                fired = n_k
+                break
+        if begun is not None:
+            assert begun == (turn.rudder.span, 40.0)  # the limit, right; at r_g
+            break
+    assert fired is not None and turn.side == 1
+    sample_m = predicted(fired - V_MPS * 0.04) - predicted(fired)
+    assert abs(predicted(fired) - aim) <= 0.5 * sample_m + 1e-6
+    assert sample_m < 0.25 * (predicted(fired - 4.58) - predicted(fired))
+    # begun: no second roll-in; the next fix holds the limit
+    assert turn.position((*at(line_e, fired + 1.0), 2.0, V_MPS)) is None
+    fix = (*at(line_e, fired + 2.0), 5.0)
+    assert turn.steps(plan, -50.0, None, fix, (V_MPS, 40.0)) == turn.rudder.span
+
+
+def test_no_position_begins_a_turn_no_fix_was_ahead_of() -> None:
+    turn, plan = corner_turn()
+    line_e = plan.segments[-2].start_e
+    assert turn.position((*at(line_e, -40.0), 0.0, V_MPS)) is None  # no fix yet
+    turn.steps(plan, 3.0, None, (*at(line_e, -900.0), 0.0), (V_MPS, 40.0))
+    assert turn.position((*at(line_e, -899.0), 0.0, V_MPS)) is None  # far from it: ahead
+    no_cut, plan = corner_turn(None)
+    no_cut.steps(plan, 3.0, None, (*at(line_e, -40.0), 0.0), (V_MPS, 40.0))
+    assert no_cut.position((*at(line_e, -40.0), 0.0, V_MPS)) is None
+
+
 def test_a_pass_teaches_the_next_turns_lag() -> None:
     turn, plan = corner_turn()
     turn.side, turn.exit_deg = 1, 90.0

@@ -38,6 +38,9 @@ class LawStatus:
     wind: WindFit | None
     wind_fitted: WindFit | None = None
     """The last wind fitted, before the dead band that takes a small one as calm."""
+    corner_passes_m: tuple[float, ...] = ()
+    """Each corner turned at the bank limit (track_turn): its pass (m from the waypoint, the
+    fixes' closest chord), in order."""
 
 
 class Law(Protocol):
@@ -88,6 +91,11 @@ class Law(Protocol):
         time_s: float,
     ) -> Step:
         """One fix (deg, deg, deg or None, m/s, s on the law's clock) → the step."""
+        ...
+
+    def position(self, pose: tuple[float, float, float, float]) -> int | None:
+        """The autopilot's own position estimate between fixes (lat, lon deg; its velocity's
+        course deg and speed m/s): a new duty byte to send now, or None (the fix's stands)."""
         ...
 
     def skip_target(self, lat_deg: float, lon_deg: float) -> int:

@@ -142,6 +142,10 @@ class GuidanceLaw:
         duty = duty_byte(turn, p.gain, p.limit)
         return Step("steer", self.index, target, dist, error, turn, duty, reached)
 
+    def position(self, pose: tuple[float, float, float, float]) -> int | None:
+        """None: the paper's law steers on its fixes alone."""
+        return None
+
     def _advance(
         self, lat: float, lon: float, course_deg: float | None, time_s: float
     ) -> tuple[tuple[Reached, ...], float]:

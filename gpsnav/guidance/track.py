@@ -76,7 +76,6 @@ from gpsnav.guidance.track_planner import After, needed_radius_m, plan_leg, star
 from gpsnav.guidance.track_radius import ROLL_STICK_RADIUS_PRIOR_M, TURN_RADIUS_PRIOR_M, TurnRadius
 from gpsnav.guidance.track_roll import Lead, RollResponse
 from gpsnav.guidance.track_turn import CornerTurn
-from gpsnav.guidance.turn_radius import TurnRadiusEstimate
 from gpsnav.guidance.wind import WindEstimate, WindFit
 from gpsnav.pwm.duty import NEUTRAL_BYTE
 
@@ -194,12 +193,6 @@ class TrackLaw:
         return self._leg_start
 
     @property
-    def radius_estimate(self) -> TurnRadiusEstimate:
-        """The online estimate (samples, turning measured; a bank stick's at its reference
-        speed, gpsnav.guidance.track_radius)."""
-        return self._radius.estimate
-
-    @property
     def turn_radius_m(self) -> float:
         """The turn radius (m) at the deflection limit the law uses now (prior or measured)."""
         return self._radius.radius_m
@@ -213,9 +206,10 @@ class TrackLaw:
     """The law models the steering: its dead zone and full-lock radius are read for it."""
 
     def status(self) -> LawStatus:
-        """The turn radius and how it was found, the loop-backs and the wind, now."""
-        est, r = self._radius.estimate, self.turn_radius_m
-        return LawStatus(r, est.samples, est.turned_deg, self.loop_backs, self.wind, self._wind.raw)
+        """The turn radius and how it was found, the loop-backs, the wind, the corners' passes."""
+        est, raw, passes = self._radius.estimate, self._wind.raw, tuple(self._turn.passes_m)
+        r, n, turned = self.turn_radius_m, est.samples, est.turned_deg
+        return LawStatus(r, n, turned, self.loop_backs, self.wind, raw, passes)
 
     def flyable_radius_m(self) -> float:
         """The smallest ground radius (m) the vehicle can fly on every course: r in calm,
@@ -363,6 +357,16 @@ class TrackLaw:
         eta_deg = math.degrees(eta)
         status = "steer" if duty != NEUTRAL_BYTE else "dead-band"
         return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
+
+    def position(self, pose: tuple[float, float, float, float]) -> int | None:
+        """The autopilot's position estimate between fixes (deg, deg, deg, m/s): the duty byte
+        of a corner's turn at the bank limit begun now (track_turn); None: no change."""
+        begun = self._turn.position(pose)
+        if begun is None:
+            return None
+        duty = self._rudder.byte(begun[0], self.index)
+        self._last_kappa = self._rudder.curvature(duty, begun[1])
+        return duty
 
     # --- the steps -------------------------------------------------------------------------
 
@@ -549,7 +553,10 @@ class TrackLaw:
         line_scale = 1.0  # hold the line as at radius_margin, whichever margin the arcs get
         bank = self._rudder.bank_deg is not None  # the roll response lags: a wider margin
         m = 1.0 + (t.bank_radius_margin if bank else t.radius_margin)
-        if self._leg_m() < t.line_min_r * m * self.turn_radius_m:
+        assert self._leg_start is not None
+        wp = self.waypoints[self.index]
+        leg_m = distance_m(*self._leg_start, wp.lat_deg, wp.lon_deg)  # the active leg (m)
+        if leg_m < t.line_min_r * m * self.turn_radius_m:
             short = t.bank_radius_margin if bank else t.short_margin
             line_scale = m / (1.0 + short)
             m = 1.0 + short
@@ -575,12 +582,6 @@ class TrackLaw:
         self._last_r_p = plan.ground_radius_m = r_p
         plan.radius_m = self.turn_radius_m
         return plan
-
-    def _leg_m(self) -> float:
-        """Length (m) of the active leg: from its start to W_k."""
-        assert self._leg_start is not None
-        wp = self.waypoints[self.index]
-        return distance_m(*self._leg_start, wp.lat_deg, wp.lon_deg)
 
     def _needed_radius_m(self, segments: Sequence[Segment]) -> float:
         """The radius (m) these arcs can be flown at in the wind of now (track_planner)."""

@@ -57,6 +57,15 @@ class TrackParams:
     below the reach radius (--radius). The nearer to it, the more the corner is cut; the
     margin left is for the follower's error at the corner. None = through the waypoint
     (or --cut-corners' tangent arc, however far it passes)."""
+    turn_tick_hz: float = tunable(
+        25.0, help="a cut corner's roll-in on a bank stick timed between fixes, on the "
+        "autopilot's position stream (GLOBAL_POSITION_INT) asked at this rate; 0 = at a fix",
+        units="Hz", min=0, max=50, no_flag=_IN_CONFIG,
+    )  # fmt: skip
+    """With ``cut_within_m`` on a bank stick, against an autopilot (not a lock-step
+    vehicle), a corner's turn at the limit begins at the autopilot's own position estimate
+    nearest its moment (gpsnav.guidance.track_turn ``position``), asked at this rate: at
+    25 Hz a sample is 0.9 m of flight at 23 m/s, a fix at 5 Hz 4.6 m."""
     radius_margin: float = tunable(
         0.05, help="arcs are planned this much wider than the turn radius", min=0, max=1,
         no_flag=_IN_CONFIG,

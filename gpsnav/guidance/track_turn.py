@@ -15,9 +15,13 @@ the roll-in (an instant arc of r: r (π/2 − √2) = 0.157 r; the legs' offsets
 second-order path). So the corner is flown as one turn at the limit (``CornerTurn``), and
 the pass, not the arc, is what is aimed at:
 
-1. Roll-in, at the fix nearest the one whose turn at the limit would pass W_k at the aim
-   p* = d − PASS_MARGIN_M (the first turn FIRST_MARGIN_M nearer again): the turn from the
-   fix predicted as its lead (t_lead: its latencies and the roll's delay) flown straight,
+1. Roll-in, at the sample nearest the moment whose turn at the limit would pass W_k at the
+   aim p* = d − PASS_MARGIN_M (the first turn FIRST_MARGIN_M nearer again). A sample is a
+   fix, or where the autopilot streams its own position estimate (GLOBAL_POSITION_INT),
+   one of those between fixes (``position``: of now, at 25 Hz, so the roll-in falls within
+   half a sample's flight of its moment, not half a fix's 2.3 m at 5 Hz and 23 m/s, and
+   the fix's varying age in its stream is not in it). The turn is predicted from the
+   sample as its lead (t_lead: its latencies and the roll's delay) flown straight,
    V · t_lead plus what the passes taught (``shift_m``), then a coordinated turn
    r_c = V² / (g tan φ_m) at the limit, whose circle passes W_k at |W_k − C| − r_c
    (``predicted_pass_m``; on a line moved out far, as after the radius estimate has grown,
@@ -56,10 +60,9 @@ ROLL_IN_GAIN = 0.5
 """The fraction (-) of a pass's error (m) the next turn's reach is moved by (1: all of it;
 less, a pass's noise moves it less)."""
 PASS_MARGIN_M = 0.5
-"""A turn aims this much (m) nearer W_k than ``cut_within_m``: begun at the fix nearest its
-roll-in, its pass is within half a fix's change of the aim (±1.6 m at 5 Hz and 22.9 m/s),
-and a pass outside the reach area is a loop back (ArduPlane SITL at --cut-within 8: passes
-−2.8 to +1.4 m about the aim; at no margin one corner in 16 was 10.07 m)."""
+"""A turn aims this much (m) nearer W_k than ``cut_within_m``: a pass outside the reach area
+is a loop back. ArduPlane SITL at --cut-within 8, begun on its 25 Hz positions: corners 2–4
+−0.3 to +0.6 m about the aim; at --cut-within 9, −2.2 to +1.0 (docs/quality.md)."""
 FIRST_MARGIN_M = 1.5
 """The first FIRST_TURNS turns aim this much (m) nearer W_k again: the model is untaught."""
 FIRST_TURNS = 1
@@ -95,6 +98,9 @@ class CornerTurn:
         self._sin_half = 1.0  # sin(Δ/2) of the turn going on
         self._w: tuple[Path, float] | None = None  # the last fix's predicted pass on a plan (m)
         self._course_deg: float | None = None  # the last fix's course in the turn (deg)
+        self._armed: tuple[Path, float] | None = None  # the plan a fix was ahead on, its r_g
+        self._positions = False  # an autopilot's position came since the last fix
+        self._verdict: bool | None = True  # the last position's ``_ahead`` on the armed plan
 
     def steps(
         self,
@@ -114,8 +120,9 @@ class CornerTurn:
         lat, lon, course_deg = fix
         speed_mps, r_g = motion
         begin = plan.corner and plan.holds_line and plan is not self._plan
+        positions, self._positions, self._armed = self._positions, False, None
         if self.side == 0 and begin:
-            ahead = self._maybe_begin(plan, (lat, lon), course_deg, speed_mps)
+            ahead = self._maybe_begin(plan, (lat, lon), course_deg, motion, positions)
             if ahead and plan.index == len(plan.segments) - 1 and not plan.over:
                 # on the arc before the roll-in: no turn toward it yet (only away from it)
                 return 0.0 if plan.segments[-1].turn * steps > 0.0 else steps
@@ -148,18 +155,23 @@ class CornerTurn:
         return self.cut_within_m - PASS_MARGIN_M - (FIRST_MARGIN_M if first else 0.0)
 
     def predicted_pass_m(
-        self, plan: Path, fix: tuple[float, float], course_deg: float, speed_mps: float
+        self,
+        plan: Path,
+        fix: tuple[float, float],
+        course_deg: float,
+        speed_mps: float,
+        ahead_m: float = 0.0,
     ) -> float:
         """The pass (m from W_k, + inside) of a turn at the limit begun at this fix (lat,
-        lon deg) on ``course_deg`` (deg) at V (m/s): the fix's lead flown straight,
-        V · t_lead + ``shift_m``, then a coordinated turn r_c at the limit, its circle's
-        centre C passing W_k at |W_k − C| − r_c (the near side of the circle is where the
-        turn comes nearest W_k). r_c is the coordinated turn's, not the radius estimate:
+        lon deg; ``ahead_m`` further on) on ``course_deg`` (deg) at V (m/s): the fix's lead
+        flown straight, V · t_lead + ``shift_m``, then a coordinated turn r_c at the limit,
+        its circle's centre C passing W_k at |W_k − C| − r_c (the near side of the circle is
+        where the turn comes nearest W_k). r_c is the coordinated turn's, not the radius estimate:
         ArduPlane SITL's course runs ahead of its steady turn (0.75 of coordinated) in the
         first second of a steep bank, where the pass is made."""
         r_c = self._coordinated_m(speed_mps)
         e, n = enu_offset_m(plan.anchor[0], plan.anchor[1], fix[0], fix[1])
-        lag_m = speed_mps * self.lead.horizon_s + self.shift_m
+        lag_m = speed_mps * self.lead.horizon_s + self.shift_m + ahead_m
         ue, un = u(course_deg)
         ce, cn = u(course_deg + 90.0 * self.side_of(plan))
         return math.hypot(e + lag_m * ue + r_c * ce, n + lag_m * un + r_c * cn) - r_c
@@ -169,30 +181,71 @@ class CornerTurn:
         """The turn's side (+1 right, −1 left): the corner arc's (the plan's last segment)."""
         return plan.segments[-1].turn
 
+    def position(self, pose: tuple[float, float, float, float]) -> tuple[float, float] | None:
+        """The autopilot's own position estimate, between fixes (lat, lon deg; course deg and
+        V m/s from its velocity): (the byte offset at the limit, steps; r_g m) if the turn
+        the last fix was ahead of begins now, else None. The estimate is of now (IMU-aided,
+        without the GPS's latency or the fix's age in its stream, 0–0.2 s at 5 Hz: the
+        spread of the passes begun at fixes), so its lead is the fix's less ``lead_s``; at
+        25 Hz (TrackParams.turn_tick_hz) a roll-in falls within half a sample's flight of
+        its moment. While they come, the fixes leave the roll-in to them."""
+        self._positions = True
+        if self._armed is None or self.side != 0:
+            return None
+        plan, r_g = self._armed
+        lat, lon, course_deg, speed_mps = pose
+        ahead_m = -speed_mps * self.lead.lead_s
+        pass_m = self.predicted_pass_m(plan, (lat, lon), course_deg, speed_mps, ahead_m)
+        self._verdict = self._ahead(plan, pass_m)
+        if self._verdict is not False:
+            return None
+        self._armed = None
+        return self.side * self.rudder.span, r_g
+
     def _maybe_begin(
-        self, plan: Path, fix: tuple[float, float], course_deg: float | None, speed_mps: float
+        self,
+        plan: Path,
+        fix: tuple[float, float],
+        course_deg: float | None,
+        motion: tuple[float, float],
+        positions: bool,
     ) -> bool:
-        """Begin the turn at the fix nearest the one whose turn at the limit passes W_k at
-        the aim (``predicted_pass_m`` ≤ ``target_m``, to half the last fix's change). True
-        while that is still ahead; a plan made past it (by LATE_M, a replan) is the
-        follower's to fly."""
+        """Begin the turn at the fix (lat, lon deg; course deg or None; V m/s and r_g m)
+        nearest the moment its turn at the limit passes W_k at the aim (``_ahead``); where
+        the autopilot's positions came since the last fix, at one of them (``position``).
+        True while that is still ahead (the plan is armed for them)."""
         arc = plan.segments[-1] if plan.segments else None
         if arc is None or arc.turn == 0 or self.cut_within_m is None:
             return False
         half_deg = math.degrees(arc.length_m / arc.radius_m)  # Δ / 2: the half arc's sweep
         if half_deg >= 90.0:
             return False
-        in_deg = arc.end_course_deg - arc.turn * half_deg  # the line's course into the arc
-        pass_m = self.predicted_pass_m(plan, fix, in_deg if course_deg is None else course_deg,
-                                       speed_mps)  # fmt: skip
+        if positions:  # their last verdict on this plan (none yet: ahead)
+            ahead = self._verdict if self._w is not None and self._w[0] is plan else True
+        else:
+            if course_deg is None:
+                course_deg = arc.end_course_deg - arc.turn * half_deg  # the line's course in
+            ahead = self._ahead(plan, self.predicted_pass_m(plan, fix, course_deg, motion[0]))
+        if ahead:
+            self._armed = (plan, motion[1])
+        return bool(ahead)
+
+    def _ahead(self, plan: Path, pass_m: float) -> bool | None:
+        """One sample (a fix, or an autopilot's position) of the pass (m) a turn begun now
+        would make: True while its moment is still ahead (``predicted_pass_m`` above the
+        aim ``target_m`` by more than half the last sample's change: to the nearest sample);
+        False: the turn is begun now; None: past it at the sample before too, or a plan
+        made (a replan) LATE_M past it, the follower's to fly."""
         last = self._w[1] if self._w is not None and self._w[0] is plan else None
         self._w = (plan, pass_m)
         aim_m = self.target_m()
-        per_fix = 0.0 if last is None else max(0.0, last - pass_m)  # to the nearest fix
-        if pass_m - 0.5 * per_fix > aim_m:
+        per_m = 0.0 if last is None else max(0.0, last - pass_m)  # to the nearest sample
+        if pass_m - 0.5 * per_m > aim_m:
             return True
-        if aim_m - pass_m > (LATE_M if last is None else per_fix):
-            return False  # (past it at the fix before too, or made late)
+        if aim_m - pass_m > (LATE_M if last is None else per_m):
+            return None  # (past it at the sample before too, or made late)
+        arc = plan.segments[-1]
+        half_deg = math.degrees(arc.length_m / arc.radius_m)
         self.side, self._plan = arc.turn, plan
         self._predicted_m, self._sin_half = pass_m, max(0.1, math.sin(math.radians(half_deg)))
         self.exit_deg = wrap360(arc.end_course_deg + arc.turn * half_deg)

@@ -48,3 +48,10 @@ def ground_speed_from_global_position_int(msg: Any) -> float:
     """The autopilot's own ground speed estimate (m/s) in a GLOBAL_POSITION_INT: |(vx, vy)|,
     its north and east velocity in cm/s (ArduPilot's and PX4's EKF)."""
     return float(math.hypot(msg.vx, msg.vy)) * 0.01
+
+
+def course_and_speed_from_global_position_int(msg: Any) -> tuple[float, float]:
+    """The autopilot's own course over ground (deg, 0–360) and ground speed (m/s) estimate in
+    a GLOBAL_POSITION_INT: its north and east velocity vx, vy (cm/s)."""
+    course_deg = math.degrees(math.atan2(msg.vy, msg.vx)) % 360.0
+    return course_deg, float(math.hypot(msg.vx, msg.vy)) * 0.01

@@ -5,10 +5,10 @@ texts routed back), then its time taken (the service's clock follows the vehicle
 wall clock the vehicle's clock rate is measured, and the refresh follows it: a SITL at
 --speedup), then it goes to its handler, whose command the service sends. Heartbeats carry
 the vehicle's modes; GPS_RAW_INT the fixes; RC_CHANNELS the takeover switch;
-GLOBAL_POSITION_INT the track record and the speed hold's speed; VFR_HUD the airspeed the
-wind is fitted with, while SYS_STATUS says an airspeed sensor is present and healthy (without
-one ArduPlane reports its own estimate there, Rover the GPS ground speed: neither is a
-measurement); every other message runs the navigator's timers.
+GLOBAL_POSITION_INT the track record, the speed hold's speed and the law's position between
+fixes; VFR_HUD the airspeed the wind is fitted with, while SYS_STATUS says an airspeed
+sensor is present and healthy (without one ArduPlane reports its own estimate there, Rover
+the GPS ground speed: neither is a measurement); every other message runs the navigator's timers.
 Nothing is handled once the run is stopping: the release is the last word.
 """
 
@@ -18,7 +18,11 @@ import logging
 from collections.abc import Callable
 from typing import Any
 
-from gpsnav.link.gps import fix_from_gps_raw_int, ground_speed_from_global_position_int
+from gpsnav.link.gps import (
+    course_and_speed_from_global_position_int,
+    fix_from_gps_raw_int,
+    ground_speed_from_global_position_int,
+)
 from gpsnav.link.heartbeat import is_vehicle_heartbeat
 from gpsnav.link.mavlink import mavlink2
 from gpsnav.service.clock import MonotonicClock
@@ -132,6 +136,9 @@ class Inbox:
         if s.navigating and s.nav.speed_source.use_velocity:  # the speed hold runs on it
             speed_mps = ground_speed_from_global_position_int(msg)
             return s.nav.on_velocity(speed_mps, msg.time_boot_ms * 1e-3, now)
+        if s.navigating:  # the law may act between fixes (a corner's roll-in: track_turn)
+            course_deg, speed_mps = course_and_speed_from_global_position_int(msg)
+            return s.nav.on_position(msg.lat * 1e-7, msg.lon * 1e-7, course_deg, speed_mps, now)
         return self._on_other(msg, now, arrival_s)
 
     def _on_sys_status(self, msg: Any, now: float, arrival_s: float) -> Values | None:

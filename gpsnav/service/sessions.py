@@ -144,6 +144,10 @@ class MavlinkSession:
         s.nav.facts.vehicle_type(
             vehicle.mav_type, out.plane_stick, out.bank, out.roll, out.l1_period_s
         )
+        lock_step = not s.pacing.refresh_between_fixes
+        tick_hz = c.track.turn_tick_hz if c.law == "track" and c.track.cut_within_m else 0.0
+        if out.bank is not None and tick_hz > 0.0 and not lock_step:
+            s.spawn(self._ask_turn_ticks(link, tick_hz))
         driven = replace(
             c, channel=out.channel, servo=out.servo, throttle_channel=out.throttle_channel
         )
@@ -153,7 +157,6 @@ class MavlinkSession:
         s.adopt(SetUp(out.channel, out.servo, out.throttle_channel, output, out.plane_stick))
         if c.speed_mps is not None:
             s.nav.speed_hold = await read_speed_hold(link, driven, out, mode)
-            lock_step = not s.pacing.refresh_between_fixes
             kind = (vehicle.mav_type, vehicle.autopilot)
             rate_hz = velocity_rate_hz(c, *kind, s.external_gps, lock_step)
             if rate_hz > 0.0:
@@ -162,6 +165,17 @@ class MavlinkSession:
         await self._read_steering_facts(out)
         await self._set_mode_and_arm(driven)
         s.configured()
+
+    @staticmethod
+    async def _ask_turn_ticks(link: MavlinkLink, rate_hz: float) -> None:
+        """Ask for the position stream whose messages time a corner's roll-in between fixes
+        (TrackParams.turn_tick_hz); log it."""
+        msg_id = mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+        how = await link.request_message_interval(msg_id, rate_hz)
+        log.info(
+            "a corner's roll-in timed between fixes on GLOBAL_POSITION_INT at %g Hz "
+            "(asked by %s)", rate_hz, how,
+        )  # fmt: skip
 
     async def _read_steering_facts(self, out: Outputs) -> None:
         """The steering channel's dead zone and the full-lock radius, for a law that models

@@ -42,6 +42,8 @@ def run_summary(
     if status is not None:  # its turn radius at the end: measured, or the prior
         out["turn_radius_m"] = round(status.turn_radius_m, 2)
         out["loop_backs"] = status.loop_backs  # waypoints missed and flown back to
+        if status.corner_passes_m:  # corners turned at the bank limit (--cut-within)
+            out["corner_passes_m"] = [round(p, 2) for p in status.corner_passes_m]
         w = status.wind  # the wind / current it measured at the end (0: calm, or none)
         if w is not None:
             out["wind"] = {
