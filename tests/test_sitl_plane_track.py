@@ -127,14 +127,14 @@ AUTO_SQUARE_S = 171.5
 first corner to 60 m from the last), by ``benchmarks.sitl_auto --plane-square`` at
 PLANE_SQUARE_SPEEDUP: 171.47–171.55 in seven runs (AUTO runs inside SITL: its time does not
 depend on the machine's load, so a constant here, not a second minute of SITL)."""
-BEHIND_AUTO_S = 1.5
-"""Issue 21's goal, the square no slower than AUTO, is NOT met: with CUT_ARGS, each corner
-flown as one turn at the bank limit (gpsnav.guidance.track_turn), gpsnav flew it in
-171.38–171.82 s (−0.12 to 0.32 s behind AUTO, corners 7.6–9.4 m worst, 0 loop-backs, 7 runs,
-2026-12-25; 171.73–172.27 s before it). The turn's shape is SITL's best; what is left is
-the pass, aimed at 7.5 m (0.5 m inside the 8 planned, the first corner 2 m) because at 5 Hz
-it spreads −2.8 to +1.4 m and the goal is 10 m (docs/quality.md). This bounds the gap (SITL
-at 5× on a loaded machine)."""
+BEHIND_AUTO_S = 0.5
+"""Issue 21's goal, the square no slower than AUTO, is NOT met at CUT_ARGS: with each corner's
+roll-in on ArduPlane's own 25 Hz position estimate (gpsnav.guidance.track_turn ``position``)
+gpsnav flew it in 171.59–171.61 s (3 runs, corners 2–4 at 6.8–8.1 m; 2026-12-25); the roll-in
+at the nearest fix flew 171.38–171.82 s (corners spread −2.8 to +1.4 m about the aim by the
+fix's age in its stream). At --cut-within 9 it flew 171.32–171.53 s in 7 runs (5 at or
+under AUTO), but in 2 of them a 0.9–1.3 m/s wind was planned with for one fit in calm
+SITL, which this test refuses (docs/quality.md). This bounds the gap (SITL at 5×)."""
 
 
 @pytest.mark.timeout(400)
