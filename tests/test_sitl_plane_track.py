@@ -111,35 +111,28 @@ def test_the_track_law_flies_every_corner_of_a_1_km_square_within_10_m(tmp_path:
     assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
 
 
-CUT_ARGS = (*SQUARE_ARGS, "--cut-within", "8", "--bank-limit-deg", "60")
+CUT_ARGS = (*SQUARE_ARGS, "--cut-within", "9", "--bank-limit-deg", "60")
 """gpsnav on the square as fast as AUTO (issue 21): each corner cut on an arc through the
-point 8 m inside it on the bisector (2 m inside the 10 m goal: the roll response's error at
-a corner), at a 60° bank (ROLL_LIMIT_DEG 65; AUTO banks to 56°), with AUTO's own L1 period
-as its shortest (NAVL1_PERIOD 15 s, read at start: L1 at the radius of a 60° bank, 31 m, is
-a 7 s period, which weaves on the legs),
-and the wind fitted against the airspeed SITL's sensor reports (VFR_HUD; rolling into and
+point 9 m inside it on the bisector (aimed 8.5 m, PASS_MARGIN_M: begun on the autopilot's
+own position, corners 2–4 pass 7.6–9.4 m), at a 60° bank (ROLL_LIMIT_DEG 65; AUTO banks to
+56°), with AUTO's own L1 period as its shortest (NAVL1_PERIOD 15 s, read at start: L1 at
+the radius of a 60° bank, 31 m, is a 7 s period, which weaves on the legs), and the wind
+fitted against the airspeed SITL's sensor reports (VFR_HUD; rolling into and
 out of a steep bank it swings from 24.3 to 19.5 m/s, which a fit at a constant airspeed read
-as 0.7–1.8 m/s of wind): in calm SITL it fits 0.01–0.03 m/s and plans with none. No lead is
+as 0.7–1.8 m/s of wind): in calm SITL it fits 0.01–0.03 m/s and plans with none (a wind
+out of calm is taken at its second fit in a row: CONFIRM_FITS). No lead is
 configured: gpsnav reads RLL2SRV_TCONST 0.25 s and RLL2SRV_RMAX 90 °/s and leads the fix
 0.2 + 0.50 s (gpsnav.guidance.track_roll)."""
 AUTO_SQUARE_S = 171.5
 """ArduPlane AUTO's time (vehicle s) on the square, ``square_span`` (from its pass of the
 first corner to 60 m from the last), by ``benchmarks.sitl_auto --plane-square`` at
-PLANE_SQUARE_SPEEDUP: 171.47–171.55 in seven runs (AUTO runs inside SITL: its time does not
+PLANE_SQUARE_SPEEDUP: 171.42–171.55 in nine runs (AUTO runs inside SITL: its time does not
 depend on the machine's load, so a constant here, not a second minute of SITL)."""
-BEHIND_AUTO_S = 0.5
-"""Issue 21's goal, the square no slower than AUTO, is NOT met at CUT_ARGS: with each corner's
-roll-in on ArduPlane's own 25 Hz position estimate (gpsnav.guidance.track_turn ``position``)
-gpsnav flew it in 171.59–171.61 s (3 runs, corners 2–4 at 6.8–8.1 m; 2026-12-25); the roll-in
-at the nearest fix flew 171.38–171.82 s (corners spread −2.8 to +1.4 m about the aim by the
-fix's age in its stream). At --cut-within 9 it flew 171.32–171.53 s in 7 runs (5 at or
-under AUTO), but in 2 of them a 0.9–1.3 m/s wind was planned with for one fit in calm
-SITL, which this test refuses (docs/quality.md). This bounds the gap (SITL at 5×)."""
 
 
 @pytest.mark.timeout(400)
 @needs_sitl("arduplane")
-def test_the_track_law_cuts_the_square_within_10_m_nearly_as_fast_as_auto(tmp_path: Path) -> None:
+def test_the_track_law_cuts_the_square_within_10_m_as_fast_as_auto(tmp_path: Path) -> None:
     f = fly_square(tmp_path, *CUT_ARGS)
     summary, numbers = f.summary, f.numbers
     assert "bank limit 59.9° on the roll stick" in f.log_text
@@ -151,4 +144,5 @@ def test_the_track_law_cuts_the_square_within_10_m_nearly_as_fast_as_auto(tmp_pa
     assert summary["loop_backs"] == 0 and summary["given_up"] == [], summary
     assert numbers["worst_miss_m"] <= CORNER_LIMIT_M, numbers
     assert numbers["path_over_optimum"] <= PATH_OVER_OPTIMUM, numbers
-    assert numbers["square_s"] <= AUTO_SQUARE_S + BEHIND_AUTO_S, numbers
+    # issue 21: no slower than AUTO (CUT_ARGS: 171.28–171.42 s in 9 runs, 2026-12-25)
+    assert numbers["square_s"] <= AUTO_SQUARE_S, numbers

@@ -23,6 +23,7 @@ import pytest
 from helpers import HOME, SIM_WALL_TIMEOUT_S, gpsnav_cmd, offsets, write_wpl
 
 from fake_vehicle.model import PROFILES, VehicleModel
+from gpsnav.guidance import wind
 from gpsnav.guidance.wind import WindEstimate
 
 CRUISE_MPS = 22.0
@@ -161,10 +162,17 @@ def test_calm_sitl_fitted_against_its_airspeed_is_calm_throughout() -> None:
     assert est.raw.air_speed_mps == pytest.approx(22.85, abs=0.1)  # VFR_HUD 22.0 × s 1.04
 
 
-def test_calm_sitl_fitted_at_a_constant_airspeed_plans_with_winds_that_are_not_there() -> None:
-    # the defect: 2.37, then 0.84, 0.86, 0.88 m/s, each back to calm a corner later
+def test_calm_sitl_fitted_at_a_constant_airspeed_finds_winds_for_one_fit_never_confirmed(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # the constant-airspeed fit's defect: 2.37, then 0.84, 0.86, 0.88 m/s, each found by one
+    # fit and calm again at the next; a wind out of calm must be found twice in a row
     _, changes = replay_sitl(airspeed=False)
-    assert max(changes) > 2.0 and sum(w > 0.5 for w in changes) >= 3, changes
+    assert changes == []
+    monkeypatch.setattr(wind, "CONFIRM_FITS", 1)
+    _, unconfirmed = replay_sitl(airspeed=False)
+    assert max(unconfirmed) > 2.0 and sum(w > 0.5 for w in unconfirmed) >= 3, unconfirmed
+    assert unconfirmed[1::2] == [0.0] * (len(unconfirmed) // 2)  # calm at each next change
 
 
 # --- the fake plane's airspeed in a steep turn, as SITL's --------------------------------

@@ -61,8 +61,8 @@ ROLL_IN_GAIN = 0.5
 less, a pass's noise moves it less)."""
 PASS_MARGIN_M = 0.5
 """A turn aims this much (m) nearer W_k than ``cut_within_m``: a pass outside the reach area
-is a loop back. ArduPlane SITL at --cut-within 8, begun on its 25 Hz positions: corners 2–4
-−0.3 to +0.6 m about the aim; at --cut-within 9, −2.2 to +1.0 (docs/quality.md)."""
+is a loop back. ArduPlane SITL, begun on its 25 Hz positions: corners 2–4 −0.7 to +0.6 m
+about the aim at --cut-within 8, −0.9 to +0.9 m at 9 (docs/quality.md)."""
 FIRST_MARGIN_M = 1.5
 """The first FIRST_TURNS turns aim this much (m) nearer W_k again: the model is untaught."""
 FIRST_TURNS = 1

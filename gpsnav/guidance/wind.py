@@ -15,7 +15,8 @@ adds points where the circle already is. The fit (Kåsa, in coordinates p_i = u_
 accepted when the air headings (of u_i − w) cover ``min_span_deg``, the RMS of
 |u_i − w| − V_a is at most ``max_residual`` (m/s; a changing speed or a gust fails it) and
 |w| < V_a; a wind below ``dead_fraction`` · V_a is taken as calm (the fit's own bias, so
-that a calm run plans and steers exactly as without this).
+that a calm run plans and steers exactly as without this), and a wind out of calm is taken
+once CONFIRM_FITS fits in a row find it.
 
 Measured air speed. A plane's air speed does not hold in a steep turn (ArduPlane SITL:
 20.7–23.6 m/s in a 60° bank at 22 m/s cruise), and a circle of one radius fitted to such a
@@ -159,6 +160,7 @@ class WindEstimate:
         self._measured: bool | None = None  # the window's points have a measured air speed
         self._scale: float | None = None  # s (module doc), once a wide enough arc told it
         self._reported: WindFit = CALM  # the fit last reported as a change
+        self._found = 0  # fits in a row past the dead band (CONFIRM_FITS)
         self.fit: WindFit = CALM
         """The last accepted fit (CALM until one is, and while the wind is below the dead band)."""
         self.fits = 0
@@ -221,7 +223,10 @@ class WindEstimate:
             SIGNIFICANT_SIGMAS * fit.sigma_mps
         ):
             fit = CALM
+        self._found = 0 if fit is CALM else self._found + 1
         last = self._reported
+        if last is CALM and 0 < self._found < CONFIRM_FITS:
+            fit = CALM  # a wind out of calm: not yet confirmed
         moved = math.hypot(fit.east_mps - last.east_mps, fit.north_mps - last.north_mps)
         self.fit = fit
         if (fit is CALM) == (last is CALM) and moved < CHANGE_FRACTION * fit.air_speed_mps:
@@ -301,6 +306,11 @@ SCALE_DEAD_FRACTION = 0.1
 """Until s is learnt, a wind below this × V_a is taken as calm: a short arc's trade of s for
 a wind fits up to 7 % of V_a in calm SITL (cut square, 60° bank). A stronger wind is planned
 with from the first corner, a weaker one once half a circle is flown."""
+CONFIRM_FITS = 2
+"""A wind out of calm is taken at the CONFIRM_FITS-th fit in a row that finds it (one a bin):
+a wind holds for minutes, and a single bin's fit past the dead band that the next does not
+repeat is the fit's noise (calm ArduPlane SITL, cut square: 0.9–1.3 m/s for one fit, in 2 of
+7 flights, once the straights had spanned half a circle and s was learnt)."""
 CHANGE_FRACTION = 0.03
 """A fit this far (× V_a) from the last one reported is a change (a reason to re-plan)."""
 SIGNIFICANT_SIGMAS = 3.0
