@@ -142,7 +142,7 @@ def test_on_the_autopilots_positions_the_turn_begins_at_the_one_nearest_its_roll
         begun = None
         for k in range(5):
             n_k = n + V_MPS * 0.04 * k
-            begun = turn.position((*at(line_e, n_k), 0.0, V_MPS))
+            begun = turn.position((*at(line_e, n_k), V_MPS, 0.0))  # due north
             if begun is not None:
                 fired = n_k
                 break
@@ -154,7 +154,7 @@ def test_on_the_autopilots_positions_the_turn_begins_at_the_one_nearest_its_roll
     assert abs(predicted(fired) - aim) <= 0.5 * sample_m + 1e-6
     assert sample_m < 0.25 * (predicted(fired - 4.58) - predicted(fired))
     # begun: no second roll-in; the next fix holds the limit
-    assert turn.position((*at(line_e, fired + 1.0), 2.0, V_MPS)) is None
+    assert turn.position((*at(line_e, fired + 1.0), V_MPS, 0.8)) is None
     fix = (*at(line_e, fired + 2.0), 5.0)
     assert turn.steps(plan, -50.0, None, fix, (V_MPS, 40.0)) == turn.rudder.span
 
@@ -162,12 +162,12 @@ def test_on_the_autopilots_positions_the_turn_begins_at_the_one_nearest_its_roll
 def test_no_position_begins_a_turn_no_fix_was_ahead_of() -> None:
     turn, plan = corner_turn()
     line_e = plan.segments[-2].start_e
-    assert turn.position((*at(line_e, -40.0), 0.0, V_MPS)) is None  # no fix yet
+    assert turn.position((*at(line_e, -40.0), V_MPS, 0.0)) is None  # no fix yet
     turn.steps(plan, 3.0, None, (*at(line_e, -900.0), 0.0), (V_MPS, 40.0))
-    assert turn.position((*at(line_e, -899.0), 0.0, V_MPS)) is None  # far from it: ahead
+    assert turn.position((*at(line_e, -899.0), V_MPS, 0.0)) is None  # far from it: ahead
     no_cut, plan = corner_turn(None)
     no_cut.steps(plan, 3.0, None, (*at(line_e, -40.0), 0.0), (V_MPS, 40.0))
-    assert no_cut.position((*at(line_e, -40.0), 0.0, V_MPS)) is None
+    assert no_cut.position((*at(line_e, -40.0), V_MPS, 0.0)) is None
 
 
 def test_a_pass_teaches_the_next_turns_lag() -> None:

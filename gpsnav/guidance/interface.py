@@ -94,8 +94,8 @@ class Law(Protocol):
         ...
 
     def position(self, pose: tuple[float, float, float, float]) -> int | None:
-        """The autopilot's own position estimate between fixes (lat, lon deg; its velocity's
-        course deg and speed m/s): a new duty byte to send now, or None (the fix's stands)."""
+        """The autopilot's own position estimate between fixes (lat, lon deg; its velocity
+        north, east m/s): a new duty byte to send now, or None (the fix's stands)."""
         ...
 
     def skip_target(self, lat_deg: float, lon_deg: float) -> int:

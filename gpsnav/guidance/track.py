@@ -359,8 +359,8 @@ class TrackLaw:
         return Step(status, self.index, target, dist, wrap180(eta_deg), eta_deg, duty, reached)
 
     def position(self, pose: tuple[float, float, float, float]) -> int | None:
-        """The autopilot's position estimate between fixes (deg, deg, deg, m/s): the duty byte
-        of a corner's turn at the bank limit begun now (track_turn); None: no change."""
+        """The autopilot's position estimate between fixes (deg, deg; north, east m/s): the
+        duty byte of a corner's turn at the bank limit begun now (track_turn); None: none."""
         begun = self._turn.position(pose)
         if begun is None:
             return None

@@ -96,7 +96,7 @@ class CornerTurn:
         self._pass_m = math.inf
         self._predicted_m = 0.0  # the pass (m) the turn going on was begun for
         self._sin_half = 1.0  # sin(Δ/2) of the turn going on
-        self._w: tuple[Path, float] | None = None  # the last fix's predicted pass on a plan (m)
+        self._w: tuple[Path, float] | None = None  # the last sample's predicted pass on a plan
         self._course_deg: float | None = None  # the last fix's course in the turn (deg)
         self._armed: tuple[Path, float] | None = None  # the plan a fix was ahead on, its r_g
         self._positions = False  # an autopilot's position came since the last fix
@@ -182,8 +182,8 @@ class CornerTurn:
         return plan.segments[-1].turn
 
     def position(self, pose: tuple[float, float, float, float]) -> tuple[float, float] | None:
-        """The autopilot's own position estimate, between fixes (lat, lon deg; course deg and
-        V m/s from its velocity): (the byte offset at the limit, steps; r_g m) if the turn
+        """The autopilot's own position estimate, between fixes (lat, lon deg; its velocity
+        north, east m/s): (the byte offset at the limit, steps; r_g m) if the turn
         the last fix was ahead of begins now, else None. The estimate is of now (IMU-aided,
         without the GPS's latency or the fix's age in its stream, 0–0.2 s at 5 Hz: the
         spread of the passes begun at fixes), so its lead is the fix's less ``lead_s``; at
@@ -193,7 +193,9 @@ class CornerTurn:
         if self._armed is None or self.side != 0:
             return None
         plan, r_g = self._armed
-        lat, lon, course_deg, speed_mps = pose
+        lat, lon, north_mps, east_mps = pose
+        course_deg = math.degrees(math.atan2(east_mps, north_mps))
+        speed_mps = math.hypot(north_mps, east_mps)
         ahead_m = -speed_mps * self.lead.lead_s
         pass_m = self.predicted_pass_m(plan, (lat, lon), course_deg, speed_mps, ahead_m)
         self._verdict = self._ahead(plan, pass_m)

@@ -50,8 +50,7 @@ def ground_speed_from_global_position_int(msg: Any) -> float:
     return float(math.hypot(msg.vx, msg.vy)) * 0.01
 
 
-def course_and_speed_from_global_position_int(msg: Any) -> tuple[float, float]:
-    """The autopilot's own course over ground (deg, 0–360) and ground speed (m/s) estimate in
-    a GLOBAL_POSITION_INT: its north and east velocity vx, vy (cm/s)."""
-    course_deg = math.degrees(math.atan2(msg.vy, msg.vx)) % 360.0
-    return course_deg, float(math.hypot(msg.vx, msg.vy)) * 0.01
+def pose_from_global_position_int(msg: Any) -> tuple[float, float, float, float]:
+    """The autopilot's own position and velocity estimate in a GLOBAL_POSITION_INT: (lat,
+    lon deg; north, east m/s), from its lat, lon (1e-7 deg) and vx, vy (cm/s)."""
+    return msg.lat * 1e-7, msg.lon * 1e-7, msg.vx * 0.01, msg.vy * 0.01

@@ -19,9 +19,9 @@ from collections.abc import Callable
 from typing import Any
 
 from gpsnav.link.gps import (
-    course_and_speed_from_global_position_int,
     fix_from_gps_raw_int,
     ground_speed_from_global_position_int,
+    pose_from_global_position_int,
 )
 from gpsnav.link.heartbeat import is_vehicle_heartbeat
 from gpsnav.link.mavlink import mavlink2
@@ -137,8 +137,7 @@ class Inbox:
             speed_mps = ground_speed_from_global_position_int(msg)
             return s.nav.on_velocity(speed_mps, msg.time_boot_ms * 1e-3, now)
         if s.navigating:  # the law may act between fixes (a corner's roll-in: track_turn)
-            course_deg, speed_mps = course_and_speed_from_global_position_int(msg)
-            return s.nav.on_position(msg.lat * 1e-7, msg.lon * 1e-7, course_deg, speed_mps, now)
+            return s.nav.on_position(pose_from_global_position_int(msg), now)
         return self._on_other(msg, now, arrival_s)
 
     def _on_sys_status(self, msg: Any, now: float, arrival_s: float) -> Values | None:

@@ -264,16 +264,14 @@ class Navigator:
         self._drive = self._drive_command()
         return self._update(now_s, answer=changed)
 
-    def on_position(
-        self, lat_deg: float, lon_deg: float, course_deg: float, speed_mps: float, now_s: float
-    ) -> Values | None:
-        """The autopilot's own position estimate arrived (deg, deg; its velocity's course deg
-        and speed m/s): while steering, the law may change the byte now (``Law.position``: a
-        corner's roll-in, between fixes); the timers run. Not against a lock-step vehicle,
-        which takes any override as its next fix's answer."""
+    def on_position(self, pose: tuple[float, float, float, float], now_s: float) -> Values | None:
+        """The autopilot's own position estimate arrived (lat, lon deg; north, east m/s):
+        while steering, the law may change the byte now (``Law.position``: a corner's
+        roll-in, between fixes); the timers run. Not against a lock-step vehicle, which takes
+        any override as its next fix's answer."""
         if self.state != "steering" or not self._refresh_between_fixes:
             return self._update(now_s)
-        duty = self.law.position((lat_deg, lon_deg, course_deg, speed_mps))
+        duty = self.law.position(pose)
         changed = duty is not None and duty != self.steer_byte
         if duty is not None and changed:
             self.steer_byte, self.steer_us = duty, self.servo.byte_to_us(duty)
