@@ -54,6 +54,7 @@ _TAU = 2.0 * math.pi
 _QUARTER = 0.5 * math.pi
 _TURNS = np.array([1.0, -1.0])
 """The turns on the leading axis of every stacked array: right (+1), then left (−1)."""
+_TURNS_90 = 90.0 * _TURNS
 
 
 def _sweep(angle_rad: F64) -> F64:
@@ -69,7 +70,7 @@ def _sweep_deg_rad(turn: F64, from_deg: F64, to_deg: F64) -> F64:
     """Angle (rad, [0, 2π)) swept turning ``turn`` from one course (deg) to another."""
     sweep_deg = np.fmod(turn * (to_deg - from_deg), 360.0)
     sweep_deg = np.where(sweep_deg < 0.0, sweep_deg + 360.0, sweep_deg)
-    keep = (sweep_deg < 360.0) & (sweep_deg <= 360.0 - _FULL_TURN_SLACK_DEG)
+    keep = sweep_deg <= 360.0 - _FULL_TURN_SLACK_DEG
     swept: F64 = np.radians(sweep_deg) * keep
     return swept
 
@@ -119,7 +120,6 @@ def _centres(e: F64, n: F64, course_deg: F64, r: float) -> tuple[F64, F64]:
     return e[None] + r * np.sin(c), n[None] + r * np.cos(c)
 
 
-_TURNS_90 = 90.0 * _TURNS
 _SIDES = np.array([1.0, -1.0])
 """The two sides of C1C2 a CCC word's middle circle can be on (a leading axis before the
 turns')."""

@@ -63,7 +63,14 @@ from gpsnav.guidance.dubins_batch import (
     free_lengths_m,
 )
 from gpsnav.guidance.geodesy import enu_offset_m
-from gpsnav.guidance.track_planner import ARRIVAL_SPREAD_DEG, DETOUR_R, After, course, u
+from gpsnav.guidance.track_planner import (
+    ARRIVAL_SPREAD_DEG,
+    DETOUR_R,
+    After,
+    course,
+    course_key,
+    u,
+)
 
 GRID_DEG = 10.0
 """Arrival courses (deg apart) of the dynamic programme: the report's optimum's grid."""
@@ -106,11 +113,6 @@ class _Pieces:
     out: F64
     into: F64 | None = None
     free: F64 | None = None
-
-
-def _key(psi_deg: float) -> float:
-    """The course (deg) a cost is computed and kept at: ψ in [0, 360), to the µ°."""
-    return round(psi_deg % 360.0, 6)
 
 
 class MissionPlan:
@@ -168,11 +170,11 @@ class MissionPlan:
             """¼ V_k(ψ − δ) + ½ V_k(ψ) + ¼ V_k(ψ + δ) at each ψ (spread False: V_k(ψ))."""
             psis = np.asarray(psi_deg, dtype=np.float64).tolist()
             if not spread:
-                return at([_key(p) for p in psis])
+                return at([course_key(p) for p in psis])
             d = ARRIVAL_SPREAD_DEG
-            keys = [_key(p) for p in psis]
+            keys = [course_key(p) for p in psis]
             mid, low, high = at(
-                keys + [_key(p - d) for p in psis] + [_key(p + d) for p in psis]
+                keys + [course_key(p - d) for p in psis] + [course_key(p + d) for p in psis]
             ).reshape(3, -1)
             out: F64 = 0.25 * low + 0.5 * mid + 0.25 * high
             return out

@@ -232,7 +232,7 @@ def corner(
         keys = psi.tolist()
         if any(x not in firsts for x in keys):  # with the 1° steps the search takes next
             fine = range(-_FINE_DEG, _FINE_DEG + 1)
-            first_pieces(keys + [round((x + d) % 360.0, 6) for x in keys for d in fine])
+            first_pieces(keys + [course_key(x + d) for x in keys for d in fine])
         return np.array([firsts[x] for x in keys])
 
     def out(psi: F64, spread: bool = True) -> F64:
@@ -242,12 +242,13 @@ def corner(
             return free_lengths_m(0.0, 0.0, psi, *nxt, r_p)
         return fixed_lengths_m(0.0, 0.0, psi, b_max * ve, b_max * vn, c_next, r_p) - b_max
 
-    cold = [True]  # the tail not yet asked off the coarse grid
+    cold = True  # the tail not yet asked off the coarse grid
     spread = math.ceil(ARRIVAL_SPREAD_DEG)  # the tail at ψ asks for ψ and ψ ± the spread
 
     def cost(psi: F64) -> F64:
+        nonlocal cold
         if after is not None and cold:  # first the tail of every course the rest of the
-            cold.clear()  # search can ask, in one batch: each valley's 1° steps ±4° and their
+            cold = False  # search can ask, in one batch: each valley's 1° steps ±4° and their
             # spread ±3° (of the seeds: ±2°, ±4°, ±3°)
             near, far = _FINE_DEG + spread, _SEED_DEG + _FINE_DEG + spread
             ahead = [x + d for x in psi.tolist() for d in range(-near, near + 1)]
@@ -264,7 +265,7 @@ def corner(
     # best) in one batch; those of the valleys' courses and their 1° steps in another
     grid = [i * _COARSE_DEG for i in range(round(360.0 / _COARSE_DEG))]
     seeds_m = range(-_SEED_DEG - _FINE_DEG, _SEED_DEG + _FINE_DEG + 1)
-    first_pieces(grid + [round((x + m) % 360.0, 6) for x in seeds for m in seeds_m])
+    first_pieces(grid + [course_key(x + m) for x in seeds for m in seeds_m])
     psi = argmin_course(cost, seeds, rough if after is not None else None)
     if not hold:  # from the pose: every a alike (and none flown)
         return psi, a_grid[0], False
@@ -343,6 +344,11 @@ def line_plan(
     if psi is not None:
         segments += into(at(s_max), c_k, psi, r_p, final_m)
     return segments
+
+
+def course_key(psi_deg: float) -> float:
+    """The course (deg) a cost is computed and kept at: ψ in [0, 360), to the µ°."""
+    return round(psi_deg % 360.0, 6)
 
 
 def detour(line_m: Value, direct_m: Value, r_p: float) -> bool | npt.NDArray[np.bool_]:
@@ -435,7 +441,7 @@ def argmin_course(cost: Cost, seeds: Sequence[float] = (), rough: Cost | None = 
 
     def least(courses: list[float]) -> float:
         """The course of least cost among ``courses`` (the first of equal ones)."""
-        keys = [round(x % 360.0, 6) for x in courses]
+        keys = [course_key(x) for x in courses]
         new = [k for k in dict.fromkeys(keys) if k not in seen]
         if new:
             seen.update(zip(new, cost(np.array(new)).tolist(), strict=True))
