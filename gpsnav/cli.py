@@ -210,6 +210,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sim.add_argument("--realtime", action="store_true", help="real time instead of lock-step")
     sim.add_argument(
+        "--two-cores",
+        action="store_true",
+        help="lock-step with gpsnav and the vehicle where the OS puts them (default: both on "
+        "the CPU gpsnav runs on, once started: they take turns, and a wake-up on the same CPU "
+        "is cheaper)",
+    )
+    sim.add_argument(
         "--time-limit",
         type=float,
         default=1800.0,

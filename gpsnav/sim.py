@@ -186,6 +186,7 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
     )
     watch = asyncio.get_running_loop().create_task(limit.watch(clock, service))
     argv = vehicle_argv(args, config, home)
+    cpus: set[int] | None = None
 
     async def start_vehicle() -> str | None:
         """Start the vehicle sending to the service's bound port; the NMEA pty, if any."""
@@ -205,6 +206,9 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
             await serial.start()
             vehicle.add_output(serial)
             service.use_output(serial)
+        if lockstep and not args.two_cores:
+            nonlocal cpus
+            cpus = vehicle.share_core()
         hb = await heard
         if upload is not None:  # as a ground station does: home first, as ArduPilot keeps it
             items = mission_items(upload, home_first=True)
@@ -218,6 +222,7 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
     finally:
         watch.cancel()
         vehicle.terminate()  # it exits while the summary is written (the caller waits)
+        vehicle.unshare_core(cpus)
     sim_s = limit.stopped_at_s if limit.stopped_at_s is not None else clock.now()
     summary.update({
         "mission": str(mission_path.name),

@@ -13,6 +13,7 @@ import asyncio
 import contextlib
 import json
 import logging
+import os
 import re
 import sys
 import time
@@ -58,6 +59,39 @@ class SimVehicle:
         nmea_path, mcu_path = await self._wait_ready(want_nmea, want_mcu)
         self._drain = asyncio.get_running_loop().create_task(self._keep_reading())
         return nmea_path, mcu_path
+
+    def share_core(self) -> set[int] | None:
+        """Lock-step: this process and the vehicle's on the one CPU this process runs on; this
+        process's CPU set before, for ``unshare_core`` (None: nothing changed).
+
+        The two take turns (a fix, then its answer), so one CPU is all they can use, and a
+        datagram that wakes a process on the same CPU takes a third of the time of one that
+        must wake another CPU (here 25 against 90 µs a round trip, a fifth of a fix's wall
+        time). Done once the vehicle is ready, so both start-ups still run side by side.
+        """
+        try:
+            own = os.sched_getaffinity(0)
+            with open("/proc/self/stat", encoding="ascii") as f:
+                cpu = int(f.read().rsplit(")", 1)[1].split()[36])  # field 39: the CPU last run on
+            if len(own) < 2 or cpu not in own:
+                return None
+            os.sched_setaffinity(self.pid, {cpu})
+            os.sched_setaffinity(0, {cpu})
+        except (AttributeError, OSError, ValueError, IndexError):  # not Linux, or not allowed
+            return None
+        return own
+
+    @staticmethod
+    def unshare_core(own: set[int] | None) -> None:
+        """This process back on the CPUs ``share_core`` found it on."""
+        if own is not None:
+            with contextlib.suppress(OSError):
+                os.sched_setaffinity(0, own)
+
+    @property
+    def pid(self) -> int:
+        """The vehicle's process id."""
+        return self._proc.pid
 
     @property
     def returncode(self) -> int | None:

@@ -7,11 +7,13 @@ Real processes and real UDP on 127.0.0.1: the test listens where the vehicle is 
 from __future__ import annotations
 
 import asyncio
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
-from helpers import recv, udp_client
+from helpers import recv, run_sim, udp_client
 
 from gpsnav.link.mavlink import mavlink2
 from gpsnav.sim_vehicle import SimVehicle
@@ -58,3 +60,36 @@ def test_a_command_line_that_is_not_a_json_list_of_strings_is_refused() -> None:
         )  # fmt: skip
         assert proc.returncode == 2, proc.stderr
         assert "expected a JSON list of strings" in proc.stderr
+
+
+@pytest.mark.timeout(30)
+def test_lockstep_puts_the_vehicle_on_this_process_cpu_and_gives_this_process_its_cpus_back() -> (
+    None
+):
+    if not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("needs Linux CPU affinity and at least two CPUs")
+    before = os.sched_getaffinity(0)
+
+    async def scenario() -> tuple[set[int] | None, set[int], set[int], set[int]]:
+        vehicle = await SimVehicle.spawn()
+        try:
+            own = vehicle.share_core()
+            shared = os.sched_getaffinity(0), os.sched_getaffinity(vehicle.pid)
+            vehicle.unshare_core(own)
+            return own, *shared, os.sched_getaffinity(0)
+        finally:
+            await vehicle.stop()
+
+    own, mine, theirs, after = asyncio.run(scenario())
+    assert own == before
+    assert len(mine) == 1 and theirs == mine  # one CPU, the same for both
+    assert after == before
+
+
+def test_the_telemetry_is_the_same_on_one_core_as_on_two(tmp_path: Path) -> None:
+    """Lock-step: where the processes run changes the wall time only."""
+    csv = {}
+    for name, extra in (("one", ()), ("two", ("--two-cores",))):
+        csv[name] = tmp_path / f"{name}.csv"
+        run_sim(tmp_path, "--telemetry", str(csv[name]), *extra, name=name)
+    assert csv["one"].read_bytes() == csv["two"].read_bytes()
