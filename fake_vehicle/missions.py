@@ -19,7 +19,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from pymavlink import mavwp
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 MISSION = mav2.MAV_MISSION_TYPE_MISSION
@@ -48,7 +47,12 @@ class Item:
 
 
 def load_waypoints(path: str) -> list[Item]:
-    """A QGC WPL 110 file (pymavlink's mavwp) → items, home first."""
+    """A QGC WPL 110 file (pymavlink's mavwp) → items, home first.
+
+    mavwp is imported here, for a file only: with mavutil it is a sixth of the vehicle's
+    start-up, which ``gpsnav sim`` (a mission uploaded, not a file) would wait for."""
+    from pymavlink import mavwp
+
     loader = mavwp.MAVWPLoader()
     loader.load(path)
     return [

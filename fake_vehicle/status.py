@@ -7,7 +7,33 @@ arms and sets the mode through it), so no part needs the vehicle itself.
 
 from __future__ import annotations
 
+from pymavlink.dialects.v20 import ardupilotmega as mav2
+
 from fake_vehicle.model import GpsFix, State, VehicleModel
+
+_MODE_ENUMS = {mav2.MAV_TYPE_FIXED_WING: "PLANE_MODE"}
+"""The dialect's enum of a vehicle type's custom modes (ROVER_MODE for the rest: rover, boat)."""
+_MAVUTIL_SPELLING = {
+    "FLY_BY_WIRE_A": "FBWA",
+    "FLY_BY_WIRE_B": "FBWB",
+    "INITIALIZING": "INITIALISING",
+    "LOITER_ALT_QLAND": "LOITERALTQLAND",
+}
+"""Where pymavlink's mavutil (and so MAVProxy and gpsnav) names a mode otherwise."""
+
+
+def ardupilot_modes(mav_type: int) -> dict[int, str]:
+    """custom_mode number → ArduPilot mode name, as mavutil's ``mode_mapping_bynumber`` gives
+    them, from the ardupilotmega dialect's own enum: importing mavutil would add a sixth of a
+    second to the vehicle's start-up (its MAVLink 1 dialect and ssl), which ``gpsnav sim``
+    waits for."""
+    enum = _MODE_ENUMS.get(mav_type, "ROVER_MODE")
+    modes = {}
+    for number, entry in mav2.enums[enum].items():
+        if not entry.name.endswith("_ENUM_END"):
+            name = entry.name.removeprefix(enum + "_")
+            modes[number] = _MAVUTIL_SPELLING.get(name, name)
+    return modes
 
 
 class VehicleStatus:

@@ -48,7 +48,6 @@ from typing import Any
 
 os.environ["MAVLINK20"] = "1"
 
-from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mav2  # noqa: E402
 
 from fake_vehicle.airspeed import AIRSPEED_MODES, AirspeedStick  # noqa: E402
@@ -85,7 +84,7 @@ from fake_vehicle.scheduling import (  # noqa: E402
     SimClock,
     Streams,
 )
-from fake_vehicle.status import VehicleStatus  # noqa: E402
+from fake_vehicle.status import VehicleStatus, ardupilot_modes  # noqa: E402
 from fake_vehicle.telemetry import CAPABILITIES, FLIGHT_SW_VERSION, Telemetry  # noqa: E402
 from fake_vehicle.wire import MavlinkWire  # noqa: E402
 
@@ -144,9 +143,7 @@ class FakeVehicle:
     def __init__(self, config: VehicleConfig | None = None) -> None:
         cfg = self.config = config or VehicleConfig()
         self.profile = PROFILES[cfg.profile]
-        self.modes: dict[int, str] = dict(
-            mavutil.mode_mapping_bynumber(self.profile.mav_type) or {}
-        )
+        self.modes = ardupilot_modes(self.profile.mav_type)
         """custom_mode number → ArduPilot mode name."""
         self._mode_numbers = {name: num for num, name in self.modes.items()}
         if cfg.mode.upper() not in self._mode_numbers:

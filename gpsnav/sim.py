@@ -41,8 +41,9 @@ LOCKSTEP_TIMEOUT_S = 10.0
 once it runs, but not while it configures itself at start: the vehicle must wait for it then,
 on a loaded machine too, for a run to be repeatable. (A vehicle left disarmed or in a mode RC
 does not steer gets no answer: it advances one fix per timeout.)"""
+SIM_TRACK_STREAM = "GLOBAL_POSITION_INT"
 SIM_STREAM_RATES_HZ = {
-    "GLOBAL_POSITION_INT": 5.0,
+    SIM_TRACK_STREAM: 5.0,
     "SERVO_OUTPUT_RAW": 2.0,
     "ATTITUDE": 1.0,
     "VFR_HUD": 1.0,
@@ -50,11 +51,16 @@ SIM_STREAM_RATES_HZ = {
     "SYSTEM_TIME": 1.0,
     "RC_CHANNELS": 1.0,
 }
-"""Streams (Hz of simulated time) of the fake vehicle in gpsnav sim: the navigator needs only
-GPS_RAW_INT, HEARTBEAT, RC_CHANNELS for a takeover switch (it asks for them at its --rate
-then) and, for the summary's track, the true position at the GPS rate; the others stay on at
-a rate a watching MAVProxy still shows. Each message is encoded by one process and decoded
-by the other within a lock-step fix's round trip: fewer make the run faster."""
+"""Streams (Hz of simulated time) of the fake vehicle in gpsnav sim: the navigator asks for
+what it reads itself (GPS_RAW_INT; RC_CHANNELS for a takeover switch, VFR_HUD and SYS_STATUS
+for a plane's airspeed, at its own rates) and takes the summary's track from the true position
+(SIM_TRACK_STREAM) at the GPS rate; the others are for a watching ground station."""
+LOCKSTEP_WATCH_RATE_HZ = 0.2
+"""In lock-step, every stream but SIM_TRACK_STREAM at this rate (Hz of simulated time): at the
+run's 300-600× that is still 60-120 a wall second for a watching ground station. Each message
+is packed by one process and decoded by the other within a fix's round trip (at the rates
+above 1.4 a fix, a quarter of the messages); what the navigator reads is unchanged, and so is
+its telemetry, byte for byte."""
 SIM_PHYSICS_DT_S = 0.1
 """The fake vehicle's endpoint step in gpsnav sim (s). Its model integrates exactly in
 sub-steps of ≤ 0.02 s whatever the step, so the step only sets when an override takes effect
@@ -270,6 +276,8 @@ def vehicle_argv(
                 "--lockstep-start-wait", str(LOCKSTEP_TIMEOUT_S)]  # fmt: skip
     cmd += ["--physics-dt", str(SIM_PHYSICS_DT_S)]
     for name, rate_hz in SIM_STREAM_RATES_HZ.items():
+        if not args.realtime and name != SIM_TRACK_STREAM:
+            rate_hz = LOCKSTEP_WATCH_RATE_HZ
         cmd += ["--rate", f"{name}={rate_hz:g}"]
     if args.wind:
         cmd += ["--wind", args.wind]

@@ -12,7 +12,8 @@ from helpers import VehicleLink, collect, msg_time_s, recv, recv_until, wait_unt
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
-from fake_vehicle.model import GpsConfig
+from fake_vehicle.model import PROFILES, GpsConfig
+from fake_vehicle.status import ardupilot_modes
 from fake_vehicle.vehicle import FakeVehicle, VehicleConfig
 
 pytestmark = pytest.mark.timeout(30)
@@ -396,3 +397,15 @@ def test_plane_in_fbwa_steers_with_the_roll_stick_as_arduplane(vehicle_factory: 
     assert rate == pytest.approx(
         math.degrees(0.72 * 9.80665 * math.tan(math.radians(0.25 * 65)) / 15.0), rel=0.05
     )
+
+
+@pytest.mark.parametrize("profile", sorted(PROFILES))
+def test_the_modes_are_named_as_mavutil_names_them(profile: str) -> None:
+    """The vehicle reads its mode numbers from the dialect's enum, without mavutil; the names
+    are mavutil's (and so MAVProxy's and gpsnav's), but for Rover's LEARNING, gone from
+    ArduPilot and from the enum."""
+    mav_type = PROFILES[profile].mav_type
+    expected = dict(mavutil.mode_mapping_bynumber(mav_type) or {})
+    if expected.get(2) == "LEARNING":
+        del expected[2]
+    assert ardupilot_modes(mav_type) == expected

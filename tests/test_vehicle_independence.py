@@ -55,3 +55,14 @@ def test_the_probe_can_fail() -> None:
     assert _is_forbidden("gpsnav.sim")
     assert not _is_forbidden("gpsnav.guidance.geodesy")
     assert not _is_forbidden("gpsnav.simple")  # a prefix is a package, not a string start
+
+
+@pytest.mark.timeout(60)
+def test_the_vehicle_starts_without_mavutil() -> None:
+    """mavutil (its MAVLink 1 dialect, ssl) is a sixth of the vehicle's start-up, which
+    ``gpsnav sim`` waits for; a mission file loads it when it is given."""
+    probe = "import sys, fake_vehicle.__main__; print('pymavlink.mavutil' in sys.modules)"
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=50, check=True
+    )
+    assert out.stdout.strip().splitlines()[-1] == "False"
