@@ -366,7 +366,13 @@ def main(argv: list[str] | None = None) -> int:
         })  # fmt: skip
         if args.command == "run":
             return _run(args, config)
-        summary = asyncio.run(_sim(args, config))
+        from gpsnav.sim_vehicle import VehicleError
+
+        try:
+            summary = asyncio.run(_sim(args, config))
+        except VehicleError as exc:
+            print(f"gpsnav: error: {exc}", file=sys.stderr)
+            return 2
         _write_json(config.summary_json, summary)
         return 0 if summary.get("all_reached") else 1
     except (ConfigError, MissionError, LinkError, ValueError, OSError) as exc:

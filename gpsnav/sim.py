@@ -205,7 +205,8 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
         try:
             nmea_path, mcu_path = await vehicle.start(out, args.gps == "nmea", duty_serial)
         except BaseException:
-            heard.cancel()
+            heard.cancel()  # its link closing under it is no news: the vehicle's failure is
+            heard.add_done_callback(lambda f: f.cancelled() or f.exception())
             raise
         if mcu_path is not None:  # the duty frames to the vehicle's servo controller
             serial = DutySerialOutput(f"duty-serial:{mcu_path}")

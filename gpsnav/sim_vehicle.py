@@ -27,6 +27,11 @@ STOP_TIMEOUT_S = 5.0
 """How long the vehicle has to exit after SIGTERM before it is killed (wall s)."""
 
 
+class VehicleError(RuntimeError):
+    """The fake vehicle did not start: it exited (its own message is on stderr) or never
+    said it was ready."""
+
+
 class SimVehicle:
     """The fake vehicle's process, and (duty-serial) the navigator's output to the servo
     controller on the vehicle's pty."""
@@ -135,9 +140,10 @@ class SimVehicle:
             try:
                 line = await asyncio.wait_for(stdout.readline(), max(0.01, remaining))
             except asyncio.TimeoutError:
-                raise RuntimeError("the fake vehicle did not become ready in time") from None
+                raise VehicleError("the fake vehicle did not become ready in time") from None
             if not line:
-                raise RuntimeError(f"the fake vehicle exited (status {await self._proc.wait()})")
+                status = await self._proc.wait()
+                raise VehicleError(f"the fake vehicle exited at start (status {status})")
             text = line.decode(errors="replace").strip()
             log.debug("vehicle: %s", text)
             if "nmea" in text or "servo-mcu" in text:

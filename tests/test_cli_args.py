@@ -36,6 +36,16 @@ def test_vehicle_arg_passes_an_option_as_the_help_shows_it(tmp_path: Path) -> No
     assert any("fix lost" in e["reason"] for e in s["events"])  # the fault reached the vehicle
 
 
+def test_a_vehicle_arg_the_vehicle_refuses_is_an_error_not_a_traceback(
+    capfd: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["sim", "-q", "--vehicle-arg", "--fault=gps_dropout@1:2"]) == 2
+    err = capfd.readouterr().err
+    assert "unknown fault 'gps_dropout'" in err  # the vehicle's own words (its stderr)
+    assert "gpsnav: error: the fake vehicle exited at start (status 2)" in err
+    assert "Traceback" not in err
+
+
 @pytest.mark.parametrize("flag", ["--plot", "--json", "--telemetry", "--tlog", "--gpx"])
 def test_every_output_path_is_checked_before_the_run(
     flag: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
