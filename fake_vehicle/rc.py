@@ -5,6 +5,7 @@ its RC_OVERRIDE_TIME lapse, and the RCn → SERVOn mixing with mode and arming (
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable
 from typing import Any
 
@@ -32,6 +33,8 @@ WP_LOITER_RAD there, as ArduPlane loiters clockwise."""
 
 UINT16_MAX = 65535
 _RELEASE_HIGH = 65534  # channels 9–18: release
+_CHANNELS = operator.attrgetter(*(f"chan{ch}_raw" for ch in range(1, NUM_RC + 1)))
+"""An RC_CHANNELS_OVERRIDE's 18 values, in channel order."""
 
 
 def dead_zone_deflection(rc: ServoChannel, us: int, dead_zone_us: int) -> float:
@@ -145,8 +148,7 @@ class RcMixer:
             or self.override_timeout_s == 0.0
         ):
             return False
-        for ch in range(1, NUM_RC + 1):
-            value = getattr(msg, f"chan{ch}_raw")
+        for ch, value in enumerate(_CHANNELS(msg), 1):
             if ch <= 8:
                 if value == UINT16_MAX:
                     continue
