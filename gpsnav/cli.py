@@ -351,8 +351,8 @@ def main(argv: list[str] | None = None) -> int:
     _setup_logging(args)
     import asyncio
 
-    from gpsnav.link.mavlink import LinkError
-    from gpsnav.link.missions import MissionError
+    from gpsnav.link.reconnect import LinkError  # light: mavlink.py loads pymavlink (0.2 s)
+    from gpsnav.sim_vehicle import VehicleError
 
     try:
         if args.command == "mission":
@@ -366,23 +366,24 @@ def main(argv: list[str] | None = None) -> int:
         })  # fmt: skip
         if args.command == "run":
             return _run(args, config)
-        from gpsnav.sim_vehicle import VehicleError
-
-        try:
-            summary = asyncio.run(_sim(args, config))
-        except VehicleError as exc:
-            print(f"gpsnav: error: {exc}", file=sys.stderr)
-            return 2
+        summary = asyncio.run(_sim(args, config))
         _write_json(config.summary_json, summary)
         return 0 if summary.get("all_reached") else 1
-    except (ConfigError, MissionError, LinkError, ValueError, OSError) as exc:
+    except (
+        ConfigError,
+        LinkError,
+        VehicleError,
+        ValueError,
+        OSError,
+    ) as exc:  # MissionError: a ValueError
         print(f"gpsnav: error: {exc}", file=sys.stderr)
         return 2
 
 
 async def _sim(args: argparse.Namespace, config: Config) -> dict[str, Any]:
     """``gpsnav sim``: the vehicle's process is started first, so that its interpreter and
-    imports run beside gpsnav's own (the service, imported next), not after them."""
+    imports run beside gpsnav's own (pymavlink and the service, imported next), not after
+    them: nothing before this loads pymavlink."""
     from gpsnav.sim_vehicle import SimVehicle
 
     vehicle = await SimVehicle.spawn()

@@ -93,3 +93,17 @@ def test_the_telemetry_is_the_same_on_one_core_as_on_two(tmp_path: Path) -> None
         csv[name] = tmp_path / f"{name}.csv"
         run_sim(tmp_path, "--telemetry", str(csv[name]), *extra, name=name)
     assert csv["one"].read_bytes() == csv["two"].read_bytes()
+
+
+@pytest.mark.timeout(60)
+def test_gpsnav_sim_spawns_its_vehicle_before_it_loads_pymavlink() -> None:
+    """What ``gpsnav sim`` imports before it starts the vehicle's interpreter: pymavlink (a
+    fifth of a second) after, so that the two start-ups overlap."""
+    probe = (
+        "import sys, gpsnav.cli, gpsnav.link.reconnect, gpsnav.sim_vehicle; "
+        "print(sorted(m for m in sys.modules if m.startswith('pymavlink')))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=50, check=True
+    )
+    assert out.stdout.strip().splitlines()[-1] == "[]"
