@@ -95,15 +95,24 @@ def test_the_telemetry_is_the_same_on_one_core_as_on_two(tmp_path: Path) -> None
     assert csv["one"].read_bytes() == csv["two"].read_bytes()
 
 
+_SPAWN_PROBE = """
+import sys
+loaded = []
+def hook(event, args):
+    if event == "subprocess.Popen" and not loaded:
+        loaded.append(sorted(m for m in sys.modules if m.startswith("pymavlink")))
+sys.addaudithook(hook)
+from gpsnav.cli import main
+main(["sim", "-q", "--time-limit", "1"])
+print(loaded[0])
+"""
+
+
 @pytest.mark.timeout(60)
 def test_gpsnav_sim_spawns_its_vehicle_before_it_loads_pymavlink() -> None:
-    """What ``gpsnav sim`` imports before it starts the vehicle's interpreter: pymavlink (a
-    fifth of a second) after, so that the two start-ups overlap."""
-    probe = (
-        "import sys, gpsnav.cli, gpsnav.link.reconnect, gpsnav.sim_vehicle; "
-        "print(sorted(m for m in sys.modules if m.startswith('pymavlink')))"
-    )
+    """``gpsnav sim`` starts the vehicle's interpreter before it loads pymavlink (a fifth of
+    a second), so that the two start-ups overlap: what was loaded at the spawn."""
     out = subprocess.run(
-        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=50, check=True
+        [sys.executable, "-c", _SPAWN_PROBE], capture_output=True, text=True, timeout=50
     )
-    assert out.stdout.strip().splitlines()[-1] == "[]"
+    assert out.stdout.strip().splitlines()[-1] == "[]", out.stderr[-2000:]
