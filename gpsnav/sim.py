@@ -192,7 +192,6 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
     )
     watch = asyncio.get_running_loop().create_task(limit.watch(clock, service))
     argv = vehicle_argv(args, config, home)
-    cpus: set[int] | None = None
 
     async def start_vehicle() -> str | None:
         """Start the vehicle sending to the service's bound port; the NMEA pty, if any."""
@@ -205,7 +204,8 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
         try:
             nmea_path, mcu_path = await vehicle.start(out, args.gps == "nmea", duty_serial)
         except BaseException:
-            heard.cancel()  # its link closing under it is no news: the vehicle's failure is
+            # the link may close under it first: retrieved here, the vehicle's failure is news
+            heard.cancel()
             heard.add_done_callback(lambda f: f.cancelled() or f.exception())
             raise
         if mcu_path is not None:  # the duty frames to the vehicle's servo controller
@@ -214,8 +214,7 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
             vehicle.add_output(serial)
             service.use_output(serial)
         if lockstep and not args.two_cores:
-            nonlocal cpus
-            cpus = vehicle.share_core()
+            vehicle.share_core()  # until terminate
         hb = await heard
         if upload is not None:  # as a ground station does: home first, as ArduPilot keeps it
             items = mission_items(upload, home_first=True)
@@ -229,7 +228,6 @@ async def run_sim(args: argparse.Namespace, config: Config, vehicle: SimVehicle)
     finally:
         watch.cancel()
         vehicle.terminate()  # it exits while the summary is written (the caller waits)
-        vehicle.unshare_core(cpus)
     sim_s = limit.stopped_at_s if limit.stopped_at_s is not None else clock.now()
     summary.update({
         "mission": str(mission_path.name),

@@ -40,6 +40,7 @@ class SimVehicle:
         self._proc = proc
         self._outputs: list[Any] = []  # DutySerialOutput (imported with the service)
         self._drain: asyncio.Task[None] | None = None
+        self._own_cpus: set[int] | None = None  # this process's CPUs before share_core
 
     @classmethod
     async def spawn(cls) -> SimVehicle:
@@ -65,9 +66,9 @@ class SimVehicle:
         self._drain = asyncio.get_running_loop().create_task(self._keep_reading())
         return nmea_path, mcu_path
 
-    def share_core(self) -> set[int] | None:
-        """Lock-step: this process and the vehicle's on the one CPU this process runs on; this
-        process's CPU set before, for ``unshare_core`` (None: nothing changed).
+    def share_core(self) -> bool:
+        """Lock-step: this process and the vehicle's on the one CPU this process runs on,
+        until ``terminate``; False where that cannot be done (not Linux, one CPU, refused).
 
         The two take turns (a fix, then its answer), so one CPU is all they can use, and a
         datagram that wakes a process on the same CPU takes a third of the time of one that
@@ -79,19 +80,13 @@ class SimVehicle:
             with open("/proc/self/stat", encoding="ascii") as f:
                 cpu = int(f.read().rsplit(")", 1)[1].split()[36])  # field 39: the CPU last run on
             if len(own) < 2 or cpu not in own:
-                return None
+                return False
             os.sched_setaffinity(self.pid, {cpu})
             os.sched_setaffinity(0, {cpu})
         except (AttributeError, OSError, ValueError, IndexError):  # not Linux, or not allowed
-            return None
-        return own
-
-    @staticmethod
-    def unshare_core(own: set[int] | None) -> None:
-        """This process back on the CPUs ``share_core`` found it on."""
-        if own is not None:
-            with contextlib.suppress(OSError):
-                os.sched_setaffinity(0, own)
+            return False
+        self._own_cpus = own
+        return True
 
     @property
     def pid(self) -> int:
@@ -108,7 +103,12 @@ class SimVehicle:
         self._outputs.append(output)
 
     def terminate(self) -> None:
-        """Ask the vehicle to exit (SIGTERM) without waiting: ``stop`` waits."""
+        """Ask the vehicle to exit (SIGTERM) without waiting (``stop`` waits); this process
+        back on the CPUs ``share_core`` found it on."""
+        if self._own_cpus is not None:
+            with contextlib.suppress(OSError):
+                os.sched_setaffinity(0, self._own_cpus)
+            self._own_cpus = None
         for out in self._outputs:
             out.close()
         self._outputs.clear()

@@ -63,27 +63,25 @@ def test_a_command_line_that_is_not_a_json_list_of_strings_is_refused() -> None:
 
 
 @pytest.mark.timeout(30)
-def test_lockstep_puts_the_vehicle_on_this_process_cpu_and_gives_this_process_its_cpus_back() -> (
-    None
-):
+def test_lockstep_shares_this_process_cpu_with_the_vehicle_until_it_is_told_to_go() -> None:
     if not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2:
         pytest.skip("needs Linux CPU affinity and at least two CPUs")
     before = os.sched_getaffinity(0)
 
-    async def scenario() -> tuple[set[int] | None, set[int], set[int], set[int]]:
+    async def scenario() -> tuple[bool, set[int], set[int], set[int]]:
         vehicle = await SimVehicle.spawn()
         try:
-            own = vehicle.share_core()
-            shared = os.sched_getaffinity(0), os.sched_getaffinity(vehicle.pid)
-            vehicle.unshare_core(own)
-            return own, *shared, os.sched_getaffinity(0)
+            shared = vehicle.share_core()
+            mine, theirs = os.sched_getaffinity(0), os.sched_getaffinity(vehicle.pid)
+            vehicle.terminate()
+            return shared, mine, theirs, os.sched_getaffinity(0)
         finally:
             await vehicle.stop()
 
-    own, mine, theirs, after = asyncio.run(scenario())
-    assert own == before
+    shared, mine, theirs, after = asyncio.run(scenario())
+    assert shared
     assert len(mine) == 1 and theirs == mine  # one CPU, the same for both
-    assert after == before
+    assert after == before  # given back when the vehicle is told to go
 
 
 def test_the_telemetry_is_the_same_on_one_core_as_on_two(tmp_path: Path) -> None:
