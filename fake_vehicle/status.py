@@ -11,8 +11,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mav2
 
 from fake_vehicle.model import GpsFix, State, VehicleModel
 
-_MODE_ENUMS = {mav2.MAV_TYPE_FIXED_WING: "PLANE_MODE"}
-"""The dialect's enum of a vehicle type's custom modes (ROVER_MODE for the rest: rover, boat)."""
 _MAVUTIL_SPELLING = {
     "FLY_BY_WIRE_A": "FBWA",
     "FLY_BY_WIRE_B": "FBWB",
@@ -27,7 +25,7 @@ def ardupilot_modes(mav_type: int) -> dict[int, str]:
     them, from the ardupilotmega dialect's own enum: importing mavutil would add a sixth of a
     second to the vehicle's start-up (its MAVLink 1 dialect and ssl), which ``gpsnav sim``
     waits for."""
-    enum = _MODE_ENUMS.get(mav_type, "ROVER_MODE")
+    enum = "PLANE_MODE" if mav_type == mav2.MAV_TYPE_FIXED_WING else "ROVER_MODE"  # rover, boat
     modes = {}
     for number, entry in mav2.enums[enum].items():
         if not entry.name.endswith("_ENUM_END"):

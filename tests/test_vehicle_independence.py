@@ -3,6 +3,7 @@ interpreter: importing the vehicle loads none of gpsnav's law, service, link, CL
 
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -29,8 +30,17 @@ ALLOWED_GPSNAV = {
 _PROBE = """
 import json, sys
 import fake_vehicle.vehicle, fake_vehicle.__main__, fake_vehicle.mcu
-print(json.dumps(sorted(m for m in sys.modules if m == "gpsnav" or m.startswith("gpsnav."))))
+print(json.dumps(sorted(m for m in sys.modules if m.split(".")[0] in ("gpsnav", "pymavlink"))))
 """
+
+
+@functools.cache
+def _loaded() -> frozenset[str]:
+    """The gpsnav and pymavlink modules importing the vehicle loads, in a fresh interpreter."""
+    out = subprocess.run(
+        [sys.executable, "-c", _PROBE], capture_output=True, text=True, timeout=50, check=True
+    )
+    return frozenset(json.loads(out.stdout.strip().splitlines()[-1]))
 
 
 def _is_forbidden(module: str) -> bool:
@@ -39,12 +49,9 @@ def _is_forbidden(module: str) -> bool:
 
 @pytest.mark.timeout(60)
 def test_importing_the_vehicle_loads_only_the_shared_leaves() -> None:
-    out = subprocess.run(
-        [sys.executable, "-c", _PROBE], capture_output=True, text=True, timeout=50, check=True
-    )
-    loaded = json.loads(out.stdout.strip().splitlines()[-1])
-    assert [m for m in loaded if _is_forbidden(m)] == []
-    assert set(loaded) <= ALLOWED_GPSNAV, f"not in the rule: {set(loaded) - ALLOWED_GPSNAV}"
+    loaded = {m for m in _loaded() if m.split(".")[0] == "gpsnav"}
+    assert [m for m in sorted(loaded) if _is_forbidden(m)] == []
+    assert loaded <= ALLOWED_GPSNAV, f"not in the rule: {loaded - ALLOWED_GPSNAV}"
 
 
 def test_the_probe_can_fail() -> None:
@@ -61,8 +68,5 @@ def test_the_probe_can_fail() -> None:
 def test_the_vehicle_starts_without_mavutil() -> None:
     """mavutil (its MAVLink 1 dialect, ssl) is a sixth of the vehicle's start-up, which
     ``gpsnav sim`` waits for; a mission file loads it when it is given."""
-    probe = "import sys, fake_vehicle.__main__; print('pymavlink.mavutil' in sys.modules)"
-    out = subprocess.run(
-        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=50, check=True
-    )
-    assert out.stdout.strip().splitlines()[-1] == "False"
+    assert "pymavlink.mavutil" not in _loaded()
+    assert "pymavlink.dialects.v20.ardupilotmega" in _loaded()  # the probe saw pymavlink
